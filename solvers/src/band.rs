@@ -1,0 +1,164 @@
+//! Symmetric banded matrices.
+//!
+//! Beam matrices assembled from Hermite elements couple a DOF only to the three DOFs
+//! that follow it, so they fit in `n x (kd + 1)` numbers with half-bandwidth `kd = 3`.
+//! Products and quadratic forms then cost O(n) and allocate nothing, which is what the
+//! time-step loop needs.
+
+/// A symmetric matrix stored by its upper band: `data[i * (kd + 1) + j] = A[i, i + j]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SymBand {
+    n: usize,
+    kd: usize,
+    data: Vec<f64>,
+}
+
+impl SymBand {
+    /// An `n x n` zero matrix with half-bandwidth `kd`.
+    pub fn zeros(n: usize, kd: usize) -> Self {
+        Self {
+            n,
+            kd,
+            data: vec![0.0; n * (kd + 1)],
+        }
+    }
+
+    /// Dimension.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Half-bandwidth.
+    pub fn kd(&self) -> usize {
+        self.kd
+    }
+
+    /// Entry (i, j); zero outside the band.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        if j - i > self.kd {
+            0.0
+        } else {
+            self.data[i * (self.kd + 1) + (j - i)]
+        }
+    }
+
+    /// Adds `v` to entry (i, j) and, by symmetry, (j, i).
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        assert!(j - i <= self.kd, "entry ({i}, {j}) lies outside the band");
+        self.data[i * (self.kd + 1) + (j - i)] += v;
+    }
+
+    /// Scatters `scale * ke` into the rows and columns `dofs` (upper triangle only).
+    pub fn add_element<const E: usize>(&mut self, dofs: [usize; E], ke: &[[f64; E]; E], scale: f64) {
+        for a in 0..E {
+            for b in a..E {
+                let (i, j) = (dofs[a], dofs[b]);
+                // Element matrices are symmetric, so the upper triangle carries everything.
+                self.add(i.min(j), i.max(j), scale * ke[a][b]);
+            }
+        }
+    }
+
+    /// `self + s * other`, entry by entry; both must have the same shape.
+    pub fn combined(&self, s: f64, other: &SymBand) -> SymBand {
+        assert_eq!((self.n, self.kd), (other.n, other.kd));
+        let data = self.data.iter().zip(&other.data).map(|(a, b)| a + s * b).collect();
+        SymBand {
+            n: self.n,
+            kd: self.kd,
+            data,
+        }
+    }
+
+    /// `y += alpha * A x`, one pass over the band.
+    pub fn mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
+        let (n, kd) = (self.n, self.kd);
+        assert!(x.len() == n && y.len() == n);
+        let w = kd + 1;
+        for i in 0..n {
+            let row = &self.data[i * w..i * w + w];
+            let jmax = kd.min(n - 1 - i);
+            let mut acc = row[0] * x[i];
+            let xi = alpha * x[i];
+            for j in 1..=jmax {
+                acc += row[j] * x[i + j];
+                // The lower triangle, by symmetry.
+                y[i + j] += row[j] * xi;
+            }
+            y[i] += alpha * acc;
+        }
+    }
+
+    /// Row `i` of `A` times `x`.
+    pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let lo = i.saturating_sub(self.kd);
+        let hi = (i + self.kd).min(self.n - 1);
+        (lo..=hi).map(|j| self.get(i, j) * x[j]).sum()
+    }
+
+    /// `x^T A y`, one pass over the band.
+    pub fn bilinear(&self, x: &[f64], y: &[f64]) -> f64 {
+        let (n, kd) = (self.n, self.kd);
+        assert!(x.len() == n && y.len() == n);
+        let w = kd + 1;
+        let mut s = 0.0;
+        for i in 0..n {
+            let row = &self.data[i * w..i * w + w];
+            let jmax = kd.min(n - 1 - i);
+            let mut acc = row[0] * x[i] * y[i];
+            for j in 1..=jmax {
+                acc += row[j] * (x[i] * y[i + j] + x[i + j] * y[i]);
+            }
+            s += acc;
+        }
+        s
+    }
+
+    /// `x^T A x`.
+    pub fn quad(&self, x: &[f64]) -> f64 {
+        self.bilinear(x, x)
+    }
+
+    /// Upper-triangle entries `(i, j, value)` with `i <= j`, for assembling other formats.
+    pub fn upper_entries(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        let w = self.kd + 1;
+        (0..self.n).flat_map(move |i| {
+            (0..w)
+                .filter(move |&j| i + j < self.n)
+                .map(move |j| (i, i + j, self.data[i * w + j]))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn dense(a: &SymBand) -> Vec<Vec<f64>> {
+        (0..a.n()).map(|i| (0..a.n()).map(|j| a.get(i, j)).collect()).collect()
+    }
+
+    proptest! {
+        #[test]
+        fn band_products_match_dense(vals in proptest::collection::vec(-2.0f64..2.0, 40),
+                                     x in proptest::collection::vec(-1.0f64..1.0, 10),
+                                     y in proptest::collection::vec(-1.0f64..1.0, 10)) {
+            let mut a = SymBand::zeros(10, 3);
+            let mut k = 0;
+            for i in 0..10 { for j in i..(i + 4).min(10) { a.add(i, j, vals[k]); k += 1; } }
+            let d = dense(&a);
+            let mut out = vec![0.5; 10];
+            a.mul_add(2.0, &x, &mut out);
+            for i in 0..10 {
+                let e: f64 = 0.5 + 2.0 * (0..10).map(|j| d[i][j] * x[j]).sum::<f64>();
+                prop_assert!((out[i] - e).abs() < 1e-12);
+                prop_assert!((a.row_dot(i, &x) - (e - 0.5) / 2.0).abs() < 1e-12);
+            }
+            let b: f64 = (0..10).map(|i| (0..10).map(|j| x[i] * d[i][j] * y[j]).sum::<f64>()).sum();
+            prop_assert!((a.bilinear(&x, &y) - b).abs() < 1e-12);
+        }
+    }
+}

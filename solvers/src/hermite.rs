@@ -1,0 +1,224 @@
+//! Euler-Bernoulli beam elements with Hermite-cubic shape functions.
+//!
+//! Each node carries two degrees of freedom, the deflection `w` and the slope `w'`, so
+//! a mesh of `n` elements has `2 (n + 1)` DOFs, ordered `(w_0, w'_0, w_1, w'_1, ...)`.
+//! The element matrices are the exact integrals of the cubic interpolation (consistent
+//! mass), which gives frequency errors of O(h^4) and nodally exact static deflections
+//! under point loads.
+
+/// A uniform mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    /// Position of the first node (the beam root).
+    pub x0: f64,
+    /// Length of the span.
+    pub length: f64,
+    /// Number of elements (at least 1).
+    pub elements: usize,
+}
+
+impl Mesh {
+    /// A uniform mesh; `elements` must be at least 1.
+    pub fn uniform(x0: f64, length: f64, elements: usize) -> Self {
+        assert!(elements >= 1, "a mesh needs at least one element");
+        Self {
+            x0,
+            length,
+            elements,
+        }
+    }
+
+    /// Element length h.
+    pub fn h(&self) -> f64 {
+        self.length / self.elements as f64
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.elements + 1
+    }
+
+    /// Number of DOFs, two per node.
+    pub fn dofs(&self) -> usize {
+        2 * self.nodes()
+    }
+
+    /// Position of node `i`.
+    pub fn node_x(&self, i: usize) -> f64 {
+        self.x0 + self.length * (i as f64 / self.elements as f64)
+    }
+
+    /// Node positions.
+    pub fn node_positions(&self) -> Vec<f64> {
+        (0..self.nodes()).map(|i| self.node_x(i)).collect()
+    }
+
+    /// The element that contains `x` and the local coordinate `xi` in [0, 1] within it.
+    /// A point on a node belongs to the element on its left, except the first node.
+    pub fn locate(&self, x: f64) -> (usize, f64) {
+        let s = ((x - self.x0) / self.h()).clamp(0.0, self.elements as f64);
+        let mut e = s.ceil() as usize;
+        e = e.clamp(1, self.elements) - 1;
+        (e, s - e as f64)
+    }
+
+    /// The nodal vector that interpolates the linear field `w(x) = x` (a rigid rotation
+    /// about the origin): `(x_i, 1)` at every node. Cubic interpolation reproduces it exactly.
+    pub fn rigid_rotation(&self) -> Vec<f64> {
+        let mut r = Vec::with_capacity(self.dofs());
+        for i in 0..self.nodes() {
+            r.push(self.node_x(i));
+            r.push(1.0);
+        }
+        r
+    }
+}
+
+/// Hermite-cubic shape functions at local coordinate `xi` in [0, 1] of an element of
+/// length `h`, for the element DOFs `(w_a, w'_a, w_b, w'_b)`.
+pub fn shape(xi: f64, h: f64) -> [f64; 4] {
+    let x2 = xi * xi;
+    let x3 = x2 * xi;
+    [
+        1.0 - 3.0 * x2 + 2.0 * x3,
+        h * (xi - 2.0 * x2 + x3),
+        3.0 * x2 - 2.0 * x3,
+        h * (x3 - x2),
+    ]
+}
+
+/// Consistent element mass matrix, `rho_a h / 420 [...]`.
+pub fn element_mass(rho_a: f64, h: f64) -> [[f64; 4]; 4] {
+    let c = rho_a * h / 420.0;
+    let h2 = h * h;
+    [
+        [156.0 * c, 22.0 * h * c, 54.0 * c, -13.0 * h * c],
+        [22.0 * h * c, 4.0 * h2 * c, 13.0 * h * c, -3.0 * h2 * c],
+        [54.0 * c, 13.0 * h * c, 156.0 * c, -22.0 * h * c],
+        [-13.0 * h * c, -3.0 * h2 * c, -22.0 * h * c, 4.0 * h2 * c],
+    ]
+}
+
+/// Element bending stiffness matrix, `EI / h^3 [...]`.
+pub fn element_stiffness(ei: f64, h: f64) -> [[f64; 4]; 4] {
+    let c = ei / (h * h * h);
+    let h2 = h * h;
+    [
+        [12.0 * c, 6.0 * h * c, -12.0 * c, 6.0 * h * c],
+        [6.0 * h * c, 4.0 * h2 * c, -6.0 * h * c, 2.0 * h2 * c],
+        [-12.0 * c, -6.0 * h * c, 12.0 * c, -6.0 * h * c],
+        [6.0 * h * c, 2.0 * h2 * c, -6.0 * h * c, 4.0 * h2 * c],
+    ]
+}
+
+/// The global DOF indices and shape-function values that evaluate `w(x)` as `sum N_j q_j`.
+/// A point load `f` at `x` has the consistent load vector `f N(x)^T`.
+pub fn point_interpolation(mesh: &Mesh, x: f64) -> ([usize; 4], [f64; 4]) {
+    let (e, xi) = mesh.locate(x);
+    let n = shape(xi, mesh.h());
+    let d = 2 * e;
+    ([d, d + 1, d + 2, d + 3], n)
+}
+
+/// End curvatures `(w''(0), w''(h))` of an element from its DOFs `(w_a, w'_a, w_b, w'_b)`.
+///
+/// Written with the chord slope `(w_b - w_a) / h`, so that for a smooth field the
+/// cancellation costs a relative error of order `eps / h`, not the `eps / h^4` that a
+/// product with the assembled stiffness matrix costs.
+#[inline]
+pub fn element_curvatures(h: f64, d: [f64; 4]) -> (f64, f64) {
+    let chord = (d[2] - d[0]) / h;
+    (
+        (6.0 * chord - 4.0 * d[1] - 2.0 * d[3]) / h,
+        (-6.0 * chord + 2.0 * d[1] + 4.0 * d[3]) / h,
+    )
+}
+
+/// Bending energy `1/2 int EI (w'')^2 dx = 1/2 q^T K q` of a nodal vector over the mesh,
+/// summed element by element from curvatures (each term non-negative, no cancellation).
+pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
+    let h = mesh.h();
+    let mut s = 0.0;
+    for e in 0..mesh.elements {
+        let d = [q[2 * e], q[2 * e + 1], q[2 * e + 2], q[2 * e + 3]];
+        let (ka, kb) = element_curvatures(h, d);
+        // w'' is linear in the element: int_0^h w''^2 = h (ka^2 + ka kb + kb^2) / 3.
+        s += ka * ka + ka * kb + kb * kb;
+    }
+    0.5 * ei * h * s / 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bending_energy_equals_stiffness_quadratic_form() {
+        let mesh = Mesh::uniform(0.1, 1.0, 3);
+        let q: Vec<f64> = (0..mesh.dofs()).map(|i| (0.7 * i as f64).sin()).collect();
+        let k = element_stiffness(0.045, mesh.h());
+        let mut quad = 0.0;
+        for e in 0..3 {
+            let d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
+            for a in 0..4 {
+                for b in 0..4 {
+                    quad += q[d[a]] * k[a][b] * q[d[b]];
+                }
+            }
+        }
+        let be = bending_energy(&mesh, 0.045, &q);
+        assert!((be - 0.5 * quad).abs() < 1e-13 * quad.abs(), "{be} vs {}", 0.5 * quad);
+    }
+
+    #[test]
+    fn shape_functions_reproduce_cubics() {
+        // Hermite cubics interpolate any cubic exactly from its nodal values and slopes.
+        let mesh = Mesh::uniform(0.3, 1.7, 5);
+        let p = |x: f64| 1.0 - 2.0 * x + 0.5 * x * x - 0.3 * x * x * x;
+        let dp = |x: f64| -2.0 + x - 0.9 * x * x;
+        let q: Vec<f64> = (0..mesh.nodes())
+            .flat_map(|i| [p(mesh.node_x(i)), dp(mesh.node_x(i))])
+            .collect();
+        for k in 0..=40 {
+            let x = 0.3 + 1.7 * k as f64 / 40.0;
+            let (idx, n) = point_interpolation(&mesh, x);
+            let w: f64 = idx.iter().zip(n).map(|(&i, ni)| q[i] * ni).sum();
+            assert!((w - p(x)).abs() < 1e-13, "x = {x}: {w} vs {}", p(x));
+        }
+    }
+
+    #[test]
+    fn element_mass_integrates_rigid_modes() {
+        // Translation: total element mass; rotation about the left node: rho_a h^3 / 3.
+        let (rho, h) = (0.7, 0.37);
+        let m = element_mass(rho, h);
+        let t = [1.0, 0.0, 1.0, 0.0];
+        let r = [0.0, 1.0, h, 1.0];
+        let quad = |v: &[f64; 4]| -> f64 {
+            (0..4).map(|i| (0..4).map(|j| v[i] * m[i][j] * v[j]).sum::<f64>()).sum()
+        };
+        assert!((quad(&t) - rho * h).abs() < 1e-15);
+        assert!((quad(&r) - rho * h.powi(3) / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn element_stiffness_has_rigid_null_space() {
+        let k = element_stiffness(2.0, 0.4);
+        for v in [[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.4, 1.0]] {
+            for row in &k {
+                let s: f64 = row.iter().zip(v).map(|(a, b)| a * b).sum();
+                assert!(s.abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn locate_handles_nodes_and_ends() {
+        let mesh = Mesh::uniform(1.0, 2.0, 4);
+        assert_eq!(mesh.locate(1.0), (0, 0.0));
+        assert_eq!(mesh.locate(3.0), (3, 1.0));
+        let (e, xi) = mesh.locate(2.0);
+        assert_eq!(e, 1);
+        assert!((xi - 1.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,40 @@
+//! Numerics that know nothing of slewing.
+//!
+//! `slewlab-solvers` is the lower layer of slewlab: it holds what a structural-dynamics
+//! code needs whatever it models, and depends on nothing above it.
+//!
+//! - [`hermite`]: Euler-Bernoulli beam elements with Hermite-cubic shape functions,
+//!   consistent mass, and point-load vectors anywhere along an element.
+//! - [`band`]: symmetric banded storage, assembly of element matrices into it, and
+//!   allocation-free matrix-vector products and quadratic forms.
+//! - [`sparse`]: a sparse LU built on faer, factored once and solved many times without
+//!   allocating (the symbolic and numeric factorizations are kept).
+//! - [`newmark`]: parameters of the Newmark family (average acceleration, HHT-alpha) with
+//!   their admissible ranges checked, and the predictor/corrector formulas.
+//! - [`eigen`]: a dense symmetric-definite generalized eigensolver for verification.
+//!
+//! Errors are structured ([`SolverError`]) so callers can match on them.
+
+pub mod band;
+pub mod eigen;
+pub mod hermite;
+pub mod newmark;
+pub mod sparse;
+
+/// Errors of the numerical layer. Each variant says what failed and with which numbers.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum SolverError {
+    /// A parameter lies outside the range for which the method is defined.
+    #[error("parameter `{name}` = {value} violates the rule: {rule}")]
+    Parameter {
+        name: &'static str,
+        value: f64,
+        rule: &'static str,
+    },
+    /// The sparse LU met a (numerically) singular matrix.
+    #[error("sparse LU factorization of the {n}x{n} step matrix failed: {reason}")]
+    Factorization { n: usize, reason: String },
+    /// A dense decomposition failed (for example a mass matrix that is not positive definite).
+    #[error("dense {what} failed: {reason}")]
+    Dense { what: &'static str, reason: String },
+}

@@ -1,0 +1,188 @@
+//! The `slewlab` command line.
+//!
+//! Exit status: 0 on success, 2 for bad input (scenario, flags, an output path that
+//! cannot be written or exists without `--force`), 1 when a run diverges, breaks the
+//! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run.
+
+use crate::io::{Hdf5Writer, OutputError};
+use crate::plant::Plant;
+use crate::scenario::{Overrides, Scenario, ScenarioError};
+use crate::sim::{SimError, Simulation, Status};
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "slewlab",
+    version,
+    about = "Verify Lyapunov-based slew controllers against converged hub-beam FE simulations",
+    long_about = "slewlab simulates the paper's slewing hub-beam benchmark with Hermite-cubic \
+Euler-Bernoulli elements and implicit Newmark stepping, monitors the control law's Lyapunov \
+function at every step, and writes HDF5.\n\nWith no command it runs the embedded Fig. 4 \
+scenario and writes slewlab-fig4_pd.h5 in the working directory.",
+    args_conflicts_with_subcommands = true
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub run: RunOptions,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a scenario file and write its HDF5 results.
+    Run {
+        /// Scenario file (TOML); see the README's "Scenario format".
+        scenario: PathBuf,
+        #[command(flatten)]
+        opts: RunOptions,
+    },
+}
+
+/// Options shared by `run` and the default run.
+#[derive(Args, Debug, Default, Clone)]
+pub struct RunOptions {
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Time step in seconds (overrides time.dt).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Time integrator: newmark (average acceleration) or hht (overrides time.integrator).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Output file [default: slewlab-NAME.h5 in the working directory].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Save every K-th step (and t = 0).
+    #[arg(long = "save-every", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub save_every: u64,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Fail on any step that increases the Lyapunov function by more than 1e-12 |M(0)|
+    /// (reported, not enforced, under HHT).
+    #[arg(long = "strict-lyapunov")]
+    pub strict_lyapunov: bool,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// What can end a CLI call early.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("{0}")]
+    Run(String),
+}
+
+impl CliError {
+    /// The exit status: 2 for input errors, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Input(_) | CliError::Scenario(_) | CliError::Output(_) => 2,
+            CliError::Sim(_) | CliError::Run(_) => 1,
+        }
+    }
+}
+
+/// Runs the CLI with parsed arguments.
+pub fn main_with(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        None => run_scenario(None, &cli.run),
+        Some(Command::Run { scenario, opts }) => run_scenario(Some(&scenario), &opts),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("slewlab: error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
+    let Some(path) = path else {
+        return Ok(Scenario::default_fig4(ov)?);
+    };
+    let bytes = std::fs::read(path).map_err(|e| CliError::Input(format!("cannot read scenario {}: {e}", path.display())))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| CliError::Input(format!("scenario {} is not UTF-8 text (a TOML file is expected)", path.display())))?;
+    if text.trim().is_empty() {
+        return Err(CliError::Input(format!("scenario {} is empty", path.display())));
+    }
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    Ok(Scenario::parse(&text, &path.display().to_string(), stem, ov)?)
+}
+
+fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
+    let ov = Overrides {
+        elements: o.elements,
+        dt: o.dt,
+        t_end: o.t_end,
+        integrator: o.integrator.clone(),
+    };
+    let sc = load(path, &ov)?;
+    let out = o.out.clone().unwrap_or_else(|| PathBuf::from(format!("slewlab-{}.h5", sc.name)));
+    let mut cfg = sc.config;
+    cfg.strict_lyapunov = o.strict_lyapunov;
+    // Refuse a clobber or an unwritable path before any work is done.
+    let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
+    let plant = Plant::new(sc.plant.clone(), sc.elements);
+    let mut sim = Simulation::new(plant, sc.law.controller(), sc.initial, cfg)?;
+    let info = sim.info();
+    if !o.quiet {
+        println!("slewlab {}: {}, {}", env!("CARGO_PKG_VERSION"), sc.name, info.law);
+        println!(
+            "  mesh {} elements ({} DOFs), dt = {} s, {} steps, {}",
+            info.elements,
+            info.dofs,
+            info.dt,
+            info.steps,
+            if info.integrator.is_average_acceleration() {
+                "Newmark average acceleration".to_string()
+            } else {
+                format!("HHT alpha = {}", info.integrator.alpha)
+            }
+        );
+    }
+    let s = sim.run(&mut [&mut writer])?;
+    if !o.quiet {
+        println!("  final theta        {:+.9e} rad at t = {} s", s.final_theta, s.final_time);
+        println!("  peak |tau|         {:.6e} N m", s.peak_tau);
+        println!("  {}(0), {}(end)     {:.9e} J, {:.9e} J", s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end);
+        println!(
+            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (1e-12 |M(0)|); identity residual {:.2e} |M(0)|",
+            s.max_increase, s.violations, s.tolerance, s.max_identity_residual
+        );
+        println!(
+            "  steps              {} in {:.3} s wall ({:.0} steps/s), {} factorizations",
+            s.steps,
+            s.wall_seconds,
+            s.steps_per_second(),
+            s.factorizations
+        );
+        println!("  wrote {} (status {})", writer.path().display(), s.status.word());
+    }
+    match s.status {
+        Status::Complete => Ok(()),
+        Status::Diverged { step, time, reason } => Err(CliError::Run(format!(
+            "run diverged at step {step}, t = {time} s: {reason}; {} keeps the steps saved so far",
+            writer.path().display()
+        ))),
+        Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),
+    }
+}

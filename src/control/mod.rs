@@ -1,0 +1,90 @@
+//! Control laws, each a [`Controller`].
+//!
+//! Every law of the paper is linear in the measured hub angle `theta`, its rate
+//! `thetadot`, the constraint torque `T = l0 S0 - M0` and its own first-order states `xi`:
+//!
+//! ```text
+//! tau    = d_theta theta + d_rate thetadot + d_T T + c . xi + u(t)
+//! dxi/dt = A xi + b_theta theta + b_rate thetadot + b_T T + e(t)
+//! ```
+//!
+//! A law states these coefficients once ([`LinearLaw`]); the simulation then solves the
+//! law, its states and the algebraic loop through `T` together with the plant in one
+//! implicit linear solve per step. A law also names its Lyapunov function (Eq. 4's
+//! weights `a`, `b` and the potential it adds) and the rate at which theory says that
+//! function changes, so that the monitor can hold each step to the exact discrete identity.
+
+mod constant_gain;
+mod open_loop;
+
+pub use constant_gain::ConstantGain;
+pub use open_loop::{OpenLoop, TorqueTable};
+
+/// The coefficients of a linear law (see the module docs).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LinearLaw {
+    pub d_theta: f64,
+    pub d_rate: f64,
+    pub d_t: f64,
+    /// Output weights of the states.
+    pub c: Vec<f64>,
+    /// State matrix, row-major `n_states x n_states`.
+    pub a: Vec<f64>,
+    pub b_theta: Vec<f64>,
+    pub b_rate: Vec<f64>,
+    pub b_t: Vec<f64>,
+}
+
+impl LinearLaw {
+    /// Number of controller states.
+    pub fn n_states(&self) -> usize {
+        self.c.len()
+    }
+}
+
+/// Midpoint values of one step `t_n -> t_{n+1}`: averages of the two ends.
+#[derive(Debug, Clone, Copy)]
+pub struct Midpoint<'a> {
+    pub t: f64,
+    pub theta: f64,
+    pub theta_dot: f64,
+    pub tau: f64,
+    /// Average of `T = l0 S0 - M0`.
+    pub t_root: f64,
+    pub xi: &'a [f64],
+}
+
+/// A control law of the paper.
+pub trait Controller: Send + Sync + std::fmt::Debug {
+    /// Short identifier, as in scenario files (`constant_gain`).
+    fn kind(&self) -> &'static str;
+    /// The paper's equation(s) it implements.
+    fn equation(&self) -> &'static str;
+    /// The law's linear coefficients.
+    fn law(&self) -> LinearLaw;
+    /// Exogenous inputs at time `t`: returns `u(t)` and writes `e(t)` into `e`.
+    fn exogenous(&self, _t: f64, e: &mut [f64]) -> f64 {
+        e.iter_mut().for_each(|v| *v = 0.0);
+        0.0
+    }
+    /// Initial controller states, given the initial hub state.
+    fn initial_states(&self, _theta: f64, _theta_dot: f64) -> Vec<f64> {
+        Vec::new()
+    }
+    /// The weights `(a, b)` of `H_hub` and `H_beam` in the Lyapunov function (Eq. 4).
+    fn weights(&self) -> (f64, f64);
+    /// Name of the monitored function (`M`, `M_f`, ...).
+    fn lyapunov_kind(&self) -> &'static str {
+        "M"
+    }
+    /// The law's part of the Lyapunov function: `V(q)` and any controller-state terms.
+    fn potential(&self, t: f64, theta: f64, xi: &[f64]) -> f64;
+    /// The rate of change of the Lyapunov function, minus the beam dissipation
+    /// `b D_beam`, that the theory predicts over a step, evaluated at the midpoint.
+    /// For Eq. 71 this is `-k thetadot^2`.
+    fn rate(&self, mid: &Midpoint) -> f64;
+    /// Whether the theory guarantees that the monitored function never increases.
+    fn certifies_decrease(&self) -> bool;
+    /// A one-line description with its parameters.
+    fn describe(&self) -> String;
+}

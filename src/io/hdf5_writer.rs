@@ -1,0 +1,259 @@
+//! HDF5 output, streamed.
+//!
+//! Layout (every dataset carries `units` and `description` attributes):
+//!
+//! ```text
+//! /                      attrs: software, version, scenario (TOML text), status,
+//!                               law, equation, elements, dofs, dt, integrator, ...
+//! /time                  (n,)  s
+//! /hub/{theta, theta_dot, theta_ddot, torque}
+//! /beam/{root_shear, root_moment, tip_deflection}
+//! /lyapunov/{M, H_hub, H_beam, potential, dM, dM_predicted}
+//!                        attrs: kind, max_increase, violations, tolerance, max_identity_residual
+//! /diagnostics/angular_momentum
+//! /mesh/x                (nodes,) m
+//! /controller/states     (n, n_states), only for laws with states
+//! ```
+//!
+//! Records are buffered and appended in chunks to extendable datasets, so memory does not
+//! grow with the run. The file is written as `NAME.partial` and renamed to `NAME` when the
+//! run ends, so a reader never sees a half-written file under the final name, and `status`
+//! reads `running` until the end.
+
+use crate::sim::{Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+const CHUNK: usize = 4096;
+
+/// Why the output could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// The output exists and `--force` was not given.
+    #[error("output file {0} exists; pass --force to overwrite it")]
+    Exists(PathBuf),
+    /// The file could not be created where asked.
+    #[error("cannot create output file {path}: {reason}")]
+    Create { path: PathBuf, reason: String },
+    /// An HDF5 call failed while writing.
+    #[error("writing {path}: {reason}")]
+    Write { path: PathBuf, reason: String },
+}
+
+/// Streams a run into an HDF5 file.
+pub struct Hdf5Writer {
+    path: PathBuf,
+    partial: PathBuf,
+    file: Option<hdf5::File>,
+    scenario_text: String,
+    every: u64,
+    datasets: Vec<hdf5::Dataset>,
+    buffers: Vec<Vec<f64>>,
+    states: Option<hdf5::Dataset>,
+    state_buf: Vec<f64>,
+    n_states: usize,
+    written: usize,
+}
+
+impl std::fmt::Debug for Hdf5Writer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Hdf5Writer").field("path", &self.path).finish()
+    }
+}
+
+impl Hdf5Writer {
+    /// Creates the (partial) output file now, so that a path that cannot be written is
+    /// reported before the run. Refuses an existing `path` unless `force`.
+    pub fn create(path: &Path, scenario_text: &str, every: u64, force: bool) -> Result<Self, OutputError> {
+        if path.exists() && !force {
+            return Err(OutputError::Exists(path.to_path_buf()));
+        }
+        let mut partial = path.as_os_str().to_owned();
+        partial.push(".partial");
+        let partial = PathBuf::from(partial);
+        let file = hdf5::File::create(&partial).map_err(|e| OutputError::Create {
+            path: path.to_path_buf(),
+            reason: hdf5_reason(&e),
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            partial,
+            file: Some(file),
+            scenario_text: scenario_text.to_string(),
+            every: every.max(1),
+            datasets: Vec::new(),
+            buffers: vec![Vec::with_capacity(CHUNK); SIGNALS.len()],
+            states: None,
+            state_buf: Vec::new(),
+            n_states: 0,
+            written: 0,
+        })
+    }
+
+    /// The final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn err(&self, e: hdf5::Error) -> ObserverError {
+        ObserverError(format!("writing {}: {}", self.path.display(), hdf5_reason(&e)))
+    }
+
+    fn file(&self) -> &hdf5::File {
+        self.file.as_ref().expect("the file is open until observe_final")
+    }
+
+    fn init(&mut self, info: &RunInfo) -> hdf5::Result<()> {
+        let f = self.file().clone();
+        str_attr(&f, "software", "slewlab")?;
+        str_attr(&f, "version", env!("CARGO_PKG_VERSION"))?;
+        str_attr(&f, "scenario", &self.scenario_text)?;
+        str_attr(&f, "status", "running")?;
+        str_attr(&f, "law", &info.law)?;
+        str_attr(&f, "equation", info.equation)?;
+        let integ = if info.integrator.is_average_acceleration() {
+            "newmark (average acceleration, beta = 1/4, gamma = 1/2)".to_string()
+        } else {
+            format!("hht (alpha = {}, beta = {}, gamma = {})", info.integrator.alpha, info.integrator.beta, info.integrator.gamma)
+        };
+        str_attr(&f, "integrator", &integ)?;
+        num_attr(&f, "elements", info.elements as f64)?;
+        num_attr(&f, "dofs", info.dofs as f64)?;
+        num_attr(&f, "dt", info.dt)?;
+        num_attr(&f, "save_every", self.every as f64)?;
+        let mut groups: Vec<&str> = SIGNALS.iter().filter_map(|s| s.path.rsplit_once('/').map(|(g, _)| g)).collect();
+        groups.dedup();
+        for g in groups.iter().chain(["mesh"].iter()) {
+            if f.group(g).is_err() {
+                f.create_group(g)?;
+            }
+        }
+        let x = f.new_dataset::<f64>().shape(info.node_x.len()).create("mesh/x")?;
+        x.write(&info.node_x)?;
+        str_attr(&x, "units", "m")?;
+        str_attr(&x, "description", "node positions, measured from the hub centre O")?;
+        for s in SIGNALS {
+            let ds = f.new_dataset::<f64>().chunk(CHUNK).shape(0..).create(s.path)?;
+            str_attr(&ds, "units", s.units)?;
+            str_attr(&ds, "description", s.description)?;
+            self.datasets.push(ds);
+        }
+        self.n_states = info.state_count;
+        if self.n_states > 0 {
+            let g = f.create_group("controller")?;
+            let ds = g
+                .new_dataset::<f64>()
+                .chunk((CHUNK, self.n_states))
+                .shape((0.., self.n_states))
+                .create("states")?;
+            str_attr(&ds, "units", "law-specific")?;
+            self.states = Some(ds);
+        }
+        let g = f.group("lyapunov")?;
+        str_attr(&g, "kind", info.lyapunov_kind)?;
+        Ok(())
+    }
+
+    fn push(&mut self, s: &Snapshot) -> hdf5::Result<()> {
+        for (b, sig) in self.buffers.iter_mut().zip(SIGNALS) {
+            b.push((sig.get)(s));
+        }
+        self.state_buf.extend_from_slice(s.xi);
+        if self.buffers[0].len() >= CHUNK {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> hdf5::Result<()> {
+        let n = self.buffers[0].len();
+        if n == 0 {
+            return Ok(());
+        }
+        let (a, b) = (self.written, self.written + n);
+        for (ds, buf) in self.datasets.iter().zip(self.buffers.iter_mut()) {
+            ds.resize(b)?;
+            ds.write_slice(&buf[..], a..b)?;
+            buf.clear();
+        }
+        if let Some(ds) = &self.states {
+            ds.resize((b, self.n_states))?;
+            let arr = ndarray_view(&self.state_buf, n, self.n_states);
+            ds.write_slice(arr, (a..b, 0..self.n_states))?;
+            self.state_buf.clear();
+        }
+        self.written = b;
+        Ok(())
+    }
+
+    fn finish(&mut self, s: &RunSummary) -> hdf5::Result<()> {
+        self.flush()?;
+        let f = self.file().clone();
+        let g = f.group("lyapunov")?;
+        num_attr(&g, "max_increase", s.max_increase)?;
+        num_attr(&g, "violations", s.violations as f64)?;
+        num_attr(&g, "tolerance", s.tolerance)?;
+        num_attr(&g, "max_identity_residual", s.max_identity_residual)?;
+        num_attr(&g, "M0", s.m0)?;
+        num_attr(&f, "steps", s.steps as f64)?;
+        num_attr(&f, "wall_seconds", s.wall_seconds)?;
+        num_attr(&f, "factorizations", s.factorizations as f64)?;
+        if let crate::sim::Status::Diverged { reason, .. } = &s.status {
+            str_attr(&f, "status_reason", reason)?;
+        }
+        if let crate::sim::Status::LyapunovViolation(v) = &s.status {
+            str_attr(&f, "status_reason", &v.to_string())?;
+        }
+        set_str_attr(&f, "status", s.status.word())?;
+        f.flush()?;
+        Ok(())
+    }
+}
+
+fn ndarray_view(v: &[f64], rows: usize, cols: usize) -> ndarray::ArrayView2<'_, f64> {
+    ndarray::ArrayView2::from_shape((rows, cols), v).expect("row-major buffer of rows x cols")
+}
+
+
+
+fn hdf5_reason(e: &hdf5::Error) -> String {
+    // HDF5's error stack is long; its first line says what happened.
+    e.to_string().lines().next().unwrap_or("unknown HDF5 error").to_string()
+}
+
+fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v = VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
+    loc.new_attr::<VarLenUnicode>().shape(()).create(name)?.write_scalar(&v)
+}
+
+fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v = VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
+    loc.attr(name)?.write_scalar(&v)
+}
+
+fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
+    loc.new_attr::<f64>().shape(()).create(name)?.write_scalar(&value)
+}
+
+impl Observer for Hdf5Writer {
+    fn observe_init(&mut self, info: &RunInfo, snap: &Snapshot) -> Result<(), ObserverError> {
+        self.init(info).map_err(|e| self.err(e))?;
+        self.push(snap).map_err(|e| self.err(e))
+    }
+
+    fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
+        if snap.step % self.every == 0 {
+            self.push(snap).map_err(|e| self.err(e))?;
+        }
+        Ok(())
+    }
+
+    fn observe_final(&mut self, summary: &RunSummary) -> Result<(), ObserverError> {
+        self.finish(summary).map_err(|e| self.err(e))?;
+        // Close before the rename so that the final name only ever holds a closed file.
+        drop(self.file.take());
+        std::fs::rename(&self.partial, &self.path)
+            .map_err(|e| ObserverError(format!("renaming {} to {}: {e}", self.partial.display(), self.path.display())))
+    }
+}

@@ -1,0 +1,136 @@
+//! The Lyapunov monitor: checks the monitored function at every step.
+//!
+//! With average acceleration for the mechanical part and the trapezoidal rule for the
+//! controller states, a linear law that satisfies its design condition (Eq. 7, here
+//! Eq. 70) makes the discrete scheme inherit the work-energy identity:
+//!
+//! ```text
+//! M(n+1) - M(n) = dt * rate(midpoint),   rate = -k thetadot_mid^2 - b D_beam(mid) <= 0
+//! ```
+//!
+//! exactly, up to round-off. So a step that increases `M` beyond round-off is a bug, not
+//! noise. The monitor records the largest increase, counts the steps whose increase
+//! exceeds `rel_tol * |M(0)|` (1e-12 by default), and records how far each step is from
+//! the identity. In strict mode an increase is an error, unless the integrator is HHT,
+//! whose numerical damping does not keep the identity.
+
+/// What one step did to the monitored function.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCheck {
+    /// `M(n+1) - M(n)`.
+    pub change: f64,
+    /// `dt * rate(midpoint)`: the change the theory predicts.
+    pub predicted: f64,
+    /// Whether the increase exceeded the tolerance.
+    pub violation: bool,
+}
+
+/// A step increased a function that the theory says cannot increase.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "Lyapunov function {kind} increased by {increase:.3e} (tolerance {tolerance:.3e}) in step {step} ending at t = {time:.6} s"
+)]
+pub struct LyapunovViolation {
+    pub kind: &'static str,
+    pub step: u64,
+    pub time: f64,
+    pub increase: f64,
+    pub tolerance: f64,
+}
+
+/// Running record of the monitored function.
+#[derive(Debug, Clone)]
+pub struct Monitor {
+    kind: &'static str,
+    m0: f64,
+    last: f64,
+    tolerance: f64,
+    /// Largest `max(M(n+1) - M(n), 0)`.
+    pub max_increase: f64,
+    /// Steps whose increase exceeded the tolerance.
+    pub violations: u64,
+    /// Largest `|change - predicted|`, relative to `|M(0)|`.
+    pub max_identity_residual: f64,
+    strict: bool,
+}
+
+impl Monitor {
+    /// Starts monitoring at `m0`; `rel_tol` scales `|M(0)|` into the increase tolerance.
+    /// `strict` makes an increase an error.
+    pub fn new(kind: &'static str, m0: f64, scale: f64, rel_tol: f64, strict: bool) -> Self {
+        // A zero M(0) (a system at rest) would make any round-off a violation; fall back to
+        // the size of the function's terms.
+        let base = if m0.abs() > 0.0 { m0.abs() } else { scale.abs().max(f64::MIN_POSITIVE) };
+        Self {
+            kind,
+            m0,
+            last: m0,
+            tolerance: rel_tol * base,
+            max_increase: 0.0,
+            violations: 0,
+            max_identity_residual: 0.0,
+            strict,
+        }
+    }
+
+    /// The monitored function's name.
+    pub fn kind(&self) -> &'static str {
+        self.kind
+    }
+
+    /// `M(0)`.
+    pub fn m0(&self) -> f64 {
+        self.m0
+    }
+
+    /// Tolerance on a single step's increase.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// Records the value after step `step` (ending at `time`) and the predicted change.
+    pub fn check(&mut self, step: u64, time: f64, m: f64, predicted: f64) -> Result<StepCheck, LyapunovViolation> {
+        let change = m - self.last;
+        self.last = m;
+        let increase = change.max(0.0);
+        self.max_increase = self.max_increase.max(increase);
+        let scale = if self.m0 != 0.0 { self.m0.abs() } else { 1.0 };
+        self.max_identity_residual = self.max_identity_residual.max((change - predicted).abs() / scale);
+        let violation = increase > self.tolerance;
+        if violation {
+            self.violations += 1;
+            if self.strict {
+                return Err(LyapunovViolation {
+                    kind: self.kind,
+                    step,
+                    time,
+                    increase,
+                    tolerance: self.tolerance,
+                });
+            }
+        }
+        Ok(StepCheck {
+            change,
+            predicted,
+            violation,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_and_strict_mode() {
+        let mut m = Monitor::new("M", 1.0, 1.0, 1e-12, false);
+        assert!(!m.check(1, 0.1, 0.9, -0.1).unwrap().violation);
+        assert!(m.check(2, 0.2, 0.9 + 1e-9, 0.0).unwrap().violation);
+        assert_eq!(m.violations, 1);
+        assert!((m.max_increase - 1e-9).abs() < 1e-15);
+        let mut s = Monitor::new("M", 1.0, 1.0, 1e-12, true);
+        let e = s.check(7, 0.7, 1.0 + 1e-6, 0.0).unwrap_err();
+        assert_eq!(e.step, 7);
+        assert!(e.to_string().contains("increased"));
+    }
+}

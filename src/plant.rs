@@ -1,0 +1,322 @@
+//! The hybrid hub-beam plant of the paper's Sec. IV and BENCHMARK.md, discretized with
+//! Euler-Bernoulli Hermite-cubic elements.
+//!
+//! # Model
+//! A rigid hub (inertia `I_r`, angle `theta`) carries a beam clamped at radius `l0`. The
+//! deflection `w(x, t)` is measured in the hub frame, so the beam's absolute transverse
+//! velocity is `x thetadot + dw/dt`. With the nodal vector `r = (x_i, 1)` of the rigid
+//! rotation `w = x`, the beam velocity field is `N (r thetadot + qdot) = N V`:
+//!
+//! ```text
+//! H_hub  = 1/2 I_r thetadot^2                                         (Eq. 64's Hamiltonian)
+//! H_beam = 1/2 V^T M V + 1/2 q^T K q + U,   U = -f (w(x_f) + x_f theta)   (Eq. 81)
+//! D_beam = V^T C V,   C = alpha_R M + (eta + beta_R) K                (dissipation >= 0)
+//! ```
+//!
+//! `M` and `K` are the beam's full consistent matrices including the two root DOFs, which
+//! the clamp holds at zero. Because `K r = 0`, stiffness-proportional (Kelvin-Voigt) damping
+//! acts on the elastic rates only; mass-proportional damping acts on the absolute velocity
+//! (an external viscous drag), so that it dissipates and the Lyapunov identity survives.
+//!
+//! # Root forces by consistent reaction recovery
+//! The beam equations `g = M (r thetaddot + qddot) + C V + K q - F` vanish on the free DOFs
+//! and equal, on the two root DOFs, the generalized forces that the hub exerts on the beam:
+//! the root shear `S0 = g[0]` and minus the root moment, `M0 = -g[1]`. Then
+//! `T = l0 S0 - M0 = r^T g`, which the hub equation `I_r thetaddot = tau - T` (Eq. 73)
+//! balances to round-off. Differentiating shape functions would converge more slowly and
+//! break the discrete work-energy balance.
+
+use slewlab_solvers::band::SymBand;
+use slewlab_solvers::hermite::{self, Mesh};
+
+/// A constant force perpendicular to the beam at `x = x_f` (N), positive towards increasing theta.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointForce {
+    /// Force (N).
+    pub f: f64,
+    /// Point of application, measured from the hub centre (m); `l0 <= x_f <= l0 + l`.
+    pub x_f: f64,
+}
+
+/// Physical parameters of the plant, SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantParams {
+    /// Hub moment of inertia about O (kg m^2).
+    pub ir: f64,
+    /// Hub radius: the beam root sits at x = l0 (m).
+    pub l0: f64,
+    /// Beam length (m).
+    pub l: f64,
+    /// Bending stiffness (N m^2).
+    pub ei: f64,
+    /// Mass per unit length (kg/m).
+    pub rho_a: f64,
+    /// Kelvin-Voigt damping time: moment = EI (w'' + eta dw''/dt) (s).
+    pub eta: f64,
+    /// Mass-proportional Rayleigh coefficient (1/s), acting on the absolute velocity.
+    pub rayleigh_alpha: f64,
+    /// Stiffness-proportional Rayleigh coefficient (s); adds to eta.
+    pub rayleigh_beta: f64,
+    /// Point mass at the tip (kg).
+    pub tip_mass: f64,
+    /// Rotary inertia of the tip mass (kg m^2).
+    pub tip_inertia: f64,
+    /// Optional constant point force.
+    pub force: Option<PointForce>,
+}
+
+impl PlantParams {
+    /// The benchmark plant of BENCHMARK.md, without a point force.
+    pub fn benchmark() -> Self {
+        Self {
+            ir: 0.25,
+            l0: 0.1,
+            l: 1.0,
+            ei: 0.045,
+            rho_a: 0.2,
+            eta: 0.005,
+            rayleigh_alpha: 0.0,
+            rayleigh_beta: 0.0,
+            tip_mass: 0.0,
+            tip_inertia: 0.0,
+            force: None,
+        }
+    }
+}
+
+/// The discretized plant: beam matrices, hub coupling and loads.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    pub params: PlantParams,
+    pub mesh: Mesh,
+    /// Consistent mass of the beam (and tip mass), all DOFs including the root.
+    pub mass: SymBand,
+    /// Bending stiffness, all DOFs.
+    pub stiffness: SymBand,
+    /// Nodal vector of the rigid rotation, `(x_i, 1)`.
+    pub rigid: Vec<f64>,
+    /// `M r`: the inertial coupling of hub rotation and beam DOFs.
+    pub m_r: Vec<f64>,
+    /// `r^T M r`: the beam's rotary inertia about O.
+    pub i_beam: f64,
+    /// Consistent load vector of the point force (zero without one).
+    pub load: Vec<f64>,
+    /// `r^T load = f x_f`: the moment of the point force about O.
+    pub load_moment: f64,
+}
+
+/// Index of the first free (unclamped) DOF: the root's `w_0` and `w'_0` are held at zero.
+pub const FIRST_FREE: usize = 2;
+
+impl Plant {
+    /// Discretizes the plant with `elements` Hermite elements.
+    pub fn new(params: PlantParams, elements: usize) -> Self {
+        let mesh = Mesh::uniform(params.l0, params.l, elements);
+        let n = mesh.dofs();
+        let h = mesh.h();
+        let me = hermite::element_mass(params.rho_a, h);
+        let ke = hermite::element_stiffness(params.ei, h);
+        let mut mass = SymBand::zeros(n, 3);
+        let mut stiffness = SymBand::zeros(n, 3);
+        for e in 0..elements {
+            let d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
+            mass.add_element(d, &me, 1.0);
+            stiffness.add_element(d, &ke, 1.0);
+        }
+        // Tip mass: kinetic energy 1/2 m (x_L thetadot + wdot_L)^2 + 1/2 J (thetadot + wdot'_L)^2,
+        // which is 1/2 V^T diag(m, J) V on the tip DOFs because r there is (x_L, 1).
+        mass.add(n - 2, n - 2, params.tip_mass);
+        mass.add(n - 1, n - 1, params.tip_inertia);
+
+        let rigid = mesh.rigid_rotation();
+        let mut m_r = vec![0.0; n];
+        mass.mul_add(1.0, &rigid, &mut m_r);
+        let i_beam = rigid.iter().zip(&m_r).map(|(a, b)| a * b).sum();
+        let mut load = vec![0.0; n];
+        let mut load_moment = 0.0;
+        if let Some(pf) = params.force {
+            let (idx, nv) = hermite::point_interpolation(&mesh, pf.x_f);
+            for (i, v) in idx.iter().zip(nv) {
+                load[*i] += pf.f * v;
+            }
+            load_moment = rigid.iter().zip(&load).map(|(a, b)| a * b).sum();
+        }
+        Self {
+            params,
+            mesh,
+            mass,
+            stiffness,
+            rigid,
+            m_r,
+            i_beam,
+            load,
+            load_moment,
+        }
+    }
+
+    /// Total number of beam DOFs, including the two clamped root DOFs.
+    pub fn dofs(&self) -> usize {
+        self.mesh.dofs()
+    }
+
+    /// Number of free beam DOFs.
+    pub fn free_dofs(&self) -> usize {
+        self.dofs() - FIRST_FREE
+    }
+
+    /// Mass-proportional damping coefficient.
+    pub fn damp_mass(&self) -> f64 {
+        self.params.rayleigh_alpha
+    }
+
+    /// Stiffness-proportional damping coefficient, `eta + beta_R`.
+    pub fn damp_stiff(&self) -> f64 {
+        self.params.eta + self.params.rayleigh_beta
+    }
+
+    /// Total inertia about O of hub and undeformed beam.
+    pub fn total_inertia(&self) -> f64 {
+        self.params.ir + self.i_beam
+    }
+
+    /// `1/2 I_r thetadot^2`.
+    pub fn h_hub(&self, theta_dot: f64) -> f64 {
+        0.5 * self.params.ir * theta_dot * theta_dot
+    }
+
+    /// Beam kinetic energy `1/2 V^T M V` with `V = r thetadot + qdot`.
+    pub fn kinetic(&self, theta_dot: f64, qd: &[f64]) -> f64 {
+        0.5 * (self.i_beam * theta_dot * theta_dot
+            + 2.0 * theta_dot * dot(&self.m_r, qd)
+            + self.mass.quad(qd))
+    }
+
+    /// Strain energy `1/2 q^T K q`, from element curvatures: the product with `K` would
+    /// lose a relative `N^4 eps` to cancellation and swamp the Lyapunov check at large N.
+    pub fn strain(&self, q: &[f64]) -> f64 {
+        hermite::bending_energy(&self.mesh, self.params.ei, q)
+    }
+
+    /// Potential of the point force, `U = -f (w(x_f) + x_f theta)` (Eq. 81).
+    pub fn load_potential(&self, theta: f64, q: &[f64]) -> f64 {
+        -(dot(&self.load, q) + self.load_moment * theta)
+    }
+
+    /// `H_beam`: kinetic plus strain energy plus the point-force potential.
+    pub fn h_beam(&self, theta: f64, theta_dot: f64, q: &[f64], qd: &[f64]) -> f64 {
+        self.kinetic(theta_dot, qd) + self.strain(q) + self.load_potential(theta, q)
+    }
+
+    /// Dissipation rate `V^T C V` (W), non-negative.
+    pub fn dissipation(&self, theta_dot: f64, qd: &[f64]) -> f64 {
+        let drag = if self.damp_mass() != 0.0 {
+            2.0 * self.damp_mass() * self.kinetic(theta_dot, qd)
+        } else {
+            0.0
+        };
+        drag + 2.0 * self.damp_stiff() * self.strain(qd)
+    }
+
+    /// Angular momentum about O, `(I_r + r^T M r) thetadot + (M r)^T qdot`.
+    pub fn angular_momentum(&self, theta_dot: f64, qd: &[f64]) -> f64 {
+        self.total_inertia() * theta_dot + dot(&self.m_r, qd)
+    }
+
+    /// Tip deflection `w(l0 + l)`.
+    pub fn tip_deflection(&self, q: &[f64]) -> f64 {
+        q[self.dofs() - 2]
+    }
+
+    /// Adds `scale * (C V + K q - F)` to `out` over all DOFs: the beam's internal and
+    /// external forces, without inertia. Its free rows enter the step's right-hand side.
+    pub fn internal_force_add(&self, scale: f64, theta_dot: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let am = self.damp_mass();
+        if am != 0.0 {
+            self.mass.mul_add(scale * am, qd, out);
+            for (o, m) in out.iter_mut().zip(&self.m_r) {
+                *o += scale * am * theta_dot * m;
+            }
+        }
+        self.stiffness.mul_add(scale, q, out);
+        if self.damp_stiff() != 0.0 {
+            self.stiffness.mul_add(scale * self.damp_stiff(), qd, out);
+        }
+        for (o, f) in out.iter_mut().zip(&self.load) {
+            *o -= scale * f;
+        }
+    }
+
+    /// The rotational component `r^T (C V + K q - F)`; `r^T K = 0`.
+    pub fn internal_moment(&self, theta_dot: f64, qd: &[f64]) -> f64 {
+        self.damp_mass() * (self.i_beam * theta_dot + dot(&self.m_r, qd)) - self.load_moment
+    }
+
+    /// Root rows of `C V + K q - F`: O(1), the root couples only to the first element.
+    pub fn root_internal(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> [f64; 2] {
+        let am = self.damp_mass();
+        let bk = self.damp_stiff();
+        let row = |i: usize| {
+            am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot)
+                + self.stiffness.row_dot(i, q)
+                + bk * self.stiffness.row_dot(i, qd)
+                - self.load[i]
+        };
+        [row(0), row(1)]
+    }
+
+    /// Root rows of the inertial force `M (r thetaddot + qddot)`.
+    pub fn root_inertial(&self, theta_ddot: f64, qdd: &[f64]) -> [f64; 2] {
+        [
+            self.m_r[0] * theta_ddot + self.mass.row_dot(0, qdd),
+            self.m_r[1] * theta_ddot + self.mass.row_dot(1, qdd),
+        ]
+    }
+
+    /// `(S0, M0)` from the root reactions `g_root`: `S0 = g[0]`, `M0 = -g[1]`.
+    pub fn root_forces(&self, g_root: [f64; 2]) -> (f64, f64) {
+        (g_root[0], -g_root[1])
+    }
+
+    /// `T = l0 S0 - M0`, the torque of the hub on the beam.
+    pub fn hub_torque_on_beam(&self, s0: f64, m0: f64) -> f64 {
+        self.params.l0 * s0 - m0
+    }
+}
+
+/// Dot product.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotary_inertia_is_exact() {
+        // r^T M r = int rhoA x^2 dx, exactly, for any mesh.
+        let p = PlantParams::benchmark();
+        for n in [1, 3, 16] {
+            let plant = Plant::new(p.clone(), n);
+            let exact = p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0;
+            assert!((plant.i_beam - exact).abs() < 1e-14 * exact, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn stiffness_annihilates_rigid_rotation() {
+        let plant = Plant::new(PlantParams::benchmark(), 8);
+        let mut out = vec![0.0; plant.dofs()];
+        plant.stiffness.mul_add(1.0, &plant.rigid, &mut out);
+        assert!(out.iter().all(|v| v.abs() < 1e-9), "{out:?}");
+    }
+
+    #[test]
+    fn load_moment_is_f_times_xf() {
+        let mut p = PlantParams::benchmark();
+        p.force = Some(PointForce { f: -0.01, x_f: 0.6123 });
+        let plant = Plant::new(p, 7);
+        assert!((plant.load_moment - (-0.01 * 0.6123)).abs() < 1e-16);
+    }
+}

@@ -1,0 +1,89 @@
+//! An in-memory recorder: the observer that tests and studies use instead of a file.
+
+use crate::sim::{Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
+
+/// Records every `every`-th step (and `t = 0`) of each signal in [`SIGNALS`], plus the
+/// controller states and, on request, the beam DOFs.
+#[derive(Debug, Clone, Default)]
+pub struct Recorder {
+    every: u64,
+    keep_field: bool,
+    /// One column per entry of [`SIGNALS`].
+    pub columns: Vec<Vec<f64>>,
+    /// Controller states, one row per record.
+    pub states: Vec<Vec<f64>>,
+    /// Beam DOFs `(q, qdot)`, one row per record, when kept.
+    pub field: Vec<(Vec<f64>, Vec<f64>)>,
+    pub info: Option<RunInfo>,
+    pub summary: Option<RunSummary>,
+}
+
+impl Recorder {
+    /// Records every `every`-th step (at least 1).
+    pub fn every(every: u64) -> Self {
+        Self {
+            every: every.max(1),
+            columns: vec![Vec::new(); SIGNALS.len()],
+            ..Default::default()
+        }
+    }
+
+    /// Also keeps the beam DOFs of each record.
+    pub fn with_field(mut self) -> Self {
+        self.keep_field = true;
+        self
+    }
+
+    /// The recorded column of the signal at `path` (for example `hub/theta`).
+    pub fn signal(&self, path: &str) -> &[f64] {
+        let i = SIGNALS
+            .iter()
+            .position(|s| s.path == path)
+            .unwrap_or_else(|| panic!("no signal named {path}"));
+        &self.columns[i]
+    }
+
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.len())
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn push(&mut self, s: &Snapshot) {
+        for (col, sig) in self.columns.iter_mut().zip(SIGNALS) {
+            col.push((sig.get)(s));
+        }
+        self.states.push(s.xi.to_vec());
+        if self.keep_field {
+            self.field.push((s.q.to_vec(), s.qd.to_vec()));
+        }
+    }
+}
+
+impl Observer for Recorder {
+    fn observe_init(&mut self, info: &RunInfo, snap: &Snapshot) -> Result<(), ObserverError> {
+        if self.columns.len() != SIGNALS.len() {
+            self.columns = vec![Vec::new(); SIGNALS.len()];
+            self.every = self.every.max(1);
+        }
+        self.info = Some(info.clone());
+        self.push(snap);
+        Ok(())
+    }
+
+    fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
+        if snap.step % self.every == 0 {
+            self.push(snap);
+        }
+        Ok(())
+    }
+
+    fn observe_final(&mut self, summary: &RunSummary) -> Result<(), ObserverError> {
+        self.summary = Some(summary.clone());
+        Ok(())
+    }
+}
