@@ -26,6 +26,7 @@ pub mod io;
 pub mod lyapunov;
 pub mod plant;
 pub mod record;
+pub mod reference;
 pub mod scenario;
 pub mod sim;
 

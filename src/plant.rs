@@ -237,10 +237,8 @@ impl Plant {
                 *o += scale * am * theta_dot * m;
             }
         }
-        self.stiffness.mul_add(scale, q, out);
-        if self.damp_stiff() != 0.0 {
-            self.stiffness.mul_add(scale * self.damp_stiff(), qd, out);
-        }
+        // K (q + (eta + beta_R) qd) from curvatures: N^2 less round-off than a band product.
+        hermite::bending_force_add(&self.mesh, self.params.ei, scale, q, self.damp_stiff(), qd, out);
         for (o, f) in out.iter_mut().zip(&self.load) {
             *o -= scale * f;
         }
@@ -255,12 +253,9 @@ impl Plant {
     pub fn root_internal(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> [f64; 2] {
         let am = self.damp_mass();
         let bk = self.damp_stiff();
-        let row = |i: usize| {
-            am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot)
-                + self.stiffness.row_dot(i, q)
-                + bk * self.stiffness.row_dot(i, qd)
-                - self.load[i]
-        };
+        let d = |i: usize| q[i] + bk * qd[i];
+        let f = hermite::element_bending_force(self.params.ei, self.mesh.h(), [d(0), d(1), d(2), d(3)]);
+        let row = |i: usize| am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load[i];
         [row(0), row(1)]
     }
 

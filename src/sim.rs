@@ -520,7 +520,13 @@ impl Simulation {
         let mut peak_tau = self.st.tau.abs();
         let mut status = Status::Complete;
         let mut m_last = m0;
-        let runaway = 1e8 * m0.abs().max(scale);
+        // A certified law cannot let M grow, so a huge M is divergence; other laws (open
+        // loop, HHT) are judged by NaN and Inf only.
+        let runaway = if self.controller.certifies_decrease() && m0.abs().max(scale) > 0.0 {
+            1e8 * m0.abs().max(scale)
+        } else {
+            f64::INFINITY
+        };
         let mut qd_mid = vec![0.0; self.plant.dofs()];
         let mut xi_mid = vec![0.0; self.law.n_states()];
         for _ in 0..nsteps {

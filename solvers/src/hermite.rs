@@ -148,9 +148,46 @@ pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
     0.5 * ei * h * s / 3.0
 }
 
+/// Element bending force `K_e d` from the end curvatures:
+/// `EI [(k_b - k_a)/h, -k_a, -(k_b - k_a)/h, k_b]` (the integral of `B^T EI w''`).
+///
+/// Equal to the product with the element stiffness in exact arithmetic, but its round-off
+/// scales with `EI |w''| / h` instead of `EI |w| / h^3`: a factor N^2 smaller.
+#[inline]
+pub fn element_bending_force(ei: f64, h: f64, d: [f64; 4]) -> [f64; 4] {
+    let (ka, kb) = element_curvatures(h, d);
+    let shear = ei * (kb - ka) / h;
+    [shear, -ei * ka, -shear, ei * kb]
+}
+
+/// `out += scale * K (q + c qd)`, assembled element by element from curvatures.
+pub fn bending_force_add(mesh: &Mesh, ei: f64, scale: f64, q: &[f64], c: f64, qd: &[f64], out: &mut [f64]) {
+    let h = mesh.h();
+    for e in 0..mesh.elements {
+        let i = 2 * e;
+        let d = [q[i] + c * qd[i], q[i + 1] + c * qd[i + 1], q[i + 2] + c * qd[i + 2], q[i + 3] + c * qd[i + 3]];
+        let f = element_bending_force(ei, h, d);
+        for k in 0..4 {
+            out[i + k] += scale * f[k];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bending_force_equals_stiffness_product() {
+        let (ei, h) = (0.045, 0.13);
+        let k = element_stiffness(ei, h);
+        let d = [0.3, -1.2, 0.7, 2.1];
+        let f = element_bending_force(ei, h, d);
+        for a in 0..4 {
+            let kd: f64 = (0..4).map(|b| k[a][b] * d[b]).sum();
+            assert!((f[a] - kd).abs() < 1e-12 * kd.abs().max(1.0), "{a}: {} vs {kd}", f[a]);
+        }
+    }
 
     #[test]
     fn bending_energy_equals_stiffness_quadratic_form() {

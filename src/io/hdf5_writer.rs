@@ -118,10 +118,10 @@ impl Hdf5Writer {
             format!("hht (alpha = {}, beta = {}, gamma = {})", info.integrator.alpha, info.integrator.beta, info.integrator.gamma)
         };
         str_attr(&f, "integrator", &integ)?;
-        num_attr(&f, "elements", info.elements as f64)?;
-        num_attr(&f, "dofs", info.dofs as f64)?;
+        int_attr(&f, "elements", info.elements as u64)?;
+        int_attr(&f, "dofs", info.dofs as u64)?;
         num_attr(&f, "dt", info.dt)?;
-        num_attr(&f, "save_every", self.every as f64)?;
+        int_attr(&f, "save_every", self.every as u64)?;
         let mut groups: Vec<&str> = SIGNALS.iter().filter_map(|s| s.path.rsplit_once('/').map(|(g, _)| g)).collect();
         groups.dedup();
         for g in groups.iter().chain(["mesh"].iter()) {
@@ -192,13 +192,13 @@ impl Hdf5Writer {
         let f = self.file().clone();
         let g = f.group("lyapunov")?;
         num_attr(&g, "max_increase", s.max_increase)?;
-        num_attr(&g, "violations", s.violations as f64)?;
+        int_attr(&g, "violations", s.violations as u64)?;
         num_attr(&g, "tolerance", s.tolerance)?;
         num_attr(&g, "max_identity_residual", s.max_identity_residual)?;
         num_attr(&g, "M0", s.m0)?;
-        num_attr(&f, "steps", s.steps as f64)?;
+        int_attr(&f, "steps", s.steps as u64)?;
         num_attr(&f, "wall_seconds", s.wall_seconds)?;
-        num_attr(&f, "factorizations", s.factorizations as f64)?;
+        int_attr(&f, "factorizations", s.factorizations as u64)?;
         if let crate::sim::Status::Diverged { reason, .. } = &s.status {
             str_attr(&f, "status_reason", reason)?;
         }
@@ -230,6 +230,10 @@ fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
 fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
     let v = VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
     loc.attr(name)?.write_scalar(&v)
+}
+
+fn int_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
+    loc.new_attr::<u64>().shape(()).create(name)?.write_scalar(&value)
 }
 
 fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
