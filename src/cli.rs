@@ -118,14 +118,27 @@ fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
     let Some(path) = path else {
         return Ok(Scenario::default_fig4(ov)?);
     };
-    let bytes = std::fs::read(path).map_err(|e| CliError::Input(format!("cannot read scenario {}: {e}", path.display())))?;
-    let text = String::from_utf8(bytes)
-        .map_err(|_| CliError::Input(format!("scenario {} is not UTF-8 text (a TOML file is expected)", path.display())))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| CliError::Input(format!("cannot read scenario {}: {e}", path.display())))?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        CliError::Input(format!(
+            "scenario {} is not UTF-8 text (a TOML file is expected)",
+            path.display()
+        ))
+    })?;
     if text.trim().is_empty() {
-        return Err(CliError::Input(format!("scenario {} is empty", path.display())));
+        return Err(CliError::Input(format!(
+            "scenario {} is empty",
+            path.display()
+        )));
     }
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
-    Ok(Scenario::parse(&text, &path.display().to_string(), stem, ov)?)
+    Ok(Scenario::parse(
+        &text,
+        &path.display().to_string(),
+        stem,
+        ov,
+    )?)
 }
 
 fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
@@ -136,7 +149,10 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
         integrator: o.integrator.clone(),
     };
     let sc = load(path, &ov)?;
-    let out = o.out.clone().unwrap_or_else(|| PathBuf::from(format!("slewlab-{}.h5", sc.name)));
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("slewlab-{}.h5", sc.name)));
     let mut cfg = sc.config;
     cfg.strict_lyapunov = o.strict_lyapunov;
     // Refuse a clobber or an unwritable path before any work is done.
@@ -145,7 +161,12 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     let mut sim = Simulation::new(plant, sc.law.controller(), sc.initial, cfg)?;
     let info = sim.info();
     if !o.quiet {
-        println!("slewlab {}: {}, {}", env!("CARGO_PKG_VERSION"), sc.name, info.law);
+        println!(
+            "slewlab {}: {}, {}",
+            env!("CARGO_PKG_VERSION"),
+            sc.name,
+            info.law
+        );
         println!(
             "  mesh {} elements ({} DOFs), dt = {} s, {} steps, {}",
             info.elements,
@@ -161,9 +182,15 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     }
     let s = sim.run(&mut [&mut writer])?;
     if !o.quiet {
-        println!("  final theta        {:+.9e} rad at t = {} s", s.final_theta, s.final_time);
+        println!(
+            "  final theta        {:+.9e} rad at t = {} s",
+            s.final_theta, s.final_time
+        );
         println!("  peak |tau|         {:.6e} N m", s.peak_tau);
-        println!("  {}(0), {}(end)     {:.9e} J, {:.9e} J", s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end);
+        println!(
+            "  {}(0), {}(end)     {:.9e} J, {:.9e} J",
+            s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end
+        );
         println!(
             "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (1e-12 |M(0)|); identity residual {:.2e} |M(0)|",
             s.max_increase, s.violations, s.tolerance, s.max_identity_residual
@@ -175,7 +202,11 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             s.steps_per_second(),
             s.factorizations
         );
-        println!("  wrote {} (status {})", writer.path().display(), s.status.word());
+        println!(
+            "  wrote {} (status {})",
+            writer.path().display(),
+            s.status.word()
+        );
     }
     match s.status {
         Status::Complete => Ok(()),

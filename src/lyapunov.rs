@@ -60,7 +60,11 @@ impl Monitor {
     pub fn new(kind: &'static str, m0: f64, scale: f64, rel_tol: f64, strict: bool) -> Self {
         // A zero M(0) (a system at rest) would make any round-off a violation; fall back to
         // the size of the function's terms.
-        let base = if m0.abs() > 0.0 { m0.abs() } else { scale.abs().max(f64::MIN_POSITIVE) };
+        let base = if m0.abs() > 0.0 {
+            m0.abs()
+        } else {
+            scale.abs().max(f64::MIN_POSITIVE)
+        };
         Self {
             kind,
             m0,
@@ -89,13 +93,21 @@ impl Monitor {
     }
 
     /// Records the value after step `step` (ending at `time`) and the predicted change.
-    pub fn check(&mut self, step: u64, time: f64, m: f64, predicted: f64) -> Result<StepCheck, LyapunovViolation> {
+    pub fn check(
+        &mut self,
+        step: u64,
+        time: f64,
+        m: f64,
+        predicted: f64,
+    ) -> Result<StepCheck, LyapunovViolation> {
         let change = m - self.last;
         self.last = m;
         let increase = change.max(0.0);
         self.max_increase = self.max_increase.max(increase);
         let scale = if self.m0 != 0.0 { self.m0.abs() } else { 1.0 };
-        self.max_identity_residual = self.max_identity_residual.max((change - predicted).abs() / scale);
+        self.max_identity_residual = self
+            .max_identity_residual
+            .max((change - predicted).abs() / scale);
         let violation = increase > self.tolerance;
         if violation {
             self.violations += 1;

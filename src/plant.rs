@@ -229,7 +229,14 @@ impl Plant {
 
     /// Adds `scale * (C V + K q - F)` to `out` over all DOFs: the beam's internal and
     /// external forces, without inertia. Its free rows enter the step's right-hand side.
-    pub fn internal_force_add(&self, scale: f64, theta_dot: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+    pub fn internal_force_add(
+        &self,
+        scale: f64,
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
         let am = self.damp_mass();
         if am != 0.0 {
             self.mass.mul_add(scale * am, qd, out);
@@ -238,7 +245,15 @@ impl Plant {
             }
         }
         // K (q + (eta + beta_R) qd) from curvatures: N^2 less round-off than a band product.
-        hermite::bending_force_add(&self.mesh, self.params.ei, scale, q, self.damp_stiff(), qd, out);
+        hermite::bending_force_add(
+            &self.mesh,
+            self.params.ei,
+            scale,
+            q,
+            self.damp_stiff(),
+            qd,
+            out,
+        );
         for (o, f) in out.iter_mut().zip(&self.load) {
             *o -= scale * f;
         }
@@ -254,8 +269,11 @@ impl Plant {
         let am = self.damp_mass();
         let bk = self.damp_stiff();
         let d = |i: usize| q[i] + bk * qd[i];
-        let f = hermite::element_bending_force(self.params.ei, self.mesh.h(), [d(0), d(1), d(2), d(3)]);
-        let row = |i: usize| am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load[i];
+        let f =
+            hermite::element_bending_force(self.params.ei, self.mesh.h(), [d(0), d(1), d(2), d(3)]);
+        let row = |i: usize| {
+            am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load[i]
+        };
         [row(0), row(1)]
     }
 
@@ -310,7 +328,10 @@ mod tests {
     #[test]
     fn load_moment_is_f_times_xf() {
         let mut p = PlantParams::benchmark();
-        p.force = Some(PointForce { f: -0.01, x_f: 0.6123 });
+        p.force = Some(PointForce {
+            f: -0.01,
+            x_f: 0.6123,
+        });
         let plant = Plant::new(p, 7);
         assert!((plant.load_moment - (-0.01 * 0.6123)).abs() < 1e-16);
     }

@@ -8,7 +8,11 @@
 /// `x = beta_n l`, by Newton iteration from the asymptotic guess `(n - 1/2) pi`.
 pub fn cantilever_root(n: usize) -> f64 {
     assert!(n >= 1);
-    let mut x = if n == 1 { 1.875 } else { (n as f64 - 0.5) * std::f64::consts::PI };
+    let mut x = if n == 1 {
+        1.875
+    } else {
+        (n as f64 - 0.5) * std::f64::consts::PI
+    };
     // Divided through by cosh x, the equation stays well scaled for large roots.
     for _ in 0..100 {
         let f = 1.0 / x.cosh() + x.cos();
@@ -41,11 +45,17 @@ mod tests {
     #[test]
     fn roots_match_the_published_table() {
         // data/reference/cantilever_roots.toml, Blevins (1979) Table 8-1, 6 significant digits.
-        let table: toml::Table = toml::from_str(include_str!("../data/reference/cantilever_roots.toml")).unwrap();
+        let table: toml::Table =
+            toml::from_str(include_str!("../data/reference/cantilever_roots.toml")).unwrap();
         let roots = table["beta_l"].as_array().unwrap();
         for (i, r) in roots.iter().enumerate() {
             let r = r.as_float().unwrap();
-            assert!((cantilever_root(i + 1) - r).abs() < 6e-6, "mode {}: {} vs {r}", i + 1, cantilever_root(i + 1));
+            assert!(
+                (cantilever_root(i + 1) - r).abs() < 6e-6,
+                "mode {}: {} vs {r}",
+                i + 1,
+                cantilever_root(i + 1)
+            );
         }
     }
 }

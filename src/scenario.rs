@@ -65,10 +65,16 @@ impl fmt::Display for Problem {
 pub enum ScenarioError {
     /// Not valid TOML, or keys and types that do not match the format.
     #[error("{source_name}: {message}")]
-    Parse { source_name: String, message: String },
+    Parse {
+        source_name: String,
+        message: String,
+    },
     /// Well-formed but breaks rules; every problem is listed.
     #[error("{source_name}: {} problem(s):\n{}", problems.len(), problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
-    Invalid { source_name: String, problems: Vec<Problem> },
+    Invalid {
+        source_name: String,
+        problems: Vec<Problem>,
+    },
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -193,7 +199,12 @@ pub struct Scenario {
 impl Scenario {
     /// Parses and validates `text`; `source_name` names it in errors; `fallback_name` is
     /// used when the file has no `name`.
-    pub fn parse(text: &str, source_name: &str, fallback_name: &str, ov: &Overrides) -> Result<Self, ScenarioError> {
+    pub fn parse(
+        text: &str,
+        source_name: &str,
+        fallback_name: &str,
+        ov: &Overrides,
+    ) -> Result<Self, ScenarioError> {
         let spec: ScenarioSpec = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             source_name: source_name.into(),
             message: e.to_string().trim_end().to_string(),
@@ -213,26 +224,56 @@ impl Scenario {
         v.non_negative("plant.tip_inertia", p.tip_inertia);
 
         let elements = ov.elements.unwrap_or(s.mesh.elements);
-        let ekey = if ov.elements.is_some() { "--elements" } else { "mesh.elements" };
+        let ekey = if ov.elements.is_some() {
+            "--elements"
+        } else {
+            "mesh.elements"
+        };
         if elements < 1 || elements as u64 > MAX_ELEMENTS as u64 {
-            v.push(ekey, elements, &format!("must be an integer with 1 <= elements <= {MAX_ELEMENTS}"));
+            v.push(
+                ekey,
+                elements,
+                &format!("must be an integer with 1 <= elements <= {MAX_ELEMENTS}"),
+            );
         }
         let dt = ov.dt.unwrap_or(s.time.dt);
         let t_end = ov.t_end.unwrap_or(s.time.t_end);
         v.positive(if ov.dt.is_some() { "--dt" } else { "time.dt" }, dt);
-        v.positive(if ov.t_end.is_some() { "--t-end" } else { "time.t_end" }, t_end);
+        v.positive(
+            if ov.t_end.is_some() {
+                "--t-end"
+            } else {
+                "time.t_end"
+            },
+            t_end,
+        );
         if dt > 0.0 && t_end > 0.0 && dt.is_finite() && t_end.is_finite() {
             let steps = t_end / dt;
             if steps > 1e10 {
-                v.push("time.dt", dt, &format!("gives {steps:.3e} steps to t_end = {t_end}; at most 1e10"));
+                v.push(
+                    "time.dt",
+                    dt,
+                    &format!("gives {steps:.3e} steps to t_end = {t_end}; at most 1e10"),
+                );
             }
         }
-        let integrator_name = ov.integrator.clone().unwrap_or_else(|| s.time.integrator.clone());
-        let ikey = if ov.integrator.is_some() { "--integrator" } else { "time.integrator" };
+        let integrator_name = ov
+            .integrator
+            .clone()
+            .unwrap_or_else(|| s.time.integrator.clone());
+        let ikey = if ov.integrator.is_some() {
+            "--integrator"
+        } else {
+            "time.integrator"
+        };
         let integrator = match integrator_name.as_str() {
             "newmark" => {
                 if let Some(a) = s.time.hht_alpha {
-                    v.push("time.hht_alpha", a, "applies only with integrator = \"hht\"");
+                    v.push(
+                        "time.hht_alpha",
+                        a,
+                        "applies only with integrator = \"hht\"",
+                    );
                 }
                 Some(NewmarkParams::average_acceleration())
             }
@@ -247,7 +288,11 @@ impl Scenario {
                 }
             }
             other => {
-                v.push(ikey, format!("\"{other}\""), "must be \"newmark\" or \"hht\"");
+                v.push(
+                    ikey,
+                    format!("\"{other}\""),
+                    "must be \"newmark\" or \"hht\"",
+                );
                 None
             }
         };
@@ -259,7 +304,11 @@ impl Scenario {
             v.finite("force.f", f.f);
             let (lo, hi) = (p.l0, p.l0 + p.l);
             if !(f.x_f >= lo && f.x_f <= hi) {
-                v.push("force.x_f", f.x_f, &format!("must lie on the beam, l0 <= x_f <= l0 + l = [{lo}, {hi}]"));
+                v.push(
+                    "force.x_f",
+                    f.x_f,
+                    &format!("must lie on the beam, l0 <= x_f <= l0 + l = [{lo}, {hi}]"),
+                );
             }
             PointForce { f: f.f, x_f: f.x_f }
         });
@@ -306,7 +355,11 @@ impl Scenario {
 fn parse_law(l: &LawSpec, v: &mut Validator) -> Option<LawChoice> {
     let unused = |v: &mut Validator, key: &str, present: bool| {
         if present {
-            v.push(&format!("law.{key}"), "(set)", &format!("is not a parameter of kind \"{}\"", l.kind));
+            v.push(
+                &format!("law.{key}"),
+                "(set)",
+                &format!("is not a parameter of kind \"{}\"", l.kind),
+            );
         }
     };
     match l.kind.as_str() {
@@ -315,7 +368,11 @@ fn parse_law(l: &LawSpec, v: &mut Validator) -> Option<LawChoice> {
                 match x {
                     Some(x) => x,
                     None => {
-                        v.push(&format!("law.{key}"), "(missing)", "is required by kind \"constant_gain\"");
+                        v.push(
+                            &format!("law.{key}"),
+                            "(missing)",
+                            "is required by kind \"constant_gain\"",
+                        );
                         f64::NAN
                     }
                 }
@@ -341,12 +398,22 @@ fn parse_law(l: &LawSpec, v: &mut Validator) -> Option<LawChoice> {
             }
             let table = match (l.torque, &l.table) {
                 (Some(_), Some(_)) => {
-                    v.push("law.torque", "(set)", "give either torque or table, not both");
-                    TorqueTable { t: vec![], tau: vec![] }
+                    v.push(
+                        "law.torque",
+                        "(set)",
+                        "give either torque or table, not both",
+                    );
+                    TorqueTable {
+                        t: vec![],
+                        tau: vec![],
+                    }
                 }
                 (Some(tau), None) => {
                     v.finite("law.torque", tau);
-                    TorqueTable { t: vec![0.0], tau: vec![tau] }
+                    TorqueTable {
+                        t: vec![0.0],
+                        tau: vec![tau],
+                    }
                 }
                 (None, Some(rows)) => {
                     if rows.is_empty() {
@@ -356,7 +423,11 @@ fn parse_law(l: &LawSpec, v: &mut Validator) -> Option<LawChoice> {
                         v.finite(&format!("law.table[{i}][0]"), r[0]);
                         v.finite(&format!("law.table[{i}][1]"), r[1]);
                         if i > 0 && !(r[0] > rows[i - 1][0]) {
-                            v.push(&format!("law.table[{i}][0]"), r[0], "times must increase strictly");
+                            v.push(
+                                &format!("law.table[{i}][0]"),
+                                r[0],
+                                "times must increase strictly",
+                            );
                         }
                     }
                     TorqueTable {
@@ -364,12 +435,19 @@ fn parse_law(l: &LawSpec, v: &mut Validator) -> Option<LawChoice> {
                         tau: rows.iter().map(|r| r[1]).collect(),
                     }
                 }
-                (None, None) => TorqueTable { t: vec![], tau: vec![] },
+                (None, None) => TorqueTable {
+                    t: vec![],
+                    tau: vec![],
+                },
             };
             Some(LawChoice::OpenLoop(OpenLoop { torque: table }))
         }
         other => {
-            v.push("law.kind", format!("\"{other}\""), "must be \"constant_gain\" or \"open_loop\"");
+            v.push(
+                "law.kind",
+                format!("\"{other}\""),
+                "must be \"constant_gain\" or \"open_loop\"",
+            );
             None
         }
     }
@@ -431,10 +509,15 @@ mod tests {
             .replace("elements = 64", "elements = 0")
             .replace("b = 21.0", "b = 0.0");
         let e = Scenario::parse(&text, "t.toml", "t", &Overrides::default()).unwrap_err();
-        let ScenarioError::Invalid { problems, .. } = &e else { panic!("{e}") };
+        let ScenarioError::Invalid { problems, .. } = &e else {
+            panic!("{e}")
+        };
         let keys: Vec<_> = problems.iter().map(|p| p.key.as_str()).collect();
         assert_eq!(keys, ["plant.EI", "mesh.elements", "law.b"], "{e}");
-        assert!(e.to_string().contains("`plant.EI` = -1: must be > 0"), "{e}");
+        assert!(
+            e.to_string().contains("`plant.EI` = -1: must be > 0"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -122,21 +122,96 @@ pub struct Signal {
 
 /// The scalar signals that every run records, in HDF5 order.
 pub const SIGNALS: &[Signal] = &[
-    Signal { path: "time", units: "s", description: "time", get: |s| s.time },
-    Signal { path: "hub/theta", units: "rad", description: "hub angle", get: |s| s.theta },
-    Signal { path: "hub/theta_dot", units: "rad/s", description: "hub angular rate", get: |s| s.theta_dot },
-    Signal { path: "hub/theta_ddot", units: "rad/s^2", description: "hub angular acceleration", get: |s| s.theta_ddot },
-    Signal { path: "hub/torque", units: "N m", description: "control torque tau", get: |s| s.tau },
-    Signal { path: "beam/root_shear", units: "N", description: "root shear S0 = EI (w''' + eta w'''_t) at x = l0, by reaction recovery", get: |s| s.root_shear },
-    Signal { path: "beam/root_moment", units: "N m", description: "root moment M0 = EI (w'' + eta w''_t) at x = l0, by reaction recovery", get: |s| s.root_moment },
-    Signal { path: "beam/tip_deflection", units: "m", description: "w(l0 + l) in the hub frame", get: |s| s.tip_deflection },
-    Signal { path: "lyapunov/M", units: "J", description: "monitored Lyapunov function", get: |s| s.lyapunov },
-    Signal { path: "lyapunov/H_hub", units: "J", description: "hub Hamiltonian 1/2 I_r thetadot^2", get: |s| s.h_hub },
-    Signal { path: "lyapunov/H_beam", units: "J", description: "beam Hamiltonian incl. point-force potential", get: |s| s.h_beam },
-    Signal { path: "lyapunov/potential", units: "J", description: "the law's potential and state terms", get: |s| s.potential },
-    Signal { path: "lyapunov/dM", units: "J", description: "M(n) - M(n-1)", get: |s| s.lyapunov_change },
-    Signal { path: "lyapunov/dM_predicted", units: "J", description: "dt times the predicted midpoint rate", get: |s| s.lyapunov_predicted },
-    Signal { path: "diagnostics/angular_momentum", units: "kg m^2/s", description: "angular momentum about O", get: |s| s.angular_momentum },
+    Signal {
+        path: "time",
+        units: "s",
+        description: "time",
+        get: |s| s.time,
+    },
+    Signal {
+        path: "hub/theta",
+        units: "rad",
+        description: "hub angle",
+        get: |s| s.theta,
+    },
+    Signal {
+        path: "hub/theta_dot",
+        units: "rad/s",
+        description: "hub angular rate",
+        get: |s| s.theta_dot,
+    },
+    Signal {
+        path: "hub/theta_ddot",
+        units: "rad/s^2",
+        description: "hub angular acceleration",
+        get: |s| s.theta_ddot,
+    },
+    Signal {
+        path: "hub/torque",
+        units: "N m",
+        description: "control torque tau",
+        get: |s| s.tau,
+    },
+    Signal {
+        path: "beam/root_shear",
+        units: "N",
+        description: "root shear S0 = EI (w''' + eta w'''_t) at x = l0, by reaction recovery",
+        get: |s| s.root_shear,
+    },
+    Signal {
+        path: "beam/root_moment",
+        units: "N m",
+        description: "root moment M0 = EI (w'' + eta w''_t) at x = l0, by reaction recovery",
+        get: |s| s.root_moment,
+    },
+    Signal {
+        path: "beam/tip_deflection",
+        units: "m",
+        description: "w(l0 + l) in the hub frame",
+        get: |s| s.tip_deflection,
+    },
+    Signal {
+        path: "lyapunov/M",
+        units: "J",
+        description: "monitored Lyapunov function",
+        get: |s| s.lyapunov,
+    },
+    Signal {
+        path: "lyapunov/H_hub",
+        units: "J",
+        description: "hub Hamiltonian 1/2 I_r thetadot^2",
+        get: |s| s.h_hub,
+    },
+    Signal {
+        path: "lyapunov/H_beam",
+        units: "J",
+        description: "beam Hamiltonian incl. point-force potential",
+        get: |s| s.h_beam,
+    },
+    Signal {
+        path: "lyapunov/potential",
+        units: "J",
+        description: "the law's potential and state terms",
+        get: |s| s.potential,
+    },
+    Signal {
+        path: "lyapunov/dM",
+        units: "J",
+        description: "M(n) - M(n-1)",
+        get: |s| s.lyapunov_change,
+    },
+    Signal {
+        path: "lyapunov/dM_predicted",
+        units: "J",
+        description: "dt times the predicted midpoint rate",
+        get: |s| s.lyapunov_predicted,
+    },
+    Signal {
+        path: "diagnostics/angular_momentum",
+        units: "kg m^2/s",
+        description: "angular momentum about O",
+        get: |s| s.angular_momentum,
+    },
 ];
 
 /// An observer of the simulation loop.
@@ -174,7 +249,11 @@ pub struct RunInfo {
 pub enum Status {
     Complete,
     /// NaN, Inf or a runaway Lyapunov function, at the step where it happened.
-    Diverged { step: u64, time: f64, reason: String },
+    Diverged {
+        step: u64,
+        time: f64,
+        reason: String,
+    },
     /// A strict-mode Lyapunov increase.
     LyapunovViolation(LyapunovViolation),
 }
@@ -273,14 +352,23 @@ impl std::fmt::Debug for Simulation {
 
 impl Simulation {
     /// Assembles and factors the step matrix and solves for consistent initial accelerations.
-    pub fn new(plant: Plant, controller: Box<dyn Controller>, init: InitialState, cfg: SimConfig) -> Result<Self, SimError> {
+    pub fn new(
+        plant: Plant,
+        controller: Box<dyn Controller>,
+        init: InitialState,
+        cfg: SimConfig,
+    ) -> Result<Self, SimError> {
         cfg.integrator.validate()?;
         let law = controller.law();
         let ns = law.n_states();
         let n = plant.dofs();
         let nsys = plant.free_dofs() + 2 + ns;
         let xi = controller.initial_states(init.theta, init.theta_dot);
-        assert_eq!(xi.len(), ns, "a law's initial states must match its state count");
+        assert_eq!(
+            xi.len(),
+            ns,
+            "a law's initial states must match its state count"
+        );
         let st = State {
             step: 0,
             theta: init.theta,
@@ -354,13 +442,25 @@ impl Simulation {
     // its loop at t = 0. A separate factorization, used once.
     fn initial_accelerations(&mut self) -> Result<(), SimError> {
         let p = &self.plant;
-        let mut lu0 = SparseLu::from_triplets(self.rhs.len(), &assemble(p, &self.law, 0.0, 0.0, 0.0, 1.0))?;
+        let mut lu0 =
+            SparseLu::from_triplets(self.rhs.len(), &assemble(p, &self.law, 0.0, 0.0, 0.0, 1.0))?;
         self.factorizations += 1;
         let st = &self.st;
         self.fint.iter_mut().for_each(|v| *v = 0.0);
         p.internal_force_add(-1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint);
         let moment = -p.internal_moment(st.theta_dot, &st.qd);
-        fill_rhs(&mut self.rhs, &self.fint, moment, &self.law, self.controller.as_ref(), 0.0, st.theta, st.theta_dot, &st.xi, &mut self.e);
+        fill_rhs(
+            &mut self.rhs,
+            &self.fint,
+            moment,
+            &self.law,
+            self.controller.as_ref(),
+            0.0,
+            st.theta,
+            st.theta_dot,
+            &st.xi,
+            &mut self.e,
+        );
         lu0.solve_in_place(&mut self.rhs);
         let nf = p.free_dofs();
         let st = &mut self.st;
@@ -419,7 +519,18 @@ impl Simulation {
             moment += alpha * self.moment_prev;
         }
         let t1 = (st.step + 1) as f64 * dt;
-        fill_rhs(&mut self.rhs, &self.fint, moment, &self.law, self.controller.as_ref(), t1, th_p, rate_p, &st.xi, &mut self.e);
+        fill_rhs(
+            &mut self.rhs,
+            &self.fint,
+            moment,
+            &self.law,
+            self.controller.as_ref(),
+            t1,
+            th_p,
+            rate_p,
+            &st.xi,
+            &mut self.e,
+        );
         self.lu.solve_in_place(&mut self.rhs);
 
         // Correctors.
@@ -473,7 +584,9 @@ impl Simulation {
             tip_deflection: p.tip_deflection(&st.q),
             h_hub: p.h_hub(st.theta_dot),
             h_beam: p.h_beam(st.theta, st.theta_dot, &st.q, &st.qd),
-            potential: self.controller.potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi),
+            potential: self
+                .controller
+                .potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi),
             lyapunov: lyap,
             lyapunov_change: change,
             lyapunov_predicted: predicted,
@@ -492,7 +605,9 @@ impl Simulation {
         let ke = p.kinetic(st.theta_dot, &st.qd);
         let se = p.strain(&st.q);
         let u = p.load_potential(st.theta, &st.q);
-        let v = self.controller.potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi);
+        let v = self
+            .controller
+            .potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi);
         let m = a * hh + b * (ke + se + u) + v;
         // Size of the terms, for a tolerance when M(0) = 0.
         let scale = a * hh + b * (ke + se + u.abs()) + v.abs();
@@ -505,8 +620,16 @@ impl Simulation {
         let start = Instant::now();
         let info = self.info();
         let (m0, scale) = self.lyapunov_now();
-        let strict = self.cfg.strict_lyapunov && self.cfg.integrator.is_average_acceleration() && self.controller.certifies_decrease();
-        let mut mon = Monitor::new(self.controller.lyapunov_kind(), m0, scale, self.cfg.lyapunov_rel_tol, strict);
+        let strict = self.cfg.strict_lyapunov
+            && self.cfg.integrator.is_average_acceleration()
+            && self.controller.certifies_decrease();
+        let mut mon = Monitor::new(
+            self.controller.lyapunov_kind(),
+            m0,
+            scale,
+            self.cfg.lyapunov_rel_tol,
+            strict,
+        );
         {
             let snap = self.snapshot(m0, 0.0, 0.0);
             for o in observers.iter_mut() {
@@ -550,10 +673,15 @@ impl Simulation {
                 t_root: 0.5 * (troot0 + l0 * st.s0 - st.m0),
                 xi: &xi_mid,
             };
-            let predicted = dt * (self.controller.rate(&mid) - b * self.plant.dissipation(rate_mid, &qd_mid));
+            let predicted =
+                dt * (self.controller.rate(&mid) - b * self.plant.dissipation(rate_mid, &qd_mid));
             let (m, _) = self.lyapunov_now();
             peak_tau = peak_tau.max(self.st.tau.abs());
-            if !m.is_finite() || !self.st.theta.is_finite() || !self.st.tau.is_finite() || m.abs() > runaway {
+            if !m.is_finite()
+                || !self.st.theta.is_finite()
+                || !self.st.tau.is_finite()
+                || m.abs() > runaway
+            {
                 status = Status::Diverged {
                     step: self.st.step,
                     time: t1,
@@ -621,15 +749,24 @@ fn fill_rhs(
     rhs[nf + 1] = u + law.d_theta * theta + law.d_rate * rate + dot(&law.c, xi);
     let ns = law.n_states();
     for k in 0..ns {
-        rhs[nf + 2 + k] =
-            e[k] + dot(&law.a[k * ns..(k + 1) * ns], xi) + law.b_theta[k] * theta + law.b_rate[k] * rate;
+        rhs[nf + 2 + k] = e[k]
+            + dot(&law.a[k * ns..(k + 1) * ns], xi)
+            + law.b_theta[k] * theta
+            + law.b_rate[k] * rate;
     }
 }
 
 /// The step matrix for correctors `v = v~ + cv a`, `u = u~ + cu a`, states
 /// `xi = xi~ + hs xidot`, and HHT weight `s = 1 + alpha`. `cv = cu = hs = 0` gives the
 /// matrix of the initial-acceleration problem.
-fn assemble(p: &Plant, law: &LinearLaw, cv: f64, cu: f64, hs: f64, s: f64) -> Vec<(usize, usize, f64)> {
+fn assemble(
+    p: &Plant,
+    law: &LinearLaw,
+    cv: f64,
+    cu: f64,
+    hs: f64,
+    s: f64,
+) -> Vec<(usize, usize, f64)> {
     let nf = p.free_dofs();
     let (ith, itau) = (nf, nf + 1);
     let ns = law.n_states();
@@ -666,7 +803,11 @@ fn assemble(p: &Plant, law: &LinearLaw, cv: f64, cu: f64, hs: f64, s: f64) -> Ve
         for j in 0..ns {
             t.push((row, itau + 1 + j, -law.a[k * ns + j] * hs));
         }
-        t.push((row, ith, law.b_t[k] * ir - law.b_theta[k] * cu - law.b_rate[k] * cv));
+        t.push((
+            row,
+            ith,
+            law.b_t[k] * ir - law.b_theta[k] * cu - law.b_rate[k] * cv,
+        ));
         t.push((row, itau, -law.b_t[k]));
     }
     t

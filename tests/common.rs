@@ -9,8 +9,16 @@ use slewlab::sim::{InitialState, RunSummary, SimConfig, Simulation};
 pub const THETA0: f64 = -std::f64::consts::FRAC_PI_3;
 
 /// Runs and records every `every`-th step.
-pub fn run(params: PlantParams, n: usize, law: Box<dyn Controller>, init: InitialState, cfg: SimConfig, every: u64) -> (RunSummary, Recorder) {
-    let mut sim = Simulation::new(Plant::new(params, n), law, init, cfg).expect("simulation set-up");
+pub fn run(
+    params: PlantParams,
+    n: usize,
+    law: Box<dyn Controller>,
+    init: InitialState,
+    cfg: SimConfig,
+    every: u64,
+) -> (RunSummary, Recorder) {
+    let mut sim =
+        Simulation::new(Plant::new(params, n), law, init, cfg).expect("simulation set-up");
     let mut rec = Recorder::every(every);
     let s = sim.run(&mut [&mut rec]).expect("run");
     (s, rec)
@@ -22,7 +30,10 @@ pub fn fig4(n: usize, dt: f64, t_end: f64, every: u64) -> (RunSummary, Recorder)
         PlantParams::benchmark(),
         n,
         Box::new(ConstantGain::paper()),
-        InitialState { theta: THETA0, theta_dot: 0.0 },
+        InitialState {
+            theta: THETA0,
+            theta_dot: 0.0,
+        },
         SimConfig::new(dt, t_end),
         every,
     )

@@ -18,13 +18,34 @@ fn energy_and_angular_momentum_are_conserved() {
     p.tip_inertia = 1e-4;
     let dt = 1e-3;
     // A torque pulse over the first 100 steps excites the beam; then the system is free.
-    let pulse = TorqueTable { t: vec![0.0, 0.1 - dt, 0.1], tau: vec![0.3, 0.3, 0.0] };
-    let (s, rec) = run(p, 16, open_loop(pulse), InitialState { theta: 0.2, theta_dot: 0.0 }, SimConfig::new(dt, 0.1 + 1e4 * dt), 1);
+    let pulse = TorqueTable {
+        t: vec![0.0, 0.1 - dt, 0.1],
+        tau: vec![0.3, 0.3, 0.0],
+    };
+    let (s, rec) = run(
+        p,
+        16,
+        open_loop(pulse),
+        InitialState {
+            theta: 0.2,
+            theta_dot: 0.0,
+        },
+        SimConfig::new(dt, 0.1 + 1e4 * dt),
+        1,
+    );
     assert_eq!(s.steps, 10_100);
-    let h: Vec<f64> = rec.signal("lyapunov/H_hub").iter().zip(rec.signal("lyapunov/H_beam")).map(|(a, b)| a + b).collect();
+    let h: Vec<f64> = rec
+        .signal("lyapunov/H_hub")
+        .iter()
+        .zip(rec.signal("lyapunov/H_beam"))
+        .map(|(a, b)| a + b)
+        .collect();
     let l = rec.signal("diagnostics/angular_momentum");
     let (h0, l0) = (h[100], l[100]);
-    assert!(h0 > 1e-3 && l0.abs() > 1e-2, "the pulse must excite the system: H = {h0}, L = {l0}");
+    assert!(
+        h0 > 1e-3 && l0.abs() > 1e-2,
+        "the pulse must excite the system: H = {h0}, L = {l0}"
+    );
     let tip = rec.signal("beam/tip_deflection");
     assert!(max_abs(&tip[100..]) > 1e-3, "the beam must vibrate");
     let dh = max_diff(&h[100..], &vec![h0; h.len() - 100]) / h0;

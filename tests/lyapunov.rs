@@ -34,14 +34,28 @@ fn root_forces_balance_the_hub_to_round_off() {
     // T = l0 S0 - M0 from the root reactions against the hub equation tau - I_r thetaddot.
     let (_, rec) = fig4(64, 1e-3, 3.0, 1);
     let p = PlantParams::benchmark();
-    let t_react: Vec<f64> = rec.signal("beam/root_shear").iter().zip(rec.signal("beam/root_moment")).map(|(s, m)| p.l0 * s - m).collect();
-    let t_hub: Vec<f64> = rec.signal("hub/torque").iter().zip(rec.signal("hub/theta_ddot")).map(|(t, a)| t - p.ir * a).collect();
+    let t_react: Vec<f64> = rec
+        .signal("beam/root_shear")
+        .iter()
+        .zip(rec.signal("beam/root_moment"))
+        .map(|(s, m)| p.l0 * s - m)
+        .collect();
+    let t_hub: Vec<f64> = rec
+        .signal("hub/torque")
+        .iter()
+        .zip(rec.signal("hub/theta_ddot"))
+        .map(|(t, a)| t - p.ir * a)
+        .collect();
     let resid = max_diff(&t_react, &t_hub);
     // Round-off of the reaction rows: eps times the stiffness force scale, about
     // (12 EI / h^3) * h^2 * |w''| at the root, times a modest safety factor.
     let h = p.l / 64.0;
     let scale = 12.0 * p.ei / h * 1.0; // |w''| <= 1 /m here
-    assert!(resid < 100.0 * f64::EPSILON * scale, "residual {resid:e} vs bound {:e}", 100.0 * f64::EPSILON * scale);
+    assert!(
+        resid < 100.0 * f64::EPSILON * scale,
+        "residual {resid:e} vs bound {:e}",
+        100.0 * f64::EPSILON * scale
+    );
     assert!(max_abs(&t_react) > 1e-3, "T must not vanish trivially");
 }
 
@@ -52,7 +66,17 @@ fn fig8_settles_where_m_is_least() {
     let (f, x_f) = (-0.01, 0.6);
     p.force = Some(PointForce { f, x_f });
     let law = ConstantGain::paper();
-    let (_, rec) = run(p, 16, Box::new(law), InitialState { theta: THETA0, theta_dot: 0.0 }, SimConfig::new(2e-3, 200.0), 100);
+    let (_, rec) = run(
+        p,
+        16,
+        Box::new(law),
+        InitialState {
+            theta: THETA0,
+            theta_dot: 0.0,
+        },
+        SimConfig::new(2e-3, 200.0),
+        100,
+    );
     let th = *rec.signal("hub/theta").last().unwrap();
     let tau = *rec.signal("hub/torque").last().unwrap();
     let th_star = law.b * f * x_f / law.c;

@@ -19,6 +19,9 @@ fn newmark_is_second_order_in_dt() {
     }
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!((1.85..=2.15).contains(&order), "observed order {order:.3}, errors {errs:?}");
+        assert!(
+            (1.85..=2.15).contains(&order),
+            "observed order {order:.3}, errors {errs:?}"
+        );
     }
 }

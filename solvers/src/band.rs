@@ -51,7 +51,12 @@ impl SymBand {
     }
 
     /// Scatters `scale * ke` into the rows and columns `dofs` (upper triangle only).
-    pub fn add_element<const E: usize>(&mut self, dofs: [usize; E], ke: &[[f64; E]; E], scale: f64) {
+    pub fn add_element<const E: usize>(
+        &mut self,
+        dofs: [usize; E],
+        ke: &[[f64; E]; E],
+        scale: f64,
+    ) {
         for a in 0..E {
             for b in a..E {
                 let (i, j) = (dofs[a], dofs[b]);
@@ -64,7 +69,12 @@ impl SymBand {
     /// `self + s * other`, entry by entry; both must have the same shape.
     pub fn combined(&self, s: f64, other: &SymBand) -> SymBand {
         assert_eq!((self.n, self.kd), (other.n, other.kd));
-        let data = self.data.iter().zip(&other.data).map(|(a, b)| a + s * b).collect();
+        let data = self
+            .data
+            .iter()
+            .zip(&other.data)
+            .map(|(a, b)| a + s * b)
+            .collect();
         SymBand {
             n: self.n,
             kd: self.kd,
@@ -138,7 +148,9 @@ mod tests {
     use proptest::prelude::*;
 
     fn dense(a: &SymBand) -> Vec<Vec<f64>> {
-        (0..a.n()).map(|i| (0..a.n()).map(|j| a.get(i, j)).collect()).collect()
+        (0..a.n())
+            .map(|i| (0..a.n()).map(|j| a.get(i, j)).collect())
+            .collect()
     }
 
     proptest! {

@@ -8,19 +8,26 @@ use crate::SolverError;
 use nalgebra::DMatrix;
 
 /// Eigenvalues of `K x = lambda M x`, ascending. `M` must be symmetric positive definite.
-pub fn generalized_eigenvalues(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<Vec<f64>, SolverError> {
+pub fn generalized_eigenvalues(
+    k: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+) -> Result<Vec<f64>, SolverError> {
     let chol = m.clone().cholesky().ok_or(SolverError::Dense {
         what: "Cholesky factorization of the mass matrix",
         reason: "the matrix is not positive definite".into(),
     })?;
     let l = chol.l();
     // A = L^{-1} K L^{-T}
-    let linv_k = l
-        .solve_lower_triangular(k)
-        .ok_or(SolverError::Dense { what: "triangular solve", reason: "singular factor".into() })?;
+    let linv_k = l.solve_lower_triangular(k).ok_or(SolverError::Dense {
+        what: "triangular solve",
+        reason: "singular factor".into(),
+    })?;
     let a = l
         .solve_lower_triangular(&linv_k.transpose())
-        .ok_or(SolverError::Dense { what: "triangular solve", reason: "singular factor".into() })?;
+        .ok_or(SolverError::Dense {
+            what: "triangular solve",
+            reason: "singular factor".into(),
+        })?;
     let a = (&a + a.transpose()) * 0.5;
     let mut ev: Vec<f64> = a.symmetric_eigenvalues().iter().copied().collect();
     ev.sort_by(|x, y| x.total_cmp(y));

@@ -161,11 +161,24 @@ pub fn element_bending_force(ei: f64, h: f64, d: [f64; 4]) -> [f64; 4] {
 }
 
 /// `out += scale * K (q + c qd)`, assembled element by element from curvatures.
-pub fn bending_force_add(mesh: &Mesh, ei: f64, scale: f64, q: &[f64], c: f64, qd: &[f64], out: &mut [f64]) {
+pub fn bending_force_add(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    out: &mut [f64],
+) {
     let h = mesh.h();
     for e in 0..mesh.elements {
         let i = 2 * e;
-        let d = [q[i] + c * qd[i], q[i + 1] + c * qd[i + 1], q[i + 2] + c * qd[i + 2], q[i + 3] + c * qd[i + 3]];
+        let d = [
+            q[i] + c * qd[i],
+            q[i + 1] + c * qd[i + 1],
+            q[i + 2] + c * qd[i + 2],
+            q[i + 3] + c * qd[i + 3],
+        ];
         let f = element_bending_force(ei, h, d);
         for k in 0..4 {
             out[i + k] += scale * f[k];
@@ -185,7 +198,11 @@ mod tests {
         let f = element_bending_force(ei, h, d);
         for a in 0..4 {
             let kd: f64 = (0..4).map(|b| k[a][b] * d[b]).sum();
-            assert!((f[a] - kd).abs() < 1e-12 * kd.abs().max(1.0), "{a}: {} vs {kd}", f[a]);
+            assert!(
+                (f[a] - kd).abs() < 1e-12 * kd.abs().max(1.0),
+                "{a}: {} vs {kd}",
+                f[a]
+            );
         }
     }
 
@@ -204,7 +221,11 @@ mod tests {
             }
         }
         let be = bending_energy(&mesh, 0.045, &q);
-        assert!((be - 0.5 * quad).abs() < 1e-13 * quad.abs(), "{be} vs {}", 0.5 * quad);
+        assert!(
+            (be - 0.5 * quad).abs() < 1e-13 * quad.abs(),
+            "{be} vs {}",
+            0.5 * quad
+        );
     }
 
     #[test]
@@ -232,7 +253,9 @@ mod tests {
         let t = [1.0, 0.0, 1.0, 0.0];
         let r = [0.0, 1.0, h, 1.0];
         let quad = |v: &[f64; 4]| -> f64 {
-            (0..4).map(|i| (0..4).map(|j| v[i] * m[i][j] * v[j]).sum::<f64>()).sum()
+            (0..4)
+                .map(|i| (0..4).map(|j| v[i] * m[i][j] * v[j]).sum::<f64>())
+                .sum()
         };
         assert!((quad(&t) - rho * h).abs() < 1e-15);
         assert!((quad(&r) - rho * h.powi(3) / 3.0).abs() < 1e-15);

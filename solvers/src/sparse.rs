@@ -22,7 +22,10 @@ pub struct SparseLu {
 
 impl std::fmt::Debug for SparseLu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SparseLu").field("n", &self.n).field("nnz", &self.nnz).finish()
+        f.debug_struct("SparseLu")
+            .field("n", &self.n)
+            .field("nnz", &self.nnz)
+            .finish()
     }
 }
 
@@ -30,8 +33,10 @@ impl SparseLu {
     /// Factors the `n x n` matrix given by `(row, col, value)` entries; duplicates add up.
     pub fn from_triplets(n: usize, entries: &[(usize, usize, f64)]) -> Result<Self, SolverError> {
         let fail = |reason: String| SolverError::Factorization { n, reason };
-        let trip: Vec<Triplet<usize, usize, f64>> =
-            entries.iter().map(|&(r, c, v)| Triplet::new(r, c, v)).collect();
+        let trip: Vec<Triplet<usize, usize, f64>> = entries
+            .iter()
+            .map(|&(r, c, v)| Triplet::new(r, c, v))
+            .collect();
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
             .map_err(|e| fail(format!("{e:?}")))?;
         let symbolic = factorize_symbolic_lu(mat.symbolic(), Default::default())
@@ -39,9 +44,16 @@ impl SparseLu {
         let mut numeric = NumericLu::new();
         // Sequential: the systems are banded plus a thin border, too small to split.
         let par = Par::Seq;
-        let mut fbuf = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()));
+        let mut fbuf =
+            MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()));
         symbolic
-            .factorize_numeric_lu(&mut numeric, mat.as_ref(), par, MemStack::new(&mut fbuf), Default::default())
+            .factorize_numeric_lu(
+                &mut numeric,
+                mat.as_ref(),
+                par,
+                MemStack::new(&mut fbuf),
+                Default::default(),
+            )
             .map_err(|e| fail(format!("{e:?}")))?;
         let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let lu = Self {

@@ -79,7 +79,10 @@ impl Controller for OpenLoop {
         if self.torque.t.is_empty() {
             "open loop, tau = 0".into()
         } else {
-            format!("open loop, tau(t) from a table of {} samples", self.torque.t.len())
+            format!(
+                "open loop, tau(t) from a table of {} samples",
+                self.torque.t.len()
+            )
         }
     }
 }

@@ -58,14 +58,21 @@ pub struct Hdf5Writer {
 
 impl std::fmt::Debug for Hdf5Writer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Hdf5Writer").field("path", &self.path).finish()
+        f.debug_struct("Hdf5Writer")
+            .field("path", &self.path)
+            .finish()
     }
 }
 
 impl Hdf5Writer {
     /// Creates the (partial) output file now, so that a path that cannot be written is
     /// reported before the run. Refuses an existing `path` unless `force`.
-    pub fn create(path: &Path, scenario_text: &str, every: u64, force: bool) -> Result<Self, OutputError> {
+    pub fn create(
+        path: &Path,
+        scenario_text: &str,
+        every: u64,
+        force: bool,
+    ) -> Result<Self, OutputError> {
         if path.exists() && !force {
             return Err(OutputError::Exists(path.to_path_buf()));
         }
@@ -97,11 +104,17 @@ impl Hdf5Writer {
     }
 
     fn err(&self, e: hdf5::Error) -> ObserverError {
-        ObserverError(format!("writing {}: {}", self.path.display(), hdf5_reason(&e)))
+        ObserverError(format!(
+            "writing {}: {}",
+            self.path.display(),
+            hdf5_reason(&e)
+        ))
     }
 
     fn file(&self) -> &hdf5::File {
-        self.file.as_ref().expect("the file is open until observe_final")
+        self.file
+            .as_ref()
+            .expect("the file is open until observe_final")
     }
 
     fn init(&mut self, info: &RunInfo) -> hdf5::Result<()> {
@@ -115,26 +128,43 @@ impl Hdf5Writer {
         let integ = if info.integrator.is_average_acceleration() {
             "newmark (average acceleration, beta = 1/4, gamma = 1/2)".to_string()
         } else {
-            format!("hht (alpha = {}, beta = {}, gamma = {})", info.integrator.alpha, info.integrator.beta, info.integrator.gamma)
+            format!(
+                "hht (alpha = {}, beta = {}, gamma = {})",
+                info.integrator.alpha, info.integrator.beta, info.integrator.gamma
+            )
         };
         str_attr(&f, "integrator", &integ)?;
         int_attr(&f, "elements", info.elements as u64)?;
         int_attr(&f, "dofs", info.dofs as u64)?;
         num_attr(&f, "dt", info.dt)?;
         int_attr(&f, "save_every", self.every as u64)?;
-        let mut groups: Vec<&str> = SIGNALS.iter().filter_map(|s| s.path.rsplit_once('/').map(|(g, _)| g)).collect();
+        let mut groups: Vec<&str> = SIGNALS
+            .iter()
+            .filter_map(|s| s.path.rsplit_once('/').map(|(g, _)| g))
+            .collect();
         groups.dedup();
         for g in groups.iter().chain(["mesh"].iter()) {
             if f.group(g).is_err() {
                 f.create_group(g)?;
             }
         }
-        let x = f.new_dataset::<f64>().shape(info.node_x.len()).create("mesh/x")?;
+        let x = f
+            .new_dataset::<f64>()
+            .shape(info.node_x.len())
+            .create("mesh/x")?;
         x.write(&info.node_x)?;
         str_attr(&x, "units", "m")?;
-        str_attr(&x, "description", "node positions, measured from the hub centre O")?;
+        str_attr(
+            &x,
+            "description",
+            "node positions, measured from the hub centre O",
+        )?;
         for s in SIGNALS {
-            let ds = f.new_dataset::<f64>().chunk(CHUNK).shape(0..).create(s.path)?;
+            let ds = f
+                .new_dataset::<f64>()
+                .chunk(CHUNK)
+                .shape(0..)
+                .create(s.path)?;
             str_attr(&ds, "units", s.units)?;
             str_attr(&ds, "description", s.description)?;
             self.datasets.push(ds);
@@ -215,29 +245,42 @@ fn ndarray_view(v: &[f64], rows: usize, cols: usize) -> ndarray::ArrayView2<'_, 
     ndarray::ArrayView2::from_shape((rows, cols), v).expect("row-major buffer of rows x cols")
 }
 
-
-
 fn hdf5_reason(e: &hdf5::Error) -> String {
     // HDF5's error stack is long; its first line says what happened.
-    e.to_string().lines().next().unwrap_or("unknown HDF5 error").to_string()
+    e.to_string()
+        .lines()
+        .next()
+        .unwrap_or("unknown HDF5 error")
+        .to_string()
 }
 
 fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v = VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
-    loc.new_attr::<VarLenUnicode>().shape(()).create(name)?.write_scalar(&v)
+    let v =
+        VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
+    loc.new_attr::<VarLenUnicode>()
+        .shape(())
+        .create(name)?
+        .write_scalar(&v)
 }
 
 fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v = VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
+    let v =
+        VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
     loc.attr(name)?.write_scalar(&v)
 }
 
 fn int_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
-    loc.new_attr::<u64>().shape(()).create(name)?.write_scalar(&value)
+    loc.new_attr::<u64>()
+        .shape(())
+        .create(name)?
+        .write_scalar(&value)
 }
 
 fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
-    loc.new_attr::<f64>().shape(()).create(name)?.write_scalar(&value)
+    loc.new_attr::<f64>()
+        .shape(())
+        .create(name)?
+        .write_scalar(&value)
 }
 
 impl Observer for Hdf5Writer {
@@ -257,7 +300,12 @@ impl Observer for Hdf5Writer {
         self.finish(summary).map_err(|e| self.err(e))?;
         // Close before the rename so that the final name only ever holds a closed file.
         drop(self.file.take());
-        std::fs::rename(&self.partial, &self.path)
-            .map_err(|e| ObserverError(format!("renaming {} to {}: {e}", self.partial.display(), self.path.display())))
+        std::fs::rename(&self.partial, &self.path).map_err(|e| {
+            ObserverError(format!(
+                "renaming {} to {}: {e}",
+                self.partial.display(),
+                self.path.display()
+            ))
+        })
     }
 }

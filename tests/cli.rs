@@ -1,0 +1,195 @@
+//! The `slewlab` binary as a user runs it: output layout, refusal to clobber, exit codes.
+
+use std::path::Path;
+use std::process::Command;
+
+fn slewlab(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run slewlab")
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/data/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn default_run_writes_the_documented_layout_and_refuses_to_clobber() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(dir.path(), &["--t-end", "0.5", "--elements", "8"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for word in [
+        "final theta",
+        "peak |tau|",
+        "M(0)",
+        "Lyapunov increases",
+        "steps/s",
+    ] {
+        assert!(stdout.contains(word), "summary lacks {word}: {stdout}");
+    }
+    let path = dir.path().join("slewlab-fig4_pd.h5");
+    let f = hdf5::File::open(&path).unwrap();
+    let attr = |loc: &hdf5::Location, name: &str| {
+        loc.attr(name)
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(attr(&f, "software"), "slewlab");
+    assert_eq!(attr(&f, "status"), "complete");
+    assert!(attr(&f, "scenario").contains("kind = \"constant_gain\""));
+    assert_eq!(attr(&f.group("lyapunov").unwrap(), "kind"), "M");
+    let names = [
+        "time",
+        "hub/theta",
+        "hub/theta_dot",
+        "hub/torque",
+        "beam/root_shear",
+        "beam/root_moment",
+        "beam/tip_deflection",
+        "lyapunov/M",
+        "lyapunov/H_hub",
+        "lyapunov/H_beam",
+        "mesh/x",
+    ];
+    for name in names {
+        let ds = f.dataset(name).unwrap_or_else(|_| panic!("missing {name}"));
+        assert!(!attr(&ds, "units").is_empty(), "{name} has no units");
+    }
+    assert_eq!(f.dataset("time").unwrap().shape(), vec![501]);
+    assert_eq!(f.dataset("mesh/x").unwrap().shape(), vec![9]);
+    let g = f.group("lyapunov").unwrap();
+    assert_eq!(
+        g.attr("violations").unwrap().read_scalar::<u64>().unwrap(),
+        0
+    );
+    assert!(
+        g.attr("max_increase")
+            .unwrap()
+            .read_scalar::<f64>()
+            .unwrap()
+            >= 0.0
+    );
+    drop(f);
+
+    let before = std::fs::read(&path).unwrap();
+    let again = slewlab(dir.path(), &["--t-end", "0.5", "--elements", "8"]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        before,
+        "an existing file must not change"
+    );
+    let forced = slewlab(
+        dir.path(),
+        &["--t-end", "0.2", "--elements", "8", "--force"],
+    );
+    assert!(forced.status.success());
+    assert!(!dir.path().join("slewlab-fig4_pd.h5.partial").exists());
+}
+
+#[test]
+fn run_with_save_every_and_force_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            &scenario("fig8_pd_force.toml"),
+            "--t-end",
+            "1",
+            "--save-every",
+            "10",
+            "--out",
+            "f8.h5",
+            "--elements",
+            "8",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("f8.h5")).unwrap();
+    assert_eq!(f.dataset("hub/theta").unwrap().shape(), vec![101]);
+    let t: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
+    assert!((t[100] - 1.0).abs() < 1e-12 && (t[1] - 0.01).abs() < 1e-15);
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(scenario("fig4_pd.toml"))
+        .unwrap()
+        .replace("EI = 0.045", "EI = -0.045")
+        .replace("dt = 0.001", "dt = 0.0");
+    std::fs::write(&bad, text).unwrap();
+    let out = slewlab(dir.path(), &["run", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("plant.EI") && err.contains("-0.045") && err.contains("must be > 0"),
+        "{err}"
+    );
+    assert!(err.contains("time.dt"), "every problem is reported: {err}");
+    let junk = dir.path().join("junk.toml");
+    std::fs::write(&junk, [0u8, 159, 146, 150]).unwrap();
+    assert_eq!(
+        slewlab(dir.path(), &["run", junk.to_str().unwrap()])
+            .status
+            .code(),
+        Some(2)
+    );
+    assert_eq!(
+        slewlab(dir.path(), &["--elements", "0"]).status.code(),
+        Some(2)
+    );
+    assert_eq!(
+        slewlab(
+            dir.path(),
+            &["--out", "/nonexistent-dir/x.h5", "--t-end", "0.1"]
+        )
+        .status
+        .code(),
+        Some(2)
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "no output may be left behind: {left:?}");
+}
+
+#[test]
+fn hht_reports_but_does_not_fail_strict_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "--integrator",
+            "hht",
+            "--t-end",
+            "1",
+            "--elements",
+            "8",
+            "--strict-lyapunov",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("HHT"));
+}
