@@ -19,8 +19,9 @@
 //! The unknowns are accelerations and rates, not total displacements: the step matrix is
 //! `M + gamma dt C + beta dt^2 K`, mass-dominated and well conditioned although `K` alone
 //! has a condition number of order N^4. The matrix is constant for a fixed `dt`, so it is
-//! factored once (plus once more for the consistent initial accelerations at `t = 0`) and
-//! each step then costs O(N) with no allocation.
+//! factored once (plus once more for the consistent initial accelerations at `t = 0`), as a
+//! banded Cholesky of the beam block with a dense Schur complement for the border (hub,
+//! torque, law states), and each step then costs O(N) with no allocation.
 //!
 //! # Output
 //! Output is an observer ([`Observer`]): the HDF5 writer, an in-memory recorder for tests
@@ -29,8 +30,8 @@
 use crate::control::{Controller, LinearLaw, Midpoint};
 use crate::lyapunov::{LyapunovViolation, Monitor};
 use crate::plant::{dot, Plant, FIRST_FREE};
+use slewlab_solvers::bordered::BorderedBand;
 use slewlab_solvers::newmark::NewmarkParams;
-use slewlab_solvers::sparse::SparseLu;
 use slewlab_solvers::SolverError;
 use std::time::Instant;
 
@@ -326,7 +327,7 @@ pub struct Simulation {
     controller: Box<dyn Controller>,
     law: LinearLaw,
     cfg: SimConfig,
-    lu: SparseLu,
+    lu: BorderedBand,
     factorizations: usize,
     st: State,
     // Workspace, made once.
@@ -385,7 +386,13 @@ impl Simulation {
         };
         let (cv, cu) = cfg.integrator.corrector(cfg.dt);
         let s = 1.0 + cfg.integrator.alpha;
-        let lu = SparseLu::from_triplets(nsys, &assemble(&plant, &law, cv, cu, 0.5 * cfg.dt, s))?;
+        let nf = plant.free_dofs();
+        let lu = BorderedBand::from_triplets(
+            nf,
+            nsys - nf,
+            plant.mass.kd(),
+            &assemble(&plant, &law, cv, cu, 0.5 * cfg.dt, s),
+        )?;
         let mut sim = Self {
             plant,
             controller,
@@ -442,8 +449,13 @@ impl Simulation {
     // its loop at t = 0. A separate factorization, used once.
     fn initial_accelerations(&mut self) -> Result<(), SimError> {
         let p = &self.plant;
-        let mut lu0 =
-            SparseLu::from_triplets(self.rhs.len(), &assemble(p, &self.law, 0.0, 0.0, 0.0, 1.0))?;
+        let nf = p.free_dofs();
+        let mut lu0 = BorderedBand::from_triplets(
+            nf,
+            self.rhs.len() - nf,
+            p.mass.kd(),
+            &assemble(p, &self.law, 0.0, 0.0, 0.0, 1.0),
+        )?;
         self.factorizations += 1;
         let st = &self.st;
         self.fint.iter_mut().for_each(|v| *v = 0.0);
@@ -462,7 +474,6 @@ impl Simulation {
             &mut self.e,
         );
         lu0.solve_in_place(&mut self.rhs);
-        let nf = p.free_dofs();
         let st = &mut self.st;
         for i in 0..nf {
             st.qdd[FIRST_FREE + i] = self.rhs[i];

@@ -32,7 +32,9 @@ proptest! {
 #[test]
 fn root_forces_balance_the_hub_to_round_off() {
     // T = l0 S0 - M0 from the root reactions against the hub equation tau - I_r thetaddot.
-    let (_, rec) = fig4(64, 1e-3, 3.0, 1);
+    let (summary, rec) = fig4(64, 1e-3, 3.0, 1);
+    // One factorization for the initial accelerations, one for every step after it.
+    assert_eq!(summary.factorizations, 2);
     let p = PlantParams::benchmark();
     let t_react: Vec<f64> = rec
         .signal("beam/root_shear")

@@ -66,22 +66,6 @@ impl SymBand {
         }
     }
 
-    /// `self + s * other`, entry by entry; both must have the same shape.
-    pub fn combined(&self, s: f64, other: &SymBand) -> SymBand {
-        assert_eq!((self.n, self.kd), (other.n, other.kd));
-        let data = self
-            .data
-            .iter()
-            .zip(&other.data)
-            .map(|(a, b)| a + s * b)
-            .collect();
-        SymBand {
-            n: self.n,
-            kd: self.kd,
-            data,
-        }
-    }
-
     /// `y += alpha * A x`, one pass over the band.
     pub fn mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
         let (n, kd) = (self.n, self.kd);

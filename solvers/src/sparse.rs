@@ -1,4 +1,5 @@
-//! Sparse LU on faer, factored once and solved many times.
+//! Sparse LU on faer, factored once and solved many times: a general-purpose reference for
+//! the specialised [`crate::bordered`] step solver, which tests compare it against.
 //!
 //! The step matrix of a fixed-step implicit integrator does not change, so the run pays
 //! for one symbolic and one numeric factorization and then only for triangular solves.
@@ -63,7 +64,7 @@ impl SparseLu {
             numeric,
             solve_buf,
         };
-        lu.check_finite_pivots(&mat)?;
+        lu.check_finite_pivots()?;
         Ok(lu)
     }
 
@@ -92,7 +93,7 @@ impl SparseLu {
 
     // faer reports exact zeros as errors; a numerically singular matrix shows up as a
     // non-finite solution instead, so probe one solve and say so.
-    fn check_finite_pivots(&self, _mat: &SparseColMat<usize, f64>) -> Result<(), SolverError> {
+    fn check_finite_pivots(&self) -> Result<(), SolverError> {
         let mut probe = vec![1.0; self.n];
         let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
         let mut buf = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));

@@ -1,0 +1,231 @@
+//! Bordered banded solves: a symmetric positive-definite band plus a thin dense border.
+//!
+//! ```text
+//! [ B  E ] [x1]   [r1]      B: n x n SPD band (the beam), E: n x m, F: m x n, G: m x m
+//! [ F  G ] [x2] = [r2]      m small (the hub, the torque and the law's states)
+//! ```
+//!
+//! Factored once: a banded Cholesky of `B`, `W = B^{-1} E` and the inverse of the Schur
+//! complement `S = G - F W`. A solve is then `y = B^{-1} r1`, `x2 = S^{-1} (r2 - F y)`,
+//! `x1 = y - W x2`: O(n (kd + m)) work and no allocation. A general sparse LU with partial
+//! pivoting can instead pull the dense border rows into the band and fill the factors.
+
+use crate::SolverError;
+use nalgebra::DMatrix;
+
+/// A factored bordered banded system.
+#[derive(Debug, Clone)]
+pub struct BorderedBand {
+    n: usize,
+    m: usize,
+    kd: usize,
+    /// Upper Cholesky factor `U` (B = U^T U), `u[i * (kd + 1) + j] = U[i, i + j]`.
+    u: Vec<f64>,
+    /// `W = B^{-1} E`, column-major n x m.
+    w: Vec<f64>,
+    /// `F`, row-major m x n.
+    f: Vec<f64>,
+    /// `S^{-1}`, row-major m x m.
+    s_inv: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl BorderedBand {
+    /// Factors the system of size `n + m` given by `(row, col, value)` entries (duplicates
+    /// add up). Entries of the leading `n x n` block must lie within half-bandwidth `kd`
+    /// and be symmetric; only its upper triangle is read.
+    pub fn from_triplets(
+        n: usize,
+        m: usize,
+        kd: usize,
+        entries: &[(usize, usize, f64)],
+    ) -> Result<Self, SolverError> {
+        let w1 = kd + 1;
+        let mut b = vec![0.0; n * w1];
+        let mut e = vec![0.0; n * m];
+        let mut f = vec![0.0; m * n];
+        let mut g = DMatrix::<f64>::zeros(m, m);
+        for &(r, c, v) in entries {
+            match (r < n, c < n) {
+                (true, true) => {
+                    if r <= c {
+                        if c - r > kd {
+                            return Err(SolverError::Factorization {
+                                n: n + m,
+                                reason: format!(
+                                    "entry ({r}, {c}) lies outside the half-bandwidth {kd}"
+                                ),
+                            });
+                        }
+                        b[r * w1 + (c - r)] += v;
+                    }
+                }
+                (true, false) => e[(c - n) * n + r] += v,
+                (false, true) => f[(r - n) * n + c] += v,
+                (false, false) => g[(r - n, c - n)] += v,
+            }
+        }
+        let u = band_cholesky(n, kd, b)?;
+        let mut w = e;
+        for col in w.chunks_mut(n.max(1)).take(m) {
+            band_solve(n, kd, &u, col);
+        }
+        // S = G - F W
+        let mut s = g;
+        for i in 0..m {
+            for j in 0..m {
+                let fw: f64 = (0..n).map(|k| f[i * n + k] * w[j * n + k]).sum();
+                s[(i, j)] -= fw;
+            }
+        }
+        let s_inv = s.try_inverse().ok_or(SolverError::Factorization {
+            n: n + m,
+            reason: "the Schur complement of the border is singular".into(),
+        })?;
+        let s_inv: Vec<f64> = (0..m)
+            .flat_map(|i| (0..m).map(move |j| (i, j)))
+            .map(|(i, j)| s_inv[(i, j)])
+            .collect();
+        if s_inv.iter().any(|v| !v.is_finite()) {
+            return Err(SolverError::Factorization {
+                n: n + m,
+                reason: "the Schur complement is numerically singular".into(),
+            });
+        }
+        Ok(Self {
+            n,
+            m,
+            kd,
+            u,
+            w,
+            f,
+            s_inv,
+            tmp: vec![0.0; 2 * m],
+        })
+    }
+
+    /// Size of the whole system.
+    pub fn dim(&self) -> usize {
+        self.n + self.m
+    }
+
+    /// Overwrites `rhs` with the solution. Allocates nothing.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        let (n, m) = (self.n, self.m);
+        assert_eq!(rhs.len(), n + m);
+        let (r1, r2) = rhs.split_at_mut(n);
+        band_solve(n, self.kd, &self.u, r1);
+        let (t, x2) = self.tmp.split_at_mut(m);
+        for i in 0..m {
+            let fy: f64 = self.f[i * n..(i + 1) * n]
+                .iter()
+                .zip(r1.iter())
+                .map(|(a, b)| a * b)
+                .sum();
+            t[i] = r2[i] - fy;
+        }
+        for i in 0..m {
+            x2[i] = (0..m).map(|j| self.s_inv[i * m + j] * t[j]).sum();
+        }
+        for j in 0..m {
+            let c = x2[j];
+            for (x, wv) in r1.iter_mut().zip(&self.w[j * n..(j + 1) * n]) {
+                *x -= wv * c;
+            }
+        }
+        r2.copy_from_slice(x2);
+    }
+}
+
+// Upper banded Cholesky in place: B = U^T U.
+fn band_cholesky(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError> {
+    let w1 = kd + 1;
+    for i in 0..n {
+        let k0 = i.saturating_sub(kd);
+        let mut d = a[i * w1];
+        for k in k0..i {
+            let uki = a[k * w1 + (i - k)];
+            d -= uki * uki;
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return Err(SolverError::Factorization {
+                n,
+                reason: format!("the band block is not positive definite (pivot {d:e} at row {i})"),
+            });
+        }
+        let dii = d.sqrt();
+        a[i * w1] = dii;
+        for j in i + 1..=(i + kd).min(n - 1) {
+            let mut s = a[i * w1 + (j - i)];
+            for k in j.saturating_sub(kd)..i {
+                s -= a[k * w1 + (i - k)] * a[k * w1 + (j - k)];
+            }
+            a[i * w1 + (j - i)] = s / dii;
+        }
+    }
+    Ok(a)
+}
+
+// Solves U^T U x = b in place.
+fn band_solve(n: usize, kd: usize, u: &[f64], b: &mut [f64]) {
+    let w1 = kd + 1;
+    for i in 0..n {
+        let mut s = b[i];
+        for k in i.saturating_sub(kd)..i {
+            s -= u[k * w1 + (i - k)] * b[k];
+        }
+        b[i] = s / u[i * w1];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in i + 1..=(i + kd).min(n.saturating_sub(1)) {
+            s -= u[i * w1 + (j - i)] * b[j];
+        }
+        b[i] = s / u[i * w1];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::SparseLu;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn agrees_with_sparse_lu(seed in proptest::collection::vec(-1.0f64..1.0, 200), n in 1usize..30, m in 1usize..4) {
+            let kd = 3;
+            let mut e = Vec::new();
+            let mut s = seed.iter().cycle();
+            for i in 0..n {
+                e.push((i, i, 8.0 + s.next().unwrap()));
+                for j in i + 1..(i + kd + 1).min(n) {
+                    let v = 0.5 * s.next().unwrap();
+                    e.push((i, j, v));
+                    e.push((j, i, v));
+                }
+                for k in 0..m {
+                    e.push((i, n + k, *s.next().unwrap()));
+                    e.push((n + k, i, *s.next().unwrap()));
+                }
+            }
+            for k in 0..m {
+                e.push((n + k, n + k, 5.0 + s.next().unwrap()));
+            }
+            let rhs: Vec<f64> = (0..n + m).map(|i| (i as f64 * 0.7).cos()).collect();
+            let mut a = rhs.clone();
+            let mut b = rhs.clone();
+            SparseLu::from_triplets(n + m, &e).unwrap().solve_in_place(&mut a);
+            BorderedBand::from_triplets(n, m, kd, &e).unwrap().solve_in_place(&mut b);
+            for i in 0..n + m {
+                prop_assert!((a[i] - b[i]).abs() < 1e-10 * (1.0 + a[i].abs()), "{i}: {} vs {}", a[i], b[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn indefinite_band_is_refused() {
+        let e = vec![(0, 0, -1.0), (1, 1, 1.0), (0, 1, 0.5), (1, 0, 0.5)];
+        assert!(BorderedBand::from_triplets(1, 1, 3, &e).is_err());
+    }
+}
