@@ -1,6 +1,7 @@
-//! Reproduces the README's accuracy table: fig4 (or fig8 with any argument) at several
-//! meshes and steps against a converged N = 256, dt = 1.25e-4 s reference, with the errors
-//! split into time windows to show where they sit.
+//! Reproduces the README's accuracy table. fig4 (or fig8 with the argument `fig8`) runs
+//! with each integrator at several meshes and steps. Each run is compared with a converged
+//! reference: Radau IIA (L-stable, so stiff Kelvin-Voigt components decay as in the PDE),
+//! N = 256, dt = 1.25e-4 s.
 //!
 //! ```sh
 //! cargo run --release --example time_mesh_convergence          # fig4
@@ -11,80 +12,102 @@ use slewlab::control::ConstantGain;
 use slewlab::plant::{Plant, PlantParams, PointForce};
 use slewlab::record::Recorder;
 use slewlab::sim::*;
-fn run(n: usize, dt: f64, force: bool, t_end: f64) -> (f64, Recorder) {
+
+const SIGNALS: [&str; 4] = [
+    "hub/theta",
+    "beam/root_moment",
+    "hub/torque",
+    "beam/root_shear",
+];
+
+fn run(n: usize, dt: f64, integ: Integrator, force: bool, t_end: f64) -> Recorder {
     let mut p = PlantParams::benchmark();
     if force {
         p.force = Some(PointForce { f: -0.01, x_f: 0.6 });
     }
-    let plant = Plant::new(p, n);
-    let mut sim = Simulation::new(
-        plant,
-        Box::new(ConstantGain::paper()),
-        InitialState {
-            theta: -std::f64::consts::FRAC_PI_3,
-            theta_dot: 0.0,
-        },
-        SimConfig::new(dt, t_end),
-    )
-    .unwrap();
-    let every = (1e-3 / dt).round() as u64;
-    let mut rec = Recorder::every(every);
+    let mut cfg = SimConfig::new(dt, t_end);
+    cfg.integrator = integ;
+    let init = InitialState {
+        theta: -std::f64::consts::FRAC_PI_3,
+        theta_dot: 0.0,
+    };
+    let mut sim =
+        Simulation::new(Plant::new(p, n), Box::new(ConstantGain::paper()), init, cfg).unwrap();
+    // Records at multiples of 1 ms, so that every run shares the reference's times.
+    let mut rec = Recorder::every((1e-3 / dt).round() as u64);
     sim.run(&mut [&mut rec]).unwrap();
-    (dt, rec)
+    rec
 }
+
+fn peak(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |a, b| a.max(b.abs()))
+}
+
 fn main() {
-    let force = std::env::args().nth(1).is_some();
+    let force = std::env::args().nth(1).is_some_and(|a| a == "fig8");
     let t_end = if force { 60.0 } else { 30.0 };
-    let (_, r) = run(256, 1.25e-4, force, t_end);
-    let pk = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    for (n, dt) in [
-        (64, 1e-3),
-        (64, 2.5e-4),
-        (128, 1e-3),
-        (32, 1e-3),
-        (64, 5e-4),
-        (128, 2.5e-4),
-    ] {
-        let (_, c) = run(n, dt, force, t_end);
-        let mut line = format!("N={n:4} dt={dt:.2e}:");
-        for sig in [
-            "hub/theta",
-            "beam/root_moment",
-            "hub/torque",
-            "beam/root_shear",
-        ] {
-            let a = r.signal(sig);
-            let b = c.signal(sig);
-            let m = a.len().min(b.len());
-            let e = (0..m).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
-            let scale = if sig == "hub/theta" { 1.0 } else { pk(a) };
+    let gauss = Integrator::GaussLegendre2;
+    let newmark = Integrator::average_acceleration();
+    let reference = run(256, 1.25e-4, Integrator::RadauIIA2, force, t_end);
+    println!("max error over t relative to the signal's peak (theta: absolute, rad)");
+    let cases = [
+        (256, 1.25e-4, gauss),
+        (256, 6.25e-5, Integrator::RadauIIA2),
+        (512, 1.25e-4, Integrator::RadauIIA2),
+        (64, 1e-3, newmark),
+        (64, 5e-4, newmark),
+        (64, 2.5e-4, newmark),
+        (128, 1e-3, newmark),
+        (32, 1e-3, gauss),
+        (64, 1e-3, gauss),
+        (128, 1e-3, gauss),
+        (64, 5e-4, gauss),
+        (128, 5e-4, gauss),
+        (32, 1e-3, Integrator::RadauIIA2),
+        (64, 1e-3, Integrator::RadauIIA2),
+        (128, 1e-3, Integrator::RadauIIA2),
+        (64, 5e-4, Integrator::RadauIIA2),
+    ];
+    for (n, dt, integ) in cases {
+        let c = run(n, dt, integ, force, t_end);
+        let name = match integ {
+            Integrator::GaussLegendre2 => "gauss  ",
+            Integrator::RadauIIA2 => "radau  ",
+            Integrator::Newmark(p) if p.alpha != 0.0 => "hht    ",
+            _ => "newmark",
+        };
+        let mut line = format!("{name} N={n:4} dt={dt:.2e}:");
+        for sig in SIGNALS {
+            let (a, b) = (reference.signal(sig), c.signal(sig));
+            let e = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            let scale = if sig == "hub/theta" { 1.0 } else { peak(a) };
             line += &format!(" {}={:.2e}", sig.split('/').nth(1).unwrap(), e / scale);
         }
         println!("{line}");
     }
-    let (_, c) = run(64, 1e-3, force, t_end);
+    // Where the remaining error of the recommended setting sits.
+    let c = run(64, 1e-3, Integrator::RadauIIA2, force, t_end);
     for sig in ["hub/torque", "beam/root_shear"] {
-        let a = r.signal(sig);
-        let b = c.signal(sig);
-        for w in [0.0, 0.01, 0.05, 0.1, 0.3, 1.0, 3.0, 10.0] {
-            let i0 = (w * 1000.0) as usize;
-            let i1 = ((w * 3.0 + 0.01) * 1000.0) as usize;
-            let e = (i0..i1.min(a.len()))
-                .map(|i| (a[i] - b[i]).abs())
-                .fold(0.0, f64::max);
-            println!(
-                "{sig} window [{w}, {:.2}] err {:.2e} (peak {:.2e}) ref value at start {:.4e}",
-                w * 3.0 + 0.01,
-                e / pk(a),
-                pk(a),
-                a[i0]
-            );
-        }
+        let (a, b) = (reference.signal(sig), c.signal(sig));
+        let pk = peak(a);
+        let at = |i: usize| (a[i] - b[i]).abs() / pk;
+        let after = |t0: f64| {
+            (((t0 * 1000.0) as usize)..a.len())
+                .map(at)
+                .fold(0.0, f64::max)
+        };
+        println!(
+            "radau N=64 dt=1e-3 {sig}: error at t=0 {:.2e}; max after 1 ms {:.2e}, after 10 ms {:.2e}, after 0.1 s {:.2e}",
+            at(0), after(0.001), after(0.01), after(0.1)
+        );
     }
-    let th = r.signal("hub/theta");
+    let th = reference.signal("hub/theta");
     println!(
-        "final theta {:.8}, expected b f x_f / c = {:.8}",
-        th[th.len() - 1],
-        21.0 * (-0.01) * 0.6 / 0.3
+        "reference final theta {:.8} at t = {t_end} s",
+        th[th.len() - 1]
     );
 }

@@ -53,7 +53,8 @@ pub struct RunOptions {
     /// End time in seconds (overrides time.t_end).
     #[arg(long = "t-end")]
     pub t_end: Option<f64>,
-    /// Time integrator: newmark (average acceleration) or hht (overrides time.integrator).
+    /// Time integrator: newmark (average acceleration), hht, or gauss (2-stage
+    /// Gauss-Legendre, order 4) (overrides time.integrator).
     #[arg(long)]
     pub integrator: Option<String>,
     /// Output file [default: slewlab-NAME.h5 in the working directory].
@@ -66,7 +67,7 @@ pub struct RunOptions {
     #[arg(long)]
     pub force: bool,
     /// Fail on any step that increases the Lyapunov function by more than 1e-12 |M(0)|
-    /// (reported, not enforced, under HHT).
+    /// (reported, not enforced, under HHT, which does not keep the identity).
     #[arg(long = "strict-lyapunov")]
     pub strict_lyapunov: bool,
     /// Print only errors.
@@ -173,11 +174,7 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             info.dofs,
             info.dt,
             info.steps,
-            if info.integrator.is_average_acceleration() {
-                "Newmark average acceleration".to_string()
-            } else {
-                format!("HHT alpha = {}", info.integrator.alpha)
-            }
+            info.integrator.describe()
         );
     }
     let s = sim.run(&mut [&mut writer])?;

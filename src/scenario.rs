@@ -15,7 +15,9 @@
 //! [time]
 //! dt = 0.001                  # s
 //! t_end = 30.0                # s
-//! integrator = "newmark"      # or "hht", with optional hht_alpha in [-1/3, 0] (default -0.05)
+//! integrator = "newmark"      # average acceleration; "hht" with optional hht_alpha in
+//!                             # [-1/3, 0] (default -0.05); "gauss" (Gauss-Legendre, order 4);
+//!                             # or "radau" (Radau IIA, order 3, L-stable)
 //! [initial]
 //! theta = -1.0471975511965976 # rad
 //! theta_dot = 0.0             # rad/s
@@ -35,7 +37,7 @@
 
 use crate::control::{ConstantGain, Controller, OpenLoop, TorqueTable};
 use crate::plant::{PlantParams, PointForce};
-use crate::sim::{InitialState, SimConfig};
+use crate::sim::{InitialState, Integrator, SimConfig};
 use serde::Deserialize;
 use slewlab_solvers::newmark::NewmarkParams;
 use std::fmt;
@@ -275,12 +277,26 @@ impl Scenario {
                         "applies only with integrator = \"hht\"",
                     );
                 }
-                Some(NewmarkParams::average_acceleration())
+                Some(Integrator::average_acceleration())
+            }
+            "gauss" | "radau" => {
+                if let Some(a) = s.time.hht_alpha {
+                    v.push(
+                        "time.hht_alpha",
+                        a,
+                        "applies only with integrator = \"hht\"",
+                    );
+                }
+                Some(if integrator_name == "gauss" {
+                    Integrator::GaussLegendre2
+                } else {
+                    Integrator::RadauIIA2
+                })
             }
             "hht" => {
                 let a = s.time.hht_alpha.unwrap_or(-0.05);
                 match NewmarkParams::hht(a) {
-                    Ok(p) => Some(p),
+                    Ok(p) => Some(Integrator::Newmark(p)),
                     Err(_) => {
                         v.push("time.hht_alpha", a, "must satisfy -1/3 <= alpha <= 0");
                         None
@@ -291,7 +307,7 @@ impl Scenario {
                 v.push(
                     ikey,
                     format!("\"{other}\""),
-                    "must be \"newmark\" or \"hht\"",
+                    "must be \"newmark\", \"hht\", \"gauss\" or \"radau\"",
                 );
                 None
             }

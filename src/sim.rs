@@ -31,9 +31,71 @@ use crate::control::{Controller, LinearLaw, Midpoint};
 use crate::lyapunov::{LyapunovViolation, Monitor};
 use crate::plant::{dot, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::BorderedBand;
+use slewlab_solvers::collocation::Tableau;
 use slewlab_solvers::newmark::NewmarkParams;
 use slewlab_solvers::SolverError;
 use std::time::Instant;
+
+/// The time integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// A Newmark-family member: average acceleration (the default) or HHT-alpha.
+    Newmark(NewmarkParams),
+    /// Two-stage Gauss-Legendre collocation, order 4, for the mechanical unknowns and the
+    /// law's states alike. Like average acceleration it keeps the exact discrete Lyapunov
+    /// identity, with the rate evaluated at the two Gauss points, but at fourth order.
+    GaussLegendre2,
+    /// Two-stage Radau IIA collocation, order 3, L-stable: it damps the stiff, overdamped
+    /// Kelvin-Voigt components that the trapezoidal and Gauss rules leave ringing. `M`
+    /// never increases; each step loses a further non-negative numerical dissipation.
+    RadauIIA2,
+}
+
+impl Integrator {
+    /// Average acceleration.
+    pub fn average_acceleration() -> Self {
+        Integrator::Newmark(NewmarkParams::average_acceleration())
+    }
+
+    /// Whether the scheme keeps the discrete Lyapunov identity exactly (so the monitor may
+    /// hold every step to round-off).
+    pub fn keeps_identity(&self) -> bool {
+        match self {
+            Integrator::Newmark(p) => p.is_average_acceleration(),
+            Integrator::GaussLegendre2 => true,
+            Integrator::RadauIIA2 => false,
+        }
+    }
+
+    /// A human-readable name with its parameters.
+    pub fn describe(&self) -> String {
+        match self {
+            Integrator::Newmark(p) if p.is_average_acceleration() => {
+                "Newmark average acceleration (beta = 1/4, gamma = 1/2)".into()
+            }
+            Integrator::Newmark(p) => format!(
+                "HHT alpha = {} (beta = {}, gamma = {})",
+                p.alpha, p.beta, p.gamma
+            ),
+            Integrator::GaussLegendre2 => "Gauss-Legendre collocation, 2 stages (order 4)".into(),
+            Integrator::RadauIIA2 => "Radau IIA collocation, 2 stages (order 3, L-stable)".into(),
+        }
+    }
+
+    /// Whether the scheme guarantees that a certified law's `M` never increases.
+    pub fn keeps_decrease(&self) -> bool {
+        self.keeps_identity() || matches!(self, Integrator::RadauIIA2)
+    }
+
+    /// The tableau of a collocation scheme.
+    pub fn tableau(&self) -> Option<Tableau> {
+        match self {
+            Integrator::Newmark(_) => None,
+            Integrator::GaussLegendre2 => Some(Tableau::gauss_legendre()),
+            Integrator::RadauIIA2 => Some(Tableau::radau_iia()),
+        }
+    }
+}
 
 /// Time-stepping settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,8 +104,8 @@ pub struct SimConfig {
     pub dt: f64,
     /// End time (s); the run takes `round(t_end / dt)` steps.
     pub t_end: f64,
-    /// Newmark family member.
-    pub integrator: NewmarkParams,
+    /// The time integrator.
+    pub integrator: Integrator,
     /// Turn a Lyapunov increase into an error (ignored under HHT).
     pub strict_lyapunov: bool,
     /// Tolerance on one step's increase, relative to `|M(0)|`.
@@ -56,7 +118,7 @@ impl SimConfig {
         Self {
             dt,
             t_end,
-            integrator: NewmarkParams::average_acceleration(),
+            integrator: Integrator::average_acceleration(),
             strict_lyapunov: false,
             lyapunov_rel_tol: 1e-12,
         }
@@ -242,7 +304,7 @@ pub struct RunInfo {
     pub equation: &'static str,
     pub lyapunov_kind: &'static str,
     pub state_count: usize,
-    pub integrator: NewmarkParams,
+    pub integrator: Integrator,
 }
 
 /// How a run ended.
@@ -321,23 +383,30 @@ struct State {
     m0: f64,
 }
 
-/// A simulation: the plant, a law, and the factored step matrix.
+/// A simulation: the plant, a law, and the factored step matrices.
 pub struct Simulation {
     plant: Plant,
     controller: Box<dyn Controller>,
     law: LinearLaw,
     cfg: SimConfig,
+    /// The step matrix (Newmark: one time level; Gauss-Legendre: both stages).
     lu: BorderedBand,
+    /// The instantaneous (dt = 0) matrix: consistent accelerations, torque and root
+    /// forces for a given state, at t = 0 and, under Gauss-Legendre, at every step's end.
+    lu0: BorderedBand,
     factorizations: usize,
     st: State,
     // Workspace, made once.
     rhs: Vec<f64>,
+    rhs_stages: Vec<f64>,
     fint: Vec<f64>,
     fint_prev: Vec<f64>,
     moment_prev: f64,
     root_prev: [f64; 2],
+    qbuf: Vec<f64>,
     qd_prev: Vec<f64>,
     xi_prev: Vec<f64>,
+    xi_buf: Vec<f64>,
     e: Vec<f64>,
 }
 
@@ -359,11 +428,14 @@ impl Simulation {
         init: InitialState,
         cfg: SimConfig,
     ) -> Result<Self, SimError> {
-        cfg.integrator.validate()?;
+        if let Integrator::Newmark(p) = cfg.integrator {
+            p.validate()?;
+        }
         let law = controller.law();
         let ns = law.n_states();
         let n = plant.dofs();
-        let nsys = plant.free_dofs() + 2 + ns;
+        let nf = plant.free_dofs();
+        let nsys = nf + 2 + ns;
         let xi = controller.initial_states(init.theta, init.theta_dot);
         assert_eq!(
             xi.len(),
@@ -384,33 +456,63 @@ impl Simulation {
             s0: 0.0,
             m0: 0.0,
         };
-        let (cv, cu) = cfg.integrator.corrector(cfg.dt);
-        let s = 1.0 + cfg.integrator.alpha;
-        let nf = plant.free_dofs();
-        let lu = BorderedBand::from_triplets(
+        let kd = plant.mass.kd();
+        let lu0 = BorderedBand::from_triplets(
             nf,
             nsys - nf,
-            plant.mass.kd(),
-            &assemble(&plant, &law, cv, cu, 0.5 * cfg.dt, s),
+            kd,
+            &assemble(&plant, &law, 0.0, 0.0, 0.0, 1.0),
         )?;
+        let (lu, rhs_stages) = match cfg.integrator {
+            Integrator::Newmark(p) => {
+                let (cv, cu) = p.corrector(cfg.dt);
+                let m = assemble(&plant, &law, cv, cu, 0.5 * cfg.dt, 1.0 + p.alpha);
+                (
+                    BorderedBand::from_triplets(nf, nsys - nf, kd, &m)?,
+                    Vec::new(),
+                )
+            }
+            Integrator::GaussLegendre2 | Integrator::RadauIIA2 => {
+                // Stages interleaved per DOF keep the band: half-bandwidth 2 kd + 1.
+                let tab = cfg.integrator.tableau().expect("a collocation scheme");
+                let m = assemble_collocation(&plant, &law, cfg.dt, &tab);
+                (
+                    BorderedBand::from_triplets(2 * nf, 2 * (nsys - nf), 2 * kd + 1, &m)?,
+                    vec![0.0; 2 * nsys],
+                )
+            }
+        };
         let mut sim = Self {
             plant,
             controller,
             law,
             cfg,
             lu,
-            factorizations: 1,
+            lu0,
+            factorizations: 2,
             st,
             rhs: vec![0.0; nsys],
+            rhs_stages,
             fint: vec![0.0; n],
             fint_prev: vec![0.0; n],
             moment_prev: 0.0,
             root_prev: [0.0; 2],
+            qbuf: vec![0.0; n],
             qd_prev: vec![0.0; n],
             xi_prev: vec![0.0; ns],
+            xi_buf: vec![0.0; ns],
             e: vec![0.0; ns],
         };
-        sim.initial_accelerations()?;
+        sim.solve_instantaneous();
+        if let Integrator::Newmark(p) = sim.cfg.integrator {
+            if p.alpha != 0.0 {
+                let st = &sim.st;
+                sim.fint_prev.iter_mut().for_each(|v| *v = 0.0);
+                sim.plant
+                    .internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut sim.fint_prev);
+                sim.moment_prev = sim.plant.internal_moment(st.theta_dot, &st.qd);
+            }
+        }
         Ok(sim)
     }
 
@@ -445,18 +547,11 @@ impl Simulation {
         }
     }
 
-    // Solves the same equations with dt -> 0: M a_0 = F - C v_0 - K u_0, with the law and
-    // its loop at t = 0. A separate factorization, used once.
-    fn initial_accelerations(&mut self) -> Result<(), SimError> {
+    // The same equations with dt -> 0, at the current state: M a = F - C v - K u with the
+    // law and its loop. Gives consistent accelerations, torque, law rates and root forces.
+    fn solve_instantaneous(&mut self) {
         let p = &self.plant;
-        let nf = p.free_dofs();
-        let mut lu0 = BorderedBand::from_triplets(
-            nf,
-            self.rhs.len() - nf,
-            p.mass.kd(),
-            &assemble(p, &self.law, 0.0, 0.0, 0.0, 1.0),
-        )?;
-        self.factorizations += 1;
+        let t = self.st.step as f64 * self.cfg.dt;
         let st = &self.st;
         self.fint.iter_mut().for_each(|v| *v = 0.0);
         p.internal_force_add(-1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint);
@@ -467,17 +562,16 @@ impl Simulation {
             moment,
             &self.law,
             self.controller.as_ref(),
-            0.0,
+            t,
             st.theta,
             st.theta_dot,
             &st.xi,
             &mut self.e,
         );
-        lu0.solve_in_place(&mut self.rhs);
+        self.lu0.solve_in_place(&mut self.rhs);
+        let nf = p.free_dofs();
         let st = &mut self.st;
-        for i in 0..nf {
-            st.qdd[FIRST_FREE + i] = self.rhs[i];
-        }
+        st.qdd[FIRST_FREE..].copy_from_slice(&self.rhs[..nf]);
         st.theta_ddot = self.rhs[nf];
         st.tau = self.rhs[nf + 1];
         st.xid.copy_from_slice(&self.rhs[nf + 2..]);
@@ -487,18 +581,21 @@ impl Simulation {
         st.s0 = s0;
         st.m0 = m0;
         self.root_prev = ri;
-        if self.cfg.integrator.alpha != 0.0 {
-            self.fint_prev.iter_mut().for_each(|v| *v = 0.0);
-            p.internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint_prev);
-            self.moment_prev = p.internal_moment(st.theta_dot, &st.qd);
-        }
-        Ok(())
     }
 
-    /// Advances one step. Allocates nothing.
-    fn step(&mut self) {
+    /// Advances one step and returns the change of the Lyapunov function that the theory
+    /// predicts for it. Allocates nothing.
+    fn step(&mut self) -> f64 {
+        match self.cfg.integrator {
+            Integrator::Newmark(p) => self.step_newmark(p),
+            Integrator::GaussLegendre2 | Integrator::RadauIIA2 => {
+                self.step_collocation(self.cfg.integrator.tableau().expect("a collocation scheme"))
+            }
+        }
+    }
+
+    fn step_newmark(&mut self, nm: NewmarkParams) -> f64 {
         let p = &self.plant;
-        let nm = self.cfg.integrator;
         let dt = self.cfg.dt;
         let (cv, cu) = nm.corrector(dt);
         let alpha = nm.alpha;
@@ -508,6 +605,8 @@ impl Simulation {
         let st = &mut self.st;
         self.qd_prev.copy_from_slice(&st.qd);
         self.xi_prev.copy_from_slice(&st.xi);
+        let (th0, rate0, tau0) = (st.theta, st.theta_dot, st.tau);
+        let troot0 = p.hub_torque_on_beam(st.s0, st.m0);
 
         // Predictors; q, qd and xi hold them until the corrector.
         let (th_p, rate_p) = nm.predict(dt, st.theta, st.theta_dot, st.theta_ddot);
@@ -578,6 +677,116 @@ impl Simulation {
             p.internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint_prev);
             self.moment_prev = p.internal_moment(st.theta_dot, &st.qd);
         }
+
+        // The trapezoidal identity: dM = dt * rate at the midpoint of the step.
+        for (m, b) in self.qd_prev.iter_mut().zip(&st.qd) {
+            *m = 0.5 * (*m + b);
+        }
+        for (m, b) in self.xi_prev.iter_mut().zip(&st.xi) {
+            *m = 0.5 * (*m + b);
+        }
+        let rate_mid = 0.5 * (rate0 + st.theta_dot);
+        let mid = Midpoint {
+            t: t1 - hs,
+            theta: 0.5 * (th0 + st.theta),
+            theta_dot: rate_mid,
+            tau: 0.5 * (tau0 + st.tau),
+            t_root: 0.5 * (troot0 + p.hub_torque_on_beam(st.s0, st.m0)),
+            xi: &self.xi_prev,
+        };
+        let (_, b) = self.controller.weights();
+        dt * (self.controller.rate(&mid) - b * p.dissipation(rate_mid, &self.qd_prev))
+    }
+
+    // Two-stage collocation: unknowns (qddot, thetaddot, tau, xidot) at both stages,
+    // stage positions x_n + h c_i v_n + h^2 (A^2 a)_i, velocities v_n + h (A a)_i.
+    fn step_collocation(&mut self, tab: Tableau) -> f64 {
+        let p = &self.plant;
+        let h = self.cfg.dt;
+        let nf = p.free_dofs();
+        let ns = self.law.n_states();
+        let nb = 2 + ns;
+        let (ga, gc, gb) = (tab.a, tab.c, tab.b);
+        let a2 = tab.a_squared();
+        let ba = tab.b_a();
+        let t0 = self.st.step as f64 * h;
+        let st = &self.st;
+        let rs = &mut self.rhs_stages;
+        let border = 2 * nf;
+        for i in 0..2 {
+            for (qb, (q, qd)) in self.qbuf.iter_mut().zip(st.q.iter().zip(&st.qd)) {
+                *qb = q + h * gc[i] * qd;
+            }
+            self.fint.iter_mut().for_each(|v| *v = 0.0);
+            p.internal_force_add(-1.0, st.theta_dot, &self.qbuf, &st.qd, &mut self.fint);
+            for a in 0..nf {
+                rs[2 * a + i] = self.fint[FIRST_FREE + a];
+            }
+            rs[border + i] = -p.internal_moment(st.theta_dot, &st.qd);
+            let th_i = st.theta + h * gc[i] * st.theta_dot;
+            let u = self.controller.exogenous(t0 + gc[i] * h, &mut self.e);
+            let law = &self.law;
+            rs[border + 2 + i] =
+                u + law.d_theta * th_i + law.d_rate * st.theta_dot + dot(&law.c, &st.xi);
+            for k in 0..ns {
+                rs[border + 4 + i * ns + k] = self.e[k]
+                    + dot(&law.a[k * ns..(k + 1) * ns], &st.xi)
+                    + law.b_theta[k] * th_i
+                    + law.b_rate[k] * st.theta_dot;
+            }
+        }
+        self.lu.solve_in_place(rs);
+        let rs = &self.rhs_stages;
+        let acc = |a: usize, j: usize| rs[2 * a + j];
+        let thdd = [rs[border], rs[border + 1]];
+        let tau = [rs[border + 2], rs[border + 3]];
+        let xid = |j: usize, k: usize| rs[border + 4 + j * ns + k];
+        debug_assert_eq!(rs.len(), 2 * (nf + nb));
+
+        // The rate of M at each stage: dM = h sum_i b_i rate(Y_i), exactly for Gauss-Legendre,
+        // minus a non-negative numerical dissipation for Radau IIA.
+        let (_, bw) = self.controller.weights();
+        let mut predicted = 0.0;
+        for i in 0..2 {
+            for a in 0..nf {
+                self.qbuf[FIRST_FREE + a] =
+                    st.qd[FIRST_FREE + a] + h * (ga[i][0] * acc(a, 0) + ga[i][1] * acc(a, 1));
+            }
+            for k in 0..ns {
+                self.xi_buf[k] = st.xi[k] + h * (ga[i][0] * xid(0, k) + ga[i][1] * xid(1, k));
+            }
+            let th_i = st.theta
+                + h * gc[i] * st.theta_dot
+                + h * h * (a2[i][0] * thdd[0] + a2[i][1] * thdd[1]);
+            let rate_i = st.theta_dot + h * (ga[i][0] * thdd[0] + ga[i][1] * thdd[1]);
+            let pt = Midpoint {
+                t: t0 + gc[i] * h,
+                theta: th_i,
+                theta_dot: rate_i,
+                tau: tau[i],
+                t_root: tau[i] - p.params.ir * thdd[i],
+                xi: &self.xi_buf,
+            };
+            predicted +=
+                h * gb[i] * (self.controller.rate(&pt) - bw * p.dissipation(rate_i, &self.qbuf));
+        }
+
+        let st = &mut self.st;
+        for a in 0..nf {
+            let d = FIRST_FREE + a;
+            let (a0, a1) = (acc(a, 0), acc(a, 1));
+            st.q[d] += h * st.qd[d] + h * h * (ba[0] * a0 + ba[1] * a1);
+            st.qd[d] += h * (gb[0] * a0 + gb[1] * a1);
+        }
+        st.theta += h * st.theta_dot + h * h * (ba[0] * thdd[0] + ba[1] * thdd[1]);
+        st.theta_dot += h * (gb[0] * thdd[0] + gb[1] * thdd[1]);
+        for k in 0..ns {
+            st.xi[k] += h * (gb[0] * xid(0, k) + gb[1] * xid(1, k));
+        }
+        st.step += 1;
+        // Accelerations, torque and root forces at t_{n+1} from the end state.
+        self.solve_instantaneous();
+        predicted
     }
 
     fn snapshot(&self, lyap: f64, change: f64, predicted: f64) -> Snapshot<'_> {
@@ -632,7 +841,7 @@ impl Simulation {
         let info = self.info();
         let (m0, scale) = self.lyapunov_now();
         let strict = self.cfg.strict_lyapunov
-            && self.cfg.integrator.is_average_acceleration()
+            && self.cfg.integrator.keeps_decrease()
             && self.controller.certifies_decrease();
         let mut mon = Monitor::new(
             self.controller.lyapunov_kind(),
@@ -647,8 +856,6 @@ impl Simulation {
                 o.observe_init(&info, &snap)?;
             }
         }
-        let (_, b) = self.controller.weights();
-        let l0 = self.plant.params.l0;
         let dt = self.cfg.dt;
         let nsteps = self.cfg.steps();
         let mut peak_tau = self.st.tau.abs();
@@ -661,31 +868,9 @@ impl Simulation {
         } else {
             f64::INFINITY
         };
-        let mut qd_mid = vec![0.0; self.plant.dofs()];
-        let mut xi_mid = vec![0.0; self.law.n_states()];
         for _ in 0..nsteps {
-            let (th0, rate0, tau0) = (self.st.theta, self.st.theta_dot, self.st.tau);
-            let troot0 = l0 * self.st.s0 - self.st.m0;
-            self.step();
-            let st = &self.st;
-            let t1 = st.step as f64 * dt;
-            for ((m, a), b) in qd_mid.iter_mut().zip(&self.qd_prev).zip(&st.qd) {
-                *m = 0.5 * (a + b);
-            }
-            for ((m, a), b) in xi_mid.iter_mut().zip(&self.xi_prev).zip(&st.xi) {
-                *m = 0.5 * (a + b);
-            }
-            let rate_mid = 0.5 * (rate0 + st.theta_dot);
-            let mid = Midpoint {
-                t: t1 - 0.5 * dt,
-                theta: 0.5 * (th0 + st.theta),
-                theta_dot: rate_mid,
-                tau: 0.5 * (tau0 + st.tau),
-                t_root: 0.5 * (troot0 + l0 * st.s0 - st.m0),
-                xi: &xi_mid,
-            };
-            let predicted =
-                dt * (self.controller.rate(&mid) - b * self.plant.dissipation(rate_mid, &qd_mid));
+            let predicted = self.step();
+            let t1 = self.st.step as f64 * dt;
             let (m, _) = self.lyapunov_now();
             peak_tau = peak_tau.max(self.st.tau.abs());
             if !m.is_finite()
@@ -820,6 +1005,88 @@ fn assemble(
             law.b_t[k] * ir - law.b_theta[k] * cu - law.b_rate[k] * cv,
         ));
         t.push((row, itau, -law.b_t[k]));
+    }
+    t
+}
+
+/// The two-stage collocation step matrix. Unknowns and rows are ordered with the two
+/// stages interleaved per beam DOF (`2 a + i`), which keeps a band, followed by the border
+/// `(thetaddot_1, thetaddot_2, tau_1, tau_2, xidot_1, xidot_2)`.
+///
+/// ```text
+/// stage i, beam and hub rows:  sum_j [delta_ij M + h a_ij C + h^2 (A^2)_ij K] a_j - e_theta tau_i = rhs_i
+/// stage i, law rows:           as in `assemble`, with theta_i, thetadot_i, xi_i the stage values
+/// ```
+fn assemble_collocation(
+    p: &Plant,
+    law: &LinearLaw,
+    h: f64,
+    tab: &Tableau,
+) -> Vec<(usize, usize, f64)> {
+    let nf = p.free_dofs();
+    let ns = law.n_states();
+    let ga = tab.a;
+    let a2 = tab.a_squared();
+    let (am, bk) = (p.damp_mass(), p.damp_stiff());
+    let ir = p.params.ir;
+    let bo = 2 * nf;
+    let th = |i: usize| bo + i;
+    let tau = |i: usize| bo + 2 + i;
+    let xi = |i: usize, k: usize| bo + 4 + i * ns + k;
+    let delta = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
+    // Mass and stiffness coefficients of the (i, j) stage coupling.
+    let cm = |i: usize, j: usize| delta(i, j) + h * ga[i][j] * am;
+    let ck = |i: usize, j: usize| h * ga[i][j] * bk + h * h * a2[i][j];
+    let mut t = Vec::with_capacity(4 * 11 * nf + 8 * nf + 16 + 4 * ns * (ns + 4));
+    for (r, c, mv) in p.mass.upper_entries() {
+        if r < FIRST_FREE || c < FIRST_FREE {
+            continue;
+        }
+        let kv = p.stiffness.get(r, c);
+        let (a, b) = (r - FIRST_FREE, c - FIRST_FREE);
+        for i in 0..2 {
+            for j in 0..2 {
+                let v = mv * cm(i, j) + kv * ck(i, j);
+                t.push((2 * a + i, 2 * b + j, v));
+                if a != b {
+                    t.push((2 * b + i, 2 * a + j, v));
+                }
+            }
+        }
+    }
+    for d in FIRST_FREE..p.dofs() {
+        let a = d - FIRST_FREE;
+        for i in 0..2 {
+            for j in 0..2 {
+                let v = p.m_r[d] * cm(i, j);
+                t.push((2 * a + i, th(j), v));
+                t.push((th(i), 2 * a + j, v));
+            }
+        }
+    }
+    for i in 0..2 {
+        for j in 0..2 {
+            t.push((th(i), th(j), ir * delta(i, j) + p.i_beam * cm(i, j)));
+            // Law output row at stage i, with T_i = tau_i - I_r thetaddot_i.
+            let dth = -(law.d_theta * h * h * a2[i][j] + law.d_rate * h * ga[i][j])
+                + delta(i, j) * law.d_t * ir;
+            t.push((tau(i), th(j), dth));
+            for k in 0..ns {
+                t.push((tau(i), xi(j, k), -law.c[k] * h * ga[i][j]));
+                let bth = -(law.b_theta[k] * h * h * a2[i][j] + law.b_rate[k] * h * ga[i][j])
+                    + delta(i, j) * law.b_t[k] * ir;
+                t.push((xi(i, k), th(j), bth));
+                for l in 0..ns {
+                    let v = delta(i, j) * delta(k, l) - law.a[k * ns + l] * h * ga[i][j];
+                    t.push((xi(i, k), xi(j, l), v));
+                }
+            }
+        }
+        t.push((th(i), tau(i), -1.0));
+        t.push((tau(i), tau(i), 1.0 - law.d_t));
+        for k in 0..ns {
+            t.push((xi(i, k), tau(i), -law.b_t[k]));
+        }
     }
     t
 }

@@ -8,10 +8,20 @@ mod common;
 use common::*;
 use slewlab::control::TorqueTable;
 use slewlab::plant::PlantParams;
-use slewlab::sim::{InitialState, SimConfig};
+use slewlab::sim::{InitialState, Integrator, SimConfig};
 
 #[test]
 fn energy_and_angular_momentum_are_conserved() {
+    // Gauss-Legendre also preserves quadratic invariants exactly.
+    for integrator in [
+        Integrator::average_acceleration(),
+        Integrator::GaussLegendre2,
+    ] {
+        conserved_under(integrator);
+    }
+}
+
+fn conserved_under(integrator: Integrator) {
     let mut p = PlantParams::benchmark();
     p.eta = 0.0;
     p.tip_mass = 0.05; // a tip mass, so the test covers its terms too
@@ -50,6 +60,9 @@ fn energy_and_angular_momentum_are_conserved() {
     assert!(max_abs(&tip[100..]) > 1e-3, "the beam must vibrate");
     let dh = max_diff(&h[100..], &vec![h0; h.len() - 100]) / h0;
     let dl = max_diff(&l[100..], &vec![l0; l.len() - 100]) / l0.abs();
-    assert!(dh <= 1e-12, "energy drift {dh:.3e}");
-    assert!(dl <= 1e-12, "angular momentum drift {dl:.3e}");
+    assert!(dh <= 1e-12, "{integrator:?}: energy drift {dh:.3e}");
+    assert!(
+        dl <= 1e-12,
+        "{integrator:?}: angular momentum drift {dl:.3e}"
+    );
 }

@@ -5,27 +5,37 @@ use common::*;
 use proptest::prelude::*;
 use slewlab::control::ConstantGain;
 use slewlab::plant::{PlantParams, PointForce};
-use slewlab::sim::{InitialState, SimConfig};
+use slewlab::sim::{InitialState, Integrator, SimConfig};
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
-    /// M never increases, for random gains, meshes, steps and initial angles, and each step
-    /// matches the discrete identity dM = -dt (k thetadot_mid^2 + b D_mid) to round-off.
+    /// M never increases, for random gains, meshes, steps, initial angles and integrators.
+    /// Average acceleration and Gauss-Legendre match the discrete identity
+    /// dM = dt * rate (at the midpoint, or the Gauss points) to round-off; Radau IIA may only
+    /// fall further below it, by its non-negative numerical dissipation.
     #[test]
     fn m_never_increases_under_eq71(a in 0.2f64..5.0, b in 0.2f64..40.0, c in 0.01f64..2.0, k in 0.01f64..2.0,
                                     n in 1usize..12, dt in 1e-4f64..2e-2, theta in -2.0f64..2.0,
-                                    with_force in any::<bool>()) {
+                                    with_force in any::<bool>(), scheme in 0usize..3) {
         let mut p = PlantParams::benchmark();
         if with_force { p.force = Some(PointForce { f: -0.02, x_f: 0.35 }); }
         let law = Box::new(ConstantGain { a, b, c, k });
-        let (s, rec) = run(p, n, law, InitialState { theta, theta_dot: 0.0 }, SimConfig::new(dt, 400.0 * dt), 1);
+        let mut cfg = SimConfig::new(dt, 400.0 * dt);
+        cfg.integrator = [Integrator::average_acceleration(), Integrator::GaussLegendre2, Integrator::RadauIIA2][scheme];
+        let (s, rec) = run(p, n, law, InitialState { theta, theta_dot: 0.0 }, cfg, 1);
         prop_assert_eq!(s.violations, 0, "max increase {:e}, M0 {:e}", s.max_increase, s.m0);
         prop_assert!(s.max_increase <= 1e-12 * s.m0.abs());
         let dm = rec.signal("lyapunov/dM");
         let pred = rec.signal("lyapunov/dM_predicted");
-        let worst = max_diff(&dm[1..], &pred[1..]);
-        prop_assert!(worst <= 1e-12 * s.m0.abs(), "identity residual {worst:e}");
+        let tol = 1e-12 * s.m0.abs();
+        if scheme < 2 {
+            let worst = max_diff(&dm[1..], &pred[1..]);
+            prop_assert!(worst <= tol, "identity residual {worst:e}");
+        } else {
+            let worst = dm[1..].iter().zip(&pred[1..]).map(|(d, p)| d - p).fold(f64::MIN, f64::max);
+            prop_assert!(worst <= tol, "Radau IIA rose above the identity by {worst:e}");
+        }
     }
 }
 

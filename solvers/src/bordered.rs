@@ -1,14 +1,20 @@
-//! Bordered banded solves: a symmetric positive-definite band plus a thin dense border.
+//! Bordered banded solves: a band plus a thin dense border.
 //!
 //! ```text
-//! [ B  E ] [x1]   [r1]      B: n x n SPD band (the beam), E: n x m, F: m x n, G: m x m
+//! [ B  E ] [x1]   [r1]      B: n x n band (the beam), E: n x m, F: m x n, G: m x m
 //! [ F  G ] [x2] = [r2]      m small (the hub, the torque and the law's states)
 //! ```
 //!
-//! Factored once: a banded Cholesky of `B`, `W = B^{-1} E` and the inverse of the Schur
-//! complement `S = G - F W`. A solve is then `y = B^{-1} r1`, `x2 = S^{-1} (r2 - F y)`,
-//! `x1 = y - W x2`: O(n (kd + m)) work and no allocation. A general sparse LU with partial
-//! pivoting can instead pull the dense border rows into the band and fill the factors.
+//! Factored once: a banded LU of `B` without pivoting, `W = B^{-1} E` and the inverse of
+//! the Schur complement `S = G - F W`. A solve is then `y = B^{-1} r1`,
+//! `x2 = S^{-1} (r2 - F y)`, `x1 = y - W x2`: O(n (kd + m)) work and no allocation. A general
+//! sparse LU with partial pivoting can instead pull the dense border rows into the band and
+//! fill the factors.
+//!
+//! No pivoting is safe here because the band blocks of the step matrices are
+//! `M + c1 C + c2 K` (symmetric positive definite) or, for Gauss-Legendre stages, the
+//! same coupled through a matrix with positive-definite symmetric part; a pivot that is
+//! tiny against its row is still reported as an error.
 
 use crate::SolverError;
 use nalgebra::DMatrix;
@@ -19,8 +25,9 @@ pub struct BorderedBand {
     n: usize,
     m: usize,
     kd: usize,
-    /// Upper Cholesky factor `U` (B = U^T U), `u[i * (kd + 1) + j] = U[i, i + j]`.
-    u: Vec<f64>,
+    /// LU factors of the band, `lu[i * (2 kd + 1) + (j + kd - i)] = (L or U)[i, j]`;
+    /// `L` has a unit diagonal.
+    lu: Vec<f64>,
     /// `W = B^{-1} E`, column-major n x m.
     w: Vec<f64>,
     /// `F`, row-major m x n.
@@ -32,15 +39,14 @@ pub struct BorderedBand {
 
 impl BorderedBand {
     /// Factors the system of size `n + m` given by `(row, col, value)` entries (duplicates
-    /// add up). Entries of the leading `n x n` block must lie within half-bandwidth `kd`
-    /// and be symmetric; only its upper triangle is read.
+    /// add up). Entries of the leading `n x n` block must lie within half-bandwidth `kd`.
     pub fn from_triplets(
         n: usize,
         m: usize,
         kd: usize,
         entries: &[(usize, usize, f64)],
     ) -> Result<Self, SolverError> {
-        let w1 = kd + 1;
+        let w1 = 2 * kd + 1;
         let mut b = vec![0.0; n * w1];
         let mut e = vec![0.0; n * m];
         let mut f = vec![0.0; m * n];
@@ -48,27 +54,25 @@ impl BorderedBand {
         for &(r, c, v) in entries {
             match (r < n, c < n) {
                 (true, true) => {
-                    if r <= c {
-                        if c - r > kd {
-                            return Err(SolverError::Factorization {
-                                n: n + m,
-                                reason: format!(
-                                    "entry ({r}, {c}) lies outside the half-bandwidth {kd}"
-                                ),
-                            });
-                        }
-                        b[r * w1 + (c - r)] += v;
+                    if r.abs_diff(c) > kd {
+                        return Err(SolverError::Factorization {
+                            n: n + m,
+                            reason: format!(
+                                "entry ({r}, {c}) lies outside the half-bandwidth {kd}"
+                            ),
+                        });
                     }
+                    b[r * w1 + (c + kd - r)] += v;
                 }
                 (true, false) => e[(c - n) * n + r] += v,
                 (false, true) => f[(r - n) * n + c] += v,
                 (false, false) => g[(r - n, c - n)] += v,
             }
         }
-        let u = band_cholesky(n, kd, b)?;
+        let lu = band_lu(n, kd, b)?;
         let mut w = e;
         for col in w.chunks_mut(n.max(1)).take(m) {
-            band_solve(n, kd, &u, col);
+            band_solve(n, kd, &lu, col);
         }
         // S = G - F W
         let mut s = g;
@@ -96,7 +100,7 @@ impl BorderedBand {
             n,
             m,
             kd,
-            u,
+            lu,
             w,
             f,
             s_inv,
@@ -114,7 +118,7 @@ impl BorderedBand {
         let (n, m) = (self.n, self.m);
         assert_eq!(rhs.len(), n + m);
         let (r1, r2) = rhs.split_at_mut(n);
-        band_solve(n, self.kd, &self.u, r1);
+        band_solve(n, self.kd, &self.lu, r1);
         let (t, x2) = self.tmp.split_at_mut(m);
         for i in 0..m {
             let fy: f64 = self.f[i * n..(i + 1) * n]
@@ -137,51 +141,53 @@ impl BorderedBand {
     }
 }
 
-// Upper banded Cholesky in place: B = U^T U.
-fn band_cholesky(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError> {
-    let w1 = kd + 1;
-    for i in 0..n {
-        let k0 = i.saturating_sub(kd);
-        let mut d = a[i * w1];
-        for k in k0..i {
-            let uki = a[k * w1 + (i - k)];
-            d -= uki * uki;
-        }
-        if !(d > 0.0) || !d.is_finite() {
+// Banded LU without pivoting, in place (Doolittle: unit lower L).
+fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError> {
+    let w1 = 2 * kd + 1;
+    let at = |i: usize, j: usize| i * w1 + (j + kd - i);
+    for k in 0..n {
+        let hi = (k + kd).min(n - 1);
+        let piv = a[at(k, k)];
+        let row_norm = (k..=hi).map(|j| a[at(k, j)].abs()).fold(0.0, f64::max);
+        if !(piv.abs() > 1e-14 * row_norm) || !piv.is_finite() {
             return Err(SolverError::Factorization {
                 n,
-                reason: format!("the band block is not positive definite (pivot {d:e} at row {i})"),
+                reason: format!(
+                    "pivot {piv:e} at row {k} is too small for a factorization without pivoting"
+                ),
             });
         }
-        let dii = d.sqrt();
-        a[i * w1] = dii;
-        for j in i + 1..=(i + kd).min(n - 1) {
-            let mut s = a[i * w1 + (j - i)];
-            for k in j.saturating_sub(kd)..i {
-                s -= a[k * w1 + (i - k)] * a[k * w1 + (j - k)];
+        for i in k + 1..=hi {
+            let l = a[at(i, k)] / piv;
+            a[at(i, k)] = l;
+            if l != 0.0 {
+                for j in k + 1..=hi {
+                    a[at(i, j)] -= l * a[at(k, j)];
+                }
             }
-            a[i * w1 + (j - i)] = s / dii;
         }
     }
     Ok(a)
 }
 
-// Solves U^T U x = b in place.
-fn band_solve(n: usize, kd: usize, u: &[f64], b: &mut [f64]) {
-    let w1 = kd + 1;
+// Solves L U x = b in place.
+fn band_solve(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
+    let w1 = 2 * kd + 1;
     for i in 0..n {
+        let row = &lu[i * w1..(i + 1) * w1];
         let mut s = b[i];
         for k in i.saturating_sub(kd)..i {
-            s -= u[k * w1 + (i - k)] * b[k];
+            s -= row[k + kd - i] * b[k];
         }
-        b[i] = s / u[i * w1];
+        b[i] = s;
     }
     for i in (0..n).rev() {
+        let row = &lu[i * w1..(i + 1) * w1];
         let mut s = b[i];
         for j in i + 1..=(i + kd).min(n.saturating_sub(1)) {
-            s -= u[i * w1 + (j - i)] * b[j];
+            s -= row[j + kd - i] * b[j];
         }
-        b[i] = s / u[i * w1];
+        b[i] = s / row[kd];
     }
 }
 
@@ -200,9 +206,10 @@ mod tests {
             for i in 0..n {
                 e.push((i, i, 8.0 + s.next().unwrap()));
                 for j in i + 1..(i + kd + 1).min(n) {
+                    // Not symmetric: the Gauss-Legendre stage blocks are not either.
                     let v = 0.5 * s.next().unwrap();
                     e.push((i, j, v));
-                    e.push((j, i, v));
+                    e.push((j, i, v + 0.3 * s.next().unwrap()));
                 }
                 for k in 0..m {
                     e.push((i, n + k, *s.next().unwrap()));
@@ -224,8 +231,15 @@ mod tests {
     }
 
     #[test]
-    fn indefinite_band_is_refused() {
-        let e = vec![(0, 0, -1.0), (1, 1, 1.0), (0, 1, 0.5), (1, 0, 0.5)];
-        assert!(BorderedBand::from_triplets(1, 1, 3, &e).is_err());
+    fn zero_pivot_is_refused() {
+        let e = vec![
+            (0, 0, 0.0),
+            (0, 1, 1.0),
+            (1, 0, 1.0),
+            (1, 1, 1.0),
+            (2, 2, 1.0),
+        ];
+        let err = BorderedBand::from_triplets(2, 1, 3, &e).unwrap_err();
+        assert!(err.to_string().contains("pivot"), "{err}");
     }
 }

@@ -7,18 +7,21 @@
 //!   consistent mass, and point-load vectors anywhere along an element.
 //! - [`band`]: symmetric banded storage, assembly of element matrices into it, and
 //!   allocation-free matrix-vector products and quadratic forms.
-//! - [`bordered`]: the step solver: banded Cholesky of the beam block plus a dense Schur
+//! - [`bordered`]: the step solver: banded LU of the beam block plus a dense Schur
 //!   complement for the hub and controller unknowns, O(n) per solve.
 //! - [`sparse`]: a sparse LU built on faer, factored once and solved many times without
 //!   allocating (the symbolic and numeric factorizations are kept).
 //! - [`newmark`]: parameters of the Newmark family (average acceleration, HHT-alpha) with
 //!   their admissible ranges checked, and the predictor/corrector formulas.
+//! - [`collocation`]: two-stage Gauss-Legendre (order 4, exact discrete Lyapunov identity)
+//!   and Radau IIA (order 3, L-stable, algebraically stable) tableaux.
 //! - [`eigen`]: a dense symmetric-definite generalized eigensolver for verification.
 //!
 //! Errors are structured ([`SolverError`]) so callers can match on them.
 
 pub mod band;
 pub mod bordered;
+pub mod collocation;
 pub mod eigen;
 pub mod hermite;
 pub mod newmark;

@@ -125,15 +125,7 @@ impl Hdf5Writer {
         str_attr(&f, "status", "running")?;
         str_attr(&f, "law", &info.law)?;
         str_attr(&f, "equation", info.equation)?;
-        let integ = if info.integrator.is_average_acceleration() {
-            "newmark (average acceleration, beta = 1/4, gamma = 1/2)".to_string()
-        } else {
-            format!(
-                "hht (alpha = {}, beta = {}, gamma = {})",
-                info.integrator.alpha, info.integrator.beta, info.integrator.gamma
-            )
-        };
-        str_attr(&f, "integrator", &integ)?;
+        str_attr(&f, "integrator", &info.integrator.describe())?;
         int_attr(&f, "elements", info.elements as u64)?;
         int_attr(&f, "dofs", info.dofs as u64)?;
         num_attr(&f, "dt", info.dt)?;
