@@ -1,30 +1,35 @@
-//! Whole fig4 runs (N = 64, dt = 1 ms, 30,000 steps), without file output: set-up and
-//! factorization included, as a user's run pays them. Throughput is in DOF-steps.
+//! Whole fig4 runs (N = 64, dt = 1 ms, 30,000 steps) without file output, set-up and both
+//! factorizations included, as a user's run pays them. One run is the embedded scenario
+//! (Radau IIA on the graded mesh); the other is the same with Newmark average acceleration.
+//! Throughput is in DOF-steps.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use slewlab::control::ConstantGain;
-use slewlab::plant::{Plant, PlantParams};
-use slewlab::sim::{InitialState, SimConfig, Simulation};
+use slewlab::plant::Plant;
+use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::{Integrator, Simulation};
+use slewlab::solvers::hermite::Mesh;
 
 fn fig4_run(c: &mut Criterion) {
+    let sc = Scenario::default_fig4(&Overrides::default()).expect("the embedded scenario");
     let mut g = c.benchmark_group("fig4");
     g.sample_size(20);
-    let n = 64;
-    let cfg = SimConfig::new(1e-3, 30.0);
-    let dofs = Plant::new(PlantParams::benchmark(), n).free_dofs() + 1;
-    g.throughput(Throughput::Elements(dofs as u64 * cfg.steps()));
-    g.bench_function("whole_run_N64_30000_steps", |b| {
-        b.iter(|| {
-            let plant = Plant::new(PlantParams::benchmark(), n);
-            let init = InitialState {
-                theta: -std::f64::consts::FRAC_PI_3,
-                theta_dot: 0.0,
-            };
-            let mut sim =
-                Simulation::new(plant, Box::new(ConstantGain::paper()), init, cfg).unwrap();
-            sim.run(&mut []).unwrap()
-        })
-    });
+    let dofs = 2 * sc.elements as u64 + 1;
+    g.throughput(Throughput::Elements(dofs * sc.config.steps()));
+    for (name, integrator) in [
+        ("radau_graded_scenario", sc.config.integrator),
+        ("newmark_graded", Integrator::average_acceleration()),
+    ] {
+        let mut cfg = sc.config;
+        cfg.integrator = integrator;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
+                let plant = Plant::with_mesh(sc.plant.clone(), mesh);
+                let mut sim = Simulation::new(plant, sc.law.controller(), sc.initial, cfg).unwrap();
+                sim.run(&mut []).unwrap()
+            })
+        });
+    }
     g.finish();
 }
 

@@ -9,6 +9,7 @@ use crate::plant::Plant;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::{SimError, Simulation, Status};
 use clap::{Args, Parser, Subcommand};
+use slewlab_solvers::hermite::Mesh;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -158,7 +159,8 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     cfg.strict_lyapunov = o.strict_lyapunov;
     // Refuse a clobber or an unwritable path before any work is done.
     let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
-    let plant = Plant::new(sc.plant.clone(), sc.elements);
+    let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
+    let plant = Plant::with_mesh(sc.plant.clone(), mesh);
     let mut sim = Simulation::new(plant, sc.law.controller(), sc.initial, cfg)?;
     let info = sim.info();
     if !o.quiet {
@@ -169,8 +171,13 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             info.law
         );
         println!(
-            "  mesh {} elements ({} DOFs), dt = {} s, {} steps, {}",
+            "  mesh {} elements{} ({} DOFs), dt = {} s, {} steps, {}",
             info.elements,
+            if sc.grading < 1.0 {
+                format!(" graded to the root (grading {})", sc.grading)
+            } else {
+                String::new()
+            },
             info.dofs,
             info.dt,
             info.steps,
@@ -189,9 +196,20 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end
         );
         println!(
-            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (1e-12 |M(0)|); identity residual {:.2e} |M(0)|",
-            s.max_increase, s.violations, s.tolerance, s.max_identity_residual
+            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (1e-12 |M(0)|)",
+            s.max_increase, s.violations, s.tolerance
         );
+        if info.integrator.keeps_identity() {
+            println!(
+                "  identity residual  {:.2e} |M(0)| (largest |dM - dt rate|)",
+                s.max_identity_residual
+            );
+        } else {
+            println!(
+                "  numerical damping  {:.2e} |M(0)| (largest |dM - dt rate|; this scheme does not keep the identity)",
+                s.max_identity_residual
+            );
+        }
         println!(
             "  steps              {} in {:.3} s wall ({:.0} steps/s), {} factorizations",
             s.steps,

@@ -109,19 +109,26 @@ pub struct Plant {
 pub const FIRST_FREE: usize = 2;
 
 impl Plant {
-    /// Discretizes the plant with `elements` Hermite elements.
+    /// Discretizes the plant with `elements` uniform Hermite elements.
     pub fn new(params: PlantParams, elements: usize) -> Self {
         let mesh = Mesh::uniform(params.l0, params.l, elements);
+        Self::with_mesh(params, mesh)
+    }
+
+    /// Discretizes the plant on a given mesh of the span `l0 <= x <= l0 + l`.
+    pub fn with_mesh(params: PlantParams, mesh: Mesh) -> Self {
+        assert!(
+            (mesh.x0 - params.l0).abs() <= 1e-12 * (1.0 + params.l0)
+                && (mesh.length - params.l).abs() <= 1e-12 * params.l,
+            "the mesh must span the beam"
+        );
         let n = mesh.dofs();
-        let h = mesh.h();
-        let me = hermite::element_mass(params.rho_a, h);
-        let ke = hermite::element_stiffness(params.ei, h);
         let mut mass = SymBand::zeros(n, 3);
         let mut stiffness = SymBand::zeros(n, 3);
-        for e in 0..elements {
+        for e in 0..mesh.elements {
             let d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
-            mass.add_element(d, &me, 1.0);
-            stiffness.add_element(d, &ke, 1.0);
+            mass.add_element(d, &hermite::element_mass(params.rho_a, mesh.h(e)), 1.0);
+            stiffness.add_element(d, &hermite::element_stiffness(params.ei, mesh.h(e)), 1.0);
         }
         // Tip mass: kinetic energy 1/2 m (x_L thetadot + wdot_L)^2 + 1/2 J (thetadot + wdot'_L)^2,
         // which is 1/2 V^T diag(m, J) V on the tip DOFs because r there is (x_L, 1).
@@ -269,8 +276,11 @@ impl Plant {
         let am = self.damp_mass();
         let bk = self.damp_stiff();
         let d = |i: usize| q[i] + bk * qd[i];
-        let f =
-            hermite::element_bending_force(self.params.ei, self.mesh.h(), [d(0), d(1), d(2), d(3)]);
+        let f = hermite::element_bending_force(
+            self.params.ei,
+            self.mesh.h(0),
+            [d(0), d(1), d(2), d(3)],
+        );
         let row = |i: usize| {
             am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load[i]
         };
@@ -315,6 +325,14 @@ mod tests {
             let exact = p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0;
             assert!((plant.i_beam - exact).abs() < 1e-14 * exact, "n = {n}");
         }
+    }
+
+    #[test]
+    fn graded_mesh_keeps_exact_inertia() {
+        let p = PlantParams::benchmark();
+        let plant = Plant::with_mesh(p.clone(), Mesh::graded(p.l0, p.l, 9, 0.3));
+        let exact = p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0;
+        assert!((plant.i_beam - exact).abs() < 1e-14 * exact);
     }
 
     #[test]

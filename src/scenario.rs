@@ -12,6 +12,8 @@
 //! # optional: rayleigh_alpha (1/s), rayleigh_beta (s), tip_mass (kg), tip_inertia (kg m^2)
 //! [mesh]
 //! elements = 64
+//! grading = 1.0               # optional: first element's length relative to a uniform mesh,
+//!                             # 0 < grading <= 1; nodes at l0 + l (g s + (1 - g) s^2)
 //! [time]
 //! dt = 0.001                  # s
 //! t_end = 30.0                # s
@@ -105,6 +107,12 @@ struct PlantSpec {
 #[serde(deny_unknown_fields)]
 struct MeshSpec {
     elements: i64,
+    #[serde(default = "one")]
+    grading: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -193,6 +201,8 @@ pub struct Scenario {
     pub text: String,
     pub plant: PlantParams,
     pub elements: usize,
+    /// First element's length relative to a uniform mesh (1 = uniform).
+    pub grading: f64,
     pub config: SimConfig,
     pub initial: InitialState,
     pub law: LawChoice,
@@ -236,6 +246,14 @@ impl Scenario {
                 ekey,
                 elements,
                 &format!("must be an integer with 1 <= elements <= {MAX_ELEMENTS}"),
+            );
+        }
+        let g = s.mesh.grading;
+        if v.finite("mesh.grading", g) && !(g > 0.0 && g <= 1.0) {
+            v.push(
+                "mesh.grading",
+                g,
+                "must satisfy 0 < grading <= 1 (1 = uniform)",
             );
         }
         let dt = ov.dt.unwrap_or(s.time.dt);
@@ -353,6 +371,7 @@ impl Scenario {
                 force,
             },
             elements: elements as usize,
+            grading: s.mesh.grading,
             config,
             initial: InitialState {
                 theta: s.initial.theta,

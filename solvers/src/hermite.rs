@@ -6,7 +6,8 @@
 //! mass), which gives frequency errors of O(h^4) and nodally exact static deflections
 //! under point loads.
 
-/// A uniform mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements.
+/// A mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements, uniform or
+/// graded towards `x0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
     /// Position of the first node (the beam root).
@@ -15,22 +16,40 @@ pub struct Mesh {
     pub length: f64,
     /// Number of elements (at least 1).
     pub elements: usize,
+    /// Node positions, increasing, `elements + 1` of them.
+    nodes: Vec<f64>,
 }
 
 impl Mesh {
     /// A uniform mesh; `elements` must be at least 1.
     pub fn uniform(x0: f64, length: f64, elements: usize) -> Self {
+        Self::graded(x0, length, elements, 1.0)
+    }
+
+    /// A mesh graded towards `x0`: nodes at `x0 + length (g s + (1 - g) s^2)`, `s = i / n`,
+    /// so the first element is `g + (1 - g) / n` times, and the last about `2 - g` times,
+    /// the uniform length. `g = 1` is uniform; `0 < g <= 1`.
+    pub fn graded(x0: f64, length: f64, elements: usize, g: f64) -> Self {
         assert!(elements >= 1, "a mesh needs at least one element");
+        assert!(g > 0.0 && g <= 1.0, "grading must satisfy 0 < g <= 1");
+        let n = elements as f64;
+        let nodes = (0..=elements)
+            .map(|i| {
+                let s = i as f64 / n;
+                x0 + length * (g * s + (1.0 - g) * s * s)
+            })
+            .collect();
         Self {
             x0,
             length,
             elements,
+            nodes,
         }
     }
 
-    /// Element length h.
-    pub fn h(&self) -> f64 {
-        self.length / self.elements as f64
+    /// Length of element `e`.
+    pub fn h(&self, e: usize) -> f64 {
+        self.nodes[e + 1] - self.nodes[e]
     }
 
     /// Number of nodes.
@@ -45,21 +64,25 @@ impl Mesh {
 
     /// Position of node `i`.
     pub fn node_x(&self, i: usize) -> f64 {
-        self.x0 + self.length * (i as f64 / self.elements as f64)
+        self.nodes[i]
     }
 
     /// Node positions.
     pub fn node_positions(&self) -> Vec<f64> {
-        (0..self.nodes()).map(|i| self.node_x(i)).collect()
+        self.nodes.clone()
     }
 
     /// The element that contains `x` and the local coordinate `xi` in [0, 1] within it.
-    /// A point on a node belongs to the element on its left, except the first node.
+    /// A point on an interior node belongs to the element on its left.
     pub fn locate(&self, x: f64) -> (usize, f64) {
-        let s = ((x - self.x0) / self.h()).clamp(0.0, self.elements as f64);
-        let mut e = s.ceil() as usize;
-        e = e.clamp(1, self.elements) - 1;
-        (e, s - e as f64)
+        // First node strictly right of x, so an interior node falls in the left element.
+        let e = self
+            .nodes
+            .partition_point(|&xn| xn < x)
+            .clamp(1, self.elements)
+            - 1;
+        let xi = ((x - self.nodes[e]) / self.h(e)).clamp(0.0, 1.0);
+        (e, xi)
     }
 
     /// The nodal vector that interpolates the linear field `w(x) = x` (a rigid rotation
@@ -115,7 +138,7 @@ pub fn element_stiffness(ei: f64, h: f64) -> [[f64; 4]; 4] {
 /// A point load `f` at `x` has the consistent load vector `f N(x)^T`.
 pub fn point_interpolation(mesh: &Mesh, x: f64) -> ([usize; 4], [f64; 4]) {
     let (e, xi) = mesh.locate(x);
-    let n = shape(xi, mesh.h());
+    let n = shape(xi, mesh.h(e));
     let d = 2 * e;
     ([d, d + 1, d + 2, d + 3], n)
 }
@@ -137,15 +160,15 @@ pub fn element_curvatures(h: f64, d: [f64; 4]) -> (f64, f64) {
 /// Bending energy `1/2 int EI (w'')^2 dx = 1/2 q^T K q` of a nodal vector over the mesh,
 /// summed element by element from curvatures (each term non-negative, no cancellation).
 pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
-    let h = mesh.h();
     let mut s = 0.0;
     for e in 0..mesh.elements {
+        let h = mesh.h(e);
         let d = [q[2 * e], q[2 * e + 1], q[2 * e + 2], q[2 * e + 3]];
         let (ka, kb) = element_curvatures(h, d);
         // w'' is linear in the element: int_0^h w''^2 = h (ka^2 + ka kb + kb^2) / 3.
-        s += ka * ka + ka * kb + kb * kb;
+        s += h * (ka * ka + ka * kb + kb * kb);
     }
-    0.5 * ei * h * s / 3.0
+    0.5 * ei * s / 3.0
 }
 
 /// Element bending force `K_e d` from the end curvatures:
@@ -170,8 +193,8 @@ pub fn bending_force_add(
     qd: &[f64],
     out: &mut [f64],
 ) {
-    let h = mesh.h();
     for e in 0..mesh.elements {
+        let h = mesh.h(e);
         let i = 2 * e;
         let d = [
             q[i] + c * qd[i],
@@ -210,9 +233,10 @@ mod tests {
     fn bending_energy_equals_stiffness_quadratic_form() {
         let mesh = Mesh::uniform(0.1, 1.0, 3);
         let q: Vec<f64> = (0..mesh.dofs()).map(|i| (0.7 * i as f64).sin()).collect();
-        let k = element_stiffness(0.045, mesh.h());
+        let mesh = Mesh::graded(0.1, 1.0, 3, 0.4);
         let mut quad = 0.0;
         for e in 0..3 {
+            let k = element_stiffness(0.045, mesh.h(e));
             let d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
             for a in 0..4 {
                 for b in 0..4 {
@@ -231,7 +255,7 @@ mod tests {
     #[test]
     fn shape_functions_reproduce_cubics() {
         // Hermite cubics interpolate any cubic exactly from its nodal values and slopes.
-        let mesh = Mesh::uniform(0.3, 1.7, 5);
+        let mesh = Mesh::graded(0.3, 1.7, 5, 0.5);
         let p = |x: f64| 1.0 - 2.0 * x + 0.5 * x * x - 0.3 * x * x * x;
         let dp = |x: f64| -2.0 + x - 0.9 * x * x;
         let q: Vec<f64> = (0..mesh.nodes())
@@ -270,6 +294,22 @@ mod tests {
                 assert!(s.abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn graded_mesh_refines_the_root() {
+        let m = Mesh::graded(0.1, 1.0, 8, 0.25);
+        assert!((m.node_x(8) - 1.1).abs() < 1e-15);
+        // Exactly g + (1 - g) / n of the uniform length.
+        assert!(
+            (m.h(0) * 8.0 - (0.25 + 0.75 / 8.0)).abs() < 1e-14,
+            "{}",
+            m.h(0)
+        );
+        assert!(m.h(0) < m.h(7));
+        let (e, xi) = m.locate(m.node_x(3) + 0.5 * m.h(3));
+        assert_eq!(e, 3);
+        assert!((xi - 0.5).abs() < 1e-12);
     }
 
     #[test]
