@@ -1,0 +1,56 @@
+//! The scenario's discretization against a converged reference, over the start-up where the
+//! errors live (BENCHMARK.md fig4; the README's accuracy table covers the full 30 s).
+//!
+//! Reference: Radau IIA, N = 256 graded, dt = dt / 8. The bounds are those that issue 2
+//! sets against the exact PDE solution. The reference's own distance from N = 512 is
+//! 2.4e-5 (tau) and 1.8e-4 (S0) of peak, well inside the margins asserted here.
+
+mod common;
+use common::*;
+use slewlab::plant::Plant;
+use slewlab::record::Recorder;
+use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::Simulation;
+use slewlab::solvers::hermite::Mesh;
+
+fn run_scenario(elements: usize, dt: f64, t_end: f64) -> Recorder {
+    let ov = Overrides {
+        elements: Some(elements as i64),
+        dt: Some(dt),
+        t_end: Some(t_end),
+        integrator: None,
+    };
+    let sc = Scenario::default_fig4(&ov).unwrap();
+    let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
+    let mut sim = Simulation::new(
+        Plant::with_mesh(sc.plant.clone(), mesh),
+        sc.law.controller(),
+        sc.initial,
+        sc.config,
+    )
+    .unwrap();
+    let mut rec = Recorder::every((1e-3 / dt).round() as u64);
+    sim.run(&mut [&mut rec]).unwrap();
+    rec
+}
+
+#[test]
+fn fig4_scenario_at_n64_dt1ms_meets_the_bounds() {
+    let t_end = 1.0;
+    let reference = run_scenario(256, 1.25e-4, t_end);
+    let run = run_scenario(64, 1e-3, t_end);
+    let rel = |sig: &str| {
+        max_diff(run.signal(sig), reference.signal(sig)) / max_abs(reference.signal(sig))
+    };
+    let theta = max_diff(run.signal("hub/theta"), reference.signal("hub/theta"));
+    let (m0, tau, s0) = (
+        rel("beam/root_moment"),
+        rel("hub/torque"),
+        rel("beam/root_shear"),
+    );
+    eprintln!("theta {theta:.2e} rad, M0 {m0:.2e}, tau {tau:.2e}, S0 {s0:.2e} of peak");
+    assert!(theta < 1e-6, "theta error {theta:e}");
+    assert!(m0 < 1e-4, "M0 error {m0:e}");
+    assert!(tau < 1e-3, "tau error {tau:e}");
+    assert!(s0 < 5e-3, "S0 error {s0:e}");
+}
