@@ -10,8 +10,9 @@
 //!   energies and the root forces by consistent reaction recovery;
 //! - [`control::Controller`]: a control law of the paper (Eq. 71 today), linear in the
 //!   measured signals, with its Lyapunov function;
-//! - [`sim::Simulation`]: owns the loop, one monolithic implicit Newmark step per time
-//!   step, the algebraic loop through the root forces included;
+//! - [`sim::Simulation`]: owns the loop, one monolithic implicit linear solve per time
+//!   step (Newmark, HHT, Gauss-Legendre or Radau IIA, see [`sim::Integrator`]), the
+//!   algebraic loop through the root forces included;
 //! - [`lyapunov::Monitor`]: holds every step to the discrete Lyapunov identity;
 //! - [`sim::Observer`]: output, as observers of the loop ([`record::Recorder`] in memory,
 //!   [`io::Hdf5Writer`] to a file);

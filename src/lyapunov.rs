@@ -8,11 +8,13 @@
 //! M(n+1) - M(n) = dt * rate(midpoint),   rate = -k thetadot_mid^2 - b D_beam(mid) <= 0
 //! ```
 //!
-//! exactly, up to round-off. So a step that increases `M` beyond round-off is a bug, not
-//! noise. The monitor records the largest increase, counts the steps whose increase
-//! exceeds `rel_tol * |M(0)|` (1e-12 by default), and records how far each step is from
-//! the identity. In strict mode an increase is an error, unless the integrator is HHT,
-//! whose numerical damping does not keep the identity.
+//! exactly, up to round-off. Gauss-Legendre collocation keeps the same identity with the
+//! rate summed over its two Gauss points; Radau IIA, being algebraically stable, can only
+//! fall below it. So a step that increases `M` beyond round-off is a bug, not noise. The
+//! monitor records the largest increase, counts the steps whose increase exceeds
+//! `rel_tol * |M(0)|` (1e-12 by default), and records how far each step is from the
+//! identity. In strict mode an increase is an error, unless the integrator is HHT, whose
+//! numerical damping does not keep the identity.
 
 /// What one step did to the monitored function.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -23,6 +23,11 @@
 //! banded Cholesky of the beam block with a dense Schur complement for the border (hub,
 //! torque, law states), and each step then costs O(N) with no allocation.
 //!
+//! The two-stage collocation schemes (Gauss-Legendre, Radau IIA; see
+//! `slewlab_solvers::collocation`) solve the same equations at both stages at once, with
+//! the stages interleaved per beam DOF so that the matrix keeps a band. The end-point
+//! torque and root forces then come from the instantaneous (dt = 0) system at the new state.
+//!
 //! # Output
 //! Output is an observer ([`Observer`]): the HDF5 writer, an in-memory recorder for tests
 //! and the CLI summary all watch the same loop. [`SIGNALS`] lists the recorded signals once.

@@ -42,14 +42,15 @@ impl LinearLaw {
     }
 }
 
-/// Midpoint values of one step `t_n -> t_{n+1}`: averages of the two ends.
+/// The point of a step at which the rate of the Lyapunov function is evaluated: the
+/// midpoint (averages of the two ends) for the trapezoidal rule, a stage for collocation.
 #[derive(Debug, Clone, Copy)]
 pub struct Midpoint<'a> {
     pub t: f64,
     pub theta: f64,
     pub theta_dot: f64,
     pub tau: f64,
-    /// Average of `T = l0 S0 - M0`.
+    /// `T = l0 S0 - M0` there.
     pub t_root: f64,
     pub xi: &'a [f64],
 }
