@@ -371,6 +371,16 @@ pub enum SimError {
     Observer(#[from] ObserverError),
 }
 
+/// The energies that make up the monitored function at one time level.
+#[derive(Debug, Clone, Copy)]
+struct Energies {
+    h_hub: f64,
+    h_beam: f64,
+    potential: f64,
+    m: f64,
+    scale: f64,
+}
+
 /// The state at the current time level.
 #[derive(Debug, Clone)]
 struct State {
@@ -794,7 +804,28 @@ impl Simulation {
         predicted
     }
 
-    fn snapshot(&self, lyap: f64, change: f64, predicted: f64) -> Snapshot<'_> {
+    // Energies once per step: the monitor and the observers share them.
+    fn energies(&self) -> Energies {
+        let p = &self.plant;
+        let st = &self.st;
+        let (a, b) = self.controller.weights();
+        let h_hub = p.h_hub(st.theta_dot);
+        let (ke, se) = (p.kinetic(st.theta_dot, &st.qd), p.strain(&st.q));
+        let u = p.load_potential(st.theta, &st.q);
+        let potential = self
+            .controller
+            .potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi);
+        Energies {
+            h_hub,
+            h_beam: ke + se + u,
+            potential,
+            m: a * h_hub + b * (ke + se + u) + potential,
+            // Size of the terms, for a tolerance when M(0) = 0.
+            scale: a * h_hub + b * (ke + se + u.abs()) + potential.abs(),
+        }
+    }
+
+    fn snapshot(&self, en: &Energies, change: f64, predicted: f64) -> Snapshot<'_> {
         let p = &self.plant;
         let st = &self.st;
         Snapshot {
@@ -807,12 +838,10 @@ impl Simulation {
             root_shear: st.s0,
             root_moment: st.m0,
             tip_deflection: p.tip_deflection(&st.q),
-            h_hub: p.h_hub(st.theta_dot),
-            h_beam: p.h_beam(st.theta, st.theta_dot, &st.q, &st.qd),
-            potential: self
-                .controller
-                .potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi),
-            lyapunov: lyap,
+            h_hub: en.h_hub,
+            h_beam: en.h_beam,
+            potential: en.potential,
+            lyapunov: en.m,
             lyapunov_change: change,
             lyapunov_predicted: predicted,
             angular_momentum: p.angular_momentum(st.theta_dot, &st.qd),
@@ -822,29 +851,13 @@ impl Simulation {
         }
     }
 
-    fn lyapunov_now(&self) -> (f64, f64) {
-        let p = &self.plant;
-        let st = &self.st;
-        let (a, b) = self.controller.weights();
-        let hh = p.h_hub(st.theta_dot);
-        let ke = p.kinetic(st.theta_dot, &st.qd);
-        let se = p.strain(&st.q);
-        let u = p.load_potential(st.theta, &st.q);
-        let v = self
-            .controller
-            .potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi);
-        let m = a * hh + b * (ke + se + u) + v;
-        // Size of the terms, for a tolerance when M(0) = 0.
-        let scale = a * hh + b * (ke + se + u.abs()) + v.abs();
-        (m, scale)
-    }
-
     /// Runs to `t_end`, feeding every observer. Returns the summary; a divergence or a
     /// strict Lyapunov violation ends the run early with that status.
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<RunSummary, SimError> {
         let start = Instant::now();
         let info = self.info();
-        let (m0, scale) = self.lyapunov_now();
+        let en0 = self.energies();
+        let (m0, scale) = (en0.m, en0.scale);
         let strict = self.cfg.strict_lyapunov
             && self.cfg.integrator.keeps_decrease()
             && self.controller.certifies_decrease();
@@ -856,7 +869,7 @@ impl Simulation {
             strict,
         );
         {
-            let snap = self.snapshot(m0, 0.0, 0.0);
+            let snap = self.snapshot(&en0, 0.0, 0.0);
             for o in observers.iter_mut() {
                 o.observe_init(&info, &snap)?;
             }
@@ -876,7 +889,8 @@ impl Simulation {
         for _ in 0..nsteps {
             let predicted = self.step();
             let t1 = self.st.step as f64 * dt;
-            let (m, _) = self.lyapunov_now();
+            let en = self.energies();
+            let m = en.m;
             peak_tau = peak_tau.max(self.st.tau.abs());
             if !m.is_finite()
                 || !self.st.theta.is_finite()
@@ -895,7 +909,7 @@ impl Simulation {
                 break;
             }
             let check = mon.check(self.st.step, t1, m, predicted);
-            let snap = self.snapshot(m, m - m_last, predicted);
+            let snap = self.snapshot(&en, m - m_last, predicted);
             m_last = m;
             for o in observers.iter_mut() {
                 o.observe_step(&snap)?;
