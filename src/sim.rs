@@ -160,6 +160,8 @@ pub struct Snapshot<'a> {
     pub potential: f64,
     /// The monitored Lyapunov function.
     pub lyapunov: f64,
+    /// `dV/dt` at fixed coordinates (the multiplier method's Eq. 63; 0 otherwise).
+    pub dv_dt: f64,
     /// `M(n) - M(n-1)` (0 at `t = 0`).
     pub lyapunov_change: f64,
     /// The change the theory predicts, `dt * rate(midpoint)`.
@@ -267,6 +269,12 @@ pub const SIGNALS: &[Signal] = &[
         units: "J",
         description: "M(n) - M(n-1)",
         get: |s| s.lyapunov_change,
+    },
+    Signal {
+        path: "lyapunov/dV_dt",
+        units: "W",
+        description: "partial dV/dt of the law's potential (Eq. 63; 0 without integral action)",
+        get: |s| s.dv_dt,
     },
     Signal {
         path: "lyapunov/dM_predicted",
@@ -812,9 +820,9 @@ impl Simulation {
         let h_hub = p.h_hub(st.theta_dot);
         let (ke, se) = (p.kinetic(st.theta_dot, &st.qd), p.strain(&st.q));
         let u = p.load_potential(st.theta, &st.q);
-        let potential = self
-            .controller
-            .potential(st.step as f64 * self.cfg.dt, st.theta, &st.xi);
+        let potential =
+            self.controller
+                .potential(st.step as f64 * self.cfg.dt, st.theta, st.theta_dot, &st.xi);
         Energies {
             h_hub,
             h_beam: ke + se + u,
@@ -842,6 +850,7 @@ impl Simulation {
             h_beam: en.h_beam,
             potential: en.potential,
             lyapunov: en.m,
+            dv_dt: self.controller.dv_dt(st.theta, &st.xi),
             lyapunov_change: change,
             lyapunov_predicted: predicted,
             angular_momentum: p.angular_momentum(st.theta_dot, &st.qd),

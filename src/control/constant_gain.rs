@@ -49,7 +49,7 @@ impl Controller for ConstantGain {
         (self.a, self.b)
     }
 
-    fn potential(&self, _t: f64, theta: f64, _xi: &[f64]) -> f64 {
+    fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, _xi: &[f64]) -> f64 {
         0.5 * self.c * theta * theta
     }
 

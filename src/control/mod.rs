@@ -15,9 +15,11 @@
 //! function changes, so that the monitor can hold each step to the exact discrete identity.
 
 mod constant_gain;
+mod dynamic;
 mod open_loop;
 
 pub use constant_gain::ConstantGain;
+pub use dynamic::{IntegralAction, LowPassRate, MinimalObserver, Prefilter};
 pub use open_loop::{OpenLoop, TorqueTable};
 
 /// The coefficients of a linear law (see the module docs).
@@ -78,8 +80,13 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     fn lyapunov_kind(&self) -> &'static str {
         "M"
     }
-    /// The law's part of the Lyapunov function: `V(q)` and any controller-state terms.
-    fn potential(&self, t: f64, theta: f64, xi: &[f64]) -> f64;
+    /// The law's part of the Lyapunov function: `V(q)` and any controller-state terms
+    /// (which may involve the rate, as the observer's error does).
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64;
+    /// `dV/dt` at fixed coordinates (Eq. 63); nonzero only for the multiplier method.
+    fn dv_dt(&self, _theta: f64, _xi: &[f64]) -> f64 {
+        0.0
+    }
     /// The rate of change of the Lyapunov function, minus the beam dissipation
     /// `b D_beam`, that the theory predicts over a step, evaluated at the midpoint.
     /// For Eq. 71 this is `-k thetadot^2`.

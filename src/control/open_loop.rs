@@ -63,7 +63,7 @@ impl Controller for OpenLoop {
         "H"
     }
 
-    fn potential(&self, _t: f64, _theta: f64, _xi: &[f64]) -> f64 {
+    fn potential(&self, _t: f64, _theta: f64, _theta_dot: f64, _xi: &[f64]) -> f64 {
         0.0
     }
 

@@ -1,0 +1,86 @@
+//! The dynamic laws of the example (Eqs. 72, 77-78, 79-80, 83): each step matches the
+//! augmented function's discrete identity to round-off, and the certified functions never
+//! increase, for random parameters, meshes, steps and both identity-keeping integrators.
+
+mod common;
+use common::*;
+use proptest::prelude::*;
+use slewlab::control::{Controller, IntegralAction, LowPassRate, MinimalObserver, Prefilter};
+use slewlab::plant::PlantParams;
+use slewlab::sim::{InitialState, Integrator, SimConfig};
+
+fn check(
+    law: Box<dyn Controller>,
+    n: usize,
+    dt: f64,
+    theta: f64,
+    gauss: bool,
+) -> Result<(), TestCaseError> {
+    let certified = law.certifies_decrease();
+    let mut cfg = SimConfig::new(dt, 300.0 * dt);
+    if gauss {
+        cfg.integrator = Integrator::GaussLegendre2;
+    }
+    let (s, rec) = run(
+        PlantParams::benchmark(),
+        n,
+        law,
+        InitialState {
+            theta,
+            theta_dot: 0.0,
+        },
+        cfg,
+        1,
+    );
+    let scale = s.m0.abs();
+    if certified {
+        prop_assert_eq!(
+            s.violations,
+            0,
+            "max increase {:e}, M0 {:e}",
+            s.max_increase,
+            s.m0
+        );
+    }
+    let worst = max_diff(
+        &rec.signal("lyapunov/dM")[1..],
+        &rec.signal("lyapunov/dM_predicted")[1..],
+    );
+    prop_assert!(
+        worst <= 1e-12 * scale,
+        "identity residual {:e} vs M0 {:e}",
+        worst,
+        s.m0
+    );
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn low_pass_filter_m_f(a in 0.3f64..3.0, b in 0.3f64..30.0, c in 0.01f64..1.0, k1 in 0.05f64..2.0, t in 0.05f64..2.0,
+                           n in 1usize..10, dt in 1e-4f64..1e-2, theta in -2.0f64..2.0, gauss in any::<bool>()) {
+        check(Box::new(LowPassRate { a, b, c, k1, t }), n, dt, theta, gauss)?;
+    }
+
+    #[test]
+    fn minimal_observer_m_o(a in 0.3f64..3.0, b in 0.3f64..30.0, c in 0.01f64..1.0, k in 0.05f64..2.0, lo in 0.1f64..5.0,
+                            z0 in -1.0f64..1.0, n in 1usize..10, dt in 1e-4f64..1e-2, theta in -2.0f64..2.0, gauss in any::<bool>()) {
+        let ir = PlantParams::benchmark().ir;
+        check(Box::new(MinimalObserver { a, b, c, k, lo, z0, ir }), n, dt, theta, gauss)?;
+    }
+
+    #[test]
+    fn prefilter_m_r(a in 0.3f64..3.0, b in 0.3f64..30.0, c in 0.01f64..1.0, k in 0.05f64..2.0, zeta in 0.2f64..2.0,
+                     omega in 0.2f64..5.0, r in -2.0f64..2.0, n in 1usize..10, dt in 1e-4f64..1e-2, theta in -2.0f64..2.0,
+                     gauss in any::<bool>()) {
+        check(Box::new(Prefilter { a, b, c, k, zeta, omega, r, theta0: theta }), n, dt, theta, gauss)?;
+    }
+
+    #[test]
+    fn integral_action_identity(a in 0.3f64..3.0, b in 0.3f64..30.0, c1 in 0.05f64..1.0, c2 in 0.0f64..0.2, k in 0.05f64..2.0,
+                                n in 1usize..10, dt in 1e-4f64..1e-2, theta in -2.0f64..2.0, gauss in any::<bool>()) {
+        check(Box::new(IntegralAction { a, b, c1, c2, k }), n, dt, theta, gauss)?;
+    }
+}
