@@ -37,7 +37,10 @@
 //! Unknown keys are errors. Validation collects every problem in the file and reports
 //! each with its key, its value and the rule it breaks.
 
-use crate::control::{ConstantGain, Controller, OpenLoop, TorqueTable};
+use crate::control::{
+    ConstantGain, Controller, IntegralAction, LowPassRate, MinimalObserver, OpenLoop, Prefilter,
+    TorqueTable,
+};
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::{InitialState, Integrator, SimConfig};
 use serde::Deserialize;
@@ -144,8 +147,39 @@ struct LawSpec {
     b: Option<f64>,
     c: Option<f64>,
     k: Option<f64>,
+    k1: Option<f64>,
+    #[serde(rename = "T")]
+    t: Option<f64>,
+    #[serde(rename = "Lo")]
+    lo: Option<f64>,
+    z0: Option<f64>,
+    zeta: Option<f64>,
+    omega: Option<f64>,
+    r: Option<f64>,
+    c2: Option<f64>,
     torque: Option<f64>,
     table: Option<Vec<[f64; 2]>>,
+}
+
+impl LawSpec {
+    // Every numeric key, by its name in the file.
+    fn numbers(&self) -> [(&'static str, Option<f64>); 13] {
+        [
+            ("a", self.a),
+            ("b", self.b),
+            ("c", self.c),
+            ("k", self.k),
+            ("k1", self.k1),
+            ("T", self.t),
+            ("Lo", self.lo),
+            ("z0", self.z0),
+            ("zeta", self.zeta),
+            ("omega", self.omega),
+            ("r", self.r),
+            ("c2", self.c2),
+            ("torque", self.torque),
+        ]
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -181,6 +215,10 @@ pub struct Overrides {
 pub enum LawChoice {
     ConstantGain(ConstantGain),
     OpenLoop(OpenLoop),
+    LowPass(LowPassRate),
+    Observer(MinimalObserver),
+    Prefilter(Prefilter),
+    Integral(IntegralAction),
 }
 
 impl LawChoice {
@@ -189,6 +227,10 @@ impl LawChoice {
         match self {
             LawChoice::ConstantGain(c) => Box::new(*c),
             LawChoice::OpenLoop(o) => Box::new(o.clone()),
+            LawChoice::LowPass(c) => Box::new(*c),
+            LawChoice::Observer(c) => Box::new(*c),
+            LawChoice::Prefilter(c) => Box::new(*c),
+            LawChoice::Integral(c) => Box::new(*c),
         }
     }
 }
@@ -333,7 +375,7 @@ impl Scenario {
         v.finite("initial.theta", s.initial.theta);
         v.finite("initial.theta_dot", s.initial.theta_dot);
 
-        let law = parse_law(&s.law, &mut v);
+        let law = parse_law(&s.law, p.ir, s.initial.theta, &mut v);
         let force = s.force.as_ref().map(|f| {
             v.finite("force.f", f.f);
             let (lo, hi) = (p.l0, p.l0 + p.l);
@@ -387,104 +429,202 @@ impl Scenario {
     }
 }
 
-fn parse_law(l: &LawSpec, v: &mut Validator) -> Option<LawChoice> {
-    let unused = |v: &mut Validator, key: &str, present: bool| {
-        if present {
-            v.push(
-                &format!("law.{key}"),
+/// The numeric keys each kind takes, and the rule for each.
+const LAW_KEYS: &[(&str, &[(&str, Rule)])] = &[
+    (
+        "constant_gain",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("k", Rule::NonNegative),
+        ],
+    ),
+    (
+        "pr_filter",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("k1", Rule::Positive),
+            ("T", Rule::Positive),
+        ],
+    ),
+    (
+        "observer",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("k", Rule::Positive),
+            ("Lo", Rule::Positive),
+            ("z0", Rule::Finite),
+        ],
+    ),
+    (
+        "prefilter",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("k", Rule::Positive),
+            ("zeta", Rule::Positive),
+            ("omega", Rule::Positive),
+            ("r", Rule::Finite),
+        ],
+    ),
+    (
+        "integral",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("c2", Rule::NonNegative),
+            ("k", Rule::NonNegative),
+        ],
+    ),
+    ("open_loop", &[("torque", Rule::OptionalFinite)]),
+];
+
+#[derive(Clone, Copy)]
+enum Rule {
+    Positive,
+    NonNegative,
+    Finite,
+    OptionalFinite,
+}
+
+// `theta0` (the initial angle) is where the prefilter starts; `ir` is the hub inertia the
+// observer is designed with.
+fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<LawChoice> {
+    let kinds: Vec<&str> = LAW_KEYS.iter().map(|(k, _)| *k).collect();
+    let Some((_, keys)) = LAW_KEYS.iter().find(|(k, _)| *k == l.kind) else {
+        v.push(
+            "law.kind",
+            format!("\"{}\"", l.kind),
+            &format!("must be one of {}", kinds.join(", ")),
+        );
+        return None;
+    };
+    let mut got = std::collections::HashMap::new();
+    for (name, value) in l.numbers() {
+        let rule = keys.iter().find(|(k, _)| *k == name).map(|(_, r)| *r);
+        let key = format!("law.{name}");
+        match (rule, value) {
+            (None, Some(_)) => v.push(
+                &key,
                 "(set)",
                 &format!("is not a parameter of kind \"{}\"", l.kind),
-            );
-        }
-    };
-    match l.kind.as_str() {
-        "constant_gain" => {
-            let mut get = |key: &str, x: Option<f64>| -> f64 {
-                match x {
-                    Some(x) => x,
-                    None => {
-                        v.push(
-                            &format!("law.{key}"),
-                            "(missing)",
-                            "is required by kind \"constant_gain\"",
-                        );
-                        f64::NAN
+            ),
+            (None, None) | (Some(Rule::OptionalFinite), None) => {}
+            (Some(_), None) => v.push(
+                &key,
+                "(missing)",
+                &format!("is required by kind \"{}\"", l.kind),
+            ),
+            (Some(rule), Some(x)) => {
+                match rule {
+                    Rule::Positive => v.positive(&key, x),
+                    Rule::NonNegative => v.non_negative(&key, x),
+                    Rule::Finite | Rule::OptionalFinite => {
+                        v.finite(&key, x);
                     }
                 }
-            };
-            let (a, b, c, k) = (get("a", l.a), get("b", l.b), get("c", l.c), get("k", l.k));
-            for (key, x) in [("law.a", a), ("law.b", b)] {
-                if !x.is_nan() {
-                    v.positive(key, x);
-                }
+                got.insert(name, x);
             }
-            for (key, x) in [("law.c", c), ("law.k", k)] {
-                if !x.is_nan() {
-                    v.non_negative(key, x);
-                }
-            }
-            unused(v, "torque", l.torque.is_some());
-            unused(v, "table", l.table.is_some());
-            Some(LawChoice::ConstantGain(ConstantGain { a, b, c, k }))
         }
-        "open_loop" => {
-            for (key, x) in [("a", l.a), ("b", l.b), ("c", l.c), ("k", l.k)] {
-                unused(v, key, x.is_some());
-            }
-            let table = match (l.torque, &l.table) {
-                (Some(_), Some(_)) => {
-                    v.push(
-                        "law.torque",
-                        "(set)",
-                        "give either torque or table, not both",
-                    );
-                    TorqueTable {
-                        t: vec![],
-                        tau: vec![],
-                    }
-                }
-                (Some(tau), None) => {
-                    v.finite("law.torque", tau);
-                    TorqueTable {
-                        t: vec![0.0],
-                        tau: vec![tau],
-                    }
-                }
-                (None, Some(rows)) => {
-                    if rows.is_empty() {
-                        v.push("law.table", "[]", "needs at least one [t, tau] row");
-                    }
-                    for (i, r) in rows.iter().enumerate() {
-                        v.finite(&format!("law.table[{i}][0]"), r[0]);
-                        v.finite(&format!("law.table[{i}][1]"), r[1]);
-                        if i > 0 && !(r[0] > rows[i - 1][0]) {
-                            v.push(
-                                &format!("law.table[{i}][0]"),
-                                r[0],
-                                "times must increase strictly",
-                            );
-                        }
-                    }
-                    TorqueTable {
-                        t: rows.iter().map(|r| r[0]).collect(),
-                        tau: rows.iter().map(|r| r[1]).collect(),
-                    }
-                }
-                (None, None) => TorqueTable {
-                    t: vec![],
-                    tau: vec![],
-                },
-            };
-            Some(LawChoice::OpenLoop(OpenLoop { torque: table }))
-        }
-        other => {
+    }
+    if l.table.is_some() && l.kind != "open_loop" {
+        v.push(
+            "law.table",
+            "(set)",
+            &format!("is not a parameter of kind \"{}\"", l.kind),
+        );
+    }
+    let g = |name: &str| got.get(name).copied().unwrap_or(f64::NAN);
+    let (a, b, c, k) = (g("a"), g("b"), g("c"), g("k"));
+    Some(match l.kind.as_str() {
+        "constant_gain" => LawChoice::ConstantGain(ConstantGain { a, b, c, k }),
+        "pr_filter" => LawChoice::LowPass(LowPassRate {
+            a,
+            b,
+            c,
+            k1: g("k1"),
+            t: g("T"),
+        }),
+        "observer" => LawChoice::Observer(MinimalObserver {
+            a,
+            b,
+            c,
+            k,
+            lo: g("Lo"),
+            z0: g("z0"),
+            ir,
+        }),
+        "prefilter" => LawChoice::Prefilter(Prefilter {
+            a,
+            b,
+            c,
+            k,
+            zeta: g("zeta"),
+            omega: g("omega"),
+            r: g("r"),
+            theta0,
+        }),
+        "integral" => LawChoice::Integral(IntegralAction {
+            a,
+            b,
+            c1: c,
+            c2: g("c2"),
+            k,
+        }),
+        _ => LawChoice::OpenLoop(OpenLoop {
+            torque: open_loop_table(l, v),
+        }),
+    })
+}
+
+fn open_loop_table(l: &LawSpec, v: &mut Validator) -> TorqueTable {
+    match (l.torque, &l.table) {
+        (Some(_), Some(_)) => {
             v.push(
-                "law.kind",
-                format!("\"{other}\""),
-                "must be \"constant_gain\" or \"open_loop\"",
+                "law.torque",
+                "(set)",
+                "give either torque or table, not both",
             );
-            None
+            TorqueTable {
+                t: vec![],
+                tau: vec![],
+            }
         }
+        (Some(tau), None) => TorqueTable {
+            t: vec![0.0],
+            tau: vec![tau],
+        },
+        (None, Some(rows)) => {
+            if rows.is_empty() {
+                v.push("law.table", "[]", "needs at least one [t, tau] row");
+            }
+            for (i, r) in rows.iter().enumerate() {
+                v.finite(&format!("law.table[{i}][0]"), r[0]);
+                v.finite(&format!("law.table[{i}][1]"), r[1]);
+                if i > 0 && !(r[0] > rows[i - 1][0]) {
+                    v.push(
+                        &format!("law.table[{i}][0]"),
+                        r[0],
+                        "times must increase strictly",
+                    );
+                }
+            }
+            TorqueTable {
+                t: rows.iter().map(|r| r[0]).collect(),
+                tau: rows.iter().map(|r| r[1]).collect(),
+            }
+        }
+        (None, None) => TorqueTable {
+            t: vec![],
+            tau: vec![],
+        },
     }
 }
 

@@ -193,3 +193,69 @@ fn hht_reports_but_does_not_fail_strict_mode() {
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("HHT"));
 }
+
+#[test]
+fn the_dynamic_law_scenarios_run_and_name_their_functions() {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, kind, states) in [
+        ("fig5_filter.toml", "M_f", 1),
+        ("fig6_observer.toml", "M_o", 1),
+        ("fig7_prefilter.toml", "M_r", 2),
+        ("fig9_integral_force.toml", "M", 1),
+    ] {
+        let out = slewlab(
+            dir.path(),
+            &[
+                "run",
+                &scenario(file),
+                "--t-end",
+                "0.5",
+                "--elements",
+                "8",
+                "--out",
+                "x.h5",
+                "--force",
+                "--strict-lyapunov",
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let f = hdf5::File::open(dir.path().join("x.h5")).unwrap();
+        let k = f
+            .group("lyapunov")
+            .unwrap()
+            .attr("kind")
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap();
+        assert_eq!(k.as_str(), kind, "{file}");
+        assert_eq!(
+            f.dataset("controller/states").unwrap().shape(),
+            vec![501, states],
+            "{file}"
+        );
+        assert!(f.dataset("lyapunov/dV_dt").is_ok());
+    }
+}
+
+#[test]
+fn law_keys_are_checked_per_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(scenario("fig6_observer.toml"))
+        .unwrap()
+        .replace("Lo = 1.0", "Lo = -1.0")
+        .replace("z0 = 0.0", "z0 = 0.0\nc2 = 0.1");
+    std::fs::write(&bad, text).unwrap();
+    let out = slewlab(dir.path(), &["run", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("`law.Lo` = -1: must be > 0"), "{err}");
+    assert!(
+        err.contains("`law.c2` = (set): is not a parameter of kind \"observer\""),
+        "{err}"
+    );
+}
