@@ -184,6 +184,9 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             info.integrator.describe()
         );
     }
+    if !o.quiet {
+        println!("  certificate        {}", info.certificate);
+    }
     let s = sim.run(&mut [&mut writer])?;
     if !o.quiet {
         println!(

@@ -32,7 +32,7 @@
 //! Output is an observer ([`Observer`]): the HDF5 writer, an in-memory recorder for tests
 //! and the CLI summary all watch the same loop. [`SIGNALS`] lists the recorded signals once.
 
-use crate::control::{Controller, LinearLaw, Midpoint};
+use crate::control::{Certificate, Controller, LinearLaw, Midpoint};
 use crate::lyapunov::{LyapunovViolation, Monitor};
 use crate::plant::{dot, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::BorderedBand;
@@ -318,6 +318,8 @@ pub struct RunInfo {
     pub lyapunov_kind: &'static str,
     pub state_count: usize,
     pub integrator: Integrator,
+    /// The law's stability condition, checked.
+    pub certificate: Certificate,
 }
 
 /// How a run ended.
@@ -567,6 +569,7 @@ impl Simulation {
             lyapunov_kind: self.controller.lyapunov_kind(),
             state_count: self.law.n_states(),
             integrator: self.cfg.integrator,
+            certificate: self.controller.certificate(),
         }
     }
 

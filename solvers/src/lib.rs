@@ -17,6 +17,8 @@
 //!   and Radau IIA (order 3, L-stable, algebraically stable) tableaux.
 //! - [`eigen`]: a dense symmetric-definite generalized eigensolver for verification.
 //!
+//! - [`theorem1`]: the paper's Theorem 1, N(A) ⊂ N(B) by SVD ranks, and the Appendix's C.
+//!
 //! Errors are structured ([`SolverError`]) so callers can match on them.
 
 pub mod band;
@@ -26,6 +28,7 @@ pub mod eigen;
 pub mod hermite;
 pub mod newmark;
 pub mod sparse;
+pub mod theorem1;
 
 /// Errors of the numerical layer. Each variant says what failed and with which numbers.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

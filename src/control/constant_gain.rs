@@ -1,6 +1,6 @@
 //! The constant-gain law, Eq. 71.
 
-use super::{Controller, LinearLaw, Midpoint};
+use super::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
 
 /// `tau = -(1/a) [c theta + k thetadot + (b - a)(l0 S0 - M0)]` (Eq. 71).
 ///
@@ -59,6 +59,21 @@ impl Controller for ConstantGain {
 
     fn certifies_decrease(&self) -> bool {
         true
+    }
+
+    fn certificate(&self) -> Certificate {
+        Certificate {
+            condition: "Eq. 7",
+            verdict: if self.k >= 0.0 {
+                Verdict::Holds
+            } else {
+                Verdict::Fails
+            },
+            detail: format!(
+                "K = k = {} >= 0, so dM/dt = -k thetadot^2 - b D_beam <= 0",
+                self.k
+            ),
+        }
     }
 
     fn describe(&self) -> String {

@@ -6,7 +6,9 @@
 //! change of the monitored function, because the function is quadratic and the closed loop
 //! is linear.
 
-use super::{Controller, LinearLaw, Midpoint};
+use super::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
+use nalgebra::DMatrix;
+use slewlab_solvers::theorem1::null_space_inclusion;
 
 /// Eq. 71 with the rate gain replaced by the positive-real low-pass filter of Eq. 72,
 /// `k(s) = k1 / (1 + s T)`: `dx_f/dt = (-x_f + k1 thetadot) / T`,
@@ -61,6 +63,23 @@ impl Controller for LowPassRate {
     fn certifies_decrease(&self) -> bool {
         true
     }
+    fn certificate(&self) -> Certificate {
+        // A_f = -1/T, B_f = k1/T, C_f = 1, D_f = 0; P_f = T/k1, L^2 = 2/k1, J = 0.
+        let (af, bf, cf) = (-1.0 / self.t, self.k1 / self.t, 1.0);
+        let (p, l2) = (self.t / self.k1, 2.0 / self.k1);
+        let r11 = (2.0 * af * p + l2).abs();
+        let r12 = (bf * p - cf).abs();
+        let ok = af < 0.0 && p > 0.0 && self.k1 > 0.0;
+        Certificate {
+            condition: "Eqs. 11-13 (positive real)",
+            verdict: if ok { Verdict::Holds } else { Verdict::Fails },
+            detail: format!(
+                "A_f = {af:.6} < 0 (Hurwitz); Re G(jw) = k1/(1 + w^2 T^2) >= 0 for all w and 0 at infinity; \
+                 P_f = {p:.6}, L^2 = {l2:.6}, J = 0; residuals of Eqs. 11, 12, 13: {r11:.1e}, {r12:.1e}, 0"
+            ),
+        }
+    }
+
     fn describe(&self) -> String {
         format!(
             "PR low-pass filter on the rate (Eq. 72): a = {}, b = {}, c = {}, k1 = {}, T = {} s",
@@ -143,6 +162,28 @@ impl Controller for MinimalObserver {
     fn certifies_decrease(&self) -> bool {
         true
     }
+    fn certificate(&self) -> Certificate {
+        // Eq. 33 with R_o = K = k: [[2k, k], [k, k]] >= 0, by Theorem 1 on A = 2k, B = k.
+        let inc = null_space_inclusion(
+            &DMatrix::from_element(1, 1, 2.0 * self.k),
+            &DMatrix::from_element(1, 1, self.k),
+        );
+        let bound = inc.completion(1).map_or(f64::INFINITY, |c| c[(0, 0)]);
+        let ok = inc.holds && self.k >= bound && self.lo > 0.0;
+        Certificate {
+            condition: "Eq. 33/37",
+            verdict: if ok { Verdict::Holds } else { Verdict::Fails },
+            detail: format!(
+                "D = -L_o = {} < 0; N(K^T + K) ⊂ N(K^T) (rank {} = {}); R_o = K = {} >= sigma^2/lambda_p = {bound:.6}; S = k/(2 L_o) = {:.6}",
+                -self.lo,
+                inc.rank_a,
+                inc.rank_ab,
+                self.k,
+                self.k / (2.0 * self.lo)
+            ),
+        }
+    }
+
     fn describe(&self) -> String {
         format!(
             "minimal-order observer (Eqs. 77-78): a = {}, b = {}, c = {}, k = {}, L_o = {} 1/s, z(0) = {}",
@@ -241,6 +282,30 @@ impl Controller for Prefilter {
     fn certifies_decrease(&self) -> bool {
         true
     }
+    fn certificate(&self) -> Certificate {
+        // Eq. 51: N(K^T + K) ⊂ N(Q) with K = k, Q = c; Theorem 1 then bounds R_r.
+        let inc = null_space_inclusion(
+            &DMatrix::from_element(1, 1, 2.0 * self.k),
+            &DMatrix::from_element(1, 1, self.c),
+        );
+        let bound = inc.completion(1).map_or(f64::INFINITY, |c| c[(0, 0)]);
+        let [p11, p12, p22] = self.p_r();
+        let ok =
+            inc.holds && self.zeta > 0.0 && self.omega > 0.0 && p11 > 0.0 && p11 * p22 > p12 * p12;
+        Certificate {
+            condition: "Eq. 51",
+            verdict: if ok { Verdict::Holds } else { Verdict::Fails },
+            detail: format!(
+                "A_r Hurwitz (zeta = {}, omega = {}); N(2k) ⊂ N(Q) (rank {} = {}); R_r = c^2/k = {:.6} >= Theorem 1's {bound:.6}; P_r = [{p11:.6}, {p12:.6}; {p12:.6}, {p22:.6}] > 0",
+                self.zeta,
+                self.omega,
+                inc.rank_a,
+                inc.rank_ab,
+                self.r_r()
+            ),
+        }
+    }
+
     fn describe(&self) -> String {
         format!(
             "prefilter on the command (Eqs. 79-80): a = {}, b = {}, c = {}, k = {}, zeta = {}, omega = {} rad/s, r = {} rad",
@@ -302,6 +367,17 @@ impl Controller for IntegralAction {
     fn certifies_decrease(&self) -> bool {
         false
     }
+    fn certificate(&self) -> Certificate {
+        Certificate {
+            condition: "Eq. 63",
+            verdict: Verdict::NotCertified,
+            detail: format!(
+                "dV/dt = c2 theta^2 >= 0 (c2 = {}), so M may rise; the paper asks for c2 small enough (Sec. III.E)",
+                self.c2
+            ),
+        }
+    }
+
     fn describe(&self) -> String {
         format!(
             "integral action, multiplier method (Eq. 83): a = {}, b = {}, c1 = {}, c2 = {}, k = {}",

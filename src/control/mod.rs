@@ -22,6 +22,9 @@ pub use constant_gain::ConstantGain;
 pub use dynamic::{IntegralAction, LowPassRate, MinimalObserver, Prefilter};
 pub use open_loop::{OpenLoop, TorqueTable};
 
+/// Re-exported for laws that check Theorem 1.
+pub use slewlab_solvers::theorem1;
+
 /// The coefficients of a linear law (see the module docs).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LinearLaw {
@@ -55,6 +58,38 @@ pub struct Midpoint<'a> {
     /// `T = l0 S0 - M0` there.
     pub t_root: f64,
     pub xi: &'a [f64],
+}
+
+/// What a law's stability condition says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The condition holds: the monitored function cannot increase.
+    Holds,
+    /// The condition fails.
+    Fails,
+    /// The theory certifies nothing for this law (open loop with torque, integral action).
+    NotCertified,
+}
+
+/// The stability condition a law was checked against, with the numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Certificate {
+    /// The paper's condition, e.g. `Eq. 7`.
+    pub condition: &'static str,
+    pub verdict: Verdict,
+    /// The numbers behind the verdict.
+    pub detail: String,
+}
+
+impl std::fmt::Display for Certificate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = match self.verdict {
+            Verdict::Holds => "holds",
+            Verdict::Fails => "FAILS",
+            Verdict::NotCertified => "not certified",
+        };
+        write!(f, "{} {}: {}", self.condition, v, self.detail)
+    }
 }
 
 /// A control law of the paper.
@@ -95,4 +130,6 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     fn certifies_decrease(&self) -> bool;
     /// A one-line description with its parameters.
     fn describe(&self) -> String;
+    /// The stability condition of the law, checked with its parameters.
+    fn certificate(&self) -> Certificate;
 }

@@ -1,6 +1,6 @@
 //! Open loop: a prescribed torque history.
 
-use super::{Controller, LinearLaw, Midpoint};
+use super::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
 
 /// A torque history `tau(t)`, linear between samples and held at the end values outside.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +73,22 @@ impl Controller for OpenLoop {
 
     fn certifies_decrease(&self) -> bool {
         self.torque.tau.iter().all(|&v| v == 0.0)
+    }
+
+    fn certificate(&self) -> Certificate {
+        if self.certifies_decrease() {
+            Certificate {
+                condition: "Eq. 66",
+                verdict: Verdict::Holds,
+                detail: "tau = 0: dH/dt = -D_beam <= 0".into(),
+            }
+        } else {
+            Certificate {
+                condition: "Eq. 66",
+                verdict: Verdict::NotCertified,
+                detail: "a prescribed torque supplies power tau thetadot".into(),
+            }
+        }
     }
 
     fn describe(&self) -> String {

@@ -4,7 +4,8 @@
 //!
 //! ```text
 //! /                      attrs: software, version, scenario (TOML text), status,
-//!                               law, equation, elements, dofs, dt, integrator, ...
+//!                               law, equation, certificate, certified, elements, dofs,
+//!                               dt, integrator, ...
 //! /time                  (n,)  s
 //! /hub/{theta, theta_dot, theta_ddot, torque}
 //! /beam/{root_shear, root_moment, tip_deflection}
@@ -126,6 +127,13 @@ impl Hdf5Writer {
         str_attr(&f, "law", &info.law)?;
         str_attr(&f, "equation", info.equation)?;
         str_attr(&f, "integrator", &info.integrator.describe())?;
+        str_attr(&f, "certificate", &info.certificate.to_string())?;
+        let certified = match info.certificate.verdict {
+            crate::control::Verdict::Holds => "yes",
+            crate::control::Verdict::Fails => "no",
+            crate::control::Verdict::NotCertified => "not certified by the theory",
+        };
+        str_attr(&f, "certified", certified)?;
         int_attr(&f, "elements", info.elements as u64)?;
         int_attr(&f, "dofs", info.dofs as u64)?;
         num_attr(&f, "dt", info.dt)?;
