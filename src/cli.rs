@@ -4,6 +4,7 @@
 //! cannot be written or exists without `--force`), 1 when a run diverges, breaks the
 //! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run.
 
+use crate::control::Verdict;
 use crate::io::{Hdf5Writer, OutputError};
 use crate::plant::Plant;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
@@ -71,6 +72,9 @@ pub struct RunOptions {
     /// (reported, not enforced, under HHT, which does not keep the identity).
     #[arg(long = "strict-lyapunov")]
     pub strict_lyapunov: bool,
+    /// Run a law whose stability condition fails (the HDF5 file records it).
+    #[arg(long = "allow-uncertified")]
+    pub allow_uncertified: bool,
     /// Print only errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -158,6 +162,12 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     let mut cfg = sc.config;
     cfg.strict_lyapunov = o.strict_lyapunov;
     // Refuse a clobber or an unwritable path before any work is done.
+    let cert = sc.law.controller().certificate();
+    if cert.verdict == Verdict::Fails && !o.allow_uncertified {
+        return Err(CliError::Input(format!(
+            "the law fails its stability condition: {cert}; pass --allow-uncertified to run it anyway"
+        )));
+    }
     let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
     let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
     let plant = Plant::with_mesh(sc.plant.clone(), mesh);

@@ -437,7 +437,9 @@ const LAW_KEYS: &[(&str, &[(&str, Rule)])] = &[
             ("a", Rule::Positive),
             ("b", Rule::Positive),
             ("c", Rule::NonNegative),
-            ("k", Rule::NonNegative),
+            // k < 0 is admitted: its certificate (Eq. 7) fails, so it runs only with
+            // --allow-uncertified.
+            ("k", Rule::Finite),
         ],
     ),
     (

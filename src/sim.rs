@@ -169,6 +169,8 @@ pub struct Snapshot<'a> {
     pub angular_momentum: f64,
     /// Controller states.
     pub xi: &'a [f64],
+    /// The law's named signals ([`Controller::signals`]).
+    pub law_signals: &'a [f64],
     /// Beam DOFs, all nodes (root included, held at zero).
     pub q: &'a [f64],
     pub qd: &'a [f64],
@@ -320,6 +322,8 @@ pub struct RunInfo {
     pub integrator: Integrator,
     /// The law's stability condition, checked.
     pub certificate: Certificate,
+    /// The law's named signals and their units.
+    pub law_signals: &'static [(&'static str, &'static str)],
 }
 
 /// How a run ended.
@@ -433,6 +437,7 @@ pub struct Simulation {
     xi_prev: Vec<f64>,
     xi_buf: Vec<f64>,
     e: Vec<f64>,
+    sig_buf: Vec<f64>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -527,7 +532,9 @@ impl Simulation {
             xi_prev: vec![0.0; ns],
             xi_buf: vec![0.0; ns],
             e: vec![0.0; ns],
+            sig_buf: Vec::new(),
         };
+        sim.sig_buf = vec![0.0; sim.controller.signals().len()];
         sim.solve_instantaneous();
         if let Integrator::Newmark(p) = sim.cfg.integrator {
             if p.alpha != 0.0 {
@@ -570,6 +577,7 @@ impl Simulation {
             state_count: self.law.n_states(),
             integrator: self.cfg.integrator,
             certificate: self.controller.certificate(),
+            law_signals: self.controller.signals(),
         }
     }
 
@@ -815,6 +823,12 @@ impl Simulation {
         predicted
     }
 
+    fn update_law_signals(&mut self) {
+        let st = &self.st;
+        self.controller
+            .signal_values(st.theta, st.theta_dot, &st.xi, &mut self.sig_buf);
+    }
+
     // Energies once per step: the monitor and the observers share them.
     fn energies(&self) -> Energies {
         let p = &self.plant;
@@ -858,6 +872,7 @@ impl Simulation {
             lyapunov_predicted: predicted,
             angular_momentum: p.angular_momentum(st.theta_dot, &st.qd),
             xi: &st.xi,
+            law_signals: &self.sig_buf,
             q: &st.q,
             qd: &st.qd,
         }
@@ -868,6 +883,7 @@ impl Simulation {
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<RunSummary, SimError> {
         let start = Instant::now();
         let info = self.info();
+        self.update_law_signals();
         let en0 = self.energies();
         let (m0, scale) = (en0.m, en0.scale);
         let strict = self.cfg.strict_lyapunov
@@ -901,6 +917,7 @@ impl Simulation {
         for _ in 0..nsteps {
             let predicted = self.step();
             let t1 = self.st.step as f64 * dt;
+            self.update_law_signals();
             let en = self.energies();
             let m = en.m;
             peak_tau = peak_tau.max(self.st.tau.abs());

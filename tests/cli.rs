@@ -259,3 +259,58 @@ fn law_keys_are_checked_per_kind() {
         "{err}"
     );
 }
+
+#[test]
+fn a_failing_certificate_needs_allow_uncertified() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("negk.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(scenario("fig4_pd.toml"))
+            .unwrap()
+            .replace("k = 0.55", "k = -0.05"),
+    )
+    .unwrap();
+    let refused = slewlab(
+        dir.path(),
+        &[
+            "run",
+            bad.to_str().unwrap(),
+            "--t-end",
+            "1",
+            "--elements",
+            "8",
+        ],
+    );
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("Eq. 7 FAILS") && err.contains("--allow-uncertified"),
+        "{err}"
+    );
+    assert!(!dir.path().join("slewlab-fig4_pd.h5").exists());
+    let ran = slewlab(
+        dir.path(),
+        &[
+            "run",
+            bad.to_str().unwrap(),
+            "--t-end",
+            "1",
+            "--elements",
+            "8",
+            "--allow-uncertified",
+        ],
+    );
+    assert!(
+        ran.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ran.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("slewlab-fig4_pd.h5")).unwrap();
+    let certified = f
+        .attr("certified")
+        .unwrap()
+        .read_scalar::<hdf5::types::VarLenUnicode>()
+        .unwrap();
+    assert_eq!(certified.as_str(), "no");
+}

@@ -84,3 +84,43 @@ proptest! {
         check(Box::new(IntegralAction { a, b, c1, c2, k }), n, dt, theta, gauss)?;
     }
 }
+
+#[test]
+fn observer_error_decays_as_exp_minus_lo_t() {
+    // Eq. 26 with D = -L_o: e(t) = e(0) exp(-L_o t), whatever the beam does (separation).
+    let ir = PlantParams::benchmark().ir;
+    let law = MinimalObserver {
+        a: 1.0,
+        b: 21.0,
+        c: 0.3,
+        k: 0.55,
+        lo: 1.0,
+        z0: 0.0,
+        ir,
+    };
+    let (_, rec) = run(
+        PlantParams::benchmark(),
+        16,
+        Box::new(law),
+        InitialState {
+            theta: THETA0,
+            theta_dot: 0.0,
+        },
+        SimConfig::new(1e-3, 3.0),
+        1,
+    );
+    let (t, th, rate) = (
+        rec.signal("time"),
+        rec.signal("hub/theta"),
+        rec.signal("hub/theta_dot"),
+    );
+    let e0 = law.error(th[0], rate[0], rec.states[0][0]);
+    let worst = (0..t.len())
+        .map(|i| (law.error(th[i], rate[i], rec.states[i][0]) - e0 * (-law.lo * t[i]).exp()).abs())
+        .fold(0.0, f64::max);
+    // The trapezoidal rule's error for de/dt = -L_o e over 3 s: about (L_o dt)^2 / 12 * L_o t |e0|.
+    assert!(
+        worst < 1e-6 * e0.abs(),
+        "worst deviation {worst:e}, e0 = {e0}"
+    );
+}

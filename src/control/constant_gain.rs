@@ -58,7 +58,7 @@ impl Controller for ConstantGain {
     }
 
     fn certifies_decrease(&self) -> bool {
-        true
+        self.k >= 0.0
     }
 
     fn certificate(&self) -> Certificate {

@@ -30,6 +30,13 @@ impl Controller for LowPassRate {
     fn kind(&self) -> &'static str {
         "pr_filter"
     }
+    fn signals(&self) -> &'static [(&'static str, &'static str)] {
+        &[("filter_state", "N m")]
+    }
+    fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
+        let _ = theta;
+        out[0] = xi[0];
+    }
     fn equation(&self) -> &'static str {
         "Eqs. 8-16, 72"
     }
@@ -124,6 +131,14 @@ impl MinimalObserver {
 impl Controller for MinimalObserver {
     fn kind(&self) -> &'static str {
         "observer"
+    }
+    fn signals(&self) -> &'static [(&'static str, &'static str)] {
+        &[("z", "rad/s"), ("theta_dot_estimate", "rad/s")]
+    }
+    fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
+        let _ = theta;
+        out[0] = xi[0];
+        out[1] = xi[0] + self.lo * theta;
     }
     fn equation(&self) -> &'static str {
         "Eqs. 17-41, 77-78"
@@ -238,6 +253,14 @@ impl Controller for Prefilter {
     fn kind(&self) -> &'static str {
         "prefilter"
     }
+    fn signals(&self) -> &'static [(&'static str, &'static str)] {
+        &[("theta_ref", "rad"), ("theta_ref_dot", "rad/s")]
+    }
+    fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
+        let _ = theta;
+        out[0] = xi[0];
+        out[1] = xi[1];
+    }
     fn equation(&self) -> &'static str {
         "Eqs. 42-51, 79-80"
     }
@@ -333,6 +356,14 @@ pub struct IntegralAction {
 impl Controller for IntegralAction {
     fn kind(&self) -> &'static str {
         "integral"
+    }
+    fn signals(&self) -> &'static [(&'static str, &'static str)] {
+        &[("theta_integral", "rad s"), ("multiplier", "N m")]
+    }
+    fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
+        let _ = theta;
+        out[0] = xi[0];
+        out[1] = self.c2 * xi[0];
     }
     fn equation(&self) -> &'static str {
         "Eqs. 59-61, 83"

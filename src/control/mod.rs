@@ -132,4 +132,10 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     fn describe(&self) -> String;
     /// The stability condition of the law, checked with its parameters.
     fn certificate(&self) -> Certificate;
+    /// Named signals of the law, with units, written to `controller/<name>`.
+    fn signals(&self) -> &'static [(&'static str, &'static str)] {
+        &[]
+    }
+    /// Values of [`Controller::signals`] for a state, in the same order.
+    fn signal_values(&self, _theta: f64, _theta_dot: f64, _xi: &[f64], _out: &mut [f64]) {}
 }

@@ -14,6 +14,7 @@
 //! /diagnostics/angular_momentum
 //! /mesh/x                (nodes,) m
 //! /controller/states     (n, n_states), only for laws with states
+//! /controller/<signal>   (n,) the law's named signals, e.g. theta_dot_estimate, theta_ref
 //! ```
 //!
 //! Records are buffered and appended in chunks to extendable datasets, so memory does not
@@ -53,6 +54,8 @@ pub struct Hdf5Writer {
     buffers: Vec<Vec<f64>>,
     states: Option<hdf5::Dataset>,
     state_buf: Vec<f64>,
+    law_sets: Vec<hdf5::Dataset>,
+    law_bufs: Vec<Vec<f64>>,
     n_states: usize,
     written: usize,
 }
@@ -94,6 +97,8 @@ impl Hdf5Writer {
             buffers: vec![Vec::with_capacity(CHUNK); SIGNALS.len()],
             states: None,
             state_buf: Vec::new(),
+            law_sets: Vec::new(),
+            law_bufs: Vec::new(),
             n_states: 0,
             written: 0,
         })
@@ -178,7 +183,22 @@ impl Hdf5Writer {
                 .shape((0.., self.n_states))
                 .create("states")?;
             str_attr(&ds, "units", "law-specific")?;
+            str_attr(&ds, "description", "the law's states, one row per record")?;
             self.states = Some(ds);
+        }
+        for (name, units) in info.law_signals {
+            let g = match f.group("controller") {
+                Ok(g) => g,
+                Err(_) => f.create_group("controller")?,
+            };
+            let ds = g
+                .new_dataset::<f64>()
+                .chunk(CHUNK)
+                .shape(0..)
+                .create(*name)?;
+            str_attr(&ds, "units", units)?;
+            self.law_sets.push(ds);
+            self.law_bufs.push(Vec::with_capacity(CHUNK));
         }
         let g = f.group("lyapunov")?;
         str_attr(&g, "kind", info.lyapunov_kind)?;
@@ -190,6 +210,9 @@ impl Hdf5Writer {
             b.push((sig.get)(s));
         }
         self.state_buf.extend_from_slice(s.xi);
+        for (b, v) in self.law_bufs.iter_mut().zip(s.law_signals) {
+            b.push(*v);
+        }
         if self.buffers[0].len() >= CHUNK {
             self.flush()?;
         }
@@ -203,6 +226,11 @@ impl Hdf5Writer {
         }
         let (a, b) = (self.written, self.written + n);
         for (ds, buf) in self.datasets.iter().zip(self.buffers.iter_mut()) {
+            ds.resize(b)?;
+            ds.write_slice(&buf[..], a..b)?;
+            buf.clear();
+        }
+        for (ds, buf) in self.law_sets.iter().zip(self.law_bufs.iter_mut()) {
             ds.resize(b)?;
             ds.write_slice(&buf[..], a..b)?;
             buf.clear();
