@@ -448,7 +448,8 @@ const LAW_KEYS: &[(&str, &[(&str, Rule)])] = &[
             ("a", Rule::Positive),
             ("b", Rule::Positive),
             ("c", Rule::NonNegative),
-            ("k1", Rule::Positive),
+            // k1 <= 0 is admitted: the certificate then refuses the filter as not positive real.
+            ("k1", Rule::Finite),
             ("T", Rule::Positive),
         ],
     ),

@@ -314,3 +314,38 @@ fn a_failing_certificate_needs_allow_uncertified() {
         .unwrap();
     assert_eq!(certified.as_str(), "no");
 }
+
+#[test]
+fn a_filter_that_is_not_positive_real_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("npr.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(scenario("fig5_filter.toml"))
+            .unwrap()
+            .replace("k1 = 0.55", "k1 = -0.55"),
+    )
+    .unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            bad.to_str().unwrap(),
+            "--t-end",
+            "0.1",
+            "--elements",
+            "4",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not positive real") && err.contains("Re G(jw)"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "no output may be written"
+    );
+}

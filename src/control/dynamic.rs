@@ -62,24 +62,48 @@ impl Controller for LowPassRate {
         "M_f"
     }
     fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
-        0.5 * self.c * theta * theta + 0.5 * (self.t / self.k1) * xi[0] * xi[0]
+        // Without k1 > 0 there is no P_f; the state then stays 0 (k1 = 0) or M_f is indefinite.
+        let pf = if self.k1 != 0.0 {
+            self.t / self.k1
+        } else {
+            0.0
+        };
+        0.5 * self.c * theta * theta + 0.5 * pf * xi[0] * xi[0]
     }
     fn rate(&self, mid: &Midpoint) -> f64 {
-        -mid.xi[0] * mid.xi[0] / self.k1
+        if self.k1 != 0.0 {
+            -mid.xi[0] * mid.xi[0] / self.k1
+        } else {
+            0.0
+        }
     }
     fn certifies_decrease(&self) -> bool {
-        true
+        self.k1 > 0.0 && self.t > 0.0
     }
     fn certificate(&self) -> Certificate {
         // A_f = -1/T, B_f = k1/T, C_f = 1, D_f = 0; P_f = T/k1, L^2 = 2/k1, J = 0.
         let (af, bf, cf) = (-1.0 / self.t, self.k1 / self.t, 1.0);
+        if !(self.k1 > 0.0) {
+            let why = if self.k1 == 0.0 {
+                "B_f = k1/T = 0, so (A_f, B_f) is not a minimal realization".to_string()
+            } else {
+                format!(
+                    "Re G(jw) = k1/(1 + w^2 T^2) < 0 for every w (k1 = {})",
+                    self.k1
+                )
+            };
+            return Certificate {
+                condition: "Eqs. 11-13 (positive real)",
+                verdict: Verdict::Fails,
+                detail: format!("the filter k1/(1 + sT) is not positive real: {why}"),
+            };
+        }
         let (p, l2) = (self.t / self.k1, 2.0 / self.k1);
         let r11 = (2.0 * af * p + l2).abs();
         let r12 = (bf * p - cf).abs();
-        let ok = af < 0.0 && p > 0.0 && self.k1 > 0.0;
         Certificate {
             condition: "Eqs. 11-13 (positive real)",
-            verdict: if ok { Verdict::Holds } else { Verdict::Fails },
+            verdict: if af < 0.0 { Verdict::Holds } else { Verdict::Fails },
             detail: format!(
                 "A_f = {af:.6} < 0 (Hurwitz); Re G(jw) = k1/(1 + w^2 T^2) >= 0 for all w and 0 at infinity; \
                  P_f = {p:.6}, L^2 = {l2:.6}, J = 0; residuals of Eqs. 11, 12, 13: {r11:.1e}, {r12:.1e}, 0"
