@@ -4,10 +4,8 @@
 //! Throughput is in DOF-steps.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use slewlab::plant::Plant;
 use slewlab::scenario::{Overrides, Scenario};
-use slewlab::sim::{Integrator, Simulation};
-use slewlab::solvers::hermite::Mesh;
+use slewlab::sim::Integrator;
 
 fn fig4_run(c: &mut Criterion) {
     let sc = Scenario::default_fig4(&Overrides::default()).expect("the embedded scenario");
@@ -23,9 +21,9 @@ fn fig4_run(c: &mut Criterion) {
         cfg.integrator = integrator;
         g.bench_function(name, |b| {
             b.iter(|| {
-                let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
-                let plant = Plant::with_mesh(sc.plant.clone(), mesh);
-                let mut sim = Simulation::new(plant, sc.law.controller(), sc.initial, cfg).unwrap();
+                let mut run = sc.clone();
+                run.config = cfg;
+                let mut sim = run.simulation().unwrap();
                 sim.run(&mut []).unwrap()
             })
         });

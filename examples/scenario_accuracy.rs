@@ -6,23 +6,13 @@
 //! cargo run --release --example scenario_accuracy -- data/scenarios/fig5_filter.toml ...
 //! ```
 
-use slewlab::plant::Plant;
 use slewlab::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
-use slewlab::sim::Simulation;
-use slewlab::solvers::hermite::Mesh;
 
 fn run(path: &str, ov: &Overrides) -> (Scenario, Recorder) {
     let text = std::fs::read_to_string(path).expect("scenario file");
     let sc = Scenario::parse(&text, path, "scenario", ov).expect("valid scenario");
-    let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
-    let mut sim = Simulation::new(
-        Plant::with_mesh(sc.plant.clone(), mesh),
-        sc.law.controller(),
-        sc.initial,
-        sc.config,
-    )
-    .unwrap();
+    let mut sim = sc.simulation().unwrap();
     let mut rec = Recorder::every(1);
     sim.run(&mut [&mut rec]).unwrap();
     (sc, rec)

@@ -6,11 +6,9 @@
 
 use crate::control::Verdict;
 use crate::io::{Hdf5Writer, OutputError};
-use crate::plant::Plant;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
-use crate::sim::{SimError, Simulation, Status};
+use crate::sim::{SimError, Status};
 use clap::{Args, Parser, Subcommand};
-use slewlab_solvers::hermite::Mesh;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -169,9 +167,9 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
         )));
     }
     let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
-    let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
-    let plant = Plant::with_mesh(sc.plant.clone(), mesh);
-    let mut sim = Simulation::new(plant, sc.law.controller(), sc.initial, cfg)?;
+    let mut sc = sc;
+    sc.config = cfg;
+    let mut sim = sc.simulation()?;
     let info = sim.info();
     if !o.quiet {
         println!(

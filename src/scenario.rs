@@ -41,9 +41,11 @@ use crate::control::{
     ConstantGain, Controller, IntegralAction, LowPassRate, MinimalObserver, OpenLoop, Prefilter,
     TorqueTable,
 };
+use crate::plant::Plant;
 use crate::plant::{PlantParams, PointForce};
-use crate::sim::{InitialState, Integrator, SimConfig};
+use crate::sim::{InitialState, Integrator, SimConfig, SimError, Simulation};
 use serde::Deserialize;
+use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::newmark::NewmarkParams;
 use std::fmt;
 
@@ -421,6 +423,22 @@ impl Scenario {
             },
             law: law.expect("validated"),
         })
+    }
+
+    /// The plant on the scenario's (possibly graded) mesh.
+    pub fn plant(&self) -> Plant {
+        let mesh = Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading);
+        Plant::with_mesh(self.plant.clone(), mesh)
+    }
+
+    /// A simulation of the scenario with its own configuration: set up and factored.
+    pub fn simulation(&self) -> Result<Simulation, SimError> {
+        Simulation::new(
+            self.plant(),
+            self.law.controller(),
+            self.initial,
+            self.config,
+        )
     }
 
     /// The embedded default scenario (Fig. 4).

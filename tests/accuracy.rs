@@ -7,11 +7,8 @@
 
 mod common;
 use common::*;
-use slewlab::plant::Plant;
 use slewlab::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
-use slewlab::sim::Simulation;
-use slewlab::solvers::hermite::Mesh;
 
 fn run_scenario(file: &str, elements: usize, dt: f64, t_end: f64) -> Recorder {
     let ov = Overrides {
@@ -23,14 +20,7 @@ fn run_scenario(file: &str, elements: usize, dt: f64, t_end: f64) -> Recorder {
     let path = format!("{}/data/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
     let sc = Scenario::parse(&text, &path, file, &ov).unwrap();
-    let mesh = Mesh::graded(sc.plant.l0, sc.plant.l, sc.elements, sc.grading);
-    let mut sim = Simulation::new(
-        Plant::with_mesh(sc.plant.clone(), mesh),
-        sc.law.controller(),
-        sc.initial,
-        sc.config,
-    )
-    .unwrap();
+    let mut sim = sc.simulation().unwrap();
     let mut rec = Recorder::every((1e-3 / dt).round() as u64);
     sim.run(&mut [&mut rec]).unwrap();
     rec
