@@ -818,8 +818,27 @@ impl Simulation {
             st.xi[k] += h * (gb[0] * xid(0, k) + gb[1] * xid(1, k));
         }
         st.step += 1;
-        // Accelerations, torque and root forces at t_{n+1} from the end state.
-        self.solve_instantaneous();
+        if tab.is_stiffly_accurate() {
+            // The end state is stage 2, whose accelerations, torque and law rates already
+            // satisfy the equations at t_{n+1}: no further solve.
+            let rs = &self.rhs_stages;
+            for a in 0..nf {
+                st.qdd[FIRST_FREE + a] = rs[2 * a + 1];
+            }
+            st.theta_ddot = thdd[1];
+            st.tau = tau[1];
+            for k in 0..ns {
+                st.xid[k] = rs[border + 4 + ns + k];
+            }
+            let ri = p.root_internal(st.theta_dot, &st.q, &st.qd);
+            let rm = p.root_inertial(st.theta_ddot, &st.qdd);
+            let (s0, m0) = p.root_forces([rm[0] + ri[0], rm[1] + ri[1]]);
+            st.s0 = s0;
+            st.m0 = m0;
+        } else {
+            // Accelerations, torque and root forces at t_{n+1} from the end state.
+            self.solve_instantaneous();
+        }
         predicted
     }
 

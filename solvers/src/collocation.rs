@@ -64,6 +64,11 @@ impl Tableau {
         ]
     }
 
+    /// Whether the last stage is the end point (`c_2 = 1`, `a_2j = b_j`), as for Radau IIA.
+    pub fn is_stiffly_accurate(&self) -> bool {
+        self.c[1] == 1.0 && self.a[1] == self.b
+    }
+
     /// The algebraic-stability matrix `m_ij = b_i a_ij + b_j a_ji - b_i b_j`.
     pub fn algebraic_stability_matrix(&self) -> [[f64; 2]; 2] {
         let mut m = [[0.0; 2]; 2];
@@ -107,7 +112,7 @@ mod tests {
     fn radau_iia_is_order_three_stiffly_accurate_and_algebraically_stable() {
         let t = Tableau::radau_iia();
         order_conditions(&t, 3);
-        assert_eq!(t.a[1], t.b);
+        assert!(t.is_stiffly_accurate() && !Tableau::gauss_legendre().is_stiffly_accurate());
         let m = t.algebraic_stability_matrix();
         let (tr, det) = (m[0][0] + m[1][1], m[0][0] * m[1][1] - m[0][1] * m[1][0]);
         assert!(
