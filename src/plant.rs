@@ -295,6 +295,30 @@ impl Plant {
         ]
     }
 
+    /// Consistent reaction recovery at a time level: `(S0, M0)` from the root rows
+    /// `M (r thetaddot + qddot) + s g(n+1) - alpha g(n)` of the (HHT-weighted) beam
+    /// equations, with `g = C V + K q - F`. Returns also `g(n+1)`, the next step's `g(n)`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn root_reaction(
+        &self,
+        theta_ddot: f64,
+        qdd: &[f64],
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        s: f64,
+        alpha: f64,
+        prev: [f64; 2],
+    ) -> ((f64, f64), [f64; 2]) {
+        let ri = self.root_internal(theta_dot, q, qd);
+        let rm = self.root_inertial(theta_ddot, qdd);
+        let g = [
+            rm[0] + s * ri[0] - alpha * prev[0],
+            rm[1] + s * ri[1] - alpha * prev[1],
+        ];
+        (self.root_forces(g), ri)
+    }
+
     /// `(S0, M0)` from the root reactions `g_root`: `S0 = g[0]`, `M0 = -g[1]`.
     pub fn root_forces(&self, g_root: [f64; 2]) -> (f64, f64) {
         (g_root[0], -g_root[1])

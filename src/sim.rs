@@ -536,14 +536,8 @@ impl Simulation {
         };
         sim.sig_buf = vec![0.0; sim.controller.signals().len()];
         sim.solve_instantaneous();
-        if let Integrator::Newmark(p) = sim.cfg.integrator {
-            if p.alpha != 0.0 {
-                let st = &sim.st;
-                sim.fint_prev.iter_mut().for_each(|v| *v = 0.0);
-                sim.plant
-                    .internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut sim.fint_prev);
-                sim.moment_prev = sim.plant.internal_moment(st.theta_dot, &st.qd);
-            }
+        if matches!(sim.cfg.integrator, Integrator::Newmark(p) if p.alpha != 0.0) {
+            sim.refresh_hht_history();
         }
         Ok(sim)
     }
@@ -609,19 +603,40 @@ impl Simulation {
         st.theta_ddot = self.rhs[nf];
         st.tau = self.rhs[nf + 1];
         st.xid.copy_from_slice(&self.rhs[nf + 2..]);
-        let ri = p.root_internal(st.theta_dot, &st.q, &st.qd);
-        let rm = p.root_inertial(st.theta_ddot, &st.qdd);
-        let (s0, m0) = p.root_forces([rm[0] + ri[0], rm[1] + ri[1]]);
+        let ((s0, m0), ri) = p.root_reaction(
+            st.theta_ddot,
+            &st.qdd,
+            st.theta_dot,
+            &st.q,
+            &st.qd,
+            1.0,
+            0.0,
+            [0.0; 2],
+        );
         st.s0 = s0;
         st.m0 = m0;
         self.root_prev = ri;
+    }
+
+    // HHT weights the previous step's internal forces: keep them for the next step.
+    fn refresh_hht_history(&mut self) {
+        let (p, st) = (&self.plant, &self.st);
+        self.fint_prev.iter_mut().for_each(|v| *v = 0.0);
+        p.internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint_prev);
+        self.moment_prev = p.internal_moment(st.theta_dot, &st.qd);
     }
 
     /// Advances one step and returns the change of the Lyapunov function that the theory
     /// predicts for it. Allocates nothing.
     fn step(&mut self) -> f64 {
         match self.cfg.integrator {
-            Integrator::Newmark(p) => self.step_newmark(p),
+            Integrator::Newmark(p) => {
+                let predicted = self.step_newmark(p);
+                if p.alpha != 0.0 {
+                    self.refresh_hht_history();
+                }
+                predicted
+            }
             Integrator::GaussLegendre2 | Integrator::RadauIIA2 => {
                 self.step_collocation(self.cfg.integrator.tableau().expect("a collocation scheme"))
             }
@@ -696,21 +711,19 @@ impl Simulation {
         st.step += 1;
 
         // Consistent reaction recovery from the root rows of the same (HHT-weighted) equations.
-        let ri = p.root_internal(st.theta_dot, &st.q, &st.qd);
-        let rm = p.root_inertial(st.theta_ddot, &st.qdd);
-        let g = [
-            rm[0] + s * ri[0] - alpha * self.root_prev[0],
-            rm[1] + s * ri[1] - alpha * self.root_prev[1],
-        ];
-        let (s0, m0) = p.root_forces(g);
+        let ((s0, m0), ri) = p.root_reaction(
+            st.theta_ddot,
+            &st.qdd,
+            st.theta_dot,
+            &st.q,
+            &st.qd,
+            s,
+            alpha,
+            self.root_prev,
+        );
         st.s0 = s0;
         st.m0 = m0;
         self.root_prev = ri;
-        if alpha != 0.0 {
-            self.fint_prev.iter_mut().for_each(|v| *v = 0.0);
-            p.internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint_prev);
-            self.moment_prev = p.internal_moment(st.theta_dot, &st.qd);
-        }
 
         // The trapezoidal identity: dM = dt * rate at the midpoint of the step.
         for (m, b) in self.qd_prev.iter_mut().zip(&st.qd) {
@@ -830,9 +843,16 @@ impl Simulation {
             for k in 0..ns {
                 st.xid[k] = rs[border + 4 + ns + k];
             }
-            let ri = p.root_internal(st.theta_dot, &st.q, &st.qd);
-            let rm = p.root_inertial(st.theta_ddot, &st.qdd);
-            let (s0, m0) = p.root_forces([rm[0] + ri[0], rm[1] + ri[1]]);
+            let ((s0, m0), _) = p.root_reaction(
+                st.theta_ddot,
+                &st.qdd,
+                st.theta_dot,
+                &st.q,
+                &st.qd,
+                1.0,
+                0.0,
+                [0.0; 2],
+            );
             st.s0 = s0;
             st.m0 = m0;
         } else {
