@@ -21,6 +21,10 @@
 //!
 //! Numerics that know nothing of slewing live in the `slewlab-solvers` crate.
 
+// Index loops mirror the equations they implement; negated comparisons such as
+// `!(x > 0.0)` are deliberate: they also catch NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod cli;
 pub mod control;
 pub mod io;

@@ -76,7 +76,7 @@ impl Observer for Recorder {
     }
 
     fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
-        if snap.step % self.every == 0 {
+        if snap.step.is_multiple_of(self.every) {
             self.push(snap);
         }
         Ok(())

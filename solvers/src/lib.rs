@@ -21,6 +21,10 @@
 //!
 //! Errors are structured ([`SolverError`]) so callers can match on them.
 
+// Index loops mirror the equations they implement; negated comparisons such as
+// `!(x > 0.0)` are deliberate: they also catch NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod band;
 pub mod bordered;
 pub mod collocation;

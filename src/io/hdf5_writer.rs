@@ -142,7 +142,7 @@ impl Hdf5Writer {
         int_attr(&f, "elements", info.elements as u64)?;
         int_attr(&f, "dofs", info.dofs as u64)?;
         num_attr(&f, "dt", info.dt)?;
-        int_attr(&f, "save_every", self.every as u64)?;
+        int_attr(&f, "save_every", self.every)?;
         let mut groups: Vec<&str> = SIGNALS
             .iter()
             .filter_map(|s| s.path.rsplit_once('/').map(|(g, _)| g))
@@ -250,11 +250,11 @@ impl Hdf5Writer {
         let f = self.file().clone();
         let g = f.group("lyapunov")?;
         num_attr(&g, "max_increase", s.max_increase)?;
-        int_attr(&g, "violations", s.violations as u64)?;
+        int_attr(&g, "violations", s.violations)?;
         num_attr(&g, "tolerance", s.tolerance)?;
         num_attr(&g, "max_identity_residual", s.max_identity_residual)?;
         num_attr(&g, "M0", s.m0)?;
-        int_attr(&f, "steps", s.steps as u64)?;
+        int_attr(&f, "steps", s.steps)?;
         num_attr(&f, "wall_seconds", s.wall_seconds)?;
         int_attr(&f, "factorizations", s.factorizations as u64)?;
         if let crate::sim::Status::Diverged { reason, .. } = &s.status {
@@ -318,7 +318,7 @@ impl Observer for Hdf5Writer {
     }
 
     fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
-        if snap.step % self.every == 0 {
+        if snap.step.is_multiple_of(self.every) {
             self.push(snap).map_err(|e| self.err(e))?;
         }
         Ok(())
