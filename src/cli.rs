@@ -221,6 +221,12 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
                 s.max_identity_residual
             );
         }
+        if s.law_updates > 0 {
+            println!(
+                "  law updates        {} (the monitor rebased after each)",
+                s.law_updates
+            );
+        }
         println!(
             "  steps              {} in {:.3} s wall ({:.0} steps/s), {} factorizations",
             s.steps,

@@ -94,6 +94,11 @@ impl Monitor {
         self.tolerance
     }
 
+    /// Starts the next step from `m`: the law changed the monitored function by design.
+    pub fn rebase(&mut self, m: f64) {
+        self.last = m;
+    }
+
     /// Records the value after step `step` (ending at `time`) and the predicted change.
     pub fn check(
         &mut self,

@@ -38,8 +38,8 @@
 //! each with its key, its value and the rule it breaks.
 
 use crate::control::{
-    ConstantGain, Controller, IntegralAction, LowPassRate, MinimalObserver, OpenLoop, Prefilter,
-    TorqueTable,
+    ConstantGain, Controller, DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver,
+    OpenLoop, Prefilter, TorqueTable,
 };
 use crate::plant::Plant;
 use crate::plant::{PlantParams, PointForce};
@@ -159,13 +159,15 @@ struct LawSpec {
     omega: Option<f64>,
     r: Option<f64>,
     c2: Option<f64>,
+    settle_rate: Option<f64>,
+    settle_time: Option<f64>,
     torque: Option<f64>,
     table: Option<Vec<[f64; 2]>>,
 }
 
 impl LawSpec {
     // Every numeric key, by its name in the file.
-    fn numbers(&self) -> [(&'static str, Option<f64>); 13] {
+    fn numbers(&self) -> [(&'static str, Option<f64>); 15] {
         [
             ("a", self.a),
             ("b", self.b),
@@ -179,6 +181,8 @@ impl LawSpec {
             ("omega", self.omega),
             ("r", self.r),
             ("c2", self.c2),
+            ("settle_rate", self.settle_rate),
+            ("settle_time", self.settle_time),
             ("torque", self.torque),
         ]
     }
@@ -221,6 +225,7 @@ pub enum LawChoice {
     Observer(MinimalObserver),
     Prefilter(Prefilter),
     Integral(IntegralAction),
+    Multiplier(DiscreteMultiplier),
 }
 
 impl LawChoice {
@@ -233,6 +238,7 @@ impl LawChoice {
             LawChoice::Observer(c) => Box::new(*c),
             LawChoice::Prefilter(c) => Box::new(*c),
             LawChoice::Integral(c) => Box::new(*c),
+            LawChoice::Multiplier(c) => Box::new(*c),
         }
     }
 }
@@ -504,6 +510,17 @@ const LAW_KEYS: &[(&str, &[(&str, Rule)])] = &[
             ("k", Rule::NonNegative),
         ],
     ),
+    (
+        "multiplier",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::Positive),
+            ("k", Rule::NonNegative),
+            ("settle_rate", Rule::Positive),
+            ("settle_time", Rule::Positive),
+        ],
+    ),
     ("open_loop", &[("torque", Rule::OptionalFinite)]),
 ];
 
@@ -599,9 +616,21 @@ fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<Law
             c2: g("c2"),
             k,
         }),
-        _ => LawChoice::OpenLoop(OpenLoop {
+        "multiplier" => LawChoice::Multiplier(DiscreteMultiplier {
+            a,
+            b,
+            c1: c,
+            k,
+            lambda: 0.0,
+            settle_rate: g("settle_rate"),
+            settle_time: g("settle_time"),
+            settled_for: 0.0,
+            updates: 0,
+        }),
+        "open_loop" => LawChoice::OpenLoop(OpenLoop {
             torque: open_loop_table(l, v),
         }),
+        other => unreachable!("kind {other} is listed in LAW_KEYS but has no constructor"),
     })
 }
 

@@ -366,6 +366,8 @@ pub struct RunSummary {
     pub tolerance: f64,
     pub max_identity_residual: f64,
     pub factorizations: usize,
+    /// Times the law changed its own parameters (discrete multiplier updates).
+    pub law_updates: u64,
     pub wall_seconds: f64,
 }
 
@@ -946,6 +948,7 @@ impl Simulation {
         let mut peak_tau = self.st.tau.abs();
         let mut status = Status::Complete;
         let mut m_last = m0;
+        let mut law_updates = 0u64;
         // A certified law cannot let M grow, so a huge M is divergence; other laws (open
         // loop, HHT) are judged by NaN and Inf only.
         let runaway = if self.controller.certifies_decrease() && m0.abs().max(scale) > 0.0 {
@@ -986,6 +989,14 @@ impl Simulation {
                 status = Status::LyapunovViolation(v);
                 break;
             }
+            let st = &self.st;
+            if self.controller.update(t1, dt, st.theta, st.theta_dot) {
+                // A restart from the current state with the law's new parameters.
+                self.solve_instantaneous();
+                law_updates += 1;
+                m_last = self.energies().m;
+                mon.rebase(m_last);
+            }
         }
         let summary = RunSummary {
             status,
@@ -1001,6 +1012,7 @@ impl Simulation {
             tolerance: mon.tolerance(),
             max_identity_residual: mon.max_identity_residual,
             factorizations: self.factorizations,
+            law_updates,
             wall_seconds: start.elapsed().as_secs_f64(),
         };
         for o in observers.iter_mut() {

@@ -349,3 +349,27 @@ fn a_filter_that_is_not_positive_real_is_refused() {
         "no output may be written"
     );
 }
+
+#[test]
+fn the_multiplier_scenario_runs_strictly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            &scenario("multiplier_force.toml"),
+            "--t-end",
+            "2",
+            "--elements",
+            "8",
+            "--strict-lyapunov",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("slewlab-multiplier_force.h5")).unwrap();
+    assert!(f.dataset("controller/multiplier").is_ok());
+}

@@ -124,3 +124,50 @@ fn observer_error_decays_as_exp_minus_lo_t() {
         "worst deviation {worst:e}, e0 = {e0}"
     );
 }
+
+#[test]
+fn discrete_multiplier_finds_lambda_and_m_never_rises_between_updates() {
+    // Eqs. 57-58 with the force of fig8: the equilibrium with theta = 0 needs
+    // lambda* = b f x_f (the hub balance b tau + lambda = 0 with tau = -f x_f).
+    use slewlab::control::DiscreteMultiplier;
+    use slewlab::plant::PointForce;
+    let mut p = PlantParams::benchmark();
+    let (f, x_f) = (-0.01, 0.6);
+    p.force = Some(PointForce { f, x_f });
+    let law = DiscreteMultiplier {
+        a: 1.0,
+        b: 21.0,
+        c1: 0.3,
+        k: 0.55,
+        lambda: 0.0,
+        settle_rate: 1e-4,
+        settle_time: 2.0,
+        settled_for: 0.0,
+        updates: 0,
+    };
+    let mut cfg = SimConfig::new(2e-3, 250.0);
+    cfg.strict_lyapunov = true;
+    let (s, rec) = run(
+        p,
+        16,
+        Box::new(law),
+        InitialState {
+            theta: THETA0,
+            theta_dot: 0.0,
+        },
+        cfg,
+        50,
+    );
+    assert!(s.law_updates >= 2, "updates: {}", s.law_updates);
+    assert_eq!(s.violations, 0);
+    let theta_end = *rec.signal("hub/theta").last().unwrap();
+    // Without the multiplier (fig8) theta settles at b f x_f / c = -0.42; each update contracts
+    // the remaining offset, and two or more cut it more than 400-fold.
+    assert!(theta_end.abs() < 1e-3, "theta {theta_end}");
+    // Between updates the trapezoidal identity holds step by step (the strict run did not fail).
+    let worst = max_diff(
+        &rec.signal("lyapunov/dM")[1..],
+        &rec.signal("lyapunov/dM_predicted")[1..],
+    );
+    assert!(worst <= 1e-12 * s.m0.abs(), "identity residual {worst:e}");
+}

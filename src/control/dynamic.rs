@@ -441,6 +441,102 @@ impl Controller for IntegralAction {
     }
 }
 
+/// The discrete multiplier method (Eqs. 57-58) for `h(q) = theta`:
+/// `tau = -(1/a) [c1 theta + lambda_i + k thetadot + (b - a)(l0 S0 - M0)]`, and
+/// `lambda_{i+1} = lambda_i + c1 theta` each time the response has settled.
+///
+/// Settling criterion: `|thetadot| <= settle_rate` continuously for `settle_time` seconds.
+/// The timer restarts after each update. Between updates `V_i = lambda_i theta + (c1/2) theta^2`
+/// is fixed, so `M` changes at the rate `-k thetadot^2 - b D_beam <= 0`. At an update `M`
+/// jumps, by design, and the monitor rebases.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiscreteMultiplier {
+    pub a: f64,
+    pub b: f64,
+    pub c1: f64,
+    pub k: f64,
+    /// The current multiplier estimate lambda_i (N m); lambda_1 = 0.
+    pub lambda: f64,
+    /// Rate below which the response counts as settled (rad/s).
+    pub settle_rate: f64,
+    /// How long it must stay below (s).
+    pub settle_time: f64,
+    /// Time settled so far (s).
+    pub settled_for: f64,
+    /// Updates so far.
+    pub updates: u32,
+}
+
+impl Controller for DiscreteMultiplier {
+    fn kind(&self) -> &'static str {
+        "multiplier"
+    }
+    fn signals(&self) -> &'static [(&'static str, &'static str)] {
+        &[("multiplier", "N m")]
+    }
+    fn signal_values(&self, _theta: f64, _theta_dot: f64, _xi: &[f64], out: &mut [f64]) {
+        out[0] = self.lambda;
+    }
+    fn equation(&self) -> &'static str {
+        "Eqs. 56-58"
+    }
+    fn law(&self) -> LinearLaw {
+        LinearLaw {
+            d_theta: -self.c1 / self.a,
+            d_rate: -self.k / self.a,
+            d_t: -(self.b - self.a) / self.a,
+            ..Default::default()
+        }
+    }
+    fn exogenous(&self, _t: f64, _e: &mut [f64]) -> f64 {
+        -self.lambda / self.a
+    }
+    fn weights(&self) -> (f64, f64) {
+        (self.a, self.b)
+    }
+    fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, _xi: &[f64]) -> f64 {
+        self.lambda * theta + 0.5 * self.c1 * theta * theta
+    }
+    fn rate(&self, mid: &Midpoint) -> f64 {
+        -self.k * mid.theta_dot * mid.theta_dot
+    }
+    fn certifies_decrease(&self) -> bool {
+        self.k >= 0.0
+    }
+    fn certificate(&self) -> Certificate {
+        Certificate {
+            condition: "Eq. 7 between updates",
+            verdict: if self.k >= 0.0 { Verdict::Holds } else { Verdict::Fails },
+            detail: format!(
+                "for fixed lambda_i, dM/dt = -k thetadot^2 - b D_beam <= 0 (k = {}); M jumps at each update of Eq. 58",
+                self.k
+            ),
+        }
+    }
+    fn update(&mut self, _t: f64, dt: f64, theta: f64, theta_dot: f64) -> bool {
+        if theta_dot.abs() <= self.settle_rate {
+            self.settled_for += dt;
+        } else {
+            self.settled_for = 0.0;
+        }
+        // Half a step of slack, so that settle_time = n dt triggers after n steps.
+        if self.settled_for >= self.settle_time - 0.5 * dt {
+            self.lambda += self.c1 * theta;
+            self.settled_for = 0.0;
+            self.updates += 1;
+            true
+        } else {
+            false
+        }
+    }
+    fn describe(&self) -> String {
+        format!(
+            "discrete multiplier method (Eqs. 57-58): a = {}, b = {}, c1 = {}, k = {}, settled when |thetadot| <= {} rad/s for {} s",
+            self.a, self.b, self.c1, self.k, self.settle_rate, self.settle_time
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,7 +19,7 @@ mod dynamic;
 mod open_loop;
 
 pub use constant_gain::ConstantGain;
-pub use dynamic::{IntegralAction, LowPassRate, MinimalObserver, Prefilter};
+pub use dynamic::{DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver, Prefilter};
 pub use open_loop::{OpenLoop, TorqueTable};
 
 /// Re-exported for laws that check Theorem 1.
@@ -138,4 +138,11 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     }
     /// Values of [`Controller::signals`] for a state, in the same order.
     fn signal_values(&self, _theta: f64, _theta_dot: f64, _xi: &[f64], _out: &mut [f64]) {}
+    /// Called after every step with the time step. A law that changes its own parameters
+    /// (the discrete multiplier method) returns true; the simulation then restarts from the
+    /// current state with consistent accelerations, and the monitor rebases, because the
+    /// monitored function changes there by design.
+    fn update(&mut self, _t: f64, _dt: f64, _theta: f64, _theta_dot: f64) -> bool {
+        false
+    }
 }
