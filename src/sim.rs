@@ -605,7 +605,14 @@ impl Simulation {
         st.theta_ddot = self.rhs[nf];
         st.tau = self.rhs[nf + 1];
         st.xid.copy_from_slice(&self.rhs[nf + 2..]);
-        let ((s0, m0), ri) = p.root_reaction(
+        self.root_prev = self.recover_root_forces();
+    }
+
+    // S0 and M0 from the unweighted root rows at the current state and accelerations; returns
+    // the internal part of those rows.
+    fn recover_root_forces(&mut self) -> [f64; 2] {
+        let st = &mut self.st;
+        let ((s0, m0), ri) = self.plant.root_reaction(
             st.theta_ddot,
             &st.qdd,
             st.theta_dot,
@@ -617,7 +624,7 @@ impl Simulation {
         );
         st.s0 = s0;
         st.m0 = m0;
-        self.root_prev = ri;
+        ri
     }
 
     // HHT weights the previous step's internal forces: keep them for the next step.
@@ -845,18 +852,7 @@ impl Simulation {
             for k in 0..ns {
                 st.xid[k] = rs[border + 4 + ns + k];
             }
-            let ((s0, m0), _) = p.root_reaction(
-                st.theta_ddot,
-                &st.qdd,
-                st.theta_dot,
-                &st.q,
-                &st.qd,
-                1.0,
-                0.0,
-                [0.0; 2],
-            );
-            st.s0 = s0;
-            st.m0 = m0;
+            self.recover_root_forces();
         } else {
             // Accelerations, torque and root forces at t_{n+1} from the end state.
             self.solve_instantaneous();

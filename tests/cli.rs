@@ -15,6 +15,18 @@ fn scenario(name: &str) -> String {
     format!("{}/data/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
+// Writes `dir/name`: the scenario file `from` with each (old, new) text replaced; returns its path.
+fn variant(dir: &Path, name: &str, from: &str, edits: &[(&str, &str)]) -> String {
+    let mut text = std::fs::read_to_string(scenario(from)).unwrap();
+    for (old, new) in edits {
+        assert!(text.contains(old), "{from} has no {old:?}");
+        text = text.replace(old, new);
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
 #[test]
 fn default_run_writes_the_documented_layout_and_refuses_to_clobber() {
     let dir = tempfile::tempdir().unwrap();
@@ -129,13 +141,13 @@ fn run_with_save_every_and_force_scenario() {
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let bad = dir.path().join("bad.toml");
-    let text = std::fs::read_to_string(scenario("fig4_pd.toml"))
-        .unwrap()
-        .replace("EI = 0.045", "EI = -0.045")
-        .replace("dt = 0.001", "dt = 0.0");
-    std::fs::write(&bad, text).unwrap();
-    let out = slewlab(dir.path(), &["run", bad.to_str().unwrap()]);
+    let bad = variant(
+        dir.path(),
+        "bad.toml",
+        "fig4_pd.toml",
+        &[("EI = 0.045", "EI = -0.045"), ("dt = 0.001", "dt = 0.0")],
+    );
+    let out = slewlab(dir.path(), &["run", &bad]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -244,13 +256,16 @@ fn the_dynamic_law_scenarios_run_and_name_their_functions() {
 #[test]
 fn law_keys_are_checked_per_kind() {
     let dir = tempfile::tempdir().unwrap();
-    let bad = dir.path().join("bad.toml");
-    let text = std::fs::read_to_string(scenario("fig6_observer.toml"))
-        .unwrap()
-        .replace("Lo = 1.0", "Lo = -1.0")
-        .replace("z0 = 0.0", "z0 = 0.0\nc2 = 0.1");
-    std::fs::write(&bad, text).unwrap();
-    let out = slewlab(dir.path(), &["run", bad.to_str().unwrap()]);
+    let bad = variant(
+        dir.path(),
+        "bad.toml",
+        "fig6_observer.toml",
+        &[
+            ("Lo = 1.0", "Lo = -1.0"),
+            ("z0 = 0.0", "z0 = 0.0\nc2 = 0.1"),
+        ],
+    );
+    let out = slewlab(dir.path(), &["run", &bad]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("`law.Lo` = -1: must be > 0"), "{err}");
@@ -263,24 +278,15 @@ fn law_keys_are_checked_per_kind() {
 #[test]
 fn a_failing_certificate_needs_allow_uncertified() {
     let dir = tempfile::tempdir().unwrap();
-    let bad = dir.path().join("negk.toml");
-    std::fs::write(
-        &bad,
-        std::fs::read_to_string(scenario("fig4_pd.toml"))
-            .unwrap()
-            .replace("k = 0.55", "k = -0.05"),
-    )
-    .unwrap();
+    let bad = variant(
+        dir.path(),
+        "negk.toml",
+        "fig4_pd.toml",
+        &[("k = 0.55", "k = -0.05")],
+    );
     let refused = slewlab(
         dir.path(),
-        &[
-            "run",
-            bad.to_str().unwrap(),
-            "--t-end",
-            "1",
-            "--elements",
-            "8",
-        ],
+        &["run", &bad, "--t-end", "1", "--elements", "8"],
     );
     assert_eq!(refused.status.code(), Some(2));
     let err = String::from_utf8_lossy(&refused.stderr);
@@ -293,7 +299,7 @@ fn a_failing_certificate_needs_allow_uncertified() {
         dir.path(),
         &[
             "run",
-            bad.to_str().unwrap(),
+            &bad,
             "--t-end",
             "1",
             "--elements",
@@ -318,24 +324,15 @@ fn a_failing_certificate_needs_allow_uncertified() {
 #[test]
 fn a_filter_that_is_not_positive_real_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let bad = dir.path().join("npr.toml");
-    std::fs::write(
-        &bad,
-        std::fs::read_to_string(scenario("fig5_filter.toml"))
-            .unwrap()
-            .replace("k1 = 0.55", "k1 = -0.55"),
-    )
-    .unwrap();
+    let bad = variant(
+        dir.path(),
+        "npr.toml",
+        "fig5_filter.toml",
+        &[("k1 = 0.55", "k1 = -0.55")],
+    );
     let out = slewlab(
         dir.path(),
-        &[
-            "run",
-            bad.to_str().unwrap(),
-            "--t-end",
-            "0.1",
-            "--elements",
-            "4",
-        ],
+        &["run", &bad, "--t-end", "0.1", "--elements", "4"],
     );
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);

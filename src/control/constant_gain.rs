@@ -37,12 +37,7 @@ impl Controller for ConstantGain {
     }
 
     fn law(&self) -> LinearLaw {
-        LinearLaw {
-            d_theta: -self.c / self.a,
-            d_rate: -self.k / self.a,
-            d_t: -(self.b - self.a) / self.a,
-            ..Default::default()
-        }
+        LinearLaw::eq71(self.a, self.b, self.c, self.k)
     }
 
     fn weights(&self) -> (f64, f64) {

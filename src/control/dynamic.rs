@@ -42,14 +42,13 @@ impl Controller for LowPassRate {
     }
     fn law(&self) -> LinearLaw {
         LinearLaw {
-            d_theta: -self.c / self.a,
-            d_rate: 0.0,
-            d_t: -(self.b - self.a) / self.a,
             c: vec![-1.0 / self.a],
             a: vec![-1.0 / self.t],
             b_theta: vec![0.0],
             b_rate: vec![self.k1 / self.t],
             b_t: vec![0.0],
+            // The rate reaches tau only through the filter: Eq. 71 with k = 0.
+            ..LinearLaw::eq71(self.a, self.b, self.c, 0.0)
         }
     }
     fn initial_states(&self, _theta: f64, _theta_dot: f64) -> Vec<f64> {
@@ -170,14 +169,13 @@ impl Controller for MinimalObserver {
     fn law(&self) -> LinearLaw {
         let (a, b, c, k, lo, ir) = (self.a, self.b, self.c, self.k, self.lo, self.ir);
         LinearLaw {
-            d_theta: -(c + k * lo) / a,
-            d_rate: 0.0,
-            d_t: -(b - a) / a,
             c: vec![-k / a],
             a: vec![-(lo + k / (a * ir))],
             b_theta: vec![-((c + k * lo) / (a * ir) + lo * lo)],
             b_rate: vec![0.0],
             b_t: vec![-b / (a * ir)],
+            // Eq. 78: the angle gain c + k L_o, and the rate only through z.
+            ..LinearLaw::eq71(a, b, c + k * lo, 0.0)
         }
     }
     fn initial_states(&self, _theta: f64, _theta_dot: f64) -> Vec<f64> {
@@ -291,14 +289,12 @@ impl Controller for Prefilter {
     fn law(&self) -> LinearLaw {
         let w = self.omega;
         LinearLaw {
-            d_theta: -self.c / self.a,
-            d_rate: -self.k / self.a,
-            d_t: -(self.b - self.a) / self.a,
             c: vec![self.c / self.a, 0.0],
             a: vec![0.0, 1.0, -w * w, -2.0 * self.zeta * w],
             b_theta: vec![0.0, 0.0],
             b_rate: vec![0.0, 0.0],
             b_t: vec![0.0, 0.0],
+            ..LinearLaw::eq71(self.a, self.b, self.c, self.k)
         }
     }
     fn exogenous(&self, _t: f64, e: &mut [f64]) -> f64 {
@@ -394,14 +390,12 @@ impl Controller for IntegralAction {
     }
     fn law(&self) -> LinearLaw {
         LinearLaw {
-            d_theta: -self.c1 / self.a,
-            d_rate: -self.k / self.a,
-            d_t: -(self.b - self.a) / self.a,
             c: vec![-self.c2 / self.a],
             a: vec![0.0],
             b_theta: vec![1.0],
             b_rate: vec![0.0],
             b_t: vec![0.0],
+            ..LinearLaw::eq71(self.a, self.b, self.c1, self.k)
         }
     }
     fn initial_states(&self, _theta: f64, _theta_dot: f64) -> Vec<f64> {
@@ -481,12 +475,7 @@ impl Controller for DiscreteMultiplier {
         "Eqs. 56-58"
     }
     fn law(&self) -> LinearLaw {
-        LinearLaw {
-            d_theta: -self.c1 / self.a,
-            d_rate: -self.k / self.a,
-            d_t: -(self.b - self.a) / self.a,
-            ..Default::default()
-        }
+        LinearLaw::eq71(self.a, self.b, self.c1, self.k)
     }
     fn exogenous(&self, _t: f64, _e: &mut [f64]) -> f64 {
         -self.lambda / self.a

@@ -41,6 +41,17 @@ pub struct LinearLaw {
 }
 
 impl LinearLaw {
+    /// The static core of Eq. 71, `tau = -(1/a) [c theta + k thetadot + (b - a) T]`, which
+    /// every law of the example extends with its own states or inputs.
+    pub fn eq71(a: f64, b: f64, c: f64, k: f64) -> Self {
+        Self {
+            d_theta: -c / a,
+            d_rate: -k / a,
+            d_t: -(b - a) / a,
+            ..Default::default()
+        }
+    }
+
     /// Number of controller states.
     pub fn n_states(&self) -> usize {
         self.c.len()
