@@ -323,7 +323,7 @@ pub struct RunInfo {
     /// The law's stability condition, checked.
     pub certificate: Certificate,
     /// The law's named signals and their units.
-    pub law_signals: &'static [(&'static str, &'static str)],
+    pub law_signals: Vec<(&'static str, &'static str)>,
 }
 
 /// How a run ended.

@@ -50,3 +50,32 @@ pub fn max_abs(v: &[f64]) -> f64 {
 pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
+
+use nalgebra::DMatrix;
+
+/// A random positive-real SISO filter `d + sum_i r_i / (s + p_i)` (each term PR, so the sum
+/// is) in random well-conditioned coordinates, as `(A, B, C)`. `poles` holds `(gap, r_i)`:
+/// the poles are the cumulative sums of the gaps, so they are distinct and the
+/// realization is minimal.
+pub fn pr_filter_matrices(
+    poles: &[(f64, f64)],
+    t: &[f64],
+) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    let n = poles.len();
+    let tm = DMatrix::from_row_slice(n, n, t) + DMatrix::identity(n, n) * 2.0;
+    let ti = tm.clone().try_inverse()?;
+    if tm.clone().svd(false, false).singular_values.min() < 0.3 {
+        return None;
+    }
+    let p: Vec<f64> = poles
+        .iter()
+        .scan(0.0, |s, x| {
+            *s += x.0;
+            Some(*s)
+        })
+        .collect();
+    let a0 = DMatrix::from_fn(n, n, |i, j| if i == j { -p[i] } else { 0.0 });
+    let b0 = DMatrix::from_element(n, 1, 1.0);
+    let c0 = DMatrix::from_fn(1, n, |_, j| poles[j].1);
+    Some((&tm * a0 * &ti, &tm * b0, c0 * ti))
+}

@@ -17,6 +17,8 @@
 //!   and Radau IIA (order 3, L-stable, algebraically stable) tableaux.
 //! - [`eigen`]: a dense symmetric-definite generalized eigensolver for verification.
 //!
+//! - [`lti`]: small LTI systems: stability, minimality, frequency response, Lyapunov and
+//!   Sylvester equations, and the positive-real (KYP) lemma of Eqs. 11-13.
 //! - [`theorem1`]: the paper's Theorem 1, N(A) ⊂ N(B) by SVD ranks, and the Appendix's C.
 //!
 //! Errors are structured ([`SolverError`]) so callers can match on them.
@@ -30,6 +32,7 @@ pub mod bordered;
 pub mod collocation;
 pub mod eigen;
 pub mod hermite;
+pub mod lti;
 pub mod newmark;
 pub mod sparse;
 pub mod theorem1;

@@ -69,7 +69,7 @@ pub fn null_space_inclusion(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Inclusion {
     let tol = (ab.nrows().max(ab.ncols()) as f64) * f64::EPSILON * smax.max(f64::MIN_POSITIVE);
     let rank_a = rank(a, tol);
     let rank_ab = rank(&ab, tol);
-    let ev = a.clone().symmetric_eigenvalues();
+    let (ev, _) = crate::lti::symmetric_eigen(a);
     let lambda_p = ev
         .iter()
         .copied()

@@ -30,8 +30,8 @@ impl Controller for LowPassRate {
     fn kind(&self) -> &'static str {
         "pr_filter"
     }
-    fn signals(&self) -> &'static [(&'static str, &'static str)] {
-        &[("filter_state", "N m")]
+    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+        vec![("filter_state", "N m")]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -155,8 +155,8 @@ impl Controller for MinimalObserver {
     fn kind(&self) -> &'static str {
         "observer"
     }
-    fn signals(&self) -> &'static [(&'static str, &'static str)] {
-        &[("z", "rad/s"), ("theta_dot_estimate", "rad/s")]
+    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+        vec![("z", "rad/s"), ("theta_dot_estimate", "rad/s")]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -275,8 +275,8 @@ impl Controller for Prefilter {
     fn kind(&self) -> &'static str {
         "prefilter"
     }
-    fn signals(&self) -> &'static [(&'static str, &'static str)] {
-        &[("theta_ref", "rad"), ("theta_ref_dot", "rad/s")]
+    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+        vec![("theta_ref", "rad"), ("theta_ref_dot", "rad/s")]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -377,8 +377,8 @@ impl Controller for IntegralAction {
     fn kind(&self) -> &'static str {
         "integral"
     }
-    fn signals(&self) -> &'static [(&'static str, &'static str)] {
-        &[("theta_integral", "rad s"), ("multiplier", "N m")]
+    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+        vec![("theta_integral", "rad s"), ("multiplier", "N m")]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -465,8 +465,8 @@ impl Controller for DiscreteMultiplier {
     fn kind(&self) -> &'static str {
         "multiplier"
     }
-    fn signals(&self) -> &'static [(&'static str, &'static str)] {
-        &[("multiplier", "N m")]
+    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+        vec![("multiplier", "N m")]
     }
     fn signal_values(&self, _theta: f64, _theta_dot: f64, _xi: &[f64], out: &mut [f64]) {
         out[0] = self.lambda;

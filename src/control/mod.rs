@@ -17,10 +17,14 @@
 mod constant_gain;
 mod dynamic;
 mod open_loop;
+mod state_space;
 
 pub use constant_gain::ConstantGain;
 pub use dynamic::{DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver, Prefilter};
 pub use open_loop::{OpenLoop, TorqueTable};
+pub use state_space::{
+    CommandPrefilter, LuenbergerObserver, PositiveRealFilter, StateSpaceLaw, StateSpaceSpec,
+};
 
 /// Re-exported for laws that check Theorem 1.
 pub use slewlab_solvers::theorem1;
@@ -144,8 +148,8 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     /// The stability condition of the law, checked with its parameters.
     fn certificate(&self) -> Certificate;
     /// Named signals of the law, with units, written to `controller/<name>`.
-    fn signals(&self) -> &'static [(&'static str, &'static str)] {
-        &[]
+    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+        Vec::new()
     }
     /// Values of [`Controller::signals`] for a state, in the same order.
     fn signal_values(&self, _theta: f64, _theta_dot: f64, _xi: &[f64], _out: &mut [f64]) {}

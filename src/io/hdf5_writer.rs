@@ -186,7 +186,7 @@ impl Hdf5Writer {
             str_attr(&ds, "description", "the law's states, one row per record")?;
             self.states = Some(ds);
         }
-        for (name, units) in info.law_signals {
+        for (name, units) in &info.law_signals {
             let g = match f.group("controller") {
                 Ok(g) => g,
                 Err(_) => f.create_group("controller")?,
