@@ -38,12 +38,14 @@
 //! each with its key, its value and the rule it breaks.
 
 use crate::control::{
-    ConstantGain, Controller, DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver,
-    OpenLoop, Prefilter, TorqueTable,
+    CommandPrefilter, ConstantGain, Controller, DiscreteMultiplier, IntegralAction, LowPassRate,
+    LuenbergerObserver, MinimalObserver, OpenLoop, PositiveRealFilter, Prefilter, StateSpaceLaw,
+    StateSpaceSpec, TorqueTable,
 };
 use crate::plant::Plant;
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::{InitialState, Integrator, SimConfig, SimError, Simulation};
+use nalgebra::DMatrix;
 use serde::Deserialize;
 use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::newmark::NewmarkParams;
@@ -163,6 +165,74 @@ struct LawSpec {
     settle_time: Option<f64>,
     torque: Option<f64>,
     table: Option<Vec<[f64; 2]>>,
+    filter: Option<FilterSpec>,
+    observer: Option<ObserverSpec>,
+    prefilter: Option<PrefilterSpec>,
+}
+
+/// `[law.filter]`: a PR filter as matrices (`A`, `B`, `C`, `D`, `position_only`) or the
+/// Eq. 72 preset (`k1`, `T`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct FilterSpec {
+    #[serde(rename = "A")]
+    a: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "B")]
+    b: Option<Vec<f64>>,
+    #[serde(rename = "C")]
+    c: Option<Vec<f64>>,
+    #[serde(rename = "D")]
+    d: Option<f64>,
+    position_only: Option<bool>,
+    k1: Option<f64>,
+    #[serde(rename = "T")]
+    t: Option<f64>,
+}
+
+/// `[law.observer]`: a Luenberger observer (`D`, `E`, `G`, `L1`, `L2`, `z0`) or the
+/// minimal-order preset (`Lo`, `z0`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct ObserverSpec {
+    #[serde(rename = "D")]
+    d: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "E")]
+    e: Option<Vec<f64>>,
+    #[serde(rename = "G")]
+    g: Option<Vec<f64>>,
+    #[serde(rename = "L1")]
+    l1: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "L2")]
+    l2: Option<Vec<f64>>,
+    z0: Option<OneOrMany>,
+    #[serde(rename = "Lo")]
+    lo: Option<f64>,
+}
+
+/// `[law.prefilter]`: a stable prefilter (`A`, `B`, `C`, `D`, `r`, optional `x0`) or the
+/// second-order preset (`zeta`, `omega`, `r`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct PrefilterSpec {
+    #[serde(rename = "A")]
+    a: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "B")]
+    b: Option<Vec<f64>>,
+    #[serde(rename = "C")]
+    c: Option<Vec<f64>>,
+    #[serde(rename = "D")]
+    d: Option<f64>,
+    r: Option<f64>,
+    x0: Option<Vec<f64>>,
+    zeta: Option<f64>,
+    omega: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+enum OneOrMany {
+    One(f64),
+    Many(Vec<f64>),
 }
 
 impl LawSpec {
@@ -226,6 +296,8 @@ pub enum LawChoice {
     Prefilter(Prefilter),
     Integral(IntegralAction),
     Multiplier(DiscreteMultiplier),
+    /// A general state-space law of Sec. III (filter, observer, prefilter or a combination).
+    StateSpace(Box<StateSpaceLaw>),
 }
 
 impl LawChoice {
@@ -239,6 +311,7 @@ impl LawChoice {
             LawChoice::Prefilter(c) => Box::new(*c),
             LawChoice::Integral(c) => Box::new(*c),
             LawChoice::Multiplier(c) => Box::new(*c),
+            LawChoice::StateSpace(c) => Box::new((**c).clone()),
         }
     }
 }
@@ -522,7 +595,21 @@ const LAW_KEYS: &[(&str, &[(&str, Rule)])] = &[
         ],
     ),
     ("open_loop", &[("torque", Rule::OptionalFinite)]),
+    // Sec. III.D: the blocks come from [law.filter], [law.observer] and [law.prefilter].
+    ("combined", GENERAL_KEYS),
 ];
+
+/// The law-level keys of a law whose blocks are given as tables. `k` is the static rate
+/// gain, required exactly when there is no filter (checked in `parse_state_space`).
+const GENERAL_KEYS: &[(&str, Rule)] = &[
+    ("a", Rule::Positive),
+    ("b", Rule::Positive),
+    ("c", Rule::NonNegative),
+    ("k", Rule::OptionalFinite),
+];
+
+/// Largest order of a controller block: the Kronecker solves cost O(n^6).
+pub const MAX_BLOCK_ORDER: usize = 20;
 
 #[derive(Clone, Copy)]
 enum Rule {
@@ -544,6 +631,8 @@ fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<Law
         );
         return None;
     };
+    let general = l.filter.is_some() || l.observer.is_some() || l.prefilter.is_some();
+    let keys: &[(&str, Rule)] = if general { GENERAL_KEYS } else { keys };
     let mut got = std::collections::HashMap::new();
     for (name, value) in l.numbers() {
         let rule = keys.iter().find(|(k, _)| *k == name).map(|(_, r)| *r);
@@ -581,6 +670,9 @@ fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<Law
     }
     let g = |name: &str| got.get(name).copied().unwrap_or(f64::NAN);
     let (a, b, c, k) = (g("a"), g("b"), g("c"), g("k"));
+    if general || l.kind == "combined" {
+        return parse_state_space(l, (a, b, c, got.get("k").copied()), ir, theta0, v);
+    }
     Some(match l.kind.as_str() {
         "constant_gain" => LawChoice::ConstantGain(ConstantGain { a, b, c, k }),
         "pr_filter" => LawChoice::LowPass(LowPassRate {
@@ -632,6 +724,353 @@ fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<Law
         }),
         other => unreachable!("kind {other} is listed in LAW_KEYS but has no constructor"),
     })
+}
+
+/// Which blocks each kind may have.
+fn blocks_allowed(kind: &str) -> Option<[bool; 3]> {
+    match kind {
+        "pr_filter" => Some([true, false, false]),
+        "observer" => Some([false, true, false]),
+        "prefilter" => Some([false, false, true]),
+        "combined" => Some([true, true, true]),
+        _ => None,
+    }
+}
+
+fn parse_state_space(
+    l: &LawSpec,
+    (a, b, c, k): (f64, f64, f64, Option<f64>),
+    ir: f64,
+    theta0: f64,
+    v: &mut Validator,
+) -> Option<LawChoice> {
+    let present = [
+        l.filter.is_some(),
+        l.observer.is_some(),
+        l.prefilter.is_some(),
+    ];
+    let names = ["law.filter", "law.observer", "law.prefilter"];
+    let Some(allowed) = blocks_allowed(&l.kind) else {
+        for (i, name) in names.iter().enumerate() {
+            if present[i] {
+                v.push(
+                    name,
+                    "(set)",
+                    &format!("is not a block of kind \"{}\"", l.kind),
+                );
+            }
+        }
+        return None;
+    };
+    for i in 0..3 {
+        if present[i] && !allowed[i] {
+            v.push(
+                names[i],
+                "(set)",
+                &format!(
+                    "is not a block of kind \"{}\"; use kind = \"combined\" to combine blocks (Sec. III.D)",
+                    l.kind
+                ),
+            );
+        }
+    }
+    if !present.iter().any(|p| *p) {
+        v.push(
+            "law",
+            format!("kind = \"{}\"", l.kind),
+            "needs at least one of [law.filter], [law.observer] and [law.prefilter]",
+        );
+    }
+    let filter = l.filter.as_ref().and_then(|f| parse_filter(f, v));
+    let observer = l.observer.as_ref().and_then(|o| parse_observer(o, v));
+    let prefilter = l
+        .prefilter
+        .as_ref()
+        .and_then(|p| parse_prefilter(p, theta0, v));
+    match (l.filter.is_some(), k) {
+        (false, None) => v.push(
+            "law.k",
+            "(missing)",
+            "is required without [law.filter]: it is the static rate gain",
+        ),
+        (true, Some(x)) => v.push(
+            "law.k",
+            x,
+            "is not used with [law.filter]: the filter is the rate gain",
+        ),
+        _ => {}
+    }
+    if let (Some(f), Some(_)) = (&filter, &l.observer) {
+        if f.position_only {
+            v.push(
+                "law.filter.position_only",
+                "true",
+                "Eq. 16's position-only form replaces the rate sensor and cannot take an observer's estimate",
+            );
+        }
+    }
+    let ok = present
+        .iter()
+        .zip([filter.is_some(), observer.is_some(), prefilter.is_some()])
+        .all(|(p, parsed)| !p || parsed);
+    if !ok || !v.problems.is_empty() {
+        return None;
+    }
+    Some(LawChoice::StateSpace(Box::new(StateSpaceLaw::new(
+        StateSpaceSpec {
+            a,
+            b,
+            c,
+            k: k.unwrap_or(0.0),
+            filter,
+            observer,
+            prefilter,
+            ir,
+            theta0,
+        },
+    ))))
+}
+
+/// A square matrix given as rows; `None` (with problems recorded) when it is not.
+fn square(key: &str, rows: &[Vec<f64>], v: &mut Validator) -> Option<DMatrix<f64>> {
+    let n = rows.len();
+    if n == 0 || n > MAX_BLOCK_ORDER {
+        v.push(
+            key,
+            format!("{n} rows"),
+            &format!(
+                "must be a square matrix of order 1 to {MAX_BLOCK_ORDER}, given as a list of rows"
+            ),
+        );
+        return None;
+    }
+    matrix(key, rows, n, n, v)
+}
+
+fn matrix(
+    key: &str,
+    rows: &[Vec<f64>],
+    nr: usize,
+    nc: usize,
+    v: &mut Validator,
+) -> Option<DMatrix<f64>> {
+    let shape_ok = rows.len() == nr && rows.iter().all(|r| r.len() == nc);
+    if !shape_ok {
+        let got: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
+        v.push(
+            key,
+            format!("{} rows of lengths [{}]", rows.len(), got.join(", ")),
+            &format!("must be {nr} x {nc} (a list of {nr} rows of {nc} numbers)"),
+        );
+        return None;
+    }
+    let mut ok = true;
+    for (i, r) in rows.iter().enumerate() {
+        for (j, x) in r.iter().enumerate() {
+            ok &= v.finite(&format!("{key}[{i}][{j}]"), *x);
+        }
+    }
+    ok.then(|| DMatrix::from_fn(nr, nc, |i, j| rows[i][j]))
+}
+
+fn vector(key: &str, x: &[f64], n: usize, v: &mut Validator) -> Option<Vec<f64>> {
+    if x.len() != n {
+        v.push(
+            key,
+            format!("{} numbers", x.len()),
+            &format!("must have {n} entries, one per state"),
+        );
+        return None;
+    }
+    let mut ok = true;
+    for (i, xi) in x.iter().enumerate() {
+        ok &= v.finite(&format!("{key}[{i}]"), *xi);
+    }
+    ok.then(|| x.to_vec())
+}
+
+fn required<'a, T>(key: &str, x: &'a Option<T>, what: &str, v: &mut Validator) -> Option<&'a T> {
+    if x.is_none() {
+        v.push(key, "(missing)", &format!("is required {what}"));
+    }
+    x.as_ref()
+}
+
+/// Refuses keys of the other form of a block (a preset key in a matrix block, or the reverse).
+fn refuse(key: &str, set: bool, why: &str, v: &mut Validator) {
+    if set {
+        v.push(key, "(set)", why);
+    }
+}
+
+fn parse_filter(f: &FilterSpec, v: &mut Validator) -> Option<PositiveRealFilter> {
+    let preset = f.k1.is_some() || f.t.is_some();
+    if preset {
+        let why = "is not a key of the k1/T preset (Eq. 72); give either k1 and T or A, B, C, D";
+        refuse("law.filter.A", f.a.is_some(), why, v);
+        refuse("law.filter.B", f.b.is_some(), why, v);
+        refuse("law.filter.C", f.c.is_some(), why, v);
+        refuse("law.filter.D", f.d.is_some(), why, v);
+        let k1 = *required("law.filter.k1", &f.k1, "by the k1/T preset", v)?;
+        let t = *required("law.filter.T", &f.t, "by the k1/T preset", v)?;
+        v.finite("law.filter.k1", k1);
+        v.positive("law.filter.T", t);
+        let mut out = PositiveRealFilter::low_pass(k1, t);
+        out.position_only = f.position_only.unwrap_or(false);
+        return (k1.is_finite() && t > 0.0 && t.is_finite()).then_some(out);
+    }
+    let what = "by a filter given as matrices (or give the preset k1, T)";
+    let a = required("law.filter.A", &f.a, what, v);
+    let b = required("law.filter.B", &f.b, what, v);
+    let c = required("law.filter.C", &f.c, what, v);
+    let d = required("law.filter.D", &f.d, what, v);
+    let a = square("law.filter.A", a?, v)?;
+    let n = a.nrows();
+    let b = vector("law.filter.B", b?, n, v)?;
+    let c = vector("law.filter.C", c?, n, v)?;
+    let d = *d?;
+    if !v.finite("law.filter.D", d) {
+        return None;
+    }
+    Some(PositiveRealFilter {
+        a,
+        b: DMatrix::from_column_slice(n, 1, &b),
+        c: DMatrix::from_row_slice(1, n, &c),
+        d,
+        position_only: f.position_only.unwrap_or(false),
+    })
+}
+
+fn parse_observer(o: &ObserverSpec, v: &mut Validator) -> Option<LuenbergerObserver> {
+    if let Some(lo) = o.lo {
+        let why =
+            "is not a key of the minimal-order preset (Lo, z0); give either Lo or D, E, G, L1, L2";
+        refuse("law.observer.D", o.d.is_some(), why, v);
+        refuse("law.observer.E", o.e.is_some(), why, v);
+        refuse("law.observer.G", o.g.is_some(), why, v);
+        refuse("law.observer.L1", o.l1.is_some(), why, v);
+        refuse("law.observer.L2", o.l2.is_some(), why, v);
+        v.positive("law.observer.Lo", lo);
+        let z0 = match &o.z0 {
+            Some(OneOrMany::One(z)) => *z,
+            Some(OneOrMany::Many(z)) if z.len() == 1 => z[0],
+            Some(OneOrMany::Many(z)) => {
+                v.push(
+                    "law.observer.z0",
+                    format!("{} numbers", z.len()),
+                    "must be one number for the minimal-order observer",
+                );
+                return None;
+            }
+            None => {
+                v.push(
+                    "law.observer.z0",
+                    "(missing)",
+                    "is required: the observer's initial state",
+                );
+                return None;
+            }
+        };
+        return (v.finite("law.observer.z0", z0) && lo > 0.0 && lo.is_finite())
+            .then(|| LuenbergerObserver::minimal(lo, z0));
+    }
+    let what = "by an observer given as matrices (or give the preset Lo, z0)";
+    let d = required("law.observer.D", &o.d, what, v);
+    let e = required("law.observer.E", &o.e, what, v);
+    let g = required("law.observer.G", &o.g, what, v);
+    let l1 = required("law.observer.L1", &o.l1, what, v);
+    let l2 = required("law.observer.L2", &o.l2, what, v);
+    let z0 = required(
+        "law.observer.z0",
+        &o.z0,
+        "(the observer's initial state)",
+        v,
+    );
+    let d = square("law.observer.D", d?, v)?;
+    let n = d.nrows();
+    let e = vector("law.observer.E", e?, n, v)?;
+    let g = vector("law.observer.G", g?, n, v)?;
+    let l1 = matrix("law.observer.L1", l1?, 2, n, v)?;
+    let l2 = vector("law.observer.L2", l2?, 2, v)?;
+    let z0 = match z0? {
+        OneOrMany::One(z) => vec![*z],
+        OneOrMany::Many(z) => z.clone(),
+    };
+    let z0 = vector("law.observer.z0", &z0, n, v)?;
+    Some(LuenbergerObserver {
+        d,
+        e: DMatrix::from_column_slice(n, 1, &e),
+        g: DMatrix::from_column_slice(n, 1, &g),
+        l1,
+        l2: DMatrix::from_column_slice(2, 1, &l2),
+        z0,
+    })
+}
+
+fn parse_prefilter(p: &PrefilterSpec, theta0: f64, v: &mut Validator) -> Option<CommandPrefilter> {
+    if p.zeta.is_some() || p.omega.is_some() {
+        let why = "is not a key of the second-order preset (zeta, omega, r); give either those or A, B, C, D, r";
+        refuse("law.prefilter.A", p.a.is_some(), why, v);
+        refuse("law.prefilter.B", p.b.is_some(), why, v);
+        refuse("law.prefilter.C", p.c.is_some(), why, v);
+        refuse("law.prefilter.D", p.d.is_some(), why, v);
+        refuse("law.prefilter.x0", p.x0.is_some(), why, v);
+        let what = "by the second-order preset";
+        let zeta = *required("law.prefilter.zeta", &p.zeta, what, v)?;
+        let omega = *required("law.prefilter.omega", &p.omega, what, v)?;
+        let r = *required("law.prefilter.r", &p.r, what, v)?;
+        v.positive("law.prefilter.zeta", zeta);
+        v.positive("law.prefilter.omega", omega);
+        let ok = v.finite("law.prefilter.r", r)
+            && zeta > 0.0
+            && omega > 0.0
+            && zeta.is_finite()
+            && omega.is_finite();
+        return ok.then(|| CommandPrefilter::second_order(zeta, omega, r, theta0));
+    }
+    let what = "by a prefilter given as matrices (or give the preset zeta, omega, r)";
+    let a = required("law.prefilter.A", &p.a, what, v);
+    let b = required("law.prefilter.B", &p.b, what, v);
+    let c = required("law.prefilter.C", &p.c, what, v);
+    let d = required("law.prefilter.D", &p.d, what, v);
+    let r = required("law.prefilter.r", &p.r, "(the command)", v);
+    let a = square("law.prefilter.A", a?, v)?;
+    let n = a.nrows();
+    let b = vector("law.prefilter.B", b?, n, v)?;
+    let c = vector("law.prefilter.C", c?, n, v)?;
+    let (d, r) = (*d?, *r?);
+    let x0 = match &p.x0 {
+        Some(x) => Some(vector("law.prefilter.x0", x, n, v)?),
+        None => None,
+    };
+    if !(v.finite("law.prefilter.D", d) & v.finite("law.prefilter.r", r)) {
+        return None;
+    }
+    let out = CommandPrefilter {
+        a,
+        b: DMatrix::from_column_slice(n, 1, &b),
+        c: DMatrix::from_row_slice(1, n, &c),
+        d,
+        r,
+        x0,
+    };
+    if out.x0.is_none() {
+        // Starting at rest at theta(0) needs a nonzero DC gain C (-A^-1) B + D.
+        let dc = out
+            .a
+            .clone()
+            .try_inverse()
+            .map(|ai| (&out.c * (-ai) * &out.b)[(0, 0)] + out.d);
+        if !dc.is_some_and(|g| g != 0.0 && g.is_finite()) {
+            v.push(
+                "law.prefilter.x0",
+                "(missing)",
+                "is required when the DC gain C (-A)^-1 B + D is zero or undefined: the prefilter cannot start at rest at theta(0)",
+            );
+            return None;
+        }
+    }
+    Some(out)
 }
 
 fn open_loop_table(l: &LawSpec, v: &mut Validator) -> TorqueTable {

@@ -35,6 +35,7 @@ fn every_scenario_at_n64_dt1ms_meets_the_bounds() {
         "fig7_prefilter.toml",
         "fig8_pd_force.toml",
         "fig9_integral_force.toml",
+        "combined_rof.toml",
     ] {
         check(file);
     }

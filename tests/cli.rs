@@ -214,6 +214,7 @@ fn the_dynamic_law_scenarios_run_and_name_their_functions() {
         ("fig6_observer.toml", "M_o", 1),
         ("fig7_prefilter.toml", "M_r", 2),
         ("fig9_integral_force.toml", "M", 1),
+        ("combined_rof.toml", "M_rof", 4),
     ] {
         let out = slewlab(
             dir.path(),
@@ -369,4 +370,113 @@ fn the_multiplier_scenario_runs_strictly() {
     );
     let f = hdf5::File::open(dir.path().join("slewlab-multiplier_force.h5")).unwrap();
     assert!(f.dataset("controller/multiplier").is_ok());
+}
+
+#[test]
+fn the_combination_writes_each_blocks_signals() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            &scenario("combined_rof.toml"),
+            "--t-end",
+            "0.2",
+            "--elements",
+            "8",
+            "--out",
+            "c.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("Eq. 54/55 holds"), "{stdout}");
+    let f = hdf5::File::open(dir.path().join("c.h5")).unwrap();
+    for name in ["filter_output", "theta_dot_estimate", "theta_ref"] {
+        let d = f.dataset(&format!("controller/{name}")).unwrap();
+        assert_eq!(d.shape(), vec![201], "{name}");
+    }
+    // The prefilter starts at rest at theta(0).
+    let r: Vec<f64> = f
+        .dataset("controller/theta_ref")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert!(
+        (r[0] + std::f64::consts::FRAC_PI_3).abs() < 1e-15,
+        "{}",
+        r[0]
+    );
+}
+
+#[test]
+fn general_blocks_are_refused_with_what_failed() {
+    let dir = tempfile::tempdir().unwrap();
+    // A matrix filter that is not positive real: 0.3 - 1.5 / (s + 2) has G(0) = -0.45.
+    let npr = variant(
+        dir.path(),
+        "npr.toml",
+        "combined_rof.toml",
+        &[("C = [1.0]", "C = [-3.0]")],
+    );
+    let out = slewlab(
+        dir.path(),
+        &["run", &npr, "--t-end", "0.1", "--elements", "4"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("the filter is not positive real"), "{err}");
+    // A strictly proper filter with a prefilter: condition 54 fails (Sec. III.D).
+    let sp = variant(
+        dir.path(),
+        "sp.toml",
+        "combined_rof.toml",
+        &[("D = 0.3 ", "D = 0.0 ")],
+    );
+    let out = slewlab(
+        dir.path(),
+        &["run", &sp, "--t-end", "0.1", "--elements", "4"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("condition 54 fails") && err.contains("D_f = 0"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        2,
+        "no output may be written"
+    );
+}
+
+#[test]
+fn general_block_shapes_and_forms_are_validated() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = variant(
+        dir.path(),
+        "shape.toml",
+        "combined_rof.toml",
+        &[
+            ("B = [0.5]", "B = [0.5, 1.0]"),
+            ("c = 0.3 ", "c = 0.3\nk = 0.55 "),
+            ("L1 = [[1.0], [0.0]]", "L1 = [[1.0]]"),
+            ("zeta = 0.7", "zeta = 0.7\nA = [[-1.0]]"),
+        ],
+    );
+    let out = slewlab(dir.path(), &["run", &bad]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for want in [
+        "`law.filter.B` = 2 numbers: must have 1 entries, one per state",
+        "`law.k` = 0.55: is not used with [law.filter]",
+        "`law.observer.L1` = 1 rows of lengths [1]: must be 2 x 1",
+        "`law.prefilter.A` = (set): is not a key of the second-order preset",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in {err}");
+    }
 }
