@@ -34,6 +34,19 @@
 //! x_f = 0.6                   # m from the hub centre, l0 <= x_f <= l0 + l
 //! ```
 //!
+//! The general laws of Sec. III take their blocks as tables instead of presets (matrices as
+//! lists of rows; `kind = "combined"` takes any of them together):
+//!
+//! ```toml
+//! [law.filter]                # PR filter on the rate: A, B, C, D (or k1, T)
+//! A = [[-2.0]]
+//! B = [0.5]
+//! C = [1.0]
+//! D = 0.3
+//! [law.observer]              # Luenberger observer: D, E, G, L1, L2, z0 (or Lo, z0)
+//! [law.prefilter]             # prefilter: A, B, C, D, r, optional x0 (or zeta, omega, r)
+//! ```
+//!
 //! Unknown keys are errors. Validation collects every problem in the file and reports
 //! each with its key, its value and the rule it breaks.
 

@@ -58,11 +58,11 @@ fn same_run(a: Box<dyn Controller>, b: Box<dyn Controller>, tol: f64) {
     assert_eq!(sa.lyapunov_kind, sb.lyapunov_kind);
     for sig in ["hub/theta", "hub/torque", "beam/root_shear", "lyapunov/M"] {
         let (x, y) = (ra.signal(sig), rb.signal(sig));
-        let d = max_diff(&x, &y);
+        let d = max_diff(x, y);
         assert!(
-            d <= tol * max_abs(&x),
+            d <= tol * max_abs(x),
             "{sig}: {d:e} vs peak {:e}",
-            max_abs(&x)
+            max_abs(x)
         );
     }
 }

@@ -492,10 +492,9 @@ fn riccati_pr_margin(
         if min_eigenvalue(&p) > 0.0
             && res <= 1e-10 * scale
             && min_eigenvalue(&blk) >= -1e-12 * blk.norm()
+            && best.as_ref().is_none_or(|(r0, _)| res < *r0)
         {
-            if best.as_ref().is_none_or(|(r0, _)| res < *r0) {
-                best = Some((res, p));
-            }
+            best = Some((res, p));
         }
     }
     best.map(|(_, p)| p).ok_or_else(|| KypError::Riccati {
