@@ -424,6 +424,9 @@ fn design(sp: &StateSpaceSpec) -> Design {
                     "the filter is not positive real: Re G(jw) = {re:.6e} < 0 at w = {w:.4e} rad/s"
                 ));
             }
+            if f.position_only && sp.observer.is_some() {
+                failures.push("Eq. 16's position-only form replaces the rate sensor and cannot take an observer's estimate".into());
+            }
             if f.position_only && f.d != 0.0 {
                 failures.push(format!(
                     "Eq. 16's position-only form needs a strictly proper filter, but D_f = {}",
@@ -831,7 +834,12 @@ impl Controller for StateSpaceLaw {
             parts.push(format!("Luenberger observer of order {}", o.n()));
         }
         if let Some(p) = &sp.prefilter {
-            parts.push(format!("prefilter of order {} on r = {}", p.n(), p.r));
+            parts.push(format!(
+                "prefilter of order {} on the command r = {} (steady state qbar_r = {} rad)",
+                p.n(),
+                p.r,
+                self.design.qbar
+            ));
         }
         format!(
             "state-space law ({}): {}",
