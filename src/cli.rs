@@ -39,6 +39,29 @@ pub enum Command {
         #[command(flatten)]
         opts: RunOptions,
     },
+    /// Natural frequencies and closed-loop poles of a scenario's FE model, optionally
+    /// refined to the exact roots of the continuum model.
+    Modes(ModesArgs),
+}
+
+/// Options of `modes`.
+#[derive(Args, Debug, Clone)]
+pub struct ModesArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// How many frequencies and poles to print (and refine with --exact).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub count: u64,
+    /// Print JSON: {"open_loop_hz": [...], "cantilever_hz": [...], "closed_loop_poles": [[re, im], ...]}.
+    #[arg(long)]
+    pub json: bool,
+    /// Refine the FE values to the exact roots of the Laplace-domain boundary value problem
+    /// and print both, with their differences.
+    #[arg(long)]
+    pub exact: bool,
 }
 
 /// Options shared by `run` and the default run.
@@ -108,6 +131,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
     let result = match cli.command {
         None => run_scenario(None, &cli.run),
         Some(Command::Run { scenario, opts }) => run_scenario(Some(&scenario), &opts),
+        Some(Command::Modes(args)) => crate::modes_cli::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -118,7 +142,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
     }
 }
 
-fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
+pub(crate) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
     let Some(path) = path else {
         return Ok(Scenario::default_fig4(ov)?);
     };

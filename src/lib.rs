@@ -27,8 +27,11 @@
 
 pub mod cli;
 pub mod control;
+pub mod exact;
 pub mod io;
 pub mod lyapunov;
+pub mod modes;
+mod modes_cli;
 pub mod plant;
 pub mod record;
 pub mod reference;

@@ -480,3 +480,42 @@ fn general_block_shapes_and_forms_are_validated() {
         assert!(err.contains(want), "missing {want:?} in {err}");
     }
 }
+
+#[test]
+fn modes_json_has_the_documented_keys_and_exact_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "modes",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "16",
+            "--json",
+            "--exact",
+            "--count",
+            "4",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let poles = j["closed_loop_poles"].as_array().unwrap();
+    let mag = |p: &serde_json::Value| p[0].as_f64().unwrap().hypot(p[1].as_f64().unwrap());
+    assert!(
+        poles
+            .windows(2)
+            .all(|w| mag(&w[0]) <= mag(&w[1]) * (1.0 + 1e-12)),
+        "sorted by |s|"
+    );
+    assert!(j["open_loop_hz"].as_array().unwrap().len() > 4);
+    assert!(j["cantilever_hz"].as_array().unwrap().len() > 4);
+    let ex = j["exact_closed_loop_poles"].as_array().unwrap();
+    assert_eq!(ex.len(), 4);
+    for (fe, e) in poles.iter().zip(ex) {
+        assert!((mag(fe) - mag(e)).abs() < 1e-4 * mag(e), "{fe} vs {e}");
+    }
+}

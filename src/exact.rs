@@ -1,0 +1,204 @@
+//! Exact characteristic roots of the hybrid hub-beam model in the Laplace domain,
+//! independent of the finite elements.
+//!
+//! In the absolute deflection `Y = w + x theta` the beam obeys
+//! `mu Y'''' + rhoA s_a^2 Y = 0`, `mu = EI (1 + (eta + beta_R) s)`, `s_a^2 = s^2 + alpha_R s`,
+//! so `Y(x) = Y0 K1 + Y0' K2 + Y0'' K3 + Y0''' K4` in the Krylov functions of
+//! `beta^4 = -rhoA s_a^2 / mu` and `xi = x - l0`:
+//!
+//! ```text
+//! K1 = (cosh + cos)/2,  K2 = (sinh + sin)/(2 beta),  K3 = (cosh - cos)/(2 beta^2),
+//! K4 = (sinh - sin)/(2 beta^3)    (of beta xi);   K1' = beta^4 K4, K2' = K1, K3' = K2, K4' = K3
+//! ```
+//!
+//! They are entire in `beta^4`, so the determinant below is analytic in `s` with no branch
+//! of the fourth root to choose. The clamp gives `Y0 = l0 Theta`, `Y0' = Theta`; the root
+//! moment and shear are `M0 = mu Y0''`, `S0 = mu Y0'''`. The unknowns `(Theta, Y0'', Y0''')`
+//! meet the tip conditions `mu Y'' + J s_a^2 Y' = 0`, `mu Y''' - m s_a^2 Y = 0` and the hub
+//! equation `I_r s^2 Theta = tau - T`, `T = l0 S0 - M0`, with the law's transfer functions
+//! `tau = G_theta(s) Theta + G_T(s) T` (from its [`LinearLaw`]), the hub row multiplied by
+//! `det(sI - A)` of the law. A root of the 3 x 3 determinant is a closed-loop pole; complex
+//! Newton iteration refines an FE pole to it.
+
+use crate::control::LinearLaw;
+use crate::plant::PlantParams;
+use nalgebra::{Complex, DMatrix};
+
+type C = Complex<f64>;
+
+/// Which boundary value problem.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Problem {
+    /// The hub free and uncontrolled (`tau = 0`): the vehicle modes.
+    FreeHub,
+    /// The hub clamped (`Theta = 0`): the cantilever.
+    Clamped,
+    /// The closed loop of a law.
+    ClosedLoop(LinearLaw),
+}
+
+/// The continuum model's parameters (the point force does not affect roots).
+#[derive(Debug, Clone)]
+pub struct ExactModel {
+    pub p: PlantParams,
+    pub problem: Problem,
+}
+
+/// Krylov functions `K1..K4` and `beta^4` at `xi`.
+fn krylov(b4: C, xi: f64) -> [C; 4] {
+    let z4 = b4 * xi.powi(4);
+    if z4.norm() < 1.0 {
+        // Power series in z = (beta xi)^4: K_{j+1} = sum_k z^k xi^j / (4k + j)!.
+        let mut out = [C::new(0.0, 0.0); 4];
+        for (j, o) in out.iter_mut().enumerate() {
+            let mut term = C::new(xi.powi(j as i32) / factorial(j), 0.0);
+            let mut k = 0;
+            while term.norm() > 1e-18 * o.norm().max(f64::MIN_POSITIVE) || k < 2 {
+                *o += term;
+                k += 1;
+                let denom: f64 = ((4 * k - 3 + j)..=(4 * k + j)).map(|d| d as f64).product();
+                term *= z4 / denom;
+                if k > 60 {
+                    break;
+                }
+            }
+        }
+        return out;
+    }
+    let b = b4.sqrt().sqrt();
+    let x = b * xi;
+    let (ch, sh, c, s) = (x.cosh(), x.sinh(), x.cos(), x.sin());
+    [
+        (ch + c) * 0.5,
+        (sh + s) / (b * 2.0),
+        (ch - c) / (b * b * 2.0),
+        (sh - s) / (b * b * b * 2.0),
+    ]
+}
+
+fn factorial(n: usize) -> f64 {
+    (1..=n).map(|k| k as f64).product()
+}
+
+impl ExactModel {
+    pub fn new(p: &PlantParams, problem: Problem) -> Self {
+        Self {
+            p: p.clone(),
+            problem,
+        }
+    }
+
+    /// The law's `(p G_theta(s), p G_T(s), p)` with `p = det(sI - A)`, which clears the
+    /// denominators: the modes that the loop cannot see (a prefilter's, driven by the command
+    /// alone) then remain roots of the determinant.
+    fn law_tf(law: &LinearLaw, s: C) -> (C, C, C) {
+        let ns = law.n_states();
+        let m = DMatrix::from_fn(ns, ns, |i, j| {
+            let d = if i == j { s } else { C::new(0.0, 0.0) };
+            d - law.a[i * ns + j]
+        });
+        let rhs = DMatrix::from_fn(ns, 2, |i, j| {
+            if j == 0 {
+                C::new(law.b_theta[i], 0.0) + s * law.b_rate[i]
+            } else {
+                C::new(law.b_t[i], 0.0)
+            }
+        });
+        let p = if ns > 0 {
+            m.determinant()
+        } else {
+            C::new(1.0, 0.0)
+        };
+        let mut pgth = p * (C::new(law.d_theta, 0.0) + s * law.d_rate);
+        let mut pgt = p * law.d_t;
+        // p (sI - A)^-1 rhs = adj(sI - A) rhs by Cramer's rule: finite at the law's poles.
+        for i in 0..ns {
+            for (col, g) in [(0, &mut pgth), (1, &mut pgt)] {
+                let mut mi = m.clone();
+                for r in 0..ns {
+                    mi[(r, i)] = rhs[(r, col)];
+                }
+                *g += mi.determinant() * law.c[i];
+            }
+        }
+        (pgth, pgt, p)
+    }
+
+    /// The characteristic matrix at `s`.
+    pub fn matrix(&self, s: C) -> DMatrix<C> {
+        let p = &self.p;
+        let mu = (s * (p.eta + p.rayleigh_beta) + 1.0) * p.ei;
+        let sa2 = s * s + s * p.rayleigh_alpha;
+        let b4 = -sa2 * p.rho_a / mu;
+        let [k1, k2, k3, k4] = krylov(b4, p.l);
+        let l0 = p.l0;
+        // Y, Y', Y'', Y''' at the tip, per unknown (Theta, Y0'', Y0''').
+        let y = [k1 * l0 + k2, k3, k4];
+        let y1 = [b4 * k4 * l0 + k1, k2, k3];
+        let y2 = [b4 * (k3 * l0 + k4), k1, k2];
+        let y3 = [b4 * (k2 * l0 + k3), b4 * k4, k1];
+        let mut m = DMatrix::from_element(3, 3, C::new(0.0, 0.0));
+        for j in 0..3 {
+            m[(0, j)] = mu * y2[j] + sa2 * p.tip_inertia * y1[j];
+            m[(1, j)] = mu * y3[j] - sa2 * p.tip_mass * y[j];
+        }
+        // Hub row: (I_r s^2 - G_theta) Theta + (1 - G_T) mu (l0 Y0''' - Y0'') = 0.
+        // Multiplied by det(sI - A) of the law (see `law_tf`).
+        let (pgth, pgt, pd) = match &self.problem {
+            Problem::ClosedLoop(law) => Self::law_tf(law, s),
+            _ => (C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(1.0, 0.0)),
+        };
+        m[(2, 0)] = pd * s * s * p.ir - pgth;
+        m[(2, 1)] = -(pd - pgt) * mu;
+        m[(2, 2)] = (pd - pgt) * mu * l0;
+        if self.problem == Problem::Clamped {
+            // Theta = 0: drop the hub row and the Theta column.
+            return m.view((0, 1), (2, 2)).into_owned();
+        }
+        m
+    }
+
+    /// The characteristic determinant. It is left unscaled: any scaling by magnitudes
+    /// would not be analytic in `s`, and Newton's step `D / D'` needs no scale.
+    pub fn determinant(&self, s: C) -> C {
+        self.matrix(s).determinant()
+    }
+
+    /// Refines `s0` to a root by complex Newton iteration with a central-difference
+    /// derivative. Returns the root and the number of iterations, or `None` when it does not
+    /// converge: to `|ds| <= 1e-14 |s|`, or to a round-off floor where the steps, already
+    /// below `1e-9 |s|`, stop shrinking. The floor rises with the mode: the determinant
+    /// cancels terms of size `cosh(beta l) ~ e^(beta l)`, so it keeps about
+    /// `eps e^(beta l)` relative precision (1e-9 near the sixth vehicle mode).
+    pub fn refine(&self, s0: C) -> Option<(C, usize)> {
+        let mut s = s0;
+        let mut last = f64::INFINITY;
+        for it in 1..=60 {
+            let h = 1e-6 * s.norm().max(1e-3);
+            let d = self.determinant(s);
+            let dp = (self.determinant(s + h) - self.determinant(s - h)) / (2.0 * h);
+            if !(dp.norm() > 0.0) {
+                return None;
+            }
+            let step = d / dp;
+            s -= step;
+            if !(s.re.is_finite() && s.im.is_finite()) {
+                return None;
+            }
+            let size = step.norm() / s.norm().max(1e-12);
+            if size <= 1e-14 || (size <= 1e-9 && size >= last) {
+                return Some((s, it));
+            }
+            last = size;
+        }
+        None
+    }
+}
+
+/// Refines undamped frequencies (Hz) on the imaginary axis.
+pub fn refine_hz(model: &ExactModel, hz: f64) -> Option<f64> {
+    let w = 2.0 * std::f64::consts::PI * hz;
+    model
+        .refine(C::new(0.0, w))
+        .map(|(s, _)| s.im.abs() / (2.0 * std::f64::consts::PI))
+}

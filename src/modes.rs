@@ -1,0 +1,176 @@
+//! Modal analysis of the FE model: the free-hub (vehicle) and clamped-hub (cantilever)
+//! natural frequencies, and the closed-loop poles of a law.
+//!
+//! The coordinates are `X = (theta, q_free)`. With `T = tau - I_r thetaddot` (Eq. 73, which
+//! the FE model's reaction recovery satisfies exactly) a linear law
+//! `tau = d_theta theta + d_rate thetadot + d_T T + c.xi` becomes
+//! `tau = (d_theta theta + d_rate thetadot + c.xi - d_T I_r thetaddot) / (1 - d_T)`, so the
+//! closed loop is the pencil `A z = s E z` in `z = (X, Xdot, xi)`, with the acceleration
+//! feedback in `E`. Its finite eigenvalues are the poles; faer's dense QZ computes them.
+
+use crate::control::LinearLaw;
+use crate::plant::{Plant, FIRST_FREE};
+use nalgebra::{Complex, DMatrix};
+use slewlab_solvers::eigen::{generalized_general, generalized_symmetric};
+use slewlab_solvers::SolverError;
+
+/// Dense mass, damping and stiffness over `X = (theta, q_free)`.
+#[derive(Debug, Clone)]
+pub struct FeMatrices {
+    pub m: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub k: DMatrix<f64>,
+    pub ir: f64,
+}
+
+impl FeMatrices {
+    pub fn new(plant: &Plant) -> Self {
+        let nf = plant.free_dofs();
+        let n = nf + 1;
+        let at = |i: usize| {
+            if i == 0 {
+                None
+            } else {
+                Some(FIRST_FREE + i - 1)
+            }
+        };
+        let mut m = DMatrix::zeros(n, n);
+        let mut k = DMatrix::zeros(n, n);
+        for i in 0..n {
+            for j in 0..n {
+                m[(i, j)] = match (at(i), at(j)) {
+                    (None, None) => plant.params.ir + plant.i_beam,
+                    (None, Some(b)) | (Some(b), None) => plant.m_r[b],
+                    (Some(a), Some(b)) => plant.mass.get(a, b),
+                };
+                if let (Some(a), Some(b)) = (at(i), at(j)) {
+                    k[(i, j)] = plant.stiffness.get(a, b);
+                }
+            }
+        }
+        // Rayleigh alpha acts on the beam's absolute velocity, not on the hub.
+        let mut beam_m = m.clone();
+        beam_m[(0, 0)] -= plant.params.ir;
+        let c = beam_m * plant.damp_mass() + &k * plant.damp_stiff();
+        Self {
+            m,
+            c,
+            k,
+            ir: plant.params.ir,
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.m.nrows()
+    }
+}
+
+/// A natural mode: frequency and shape.
+#[derive(Debug, Clone)]
+pub struct Mode {
+    pub hz: f64,
+    /// Hub rotation of the mass-normalized shape (rad).
+    pub theta: f64,
+    /// Deflection `w` at every node in the hub frame, root included (m).
+    pub w: Vec<f64>,
+}
+
+/// Undamped free-hub (vehicle) modes, the rigid rotation excluded, ascending.
+pub fn vehicle_modes(plant: &Plant) -> Result<Vec<Mode>, SolverError> {
+    let fe = FeMatrices::new(plant);
+    let (vals, vecs) = generalized_symmetric(&fe.k, &fe.m)?;
+    let nodes = plant.mesh.nodes();
+    // The rigid mode has lambda ~ 0: skip the one smallest eigenvalue.
+    Ok(vals
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(i, &lam)| {
+            let col = vecs.column(i);
+            let mut w = vec![0.0; nodes];
+            for node in 1..nodes {
+                w[node] = col[1 + 2 * node - FIRST_FREE];
+            }
+            Mode {
+                hz: lam.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+                theta: col[0],
+                w,
+            }
+        })
+        .collect())
+}
+
+/// Undamped clamped-hub (cantilever) frequencies, Hz, ascending.
+pub fn cantilever_hz(plant: &Plant) -> Result<Vec<f64>, SolverError> {
+    let fe = FeMatrices::new(plant);
+    let n = fe.n() - 1;
+    let k = fe.k.view((1, 1), (n, n)).into_owned();
+    let m = fe.m.view((1, 1), (n, n)).into_owned();
+    let (vals, _) = generalized_symmetric(&k, &m)?;
+    Ok(vals
+        .iter()
+        .map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect())
+}
+
+/// The closed-loop pencil `(A, E)` of a linear law (see the module docs).
+pub fn closed_loop_pencil(fe: &FeMatrices, law: &LinearLaw) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = fe.n();
+    let ns = law.n_states();
+    let dim = 2 * n + ns;
+    let g = 1.0 / (1.0 - law.d_t);
+    let mut a = DMatrix::zeros(dim, dim);
+    let mut e = DMatrix::zeros(dim, dim);
+    for i in 0..n {
+        e[(i, i)] = 1.0;
+        a[(i, n + i)] = 1.0;
+    }
+    for i in 0..n {
+        for j in 0..n {
+            e[(n + i, n + j)] = fe.m[(i, j)];
+            a[(n + i, j)] = -fe.k[(i, j)];
+            a[(n + i, n + j)] = -fe.c[(i, j)];
+        }
+    }
+    // Hub row: tau moved to the left with its acceleration term.
+    e[(n, n)] += law.d_t * fe.ir * g;
+    a[(n, 0)] += law.d_theta * g;
+    a[(n, n)] += law.d_rate * g;
+    for j in 0..ns {
+        a[(n, 2 * n + j)] += law.c[j] * g;
+    }
+    // Controller rows: xi' = A xi + b_theta theta + b_rate thetadot + b_T T,
+    // T = (d_theta theta + d_rate thetadot + c.xi - I_r thetaddot) g.
+    for i in 0..ns {
+        let r = 2 * n + i;
+        e[(r, r)] = 1.0;
+        e[(r, n)] = law.b_t[i] * fe.ir * g;
+        for j in 0..ns {
+            a[(r, 2 * n + j)] = law.a[i * ns + j] + law.b_t[i] * law.c[j] * g;
+        }
+        a[(r, 0)] = law.b_theta[i] + law.b_t[i] * law.d_theta * g;
+        a[(r, n)] = law.b_rate[i] + law.b_t[i] * law.d_rate * g;
+    }
+    (a, e)
+}
+
+/// Closed-loop poles of a law on the FE model, sorted by `|s|`.
+pub fn closed_loop_poles(plant: &Plant, law: &LinearLaw) -> Result<Vec<Complex<f64>>, SolverError> {
+    let fe = FeMatrices::new(plant);
+    let (a, e) = closed_loop_pencil(&fe, law);
+    let mut s = generalized_general(&a, &e)?;
+    sort_by_magnitude(&mut s);
+    Ok(s)
+}
+
+/// Sorts by `|s|`, then puts the negative imaginary part of a pair first.
+pub fn sort_by_magnitude(s: &mut [Complex<f64>]) {
+    s.sort_by(|x, y| {
+        let (a, b) = (x.norm(), y.norm());
+        if (a - b).abs() <= 1e-12 * a.max(b) {
+            x.im.total_cmp(&y.im)
+        } else {
+            a.total_cmp(&b)
+        }
+    });
+}

@@ -1,0 +1,164 @@
+//! `slewlab modes`: the FE model's frequencies and poles, and with `--exact` the exact
+//! roots of the continuum model next to them.
+
+use crate::cli::{load, CliError, ModesArgs};
+use crate::exact::{refine_hz, ExactModel, Problem};
+use crate::modes::{cantilever_hz, closed_loop_poles, vehicle_modes};
+use crate::scenario::Overrides;
+use nalgebra::Complex;
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+}
+
+pub fn run(args: &ModesArgs) -> Result<(), CliError> {
+    let ov = Overrides {
+        elements: args.elements,
+        ..Default::default()
+    };
+    let sc = load(Some(&args.scenario), &ov)?;
+    let plant = sc.plant();
+    let fail = |e: slewlab_solvers::SolverError| CliError::Run(e.to_string());
+    let count = args.count as usize;
+    let modes = vehicle_modes(&plant).map_err(fail)?;
+    let cant = cantilever_hz(&plant).map_err(fail)?;
+    let law = sc.law.controller().law();
+    let poles = closed_loop_poles(&plant, &law).map_err(fail)?;
+
+    // Exact values: undamped for the frequencies, the scenario's damping for the poles.
+    let mut undamped = sc.plant.clone();
+    undamped.eta = 0.0;
+    undamped.rayleigh_alpha = 0.0;
+    undamped.rayleigh_beta = 0.0;
+    let (ex_open, ex_cant, ex_poles) = if args.exact {
+        let free = ExactModel::new(&undamped, Problem::FreeHub);
+        let clamped = ExactModel::new(&undamped, Problem::Clamped);
+        let closed = ExactModel::new(&sc.plant, Problem::ClosedLoop(law.clone()));
+        (
+            modes
+                .iter()
+                .take(count)
+                .map(|m| refine_hz(&free, m.hz))
+                .collect(),
+            cant.iter()
+                .take(count)
+                .map(|&f| refine_hz(&clamped, f))
+                .collect(),
+            poles
+                .iter()
+                .take(count)
+                .map(|&s| closed.refine(s).map(|(r, _)| r))
+                .collect(),
+        )
+    } else {
+        (vec![], vec![], vec![])
+    };
+
+    if args.json {
+        let pair = |s: &Complex<f64>| vec![s.re, s.im];
+        let mut j = serde_json::json!({
+            "scenario": sc.name,
+            "elements": sc.elements,
+            "open_loop_hz": modes.iter().map(|m| m.hz).collect::<Vec<_>>(),
+            "open_loop_shapes": modes.iter().take(count).map(|m| serde_json::json!({"theta": m.theta, "w": m.w})).collect::<Vec<_>>(),
+            "node_x": plant.mesh.node_positions(),
+            "cantilever_hz": cant,
+            "closed_loop_poles": poles.iter().map(pair).collect::<Vec<_>>(),
+        });
+        if args.exact {
+            j["exact_open_loop_hz"] = serde_json::json!(ex_open);
+            j["exact_cantilever_hz"] = serde_json::json!(ex_cant);
+            j["exact_closed_loop_poles"] = serde_json::json!(ex_poles
+                .iter()
+                .map(|p: &Option<Complex<f64>>| p.as_ref().map(pair))
+                .collect::<Vec<_>>());
+        }
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("JSON of numbers")
+        );
+        return Ok(());
+    }
+
+    println!(
+        "slewlab modes: {}, {} elements{}, law {}",
+        sc.name,
+        sc.elements,
+        if sc.grading < 1.0 {
+            format!(" graded ({})", sc.grading)
+        } else {
+            String::new()
+        },
+        sc.law.controller().describe()
+    );
+    let hz_table = |title: &str, fe: &[f64], ex: &[Option<f64>]| {
+        println!("\n{title}");
+        if args.exact {
+            println!(
+                "  {:>3}  {:>20}  {:>20}  {:>10}",
+                "#", "FE (Hz)", "exact (Hz)", "rel. diff"
+            );
+        } else {
+            println!("  {:>3}  {:>20}", "#", "FE (Hz)");
+        }
+        for (i, f) in fe.iter().take(count).enumerate() {
+            match ex.get(i) {
+                Some(Some(e)) => println!(
+                    "  {:>3}  {f:>20.12e}  {e:>20.12e}  {:>10.2e}",
+                    i + 1,
+                    rel(*f, *e)
+                ),
+                Some(None) => println!("  {:>3}  {f:>20.12e}  {:>20}", i + 1, "(no convergence)"),
+                None => println!("  {:>3}  {f:>20.12e}", i + 1),
+            }
+        }
+    };
+    let fe_open: Vec<f64> = modes.iter().map(|m| m.hz).collect();
+    hz_table(
+        "vehicle (free hub, undamped) frequencies, rigid rotation excluded",
+        &fe_open,
+        &ex_open,
+    );
+    println!("  mode shapes (mass-normalized): hub rotation and tip deflection");
+    for (i, m) in modes.iter().take(count).enumerate() {
+        println!(
+            "  {:>3}  theta = {:+.6e} rad, w(tip) = {:+.6e} m",
+            i + 1,
+            m.theta,
+            m.w.last().copied().unwrap_or(0.0)
+        );
+    }
+    hz_table(
+        "cantilever (clamped hub, undamped) frequencies",
+        &cant,
+        &ex_cant,
+    );
+    println!("\nclosed-loop poles, sorted by |s| (1/s)");
+    for (i, s) in poles.iter().take(count).enumerate() {
+        let zeta = if s.norm() > 0.0 {
+            -s.re / s.norm()
+        } else {
+            0.0
+        };
+        let fe = format!("{:+.12e} {:+.12e}i", s.re, s.im);
+        match ex_poles.get(i) {
+            Some(Some(e)) => println!(
+                "  {:>3}  FE {fe}  exact {:+.12e} {:+.12e}i  rel. diff {:.2e}  zeta {zeta:.4}",
+                i + 1,
+                e.re,
+                e.im,
+                (s - e).norm() / e.norm()
+            ),
+            Some(None) => println!(
+                "  {:>3}  FE {fe}  exact (no convergence)  zeta {zeta:.4}",
+                i + 1
+            ),
+            None => println!(
+                "  {:>3}  {fe}  |s| = {:.6e}  zeta {zeta:.4}",
+                i + 1,
+                s.norm()
+            ),
+        }
+    }
+    Ok(())
+}

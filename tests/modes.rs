@@ -1,0 +1,135 @@
+//! FE frequencies and closed-loop poles against the exact roots of the Laplace-domain
+//! boundary value problem (`slewlab::exact`), which shares no code with the elements.
+
+use nalgebra::Complex;
+use slewlab::control::{ConstantGain, Controller};
+use slewlab::exact::{refine_hz, ExactModel, Problem};
+use slewlab::modes::{cantilever_hz, closed_loop_poles, vehicle_modes};
+use slewlab::plant::{Plant, PlantParams};
+use slewlab::reference::cantilever_omega;
+use slewlab::scenario::{Overrides, Scenario};
+
+fn scenario(file: &str) -> Scenario {
+    let path = format!("{}/data/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    Scenario::parse(
+        &std::fs::read_to_string(&path).unwrap(),
+        &path,
+        file,
+        &Overrides::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn exact_cantilever_roots_match_the_closed_form() {
+    // The Krylov-function determinant against the tabulated roots of cos(bl) cosh(bl) = -1.
+    let p = PlantParams {
+        eta: 0.0,
+        ..PlantParams::benchmark()
+    };
+    let m = ExactModel::new(&p, Problem::Clamped);
+    for n in 1..=5 {
+        let f = cantilever_omega(n, p.ei, p.rho_a, p.l) / (2.0 * std::f64::consts::PI);
+        let r = refine_hz(&m, f * 1.01).unwrap();
+        assert!((r - f).abs() < 1e-10 * f, "mode {n}: {r} vs {f}");
+    }
+}
+
+#[test]
+fn six_lowest_closed_loop_poles_match_the_exact_roots() {
+    // Issue 4: fig4, fig5, fig6 and fig9 at N = 64 to 1e-6 relative (measured: <= 8.7e-8).
+    for file in [
+        "fig4_pd.toml",
+        "fig5_filter.toml",
+        "fig6_observer.toml",
+        "fig9_integral_force.toml",
+        "combined_rof.toml",
+    ] {
+        let sc = scenario(file);
+        let law = sc.law.controller().law();
+        let fe = closed_loop_poles(&sc.plant(), &law).unwrap();
+        let model = ExactModel::new(&sc.plant, Problem::ClosedLoop(law));
+        for s in fe.iter().take(6) {
+            let (e, _) = model
+                .refine(*s)
+                .unwrap_or_else(|| panic!("{file}: no root near {s}"));
+            let d = (s - e).norm() / e.norm();
+            assert!(d < 1e-6, "{file}: FE {s} vs exact {e}: {d:e}");
+        }
+    }
+}
+
+#[test]
+fn vehicle_frequencies_match_and_straddle_0_318_hz() {
+    let sc = scenario("fig4_pd.toml");
+    let mut p = sc.plant.clone();
+    p.eta = 0.0;
+    let modes = vehicle_modes(&sc.plant()).unwrap();
+    let model = ExactModel::new(&p, Problem::FreeHub);
+    for m in modes.iter().take(3) {
+        let e = refine_hz(&model, m.hz).unwrap();
+        assert!((m.hz - e).abs() < 1e-6 * e, "{} vs {e}", m.hz);
+    }
+    assert!(
+        modes[0].hz < 0.318 && modes[1].hz > 0.318,
+        "{} {}",
+        modes[0].hz,
+        modes[1].hz
+    );
+    // The free hub turns against the beam: above the cantilever's first frequency.
+    let cant = cantilever_hz(&sc.plant()).unwrap();
+    assert!(modes[0].hz > cant[0]);
+}
+
+#[test]
+fn fe_poles_converge_to_the_exact_roots_at_order_four() {
+    let p = PlantParams::benchmark();
+    let law = ConstantGain::paper().law();
+    let exact = ExactModel::new(&p, Problem::ClosedLoop(law.clone()));
+    let err = |n: usize, k: usize| {
+        let s = closed_loop_poles(&Plant::new(p.clone(), n), &law).unwrap()[k];
+        let (e, _) = exact.refine(s).unwrap();
+        (s - e).norm() / e.norm()
+    };
+    // The first flexible pair (index 2) and the second (index 4).
+    for k in [2, 4] {
+        let e: Vec<f64> = [4, 8, 16].iter().map(|&n| err(n, k)).collect();
+        eprintln!("pole {k}: relative errors at N = 4, 8, 16: {e:?}");
+        for w in e.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!(order > 3.5, "pole {k}: errors {e:?}, order {order}");
+        }
+    }
+}
+
+#[test]
+fn tip_mass_and_inertia_enter_both_models_alike() {
+    // The tip conditions mu Y''' = m s^2 Y and mu Y'' = -J s^2 Y' against the FE tip DOFs.
+    let p = PlantParams {
+        tip_mass: 0.05,
+        tip_inertia: 2e-3,
+        eta: 0.0,
+        ..PlantParams::benchmark()
+    };
+    let fe = vehicle_modes(&Plant::new(p.clone(), 32)).unwrap();
+    let model = ExactModel::new(&p, Problem::FreeHub);
+    for m in fe.iter().take(3) {
+        let e = refine_hz(&model, m.hz).unwrap();
+        assert!((m.hz - e).abs() < 1e-6 * e, "{} vs {e}", m.hz);
+    }
+    let fe_c = cantilever_hz(&Plant::new(p.clone(), 32)).unwrap();
+    let e = refine_hz(&ExactModel::new(&p, Problem::Clamped), fe_c[0]).unwrap();
+    assert!((fe_c[0] - e).abs() < 1e-6 * e);
+}
+
+#[test]
+fn exact_refinement_is_independent_of_the_start() {
+    // Newton from 1% away lands on the same root as from the FE pole.
+    let p = PlantParams::benchmark();
+    let law = ConstantGain::paper().law();
+    let exact = ExactModel::new(&p, Problem::ClosedLoop(law.clone()));
+    let s = closed_loop_poles(&Plant::new(p, 16), &law).unwrap()[2];
+    let (a, _) = exact.refine(s).unwrap();
+    let (b, _) = exact.refine(s * Complex::new(1.01, 0.005)).unwrap();
+    assert!((a - b).norm() < 1e-12 * a.norm(), "{a} vs {b}");
+}
