@@ -218,6 +218,12 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     }
     if !o.quiet {
         println!("  certificate        {}", info.certificate);
+        if info.ablation.any() {
+            println!(
+                "  ABLATION           {}: the monitor's identity no longer holds by design",
+                info.ablation.describe()
+            );
+        }
     }
     let s = sim.run(&mut [&mut writer])?;
     if !o.quiet {
@@ -267,7 +273,7 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     match s.status {
         Status::Complete => Ok(()),
         Status::Diverged { step, time, reason } => Err(CliError::Run(format!(
-            "run diverged at step {step}, t = {time} s: {reason}; {} keeps the steps saved so far",
+            "run diverged at step {step}, t = {time:.6} s: {reason}; {} keeps the steps saved so far",
             writer.path().display()
         ))),
         Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),

@@ -113,8 +113,46 @@ pub fn cantilever_hz(plant: &Plant) -> Result<Vec<f64>, SolverError> {
         .collect())
 }
 
+/// How the law's `T` is formed in the FE closed loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoopT {
+    /// `T = tau - I_r thetaddot`, as consistent reaction recovery gives it.
+    Reaction,
+    /// The ablation: `T = t . (q + bk qdot)` on the first free node, with the coefficients
+    /// of [`Plant::derivative_torque_coefficients`] and `bk`.
+    ShapeDerivatives([f64; 2], f64),
+}
+
 /// The closed-loop pencil `(A, E)` of a linear law (see the module docs).
 pub fn closed_loop_pencil(fe: &FeMatrices, law: &LinearLaw) -> (DMatrix<f64>, DMatrix<f64>) {
+    closed_loop_pencil_with(fe, law, LoopT::Reaction)
+}
+
+/// [`closed_loop_pencil`] with a choice of `T`.
+pub fn closed_loop_pencil_with(
+    fe: &FeMatrices,
+    law: &LinearLaw,
+    loop_t: LoopT,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    if let LoopT::ShapeDerivatives(tc, bk) = loop_t {
+        // tau = d_theta theta + d_rate thetadot + d_T T_sd + c.xi: no acceleration feedback.
+        let plain = LinearLaw {
+            d_t: 0.0,
+            b_t: vec![0.0; law.n_states()],
+            ..law.clone()
+        };
+        let (mut a, e) = closed_loop_pencil_with(fe, &plain, LoopT::Reaction);
+        let n = fe.n();
+        for (row, g) in std::iter::once((n, law.d_t))
+            .chain((0..law.n_states()).map(|i| (2 * n + i, law.b_t[i])))
+        {
+            for j in 0..2 {
+                a[(row, 1 + j)] += g * tc[j];
+                a[(row, n + 1 + j)] += g * tc[j] * bk;
+            }
+        }
+        return (a, e);
+    }
     let n = fe.n();
     let ns = law.n_states();
     let dim = 2 * n + ns;
@@ -156,8 +194,17 @@ pub fn closed_loop_pencil(fe: &FeMatrices, law: &LinearLaw) -> (DMatrix<f64>, DM
 
 /// Closed-loop poles of a law on the FE model, sorted by `|s|`.
 pub fn closed_loop_poles(plant: &Plant, law: &LinearLaw) -> Result<Vec<Complex<f64>>, SolverError> {
+    closed_loop_poles_with(plant, law, LoopT::Reaction)
+}
+
+/// [`closed_loop_poles`] with a choice of `T`.
+pub fn closed_loop_poles_with(
+    plant: &Plant,
+    law: &LinearLaw,
+    loop_t: LoopT,
+) -> Result<Vec<Complex<f64>>, SolverError> {
     let fe = FeMatrices::new(plant);
-    let (a, e) = closed_loop_pencil(&fe, law);
+    let (a, e) = closed_loop_pencil_with(&fe, law, loop_t);
     let mut s = generalized_general(&a, &e)?;
     sort_by_magnitude(&mut s);
     Ok(s)

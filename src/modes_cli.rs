@@ -3,8 +3,9 @@
 
 use crate::cli::{load, CliError, ModesArgs};
 use crate::exact::{refine_hz, ExactModel, Problem};
-use crate::modes::{cantilever_hz, closed_loop_poles, vehicle_modes};
+use crate::modes::{cantilever_hz, closed_loop_poles_with, vehicle_modes, LoopT};
 use crate::scenario::Overrides;
+use crate::sim::{AlgebraicLoop, RootForces};
 use nalgebra::Complex;
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -23,7 +24,14 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let modes = vehicle_modes(&plant).map_err(fail)?;
     let cant = cantilever_hz(&plant).map_err(fail)?;
     let law = sc.law.controller().law();
-    let poles = closed_loop_poles(&plant, &law).map_err(fail)?;
+    let ab = sc.config.ablation;
+    let loop_t = match ab.root_forces {
+        RootForces::Reaction => LoopT::Reaction,
+        RootForces::ShapeDerivatives => {
+            LoopT::ShapeDerivatives(plant.derivative_torque_coefficients(), plant.damp_stiff())
+        }
+    };
+    let poles = closed_loop_poles_with(&plant, &law, loop_t).map_err(fail)?;
 
     // Exact values: undamped for the frequencies, the scenario's damping for the poles.
     let mut undamped = sc.plant.clone();
@@ -133,6 +141,12 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         &cant,
         &ex_cant,
     );
+    if ab.any() {
+        println!("\nABLATION: {}", ab.describe());
+        if ab.algebraic_loop == AlgebraicLoop::Lagged {
+            println!("  a lagged loop is a discrete delay with no continuous-time pencil; the poles below close the loop implicitly");
+        }
+    }
     println!("\nclosed-loop poles, sorted by |s| (1/s)");
     for (i, s) in poles.iter().take(count).enumerate() {
         let zeta = if s.norm() > 0.0 {

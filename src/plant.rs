@@ -324,6 +324,31 @@ impl Plant {
         (g_root[0], -g_root[1])
     }
 
+    /// The ablation of issue 4: `(S0, M0)` by differentiating the first element's shape
+    /// functions at the root, `S0 = EI w'''`, `M0 = EI w''` of `q + (eta + beta_R) qd`.
+    /// Converges slowly (the element's `w'''` is constant) and breaks the discrete
+    /// work-energy balance; [`Plant::root_reaction`] is the method of record.
+    pub fn root_forces_by_derivatives(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
+        let bk = self.damp_stiff();
+        let d = [q[2] + bk * qd[2], q[3] + bk * qd[3]];
+        let h = self.mesh.h(0);
+        let ei = self.params.ei;
+        let m0 = ei * (6.0 * d[0] / (h * h) - 2.0 * d[1] / h);
+        let s0 = ei * (-12.0 * d[0] / (h * h * h) + 6.0 * d[1] / (h * h));
+        (s0, m0)
+    }
+
+    /// `T = l0 S0 - M0` of [`Plant::root_forces_by_derivatives`] as coefficients of
+    /// `(q + bk qd)` at DOFs 2 and 3 (the first free node's `w` and `w'`).
+    pub fn derivative_torque_coefficients(&self) -> [f64; 2] {
+        let h = self.mesh.h(0);
+        let (ei, l0) = (self.params.ei, self.params.l0);
+        [
+            ei * (-12.0 * l0 / (h * h * h) - 6.0 / (h * h)),
+            ei * (6.0 * l0 / (h * h) + 2.0 / h),
+        ]
+    }
+
     /// `T = l0 S0 - M0`, the torque of the hub on the beam.
     pub fn hub_torque_on_beam(&self, s0: f64, m0: f64) -> f64 {
         self.params.l0 * s0 - m0

@@ -47,6 +47,10 @@
 //! [law.prefilter]             # prefilter: A, B, C, D, r, optional x0 (or zeta, omega, r)
 //! ```
 //!
+//! `[numerics]` selects the ablations of issue 4, which show why the design matters:
+//! `root_forces = "shape_derivatives"` (instead of `"reaction"`) and
+//! `algebraic_loop = "lagged"` (instead of `"implicit"`); Newmark family only.
+//!
 //! Unknown keys are errors. Validation collects every problem in the file and reports
 //! each with its key, its value and the rule it breaks.
 
@@ -57,7 +61,9 @@ use crate::control::{
 };
 use crate::plant::Plant;
 use crate::plant::{PlantParams, PointForce};
-use crate::sim::{InitialState, Integrator, SimConfig, SimError, Simulation};
+use crate::sim::{
+    Ablation, AlgebraicLoop, InitialState, Integrator, RootForces, SimConfig, SimError, Simulation,
+};
 use nalgebra::DMatrix;
 use serde::Deserialize;
 use slewlab_solvers::hermite::Mesh;
@@ -271,6 +277,14 @@ impl LawSpec {
     }
 }
 
+/// `[numerics]`: the ablations of issue 4.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct NumericsSpec {
+    root_forces: Option<String>,
+    algebraic_loop: Option<String>,
+}
+
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct ForceSpec {
@@ -288,6 +302,7 @@ struct ScenarioSpec {
     initial: InitialSpec,
     law: LawSpec,
     force: Option<ForceSpec>,
+    numerics: Option<NumericsSpec>,
 }
 
 /// Command-line overrides of scenario keys.
@@ -482,6 +497,34 @@ impl Scenario {
             }
             PointForce { f: f.f, x_f: f.x_f }
         });
+        let mut ablation = Ablation::default();
+        if let Some(nu) = &s.numerics {
+            match nu.root_forces.as_deref() {
+                None | Some("reaction") => {}
+                Some("shape_derivatives") => ablation.root_forces = RootForces::ShapeDerivatives,
+                Some(other) => v.push(
+                    "numerics.root_forces",
+                    format!("\"{other}\""),
+                    "must be \"reaction\" (consistent reaction recovery) or \"shape_derivatives\" (the ablation)",
+                ),
+            }
+            match nu.algebraic_loop.as_deref() {
+                None | Some("implicit") => {}
+                Some("lagged") => ablation.algebraic_loop = AlgebraicLoop::Lagged,
+                Some(other) => v.push(
+                    "numerics.algebraic_loop",
+                    format!("\"{other}\""),
+                    "must be \"implicit\" or \"lagged\" (the ablation)",
+                ),
+            }
+            if ablation.any() && !matches!(integrator, Some(Integrator::Newmark(_))) {
+                v.push(
+                    "[numerics]",
+                    ablation.describe(),
+                    &format!("the ablations run with integrator = \"newmark\" or \"hht\" only, not \"{integrator_name}\""),
+                );
+            }
+        }
         if !v.problems.is_empty() {
             return Err(ScenarioError::Invalid {
                 source_name: source_name.into(),
@@ -490,6 +533,7 @@ impl Scenario {
         }
         let mut config = SimConfig::new(dt, t_end);
         config.integrator = integrator.expect("validated");
+        config.ablation = ablation;
         Ok(Scenario {
             name: s.name.clone().unwrap_or_else(|| fallback_name.to_string()),
             text: text.to_string(),

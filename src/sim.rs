@@ -102,6 +102,58 @@ impl Integrator {
     }
 }
 
+/// How the root forces that the law feeds back are obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RootForces {
+    /// Consistent reaction recovery from the root rows of the FE equations (the method).
+    #[default]
+    Reaction,
+    /// Ablation (issue 4): differentiated shape functions of the first element.
+    ShapeDerivatives,
+}
+
+/// How the algebraic loop of Eq. 71 through `T = l0 S0 - M0` is closed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AlgebraicLoop {
+    /// Solved in the same linear solve as the step (the method).
+    #[default]
+    Implicit,
+    /// Ablation (issue 4): the law uses the previous step's `T`.
+    Lagged,
+}
+
+/// The two design choices that the ablations of issue 4 undo, to show why they matter.
+/// Both run only with the Newmark family, whose exact identity makes their effect visible
+/// in the monitor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Ablation {
+    pub root_forces: RootForces,
+    pub algebraic_loop: AlgebraicLoop,
+}
+
+impl Ablation {
+    /// Whether anything is ablated.
+    pub fn any(&self) -> bool {
+        *self != Ablation::default()
+    }
+
+    /// A description for logs and output attributes.
+    pub fn describe(&self) -> String {
+        let mut v = Vec::new();
+        if self.root_forces == RootForces::ShapeDerivatives {
+            v.push("root forces from shape-function derivatives");
+        }
+        if self.algebraic_loop == AlgebraicLoop::Lagged {
+            v.push("algebraic loop lagged by one step");
+        }
+        if v.is_empty() {
+            "none".into()
+        } else {
+            v.join(", ")
+        }
+    }
+}
+
 /// Time-stepping settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
@@ -115,6 +167,8 @@ pub struct SimConfig {
     pub strict_lyapunov: bool,
     /// Tolerance on one step's increase, relative to `|M(0)|`.
     pub lyapunov_rel_tol: f64,
+    /// Ablations (default: none).
+    pub ablation: Ablation,
 }
 
 impl SimConfig {
@@ -126,6 +180,7 @@ impl SimConfig {
             integrator: Integrator::average_acceleration(),
             strict_lyapunov: false,
             lyapunov_rel_tol: 1e-12,
+            ablation: Ablation::default(),
         }
     }
 
@@ -324,6 +379,8 @@ pub struct RunInfo {
     pub certificate: Certificate,
     /// The law's named signals and their units.
     pub law_signals: Vec<(&'static str, &'static str)>,
+    /// Ablations in effect.
+    pub ablation: Ablation,
 }
 
 /// How a run ended.
@@ -385,6 +442,8 @@ pub enum SimError {
     Solver(#[from] SolverError),
     #[error("output: {0}")]
     Observer(#[from] ObserverError),
+    #[error("unsupported configuration: {0}")]
+    Unsupported(String),
 }
 
 /// The energies that make up the monitored function at one time level.
@@ -462,6 +521,11 @@ impl Simulation {
     ) -> Result<Self, SimError> {
         if let Integrator::Newmark(p) = cfg.integrator {
             p.validate()?;
+        } else if cfg.ablation.any() {
+            return Err(SimError::Unsupported(format!(
+                "the ablations ({}) run with the Newmark family only",
+                cfg.ablation.describe()
+            )));
         }
         let law = controller.law();
         let ns = law.n_states();
@@ -493,12 +557,32 @@ impl Simulation {
             nf,
             nsys - nf,
             kd,
-            &assemble(&plant, &law, 0.0, 0.0, 0.0, 1.0),
+            // At t = 0 a lagged loop has no previous T: start consistent, as the method does.
+            &assemble(
+                &plant,
+                &law,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+                Ablation {
+                    algebraic_loop: AlgebraicLoop::Implicit,
+                    ..cfg.ablation
+                },
+            ),
         )?;
         let (lu, rhs_stages) = match cfg.integrator {
             Integrator::Newmark(p) => {
                 let (cv, cu) = p.corrector(cfg.dt);
-                let m = assemble(&plant, &law, cv, cu, 0.5 * cfg.dt, 1.0 + p.alpha);
+                let m = assemble(
+                    &plant,
+                    &law,
+                    cv,
+                    cu,
+                    0.5 * cfg.dt,
+                    1.0 + p.alpha,
+                    cfg.ablation,
+                );
                 (
                     BorderedBand::from_triplets(nf, nsys - nf, kd, &m)?,
                     Vec::new(),
@@ -574,6 +658,7 @@ impl Simulation {
             integrator: self.cfg.integrator,
             certificate: self.controller.certificate(),
             law_signals: self.controller.signals(),
+            ablation: self.cfg.ablation,
         }
     }
 
@@ -586,6 +671,10 @@ impl Simulation {
         self.fint.iter_mut().for_each(|v| *v = 0.0);
         p.internal_force_add(-1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint);
         let moment = -p.internal_moment(st.theta_dot, &st.qd);
+        let known_t = match self.cfg.ablation.root_forces {
+            RootForces::Reaction => 0.0,
+            RootForces::ShapeDerivatives => derivative_torque(p, &st.q, &st.qd),
+        };
         fill_rhs(
             &mut self.rhs,
             &self.fint,
@@ -597,6 +686,7 @@ impl Simulation {
             st.theta_dot,
             &st.xi,
             &mut self.e,
+            known_t,
         );
         self.lu0.solve_in_place(&mut self.rhs);
         let nf = p.free_dofs();
@@ -624,6 +714,9 @@ impl Simulation {
         );
         st.s0 = s0;
         st.m0 = m0;
+        if self.cfg.ablation.root_forces == RootForces::ShapeDerivatives {
+            (st.s0, st.m0) = self.plant.root_forces_by_derivatives(&st.q, &st.qd);
+        }
         ri
     }
 
@@ -687,6 +780,18 @@ impl Simulation {
             moment += alpha * self.moment_prev;
         }
         let t1 = (st.step + 1) as f64 * dt;
+        // The T that the law sees, as far as it is known before the solve.
+        let known_t = match self.cfg.ablation {
+            Ablation {
+                algebraic_loop: AlgebraicLoop::Lagged,
+                ..
+            } => troot0,
+            Ablation {
+                root_forces: RootForces::ShapeDerivatives,
+                ..
+            } => derivative_torque(p, &st.q, &st.qd),
+            _ => 0.0,
+        };
         fill_rhs(
             &mut self.rhs,
             &self.fint,
@@ -698,6 +803,7 @@ impl Simulation {
             rate_p,
             &st.xi,
             &mut self.e,
+            known_t,
         );
         self.lu.solve_in_place(&mut self.rhs);
 
@@ -732,6 +838,9 @@ impl Simulation {
         );
         st.s0 = s0;
         st.m0 = m0;
+        if self.cfg.ablation.root_forces == RootForces::ShapeDerivatives {
+            (st.s0, st.m0) = p.root_forces_by_derivatives(&st.q, &st.qd);
+        }
         self.root_prev = ri;
 
         // The trapezoidal identity: dM = dt * rate at the midpoint of the step.
@@ -1032,19 +1141,29 @@ fn fill_rhs(
     rate: f64,
     xi: &[f64],
     e: &mut [f64],
+    known_t: f64,
 ) {
     let nf = fint.len() - FIRST_FREE;
     rhs[..nf].copy_from_slice(&fint[FIRST_FREE..]);
     rhs[nf] = moment;
     let u = ctrl.exogenous(t, e);
-    rhs[nf + 1] = u + law.d_theta * theta + law.d_rate * rate + dot(&law.c, xi);
+    rhs[nf + 1] = u + law.d_theta * theta + law.d_rate * rate + dot(&law.c, xi) + law.d_t * known_t;
     let ns = law.n_states();
     for k in 0..ns {
         rhs[nf + 2 + k] = e[k]
             + dot(&law.a[k * ns..(k + 1) * ns], xi)
             + law.b_theta[k] * theta
-            + law.b_rate[k] * rate;
+            + law.b_rate[k] * rate
+            + law.b_t[k] * known_t;
     }
+}
+
+/// The shape-derivative `T` of the predictors (the ablation), from
+/// [`Plant::derivative_torque_coefficients`].
+fn derivative_torque(p: &Plant, q: &[f64], qd: &[f64]) -> f64 {
+    let c = p.derivative_torque_coefficients();
+    let bk = p.damp_stiff();
+    c[0] * (q[2] + bk * qd[2]) + c[1] * (q[3] + bk * qd[3])
 }
 
 /// The step matrix for correctors `v = v~ + cv a`, `u = u~ + cu a`, states
@@ -1057,6 +1176,7 @@ fn assemble(
     cu: f64,
     hs: f64,
     s: f64,
+    ab: Ablation,
 ) -> Vec<(usize, usize, f64)> {
     let nf = p.free_dofs();
     let (ith, itau) = (nf, nf + 1);
@@ -1082,9 +1202,26 @@ fn assemble(
     }
     t.push((ith, ith, ir + coef_m * p.i_beam));
     t.push((ith, itau, -1.0));
-    // Law output row, with T = tau - I_r thetaddot.
-    t.push((itau, ith, law.d_t * ir - law.d_theta * cu - law.d_rate * cv));
-    t.push((itau, itau, 1.0 - law.d_t));
+    // How T enters the law rows: implicitly as T = tau - I_r thetaddot (the method); as
+    // the shape-derivative T of the new displacements (ablation a); or not at all, its
+    // lagged value being on the right-hand side (ablation b).
+    let implicit = ab == Ablation::default();
+    let sd = ab.algebraic_loop == AlgebraicLoop::Implicit
+        && ab.root_forces == RootForces::ShapeDerivatives;
+    let tc = p.derivative_torque_coefficients();
+    let sd_coef = cu + p.damp_stiff() * cv;
+    let t_terms = |t: &mut Vec<(usize, usize, f64)>, row: usize, g: f64| {
+        if implicit {
+            t.push((row, ith, g * ir));
+            t.push((row, itau, -g));
+        } else if sd {
+            t.push((row, 0, -g * tc[0] * sd_coef));
+            t.push((row, 1, -g * tc[1] * sd_coef));
+        }
+    };
+    t.push((itau, ith, -law.d_theta * cu - law.d_rate * cv));
+    t.push((itau, itau, 1.0));
+    t_terms(&mut t, itau, law.d_t);
     for k in 0..ns {
         t.push((itau, itau + 1 + k, -law.c[k] * hs));
     }
@@ -1094,12 +1231,8 @@ fn assemble(
         for j in 0..ns {
             t.push((row, itau + 1 + j, -law.a[k * ns + j] * hs));
         }
-        t.push((
-            row,
-            ith,
-            law.b_t[k] * ir - law.b_theta[k] * cu - law.b_rate[k] * cv,
-        ));
-        t.push((row, itau, -law.b_t[k]));
+        t.push((row, ith, -law.b_theta[k] * cu - law.b_rate[k] * cv));
+        t_terms(&mut t, row, law.b_t[k]);
     }
     t
 }

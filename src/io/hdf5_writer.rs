@@ -132,6 +132,7 @@ impl Hdf5Writer {
         str_attr(&f, "law", &info.law)?;
         str_attr(&f, "equation", info.equation)?;
         str_attr(&f, "integrator", &info.integrator.describe())?;
+        str_attr(&f, "ablation", &info.ablation.describe())?;
         str_attr(&f, "certificate", &info.certificate.to_string())?;
         let certified = match info.certificate.verdict {
             crate::control::Verdict::Holds => "yes",
