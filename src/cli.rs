@@ -42,6 +42,48 @@ pub enum Command {
     /// Natural frequencies and closed-loop poles of a scenario's FE model, optionally
     /// refined to the exact roots of the continuum model.
     Modes(ModesArgs),
+    /// Convergence studies: `study mesh` (--elements 4,8,16,...) or `study dt`
+    /// (--dt 0.004,0.002,...), run in parallel, with errors, observed orders, the floor,
+    /// and costs, as a table, HDF5 and a log-log PNG.
+    Study {
+        #[command(subcommand)]
+        kind: StudyCommand,
+    },
+}
+
+/// Which refinement.
+#[derive(Subcommand, Debug)]
+pub enum StudyCommand {
+    /// Refine the mesh at the scenario's (or --dt's) time step.
+    Mesh(StudyArgs),
+    /// Refine the time step on the scenario's (or --elements') mesh.
+    Dt(StudyArgs),
+}
+
+/// Options of `study`.
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Element counts (mesh study: a comma-separated list, e.g. 4,8,16,32; dt study: one).
+    #[arg(long)]
+    pub elements: Option<String>,
+    /// Time steps in seconds (dt study: a comma-separated list, e.g. 0.004,0.002,0.001;
+    /// mesh study: one).
+    #[arg(long)]
+    pub dt: Option<String>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Time integrator (overrides time.integrator).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Output HDF5 file [default: slewlab-study-KIND-NAME.h5]; the PNG goes next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `modes`.
@@ -132,6 +174,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         None => run_scenario(None, &cli.run),
         Some(Command::Run { scenario, opts }) => run_scenario(Some(&scenario), &opts),
         Some(Command::Modes(args)) => crate::modes_cli::run(&args),
+        Some(Command::Study { kind }) => crate::study_cli::run(&kind),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -33,9 +33,12 @@ pub mod lyapunov;
 pub mod modes;
 mod modes_cli;
 pub mod plant;
+pub mod plot;
 pub mod record;
 pub mod reference;
 pub mod scenario;
 pub mod sim;
+pub mod study;
+mod study_cli;
 
 pub use slewlab_solvers as solvers;

@@ -519,3 +519,59 @@ fn modes_json_has_the_documented_keys_and_exact_values() {
         assert!((mag(fe) - mag(e)).abs() < 1e-4 * mag(e), "{fe} vs {e}");
     }
 }
+
+#[test]
+fn mesh_study_shows_fourth_order_and_writes_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "mesh",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "8,16,32,64",
+            "--t-end",
+            "0.5",
+            "--out",
+            "m.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("m.h5")).unwrap();
+    let n: Vec<f64> = f.dataset("levels/elements").unwrap().read_raw().unwrap();
+    assert_eq!(n, vec![8.0, 16.0, 32.0, 64.0]);
+    let order: Vec<f64> = f
+        .dataset("observed_order/theta")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert!(
+        order[1..].iter().all(|p| *p > 3.5),
+        "theta orders {order:?}"
+    );
+    for sig in ["theta", "theta_dot", "M0", "S0", "tau", "M"] {
+        assert!(f.dataset(&format!("errors/{sig}")).is_ok(), "{sig}");
+    }
+    let png = std::fs::read(dir.path().join("m.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // Levels that do not refine are an input error.
+    let bad = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "mesh",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "8,4",
+            "--out",
+            "b.h5",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(!dir.path().join("b.h5").exists());
+}

@@ -274,7 +274,7 @@ fn ndarray_view(v: &[f64], rows: usize, cols: usize) -> ndarray::ArrayView2<'_, 
     ndarray::ArrayView2::from_shape((rows, cols), v).expect("row-major buffer of rows x cols")
 }
 
-fn hdf5_reason(e: &hdf5::Error) -> String {
+pub(crate) fn hdf5_reason(e: &hdf5::Error) -> String {
     // HDF5's error stack is long; its first line says what happened.
     e.to_string()
         .lines()
@@ -283,7 +283,7 @@ fn hdf5_reason(e: &hdf5::Error) -> String {
         .to_string()
 }
 
-fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+pub(crate) fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
     let v =
         VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
     loc.new_attr::<VarLenUnicode>()
@@ -305,7 +305,7 @@ fn int_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
         .write_scalar(&value)
 }
 
-fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
+pub(crate) fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
     loc.new_attr::<f64>()
         .shape(())
         .create(name)?

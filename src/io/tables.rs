@@ -1,0 +1,120 @@
+//! HDF5 files of tables (studies, comparisons): whole 1-D datasets with units, written to
+//! `NAME.partial` and renamed when complete, like a run's file.
+
+use super::hdf5_writer::{hdf5_reason, num_attr, str_attr};
+use super::OutputError;
+use std::path::{Path, PathBuf};
+
+/// An HDF5 file of named 1-D datasets and string attributes.
+pub struct TableFile {
+    path: PathBuf,
+    partial: PathBuf,
+    file: Option<hdf5::File>,
+}
+
+impl TableFile {
+    /// Creates `path.partial`; refuses an existing `path` unless `force`.
+    pub fn create(path: &Path, force: bool) -> Result<Self, OutputError> {
+        if path.exists() && !force {
+            return Err(OutputError::Exists(path.to_path_buf()));
+        }
+        let mut partial = path.as_os_str().to_owned();
+        partial.push(".partial");
+        let partial = PathBuf::from(partial);
+        let file = hdf5::File::create(&partial).map_err(|e| OutputError::Create {
+            path: path.to_path_buf(),
+            reason: hdf5_reason(&e),
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            partial,
+            file: Some(file),
+        })
+    }
+
+    /// The final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn w(&self, e: hdf5::Error) -> OutputError {
+        OutputError::Write {
+            path: self.path.clone(),
+            reason: hdf5_reason(&e),
+        }
+    }
+
+    fn group(&self, path: &str) -> hdf5::Result<hdf5::Group> {
+        let f = self.file.as_ref().expect("open until finish");
+        let mut g = f.group("/")?;
+        for part in path.split('/').filter(|p| !p.is_empty()) {
+            g = match g.group(part) {
+                Ok(x) => x,
+                Err(_) => g.create_group(part)?,
+            };
+        }
+        Ok(g)
+    }
+
+    /// Writes the dataset `path` (`group/name`) with its units and description.
+    pub fn dataset(
+        &self,
+        path: &str,
+        data: &[f64],
+        units: &str,
+        description: &str,
+    ) -> Result<(), OutputError> {
+        let (dir, name) = path.rsplit_once('/').unwrap_or(("", path));
+        let r = (|| {
+            let g = self.group(dir)?;
+            let ds = g.new_dataset::<f64>().shape(data.len()).create(name)?;
+            ds.write_raw(data)?;
+            str_attr(&ds, "units", units)?;
+            str_attr(&ds, "description", description)
+        })();
+        r.map_err(|e| self.w(e))
+    }
+
+    // A dataset if there is one at `path`, else a group (created on demand).
+    fn location(&self, path: &str) -> hdf5::Result<hdf5::Location> {
+        let f = self.file.as_ref().expect("open until finish");
+        let p = path.trim_matches('/');
+        if !p.is_empty() {
+            if let Ok(ds) = f.dataset(p) {
+                return Ok((**ds).clone());
+            }
+        }
+        Ok((*self.group(p)?).clone())
+    }
+
+    /// A string attribute on the dataset or group at `path` ("" or "/" for the root).
+    pub fn attr(&self, path: &str, name: &str, value: &str) -> Result<(), OutputError> {
+        let r = self.location(path).and_then(|l| str_attr(&l, name, value));
+        r.map_err(|e| self.w(e))
+    }
+
+    /// A numeric attribute on the dataset or group at `path`.
+    pub fn num(&self, path: &str, name: &str, value: f64) -> Result<(), OutputError> {
+        let r = self.location(path).and_then(|l| num_attr(&l, name, value));
+        r.map_err(|e| self.w(e))
+    }
+
+    /// Closes the file and gives it its final name.
+    pub fn finish(mut self) -> Result<PathBuf, OutputError> {
+        drop(self.file.take());
+        std::fs::rename(&self.partial, &self.path).map_err(|e| OutputError::Write {
+            path: self.path.clone(),
+            reason: format!("renaming {}: {e}", self.partial.display()),
+        })?;
+        Ok(self.path.clone())
+    }
+}
+
+impl Drop for TableFile {
+    fn drop(&mut self) {
+        // An unfinished table leaves no file that could pass for complete.
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+    }
+}
