@@ -49,6 +49,31 @@ pub enum Command {
         #[command(subcommand)]
         kind: StudyCommand,
     },
+    /// The paper's truncated exact-modes model against the converged FE model: maximum
+    /// errors of theta, thetadot, M0, S0, tau and M for each number of modes.
+    CompareModal(CompareArgs),
+}
+
+/// Options of `compare-modal`.
+#[derive(Args, Debug, Clone)]
+pub struct CompareArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Numbers of flexible modes to keep (comma-separated).
+    #[arg(long, default_value = "1,2,4,8")]
+    pub modes: String,
+    /// Elements of the FE reference.
+    #[arg(long, default_value_t = 256)]
+    pub elements: i64,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output HDF5 file [default: slewlab-compare-modal-NAME.h5]; the PNG goes next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Which refinement.
@@ -175,6 +200,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Run { scenario, opts }) => run_scenario(Some(&scenario), &opts),
         Some(Command::Modes(args)) => crate::modes_cli::run(&args),
         Some(Command::Study { kind }) => crate::study_cli::run(&kind),
+        Some(Command::CompareModal(args)) => crate::compare_cli::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -44,8 +44,8 @@ pub struct ExactModel {
     pub problem: Problem,
 }
 
-/// Krylov functions `K1..K4` and `beta^4` at `xi`.
-fn krylov(b4: C, xi: f64) -> [C; 4] {
+/// Krylov functions `K1..K4` of `beta^4` at `xi` (entire in `beta^4`).
+pub fn krylov(b4: C, xi: f64) -> [C; 4] {
     let z4 = b4 * xi.powi(4);
     if z4.norm() < 1.0 {
         // Power series in z = (beta xi)^4: K_{j+1} = sum_k z^k xi^j / (4k + j)!.

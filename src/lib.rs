@@ -26,10 +26,12 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
+mod compare_cli;
 pub mod control;
 pub mod exact;
 pub mod io;
 pub mod lyapunov;
+pub mod modal;
 pub mod modes;
 mod modes_cli;
 pub mod plant;

@@ -6,13 +6,21 @@
 //! `tau = d_theta theta + d_rate thetadot + d_T T + c.xi` becomes
 //! `tau = (d_theta theta + d_rate thetadot + c.xi - d_T I_r thetaddot) / (1 - d_T)`, so the
 //! closed loop is the pencil `A z = s E z` in `z = (X, Xdot, xi)`, with the acceleration
-//! feedback in `E`. Its finite eigenvalues are the poles; faer's dense QZ computes them.
+//! feedback in `E`. Its finite eigenvalues are the poles, found by shift-invert near
+//! `s = 0` (dense LU, then faer's eigensolver): the beam's stiffness spans `N^4` in scale,
+//! and a plain QZ would cost the slow poles a relative `eps |s_max| / |s|`. The undamped
+//! frequencies come from the singular values of the stiffness factor (element curvatures),
+//! which keep `eps N^2` relative accuracy where the assembled stiffness keeps `eps N^4`.
 
 use crate::control::LinearLaw;
 use crate::plant::{Plant, FIRST_FREE};
 use nalgebra::{Complex, DMatrix};
-use slewlab_solvers::eigen::{generalized_general, generalized_symmetric};
+use slewlab_solvers::eigen::{factored_symmetric, pencil_shift_invert};
 use slewlab_solvers::SolverError;
+
+/// The shift of the shift-invert pole solver (1/s): near the slow poles, which verification
+/// needs most accurately, and clear of the open loop's rigid pole at `s = 0`.
+const SHIFT: f64 = 0.0371;
 
 /// Dense mass, damping and stiffness over `X = (theta, q_free)`.
 #[derive(Debug, Clone)]
@@ -65,6 +73,35 @@ impl FeMatrices {
     }
 }
 
+/// The factor `C` of the stiffness, `K = C^T C`, over `X = (theta, q_free)` (or over
+/// `q_free` alone when `with_hub` is false): per element, the end curvatures weighted by
+/// the Cholesky factor of `(EI h / 3) [[1, 1/2], [1/2, 1]]`, whose quadratic form is the
+/// element's bending energy `(EI/2) int w''^2`.
+pub fn stiffness_factor(plant: &Plant, with_hub: bool) -> DMatrix<f64> {
+    let mesh = &plant.mesh;
+    let off = usize::from(with_hub);
+    let n = plant.free_dofs() + off;
+    let mut c = DMatrix::zeros(2 * mesh.elements, n);
+    for e in 0..mesh.elements {
+        let h = mesh.h(e);
+        let ka = [-6.0 / (h * h), -4.0 / h, 6.0 / (h * h), -2.0 / h];
+        let kb = [6.0 / (h * h), 2.0 / h, -6.0 / (h * h), 4.0 / h];
+        let s = (plant.params.ei * h / 3.0).sqrt();
+        let r0 = [s, 0.5 * s];
+        let r1 = [0.0, 0.5 * 3f64.sqrt() * s];
+        for j in 0..4 {
+            let d = 2 * e + j;
+            if d < FIRST_FREE {
+                continue;
+            }
+            let col = off + d - FIRST_FREE;
+            c[(2 * e, col)] += r0[0] * ka[j] + r0[1] * kb[j];
+            c[(2 * e + 1, col)] += r1[0] * ka[j] + r1[1] * kb[j];
+        }
+    }
+    c
+}
+
 /// A natural mode: frequency and shape.
 #[derive(Debug, Clone)]
 pub struct Mode {
@@ -78,7 +115,8 @@ pub struct Mode {
 /// Undamped free-hub (vehicle) modes, the rigid rotation excluded, ascending.
 pub fn vehicle_modes(plant: &Plant) -> Result<Vec<Mode>, SolverError> {
     let fe = FeMatrices::new(plant);
-    let (vals, vecs) = generalized_symmetric(&fe.k, &fe.m)?;
+    // From the stiffness factor: eps N^2, not eps N^4, relative round-off in the low modes.
+    let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &fe.m)?;
     let nodes = plant.mesh.nodes();
     // The rigid mode has lambda ~ 0: skip the one smallest eigenvalue.
     Ok(vals
@@ -104,9 +142,8 @@ pub fn vehicle_modes(plant: &Plant) -> Result<Vec<Mode>, SolverError> {
 pub fn cantilever_hz(plant: &Plant) -> Result<Vec<f64>, SolverError> {
     let fe = FeMatrices::new(plant);
     let n = fe.n() - 1;
-    let k = fe.k.view((1, 1), (n, n)).into_owned();
     let m = fe.m.view((1, 1), (n, n)).into_owned();
-    let (vals, _) = generalized_symmetric(&k, &m)?;
+    let (vals, _) = factored_symmetric(&stiffness_factor(plant, false), &m)?;
     Ok(vals
         .iter()
         .map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
@@ -205,7 +242,9 @@ pub fn closed_loop_poles_with(
 ) -> Result<Vec<Complex<f64>>, SolverError> {
     let fe = FeMatrices::new(plant);
     let (a, e) = closed_loop_pencil_with(&fe, law, loop_t);
-    let mut s = generalized_general(&a, &e)?;
+    // A shift that is no pole: a rigid mode sits at 0 in open loop.
+    let mut s =
+        pencil_shift_invert(&a, &e, SHIFT).or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?;
     sort_by_magnitude(&mut s);
     Ok(s)
 }

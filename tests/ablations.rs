@@ -1,7 +1,6 @@
 //! The ablations of issue 4 undo two design choices and show, in the Lyapunov monitor and
 //! against the exact roots, why they matter.
 
-use slewlab::control::Controller;
 use slewlab::exact::{ExactModel, Problem};
 use slewlab::modes::{closed_loop_poles_with, LoopT};
 use slewlab::record::Recorder;

@@ -575,3 +575,43 @@ fn mesh_study_shows_fourth_order_and_writes_its_files() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(!dir.path().join("b.h5").exists());
 }
+
+#[test]
+fn compare_modal_writes_errors_per_mode_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "compare-modal",
+            &scenario("fig4_pd.toml"),
+            "--modes",
+            "1,4",
+            "--elements",
+            "32",
+            "--t-end",
+            "1",
+            "--out",
+            "c.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("c.h5")).unwrap();
+    let e: Vec<f64> = f.dataset("errors/tau").unwrap().read_raw().unwrap();
+    assert_eq!(e.len(), 2);
+    assert!(e[1] < e[0], "{e:?}");
+    assert!(dir.path().join("c.png").exists());
+    let bad = slewlab(
+        dir.path(),
+        &[
+            "compare-modal",
+            &scenario("fig4_pd.toml"),
+            "--modes",
+            "0,20",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -70,8 +70,10 @@ fn vehicle_frequencies_match_and_straddle_0_318_hz() {
         let e = refine_hz(&model, m.hz).unwrap();
         assert!((m.hz - e).abs() < 1e-6 * e, "{} vs {e}", m.hz);
     }
+    // 0.318 Hz is 1/pi Hz, omega = 2 rad/s.
+    let f = std::f64::consts::FRAC_1_PI;
     assert!(
-        modes[0].hz < 0.318 && modes[1].hz > 0.318,
+        modes[0].hz < f && modes[1].hz > f,
         "{} {}",
         modes[0].hz,
         modes[1].hz
@@ -132,4 +134,32 @@ fn exact_refinement_is_independent_of_the_start() {
     let (a, _) = exact.refine(s).unwrap();
     let (b, _) = exact.refine(s * Complex::new(1.01, 0.005)).unwrap();
     assert!((a - b).norm() < 1e-12 * a.norm(), "{a} vs {b}");
+}
+
+#[test]
+fn fe_frequencies_are_upper_bounds_converging_at_order_four() {
+    // Rayleigh-Ritz with consistent mass: FE >= exact, and the factored (curvature) solve
+    // keeps the order until N = 256, where the plain reduction had lost it to round-off.
+    let p = PlantParams {
+        eta: 0.0,
+        ..PlantParams::benchmark()
+    };
+    let model = ExactModel::new(&p, Problem::FreeHub);
+    let exact: Vec<f64> = vehicle_modes(&Plant::new(p.clone(), 64)).unwrap()[..2]
+        .iter()
+        .map(|m| refine_hz(&model, m.hz).unwrap())
+        .collect();
+    let err = |n: usize| -> Vec<f64> {
+        let fe = vehicle_modes(&Plant::new(p.clone(), n)).unwrap();
+        (0..2).map(|k| (fe[k].hz - exact[k]) / exact[k]).collect()
+    };
+    let e: Vec<Vec<f64>> = [16, 32, 64, 128].iter().map(|&n| err(n)).collect();
+    eprintln!("relative errors of modes 1, 2 at N = 16, 32, 64, 128: {e:?}");
+    for k in 0..2 {
+        for w in e.windows(2) {
+            assert!(w[0][k] > 0.0 && w[1][k] > 0.0, "upper bound: {e:?}");
+            let order = (w[0][k] / w[1][k]).log2();
+            assert!(order > 3.5, "mode {}: {e:?}", k + 1);
+        }
+    }
 }

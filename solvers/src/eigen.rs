@@ -49,6 +49,110 @@ pub fn generalized_symmetric(
     Ok((vals, x))
 }
 
+/// `K x = lambda M x` by shift-invert: the symmetric-definite pencil
+/// `M x = mu (K + sigma M) x`, `mu = 1 / (lambda + sigma)`, reduced with the Cholesky
+/// factor of `K + sigma M`. The low modes then come out with relative accuracy near eps,
+/// where the plain reduction loses `eps lambda_max / lambda` (1e-3 relative at N = 128 for a
+/// stiff beam). `sigma > 0` admits a singular `K` (a free rigid mode). Ascending, with
+/// `M`-orthonormal eigenvectors.
+pub fn generalized_symmetric_shift_invert(
+    k: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    sigma: f64,
+) -> Result<(Vec<f64>, DMatrix<f64>), SolverError> {
+    let b = k + m * sigma;
+    let (mu, x) = generalized_symmetric(m, &b)?;
+    // mu descending <=> lambda ascending.
+    let n = mu.len();
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&i, &j| mu[j].total_cmp(&mu[i]));
+    let lam: Vec<f64> = idx.iter().map(|&i| 1.0 / mu[i] - sigma).collect();
+    let mut out = DMatrix::zeros(n, n);
+    for (c, &i) in idx.iter().enumerate() {
+        // x is (K + sigma M)-orthonormal: x^T M x = mu, so rescale to M-orthonormal.
+        let col = x.column(i) / mu[i].max(f64::MIN_POSITIVE).sqrt();
+        out.column_mut(c).copy_from(&col);
+    }
+    Ok((lam, out))
+}
+
+/// `K x = lambda M x` for `K = C^T C` given by its factor `C` (for a beam, the weighted
+/// element curvatures): `lambda = sigma^2` of `C L^-T`, `M = L L^T`, by faer's SVD.
+///
+/// Assembling `K` squares the condition number: its eigenvalues come out with an absolute
+/// error `eps |K|`, a relative `eps N^4` for the low modes of a beam. The singular values
+/// of the factor keep a relative `eps N^2`. Ascending, with `M`-orthonormal eigenvectors;
+/// directions that `C` does not see (a free rigid mode) get `lambda = 0`.
+pub fn factored_symmetric(
+    c: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+) -> Result<(Vec<f64>, DMatrix<f64>), SolverError> {
+    let chol = m.clone().cholesky().ok_or(SolverError::Dense {
+        what: "Cholesky factorization of the mass matrix",
+        reason: "the matrix is not positive definite".into(),
+    })?;
+    let l = chol.l();
+    let singular = || SolverError::Dense {
+        what: "triangular solve",
+        reason: "singular factor".into(),
+    };
+    let gt = l
+        .solve_lower_triangular(&c.transpose())
+        .ok_or_else(singular)?;
+    let g = gt.transpose();
+    let svd = to_faer(&g).svd().map_err(|e| SolverError::Dense {
+        what: "SVD",
+        reason: format!("{e:?}"),
+    })?;
+    let n = m.nrows();
+    let r = g.nrows().min(n);
+    let (sv, v) = (svd.S(), svd.V());
+    let mut pairs: Vec<(f64, usize)> = (0..n)
+        .map(|j| {
+            let s = if j < r { sv.column_vector()[j] } else { 0.0 };
+            (s * s, j)
+        })
+        .collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let vm = DMatrix::from_fn(n, n, |i, j| v[(i, pairs[j].1)]);
+    let x = l
+        .transpose()
+        .solve_upper_triangular(&vm)
+        .ok_or_else(singular)?;
+    Ok((pairs.iter().map(|p| p.0).collect(), x))
+}
+
+/// Eigenvalues `s` of the pencil `A z = s E z` by shift-invert: the eigenvalues `mu` of
+/// `(A - sigma E)^-1 E` (LU solves, then faer's dense eigensolver) give `s = sigma + 1/mu`.
+/// The slow poles, which verification needs, then keep their relative accuracy, where a
+/// plain QZ loses `eps |s_max| / |s|` to the stiff Kelvin-Voigt poles.
+pub fn pencil_shift_invert(
+    a: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    sigma: f64,
+) -> Result<Vec<Complex<f64>>, SolverError> {
+    let shifted = a - e * sigma;
+    let y = shifted.lu().solve(e).ok_or_else(|| SolverError::Dense {
+        what: "shift-invert LU",
+        reason: format!("A - sigma E is singular for sigma = {sigma}"),
+    })?;
+    let ev = to_faer(&y)
+        .eigenvalues()
+        .map_err(|err| SolverError::Dense {
+            what: "dense eigensolver",
+            reason: format!("{err:?}"),
+        })?;
+    Ok(ev
+        .iter()
+        .filter(|z| z.norm() > 0.0)
+        .map(|z| {
+            let w = Complex::new(z.re, z.im);
+            Complex::new(sigma, 0.0) + Complex::new(1.0, 0.0) / w
+        })
+        .filter(|z| z.re.is_finite() && z.im.is_finite())
+        .collect())
+}
+
 /// Finite eigenvalues of the pencil `A z = s E z`, by faer's QZ algorithm.
 pub fn generalized_general(
     a: &DMatrix<f64>,

@@ -1,0 +1,213 @@
+//! `slewlab compare-modal`: what the paper's truncated-modes model costs against the
+//! converged FE model.
+
+use crate::cli::{load, CliError, CompareArgs};
+use crate::io::TableFile;
+use crate::modal::{vehicle_modes_exact, ModalModel};
+use crate::modes::vehicle_modes;
+use crate::plot::{loglog, Series};
+use crate::record::Recorder;
+use crate::scenario::Overrides;
+use std::path::PathBuf;
+
+/// (name, FE signal path, units) of the compared signals.
+const SIGNALS: [(&str, &str, &str); 6] = [
+    ("theta", "hub/theta", "rad"),
+    ("theta_dot", "hub/theta_dot", "rad/s"),
+    ("M0", "beam/root_moment", "N m"),
+    ("S0", "beam/root_shear", "N"),
+    ("tau", "hub/torque", "N m"),
+    ("M", "lyapunov/M", "J"),
+];
+
+/// The closed-form mode shapes cancel terms of size `e^(beta l)`: mode 8 keeps about 1e-6.
+const MAX_MODES: usize = 8;
+
+fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    let peak = b
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / peak
+}
+
+pub fn run(a: &CompareArgs) -> Result<(), CliError> {
+    let counts: Vec<usize> = a
+        .modes
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|n| (1..=MAX_MODES).contains(n))
+                .ok_or_else(|| {
+                    CliError::Input(format!(
+                        "`--modes` = {}: `{}` is not a mode count from 1 to {MAX_MODES} (beyond, the closed-form shapes lose their digits to cosh(beta l) ~ e^(beta l))",
+                        a.modes,
+                        v.trim()
+                    ))
+                })
+        })
+        .collect::<Result<_, _>>()?;
+    let ov = Overrides {
+        elements: Some(a.elements),
+        t_end: a.t_end,
+        ..Default::default()
+    };
+    let sc = load(Some(&a.scenario), &ov)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("slewlab-compare-modal-{}.h5", sc.name)));
+    let png = out.with_extension("png");
+    if png.exists() && !a.force {
+        return Err(CliError::Input(format!(
+            "output file {} exists; pass --force to overwrite it",
+            png.display()
+        )));
+    }
+    let table = TableFile::create(&out, a.force)?;
+
+    // The FE reference.
+    let mut sim = sc.simulation()?;
+    let mut rec = Recorder::every(1);
+    sim.run(&mut [&mut rec])?;
+    let fe_modes = vehicle_modes(&sc.plant()).map_err(|e| CliError::Run(e.to_string()))?;
+    let guesses: Vec<f64> = fe_modes.iter().map(|m| m.hz).collect();
+    let nmax = counts.iter().copied().max().unwrap_or(1);
+    let modes =
+        vehicle_modes_exact(&sc.plant, &guesses, nmax).map_err(|e| CliError::Run(e.to_string()))?;
+
+    println!(
+        "compare-modal: {} to t = {} s; FE reference N = {} ({}); errors are max over time relative to the FE peak",
+        sc.name,
+        sc.config.t_end,
+        sc.elements,
+        sc.config.integrator.describe()
+    );
+    print!("{:>6}", "modes");
+    for (n, _, _) in SIGNALS {
+        print!(" {n:>11}");
+    }
+    println!(" {:>14}", "theta (rad)");
+    let mut errors = vec![Vec::new(); SIGNALS.len()];
+    let mut theta_abs = Vec::new();
+    for &n in &counts {
+        let model = ModalModel::new(&sc.plant, modes[..=n].to_vec())
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        let mut law = sc.law.controller();
+        let tr = model.run(
+            law.as_mut(),
+            sc.initial.theta,
+            sc.initial.theta_dot,
+            sc.config.dt,
+            sc.config.steps(),
+            1,
+        );
+        let modal = [
+            &tr.theta,
+            &tr.theta_dot,
+            &tr.root_moment,
+            &tr.root_shear,
+            &tr.tau,
+            &tr.lyapunov,
+        ];
+        print!("{n:>6}");
+        for (k, (_, path, _)) in SIGNALS.iter().enumerate() {
+            let e = rel_err(modal[k], rec.signal(path));
+            errors[k].push(e);
+            print!(" {e:>11.3e}");
+        }
+        let ta = tr
+            .theta
+            .iter()
+            .zip(rec.signal("hub/theta"))
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        theta_abs.push(ta);
+        println!(" {ta:>14.3e}");
+        let g = format!("traces/modes_{n}");
+        table.dataset(&format!("{g}/hub/theta"), &tr.theta, "rad", "modal model")?;
+        table.dataset(&format!("{g}/hub/torque"), &tr.tau, "N m", "modal model")?;
+        table.dataset(
+            &format!("{g}/beam/root_moment"),
+            &tr.root_moment,
+            "N m",
+            "modal model, from the modal sum",
+        )?;
+        table.dataset(
+            &format!("{g}/beam/root_shear"),
+            &tr.root_shear,
+            "N",
+            "modal model, from the modal sum",
+        )?;
+    }
+    let freq: Vec<f64> = modes[1..]
+        .iter()
+        .map(|m| m.omega / (2.0 * std::f64::consts::PI))
+        .collect();
+    let cnt: Vec<f64> = counts.iter().map(|&n| n as f64).collect();
+    table.attr("/", "software", "slewlab")?;
+    table.attr("/", "scenario", &sc.text)?;
+    table.attr(
+        "/",
+        "reference",
+        &format!(
+            "FE, N = {}, {}",
+            sc.elements,
+            sc.config.integrator.describe()
+        ),
+    )?;
+    table.dataset("modes/count", &cnt, "1", "flexible modes kept")?;
+    table.dataset(
+        "modes/exact_hz",
+        &freq,
+        "Hz",
+        "exact undamped vehicle frequencies used",
+    )?;
+    table.dataset("time", rec.signal("time"), "s", "sample times")?;
+    for (k, (name, path, units)) in SIGNALS.iter().enumerate() {
+        table.dataset(
+            &format!("errors/{name}"),
+            &errors[k],
+            "1",
+            &format!("max over time |modal - FE| / max |FE| ({units})"),
+        )?;
+        table.dataset(
+            &format!("reference/{path}"),
+            rec.signal(path),
+            units,
+            "FE reference",
+        )?;
+    }
+    table.dataset(
+        "errors/theta_abs",
+        &theta_abs,
+        "rad",
+        "max over time |theta_modal - theta_FE|",
+    )?;
+    let path = table.finish()?;
+    let series: Vec<Series> = SIGNALS
+        .iter()
+        .enumerate()
+        .map(|(k, (name, _, _))| Series {
+            name: name.to_string(),
+            points: cnt.iter().copied().zip(errors[k].iter().copied()).collect(),
+        })
+        .collect();
+    loglog(
+        &png,
+        &format!(
+            "truncated exact modes vs FE (N = {}): {}",
+            sc.elements, sc.name
+        ),
+        "flexible modes kept",
+        "max error / FE peak",
+        &series,
+    )
+    .map_err(|e| CliError::Run(e.to_string()))?;
+    println!("wrote {} and {}", path.display(), png.display());
+    Ok(())
+}

@@ -1,0 +1,335 @@
+//! The paper's model: the vehicle's exact free-hub modes truncated after the n-th flexible
+//! mode, driven by the same laws. It exists to measure what the truncation costs against
+//! the converged FE model (`slewlab compare-modal`).
+//!
+//! Mode `i` has the hub rotation `Theta_i`, the absolute deflection `Y_i(x)` (from the null
+//! vector of [`crate::exact`]'s characteristic matrix at `s = j w_i`), the modal mass
+//! `M_i = I_r Theta_i^2 + int rhoA Y_i^2 + m Y_i(L)^2 + J Y_i'(L)^2` and stiffness
+//! `w_i^2 M_i`; mode 0 is the rigid rotation. With Kelvin-Voigt damping, which is
+//! stiffness-proportional and so stays modal, the coordinates `eta` obey
+//!
+//! ```text
+//! M_i eta_i'' + (eta + beta_R) K_i eta_i' + K_i eta_i = Theta_i tau + f Y_i(x_f)
+//! theta = sum Theta_i eta_i,   M0 = EI sum Y_i''(l0) (eta_i + eta eta_i'),   S0 likewise with Y_i'''
+//! ```
+//!
+//! The root forces come from the modal sum, as in the paper, so `T = l0 S0 - M0` no longer
+//! equals `tau - I_r thetaddot`: that is the truncation's error in the loop. The closed loop
+//! is linear, `z' = F z + g(t)`, and is advanced with the exact matrix exponential of `F`
+//! over each step (inputs held at the step's midpoint), so the comparison carries no time
+//! discretization error beyond that of the inputs.
+
+use crate::control::{Controller, LinearLaw};
+use crate::exact::{krylov, ExactModel, Problem};
+use crate::plant::PlantParams;
+use nalgebra::{Complex, DMatrix, DVector};
+
+/// One exact vehicle mode.
+#[derive(Debug, Clone)]
+pub struct VehicleMode {
+    /// rad/s (0 for the rigid rotation).
+    pub omega: f64,
+    pub theta: f64,
+    /// `Y''(l0)` and `Y'''(l0)`.
+    pub curvature: f64,
+    pub shear: f64,
+    pub mass: f64,
+}
+
+/// Why a modal model cannot be built.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum ModalError {
+    #[error(
+        "mode {mode}: Newton did not converge to an exact vehicle frequency near {guess_hz} Hz"
+    )]
+    Root { mode: usize, guess_hz: f64 },
+    #[error(
+        "the modal model keeps damping modal only without Rayleigh alpha (rayleigh_alpha = {0})"
+    )]
+    RayleighAlpha(f64),
+}
+
+/// `Y`, `Y'` at `xi` of a mode with root values `(Theta, Y0'', Y0''')`, and `beta^4`.
+fn shape(p: &PlantParams, b4: f64, v: [f64; 3], xi: f64) -> (f64, f64) {
+    let k = krylov(Complex::new(b4, 0.0), xi).map(|z| z.re);
+    let y = v[0] * (p.l0 * k[0] + k[1]) + v[1] * k[2] + v[2] * k[3];
+    let y1 = v[0] * (p.l0 * b4 * k[3] + k[0]) + v[1] * k[1] + v[2] * k[2];
+    (y, y1)
+}
+
+/// Gauss-Legendre nodes and weights (5 points) on [-1, 1].
+const GL5: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+    (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+];
+
+/// The rigid rotation and the first `n` exact flexible vehicle modes (undamped), from
+/// frequency guesses in Hz (FE values).
+pub fn vehicle_modes_exact(
+    p: &PlantParams,
+    guesses_hz: &[f64],
+    n: usize,
+) -> Result<Vec<VehicleMode>, ModalError> {
+    let mut undamped = p.clone();
+    undamped.eta = 0.0;
+    undamped.rayleigh_beta = 0.0;
+    undamped.rayleigh_alpha = 0.0;
+    let model = ExactModel::new(&undamped, Problem::FreeHub);
+    let rigid_mass = p.ir
+        + p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0
+        + p.tip_mass * (p.l0 + p.l).powi(2)
+        + p.tip_inertia;
+    let mut modes = vec![VehicleMode {
+        omega: 0.0,
+        theta: 1.0,
+        curvature: 0.0,
+        shear: 0.0,
+        mass: rigid_mass,
+    }];
+    for (i, &g) in guesses_hz.iter().take(n).enumerate() {
+        let w0 = 2.0 * std::f64::consts::PI * g;
+        let (s, _) = model
+            .refine(Complex::new(0.0, w0))
+            .ok_or(ModalError::Root {
+                mode: i + 1,
+                guess_hz: g,
+            })?;
+        let omega = s.im.abs();
+        if (omega - w0).abs() > 1e-3 * w0 {
+            return Err(ModalError::Root {
+                mode: i + 1,
+                guess_hz: g,
+            });
+        }
+        let m = model.matrix(Complex::new(0.0, omega));
+        // The null vector: the cross product of the two tip rows (real at s = j w).
+        let (r0, r1) = (
+            [m[(0, 0)].re, m[(0, 1)].re, m[(0, 2)].re],
+            [m[(1, 0)].re, m[(1, 1)].re, m[(1, 2)].re],
+        );
+        let mut v = [
+            r0[1] * r1[2] - r0[2] * r1[1],
+            r0[2] * r1[0] - r0[0] * r1[2],
+            r0[0] * r1[1] - r0[1] * r1[0],
+        ];
+        let b4 = undamped.rho_a * omega * omega / undamped.ei;
+        // Normalize to a unit tip deflection in the hub frame, w(L) = Y(L) - (l0 + l) Theta.
+        let (yl, _) = shape(&undamped, b4, v, p.l);
+        let wl = yl - (p.l0 + p.l) * v[0];
+        for x in v.iter_mut() {
+            *x /= wl;
+        }
+        // Modal mass by composite Gauss-Legendre (40 panels, 5 points).
+        let panels = 40;
+        let h = p.l / panels as f64;
+        let mut int = 0.0;
+        for k in 0..panels {
+            for (xg, wg) in GL5 {
+                let xi = h * (k as f64 + 0.5 * (xg + 1.0));
+                let (y, _) = shape(&undamped, b4, v, xi);
+                int += 0.5 * h * wg * y * y;
+            }
+        }
+        let (yl, y1l) = shape(&undamped, b4, v, p.l);
+        let mass =
+            p.ir * v[0] * v[0] + p.rho_a * int + p.tip_mass * yl * yl + p.tip_inertia * y1l * y1l;
+        modes.push(VehicleMode {
+            omega,
+            theta: v[0],
+            curvature: v[1],
+            shear: v[2],
+            mass,
+        });
+    }
+    Ok(modes)
+}
+
+/// A truncated modal model closed by a law.
+pub struct ModalModel {
+    pub p: PlantParams,
+    pub modes: Vec<VehicleMode>,
+    /// `Y_i(x_f)` of each mode (absolute deflection at the force).
+    load_shape: Vec<f64>,
+}
+
+/// One saved sample of a modal run.
+#[derive(Debug, Clone, Default)]
+pub struct ModalTrace {
+    pub time: Vec<f64>,
+    pub theta: Vec<f64>,
+    pub theta_dot: Vec<f64>,
+    pub tau: Vec<f64>,
+    pub root_shear: Vec<f64>,
+    pub root_moment: Vec<f64>,
+    pub lyapunov: Vec<f64>,
+}
+
+impl ModalModel {
+    pub fn new(p: &PlantParams, modes: Vec<VehicleMode>) -> Result<Self, ModalError> {
+        if p.rayleigh_alpha != 0.0 {
+            return Err(ModalError::RayleighAlpha(p.rayleigh_alpha));
+        }
+        let load_shape = modes
+            .iter()
+            .map(|m| match p.force {
+                Some(f) if m.omega > 0.0 => {
+                    let b4 = p.rho_a * m.omega * m.omega / p.ei;
+                    shape(p, b4, [m.theta, m.curvature, m.shear], f.x_f - p.l0).0
+                }
+                Some(f) => f.x_f,
+                None => 0.0,
+            })
+            .collect();
+        Ok(Self {
+            p: p.clone(),
+            modes,
+            load_shape,
+        })
+    }
+
+    fn n(&self) -> usize {
+        self.modes.len()
+    }
+
+    /// `T = l0 S0 - M0` as coefficients of `(eta, eta')`, and `(S0, M0)` coefficients.
+    fn root_rows(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let bk = self.p.eta + self.p.rayleigh_beta;
+        let ei = self.p.ei;
+        let s: Vec<f64> = self.modes.iter().map(|m| ei * m.shear).collect();
+        let mo: Vec<f64> = self.modes.iter().map(|m| ei * m.curvature).collect();
+        let t: Vec<f64> = s.iter().zip(&mo).map(|(a, b)| self.p.l0 * a - b).collect();
+        let tv: Vec<f64> = t.iter().map(|x| x * bk).collect();
+        (t, tv, s, mo)
+    }
+
+    /// Runs the law from rest in the hub frame at `theta0`, `theta_dot0`, for `steps` of `dt`,
+    /// saving every `every`-th step (and t = 0).
+    pub fn run(
+        &self,
+        law: &mut dyn Controller,
+        theta0: f64,
+        theta_dot0: f64,
+        dt: f64,
+        steps: u64,
+        every: u64,
+    ) -> ModalTrace {
+        let n = self.n();
+        let ll: LinearLaw = law.law();
+        let ns = ll.n_states();
+        let dim = 2 * n + ns;
+        let (t, tv, srow, mrow) = self.root_rows();
+        let bk = self.p.eta + self.p.rayleigh_beta;
+        let th: Vec<f64> = self.modes.iter().map(|m| m.theta).collect();
+        // tau = d_theta theta + d_rate thetadot + d_T T + c.xi + u: a row over z.
+        let mut tau_row = DVector::zeros(dim);
+        for i in 0..n {
+            tau_row[i] = ll.d_theta * th[i] + ll.d_t * t[i];
+            tau_row[n + i] = ll.d_rate * th[i] + ll.d_t * tv[i];
+        }
+        for k in 0..ns {
+            tau_row[2 * n + k] = ll.c[k];
+        }
+        let mut f = DMatrix::zeros(dim, dim);
+        for i in 0..n {
+            f[(i, n + i)] = 1.0;
+            let m = &self.modes[i];
+            let k = m.omega * m.omega * m.mass;
+            f[(n + i, i)] -= k / m.mass;
+            f[(n + i, n + i)] -= bk * k / m.mass;
+            for j in 0..dim {
+                f[(n + i, j)] += m.theta * tau_row[j] / m.mass;
+            }
+        }
+        for k in 0..ns {
+            let r = 2 * n + k;
+            for j in 0..ns {
+                f[(r, 2 * n + j)] += ll.a[k * ns + j];
+            }
+            for i in 0..n {
+                f[(r, i)] += ll.b_theta[k] * th[i] + ll.b_t[k] * t[i];
+                f[(r, n + i)] += ll.b_rate[k] * th[i] + ll.b_t[k] * tv[i];
+            }
+        }
+        // exp([[F, I], [0, 0]] dt) = [[Phi, Gamma], [0, I]]: Gamma integrates a held input.
+        let mut aug = DMatrix::zeros(2 * dim, 2 * dim);
+        aug.view_mut((0, 0), (dim, dim)).copy_from(&(&f * dt));
+        aug.view_mut((0, dim), (dim, dim))
+            .copy_from(&(DMatrix::identity(dim, dim) * dt));
+        let ex = aug.exp();
+        let phi = ex.view((0, 0), (dim, dim)).into_owned();
+        let gamma = ex.view((0, dim), (dim, dim)).into_owned();
+
+        let mut z = DVector::zeros(dim);
+        // The beam at rest in the hub frame: all motion in the rigid coordinate.
+        z[0] = theta0;
+        z[n] = theta_dot0;
+        let xi0 = law.initial_states(theta0, theta_dot0);
+        for k in 0..ns {
+            z[2 * n + k] = xi0[k];
+        }
+        let mut e = vec![0.0; ns];
+        let input = |law: &dyn Controller, time: f64, e: &mut [f64]| {
+            let u = law.exogenous(time, e);
+            let mut g = DVector::zeros(dim);
+            for i in 0..n {
+                let m = &self.modes[i];
+                let q = self.p.force.map_or(0.0, |pf| pf.f * self.load_shape[i]);
+                g[n + i] = (m.theta * u + q) / m.mass;
+            }
+            for k in 0..ns {
+                g[2 * n + k] = e[k];
+            }
+            (g, u)
+        };
+        let (a, b) = law.weights();
+        let mut tr = ModalTrace::default();
+        let record = |tr: &mut ModalTrace,
+                      z: &DVector<f64>,
+                      time: f64,
+                      law: &dyn Controller,
+                      e: &mut [f64]| {
+            let (_, u) = input(law, time, e);
+            let theta: f64 = (0..n).map(|i| th[i] * z[i]).sum();
+            let rate: f64 = (0..n).map(|i| th[i] * z[n + i]).sum();
+            let tau = tau_row.dot(z) + u;
+            let s0: f64 = (0..n).map(|i| srow[i] * (z[i] + bk * z[n + i])).sum();
+            let m0: f64 = (0..n).map(|i| mrow[i] * (z[i] + bk * z[n + i])).sum();
+            let xi: Vec<f64> = (0..ns).map(|k| z[2 * n + k]).collect();
+            let mut energy = 0.0;
+            for i in 0..n {
+                let m = &self.modes[i];
+                energy += 0.5 * m.mass * (z[n + i] * z[n + i] + m.omega * m.omega * z[i] * z[i]);
+            }
+            let h_hub = 0.5 * self.p.ir * rate * rate;
+            let u_load: f64 = -(0..n)
+                .map(|i| self.p.force.map_or(0.0, |pf| pf.f * self.load_shape[i]) * z[i])
+                .sum::<f64>();
+            let h_beam = energy - h_hub + u_load;
+            tr.time.push(time);
+            tr.theta.push(theta);
+            tr.theta_dot.push(rate);
+            tr.tau.push(tau);
+            tr.root_shear.push(s0);
+            tr.root_moment.push(m0);
+            tr.lyapunov
+                .push(a * h_hub + b * h_beam + law.potential(time, theta, rate, &xi));
+        };
+        record(&mut tr, &z, 0.0, law, &mut e);
+        for step in 1..=steps {
+            let tm = (step as f64 - 0.5) * dt;
+            let (g, _) = input(law, tm, &mut e);
+            z = &phi * &z + &gamma * g;
+            let time = step as f64 * dt;
+            let theta: f64 = (0..n).map(|i| th[i] * z[i]).sum();
+            let rate: f64 = (0..n).map(|i| th[i] * z[n + i]).sum();
+            law.update(time, dt, theta, rate);
+            if step % every == 0 {
+                record(&mut tr, &z, time, law, &mut e);
+            }
+        }
+        tr
+    }
+}
