@@ -83,6 +83,30 @@ pub enum StudyCommand {
     Mesh(StudyArgs),
     /// Refine the time step on the scenario's (or --elements') mesh.
     Dt(StudyArgs),
+    /// Energy decay: the fitted exponential rate of the monitored function against
+    /// 2 |Re| of the slowest closed-loop pole, and the first flexible mode's logarithmic
+    /// decrement, for each scenario given.
+    Decay(DecayArgs),
+}
+
+/// Options of `study decay`.
+#[derive(Args, Debug, Clone)]
+pub struct DecayArgs {
+    /// Scenario files (TOML).
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output HDF5 file [default: slewlab-study-decay.h5].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `study`.

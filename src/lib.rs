@@ -28,6 +28,7 @@
 pub mod cli;
 mod compare_cli;
 pub mod control;
+mod decay;
 pub mod exact;
 pub mod io;
 pub mod lyapunov;

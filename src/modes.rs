@@ -15,7 +15,9 @@
 use crate::control::LinearLaw;
 use crate::plant::{Plant, FIRST_FREE};
 use nalgebra::{Complex, DMatrix};
-use slewlab_solvers::eigen::{factored_symmetric, pencil_shift_invert};
+use slewlab_solvers::eigen::{
+    factored_symmetric, pencil_shift_invert, pencil_shift_invert_vectors,
+};
 use slewlab_solvers::SolverError;
 
 /// The shift of the shift-invert pole solver (1/s): near the slow poles, which verification
@@ -259,4 +261,54 @@ pub fn sort_by_magnitude(s: &mut [Complex<f64>]) {
             a.total_cmp(&b)
         }
     });
+}
+
+/// A closed-loop pole with the share of its mode's kinetic energy, `Xdot^H M Xdot`, that
+/// lies in the beam's elastic DOFs (0 for a rigid rotation, near 1 for a flexible mode
+/// whose hub barely moves).
+#[derive(Debug, Clone, Copy)]
+pub struct PoleMode {
+    pub s: Complex<f64>,
+    pub elastic_share: f64,
+}
+
+/// Closed-loop poles with their elastic shares, sorted by `|s|`.
+pub fn closed_loop_modes(plant: &Plant, law: &LinearLaw) -> Result<Vec<PoleMode>, SolverError> {
+    let fe = FeMatrices::new(plant);
+    let (a, e) = closed_loop_pencil(&fe, law);
+    let n = fe.n();
+    let vecs = pencil_shift_invert_vectors(&a, &e, SHIFT)?;
+    let mut out: Vec<PoleMode> = vecs
+        .into_iter()
+        .map(|(s, v)| {
+            // Velocities are the second block; kinetic energy of all DOFs and of the beam's.
+            let vel: Vec<Complex<f64>> = (0..n).map(|i| v[n + i]).collect();
+            let quad = |from: usize| {
+                let mut q = 0.0;
+                for i in from..n {
+                    for j in from..n {
+                        q += (vel[i].conj() * vel[j]).re * fe.m[(i, j)];
+                    }
+                }
+                q
+            };
+            let total = quad(0);
+            let elastic = quad(1);
+            PoleMode {
+                s,
+                elastic_share: if total > 0.0 { elastic / total } else { 0.0 },
+            }
+        })
+        .collect();
+    out.sort_by(|x, y| x.s.norm().total_cmp(&y.s.norm()));
+    Ok(out)
+}
+
+/// The first flexible mode: the slowest oscillatory pole (`Im s > 0`) whose kinetic energy
+/// lies mostly (> 1/2) in the beam's elastic DOFs.
+pub fn first_flexible(modes: &[PoleMode]) -> Option<PoleMode> {
+    modes
+        .iter()
+        .copied()
+        .find(|m| m.s.im > 0.0 && m.elastic_share > 0.5)
 }

@@ -24,6 +24,7 @@ pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
     let (kind, a) = match cmd {
         StudyCommand::Mesh(a) => (StudyKind::Mesh, a),
         StudyCommand::Dt(a) => (StudyKind::Dt, a),
+        StudyCommand::Decay(a) => return crate::decay::run(a),
     };
     run_kind(kind, a)
 }

@@ -615,3 +615,47 @@ fn compare_modal_writes_errors_per_mode_count() {
     );
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn decay_study_matches_the_slowest_pole_and_the_kelvin_voigt_decrement() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "decay",
+            &scenario("fig4_pd.toml"),
+            &scenario("fig6_observer.toml"),
+            "--elements",
+            "16",
+            "--out",
+            "d.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("d.h5")).unwrap();
+    let fit: Vec<f64> = f.dataset("decay/fitted_rate").unwrap().read_raw().unwrap();
+    let pred: Vec<f64> = f
+        .dataset("decay/predicted_rate")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    // M oscillates about its envelope exp(2 Re s t); the log fit lands within 10 % of 2|Re s|.
+    for (a, b) in fit.iter().zip(&pred) {
+        assert!((a / b - 1.0).abs() < 0.1, "fitted {a}, predicted {b}");
+    }
+    // Open loop, Kelvin-Voigt: s^2 + eta w^2 s + w^2 = 0, delta = pi eta w / sqrt(1 - (eta w / 2)^2).
+    let d: Vec<f64> = f
+        .dataset("decrement/open_loop")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    let w = 2.0 * std::f64::consts::PI * 0.305_932_457_435_5;
+    let eta = 0.005;
+    let want = std::f64::consts::PI * eta * w / (1.0 - (eta * w / 2.0).powi(2)).sqrt();
+    assert!((d[0] - want).abs() < 1e-5 * want, "{} vs {want}", d[0]);
+}

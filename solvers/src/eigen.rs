@@ -153,6 +153,38 @@ pub fn pencil_shift_invert(
         .collect())
 }
 
+/// [`pencil_shift_invert`] with the right eigenvectors (columns, complex).
+pub fn pencil_shift_invert_vectors(
+    a: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    sigma: f64,
+) -> Result<Vec<(Complex<f64>, Vec<Complex<f64>>)>, SolverError> {
+    let shifted = a - e * sigma;
+    let y = shifted.lu().solve(e).ok_or_else(|| SolverError::Dense {
+        what: "shift-invert LU",
+        reason: format!("A - sigma E is singular for sigma = {sigma}"),
+    })?;
+    let ev = to_faer(&y).eigen().map_err(|err| SolverError::Dense {
+        what: "dense eigensolver",
+        reason: format!("{err:?}"),
+    })?;
+    let (s, u) = (ev.S(), ev.U());
+    let n = y.nrows();
+    Ok((0..n)
+        .filter_map(|j| {
+            let z = s.column_vector()[j];
+            if z.norm() == 0.0 {
+                return None;
+            }
+            let lam = Complex::new(sigma, 0.0) + Complex::new(1.0, 0.0) / Complex::new(z.re, z.im);
+            let v = (0..n)
+                .map(|i| Complex::new(u[(i, j)].re, u[(i, j)].im))
+                .collect();
+            Some((lam, v))
+        })
+        .collect())
+}
+
 /// Finite eigenvalues of the pencil `A z = s E z`, by faer's QZ algorithm.
 pub fn generalized_general(
     a: &DMatrix<f64>,
