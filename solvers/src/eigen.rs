@@ -153,12 +153,15 @@ pub fn pencil_shift_invert(
         .collect())
 }
 
-/// [`pencil_shift_invert`] with the right eigenvectors (columns, complex).
+/// An eigenvalue with its right eigenvector.
+pub type EigenPair = (Complex<f64>, Vec<Complex<f64>>);
+
+/// [`pencil_shift_invert`] with the right eigenvectors.
 pub fn pencil_shift_invert_vectors(
     a: &DMatrix<f64>,
     e: &DMatrix<f64>,
     sigma: f64,
-) -> Result<Vec<(Complex<f64>, Vec<Complex<f64>>)>, SolverError> {
+) -> Result<Vec<EigenPair>, SolverError> {
     let shifted = a - e * sigma;
     let y = shifted.lu().solve(e).ok_or_else(|| SolverError::Dense {
         what: "shift-invert LU",
