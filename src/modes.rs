@@ -19,59 +19,79 @@ use slewlab_solvers::eigen::{
     factored_symmetric, pencil_shift_invert, pencil_shift_invert_vectors,
 };
 use slewlab_solvers::SolverError;
+use slewlab_solvers::arnoldi::arnoldi;
+use slewlab_solvers::sparse::SparseLu;
 
 /// The shift of the shift-invert pole solver (1/s): near the slow poles, which verification
 /// needs most accurately, and clear of the open loop's rigid pole at `s = 0`.
 const SHIFT: f64 = 0.0371;
 
-/// Dense mass, damping and stiffness over `X = (theta, q_free)`.
+/// A sparse matrix as `(row, col, value)` entries; duplicates add up.
+pub type Triplets = Vec<(usize, usize, f64)>;
+
+fn dense(n: usize, t: &[(usize, usize, f64)]) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(n, n);
+    for &(i, j, v) in t {
+        m[(i, j)] += v;
+    }
+    m
+}
+
+/// Mass, damping and stiffness over `X = (theta, q_free)`, as sparse entries (both
+/// triangles).
 #[derive(Debug, Clone)]
 pub struct FeMatrices {
-    pub m: DMatrix<f64>,
-    pub c: DMatrix<f64>,
-    pub k: DMatrix<f64>,
+    pub m: Triplets,
+    pub c: Triplets,
+    pub k: Triplets,
     pub ir: f64,
+    n: usize,
 }
 
 impl FeMatrices {
     pub fn new(plant: &Plant) -> Self {
-        let nf = plant.free_dofs();
-        let n = nf + 1;
-        let at = |i: usize| {
-            if i == 0 {
-                None
-            } else {
-                Some(FIRST_FREE + i - 1)
+        let n = plant.free_dofs() + 1;
+        let x = |d: usize| 1 + d - FIRST_FREE;
+        let (mut m, mut c, mut k) = (Vec::new(), Vec::new(), Vec::new());
+        let (am, bk) = (plant.damp_mass(), plant.damp_stiff());
+        let both = |t: &mut Triplets, i: usize, j: usize, v: f64| {
+            t.push((i, j, v));
+            if i != j {
+                t.push((j, i, v));
             }
         };
-        let mut m = DMatrix::zeros(n, n);
-        let mut k = DMatrix::zeros(n, n);
-        for i in 0..n {
-            for j in 0..n {
-                m[(i, j)] = match (at(i), at(j)) {
-                    (None, None) => plant.params.ir + plant.i_beam,
-                    (None, Some(b)) | (Some(b), None) => plant.m_r[b],
-                    (Some(a), Some(b)) => plant.mass.get(a, b),
-                };
-                if let (Some(a), Some(b)) = (at(i), at(j)) {
-                    k[(i, j)] = plant.stiffness.get(a, b);
-                }
+        for (i, j, v) in plant.mass.upper_entries() {
+            if i >= FIRST_FREE && j >= FIRST_FREE {
+                both(&mut m, x(i), x(j), v);
+                both(&mut c, x(i), x(j), am * v);
+                let kv = plant.stiffness.get(i, j);
+                both(&mut k, x(i), x(j), kv);
+                both(&mut c, x(i), x(j), bk * kv);
             }
         }
+        for d in FIRST_FREE..plant.dofs() {
+            both(&mut m, 0, x(d), plant.m_r[d]);
+            both(&mut c, 0, x(d), am * plant.m_r[d]);
+        }
+        m.push((0, 0, plant.params.ir + plant.i_beam));
         // Rayleigh alpha acts on the beam's absolute velocity, not on the hub.
-        let mut beam_m = m.clone();
-        beam_m[(0, 0)] -= plant.params.ir;
-        let c = beam_m * plant.damp_mass() + &k * plant.damp_stiff();
+        c.push((0, 0, am * plant.i_beam));
         Self {
             m,
             c,
             k,
             ir: plant.params.ir,
+            n,
         }
     }
 
+    /// The dense mass matrix.
+    pub fn mass(&self) -> DMatrix<f64> {
+        dense(self.n, &self.m)
+    }
+
     fn n(&self) -> usize {
-        self.m.nrows()
+        self.n
     }
 }
 
@@ -118,7 +138,7 @@ pub struct Mode {
 pub fn vehicle_modes(plant: &Plant) -> Result<Vec<Mode>, SolverError> {
     let fe = FeMatrices::new(plant);
     // From the stiffness factor: eps N^2, not eps N^4, relative round-off in the low modes.
-    let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &fe.m)?;
+    let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &fe.mass())?;
     let nodes = plant.mesh.nodes();
     // The rigid mode has lambda ~ 0: skip the one smallest eigenvalue.
     Ok(vals
@@ -144,7 +164,7 @@ pub fn vehicle_modes(plant: &Plant) -> Result<Vec<Mode>, SolverError> {
 pub fn cantilever_hz(plant: &Plant) -> Result<Vec<f64>, SolverError> {
     let fe = FeMatrices::new(plant);
     let n = fe.n() - 1;
-    let m = fe.m.view((1, 1), (n, n)).into_owned();
+    let m = fe.mass().view((1, 1), (n, n)).into_owned();
     let (vals, _) = factored_symmetric(&stiffness_factor(plant, false), &m)?;
     Ok(vals
         .iter()
@@ -162,7 +182,7 @@ pub enum LoopT {
     ShapeDerivatives([f64; 2], f64),
 }
 
-/// The closed-loop pencil `(A, E)` of a linear law (see the module docs).
+/// The closed-loop pencil `(A, E)` of a linear law (see the module docs), dense.
 pub fn closed_loop_pencil(fe: &FeMatrices, law: &LinearLaw) -> (DMatrix<f64>, DMatrix<f64>) {
     closed_loop_pencil_with(fe, law, LoopT::Reaction)
 }
@@ -173,62 +193,101 @@ pub fn closed_loop_pencil_with(
     law: &LinearLaw,
     loop_t: LoopT,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
-    if let LoopT::ShapeDerivatives(tc, bk) = loop_t {
-        // tau = d_theta theta + d_rate thetadot + d_T T_sd + c.xi: no acceleration feedback.
-        let plain = LinearLaw {
-            d_t: 0.0,
-            b_t: vec![0.0; law.n_states()],
-            ..law.clone()
-        };
-        let (mut a, e) = closed_loop_pencil_with(fe, &plain, LoopT::Reaction);
-        let n = fe.n();
-        for (row, g) in std::iter::once((n, law.d_t))
-            .chain((0..law.n_states()).map(|i| (2 * n + i, law.b_t[i])))
-        {
-            for j in 0..2 {
-                a[(row, 1 + j)] += g * tc[j];
-                a[(row, n + 1 + j)] += g * tc[j] * bk;
-            }
-        }
-        return (a, e);
-    }
+    let (a, e, dim) = pencil_triplets(fe, law, loop_t);
+    (dense(dim, &a), dense(dim, &e))
+}
+
+/// The pencil as sparse entries, and its dimension.
+pub fn pencil_triplets(
+    fe: &FeMatrices,
+    law: &LinearLaw,
+    loop_t: LoopT,
+) -> (Triplets, Triplets, usize) {
     let n = fe.n();
     let ns = law.n_states();
     let dim = 2 * n + ns;
-    let g = 1.0 / (1.0 - law.d_t);
-    let mut a = DMatrix::zeros(dim, dim);
-    let mut e = DMatrix::zeros(dim, dim);
+    let (mut a, mut e) = (Vec::new(), Vec::new());
     for i in 0..n {
-        e[(i, i)] = 1.0;
-        a[(i, n + i)] = 1.0;
+        e.push((i, i, 1.0));
+        a.push((i, n + i, 1.0));
     }
-    for i in 0..n {
-        for j in 0..n {
-            e[(n + i, n + j)] = fe.m[(i, j)];
-            a[(n + i, j)] = -fe.k[(i, j)];
-            a[(n + i, n + j)] = -fe.c[(i, j)];
-        }
+    for &(i, j, v) in &fe.m {
+        e.push((n + i, n + j, v));
     }
+    for &(i, j, v) in &fe.k {
+        a.push((n + i, j, -v));
+    }
+    for &(i, j, v) in &fe.c {
+        a.push((n + i, n + j, -v));
+    }
+    // How T enters: T = tau - I_r thetaddot (reaction recovery), or T = t . (q + bk qdot)
+    // on the first free node (the shape-derivative ablation), which feeds back no
+    // acceleration.
+    let (d_t, b_t): (f64, Vec<f64>) = match loop_t {
+        LoopT::Reaction => (law.d_t, law.b_t.clone()),
+        LoopT::ShapeDerivatives(..) => (0.0, vec![0.0; ns]),
+    };
+    let g = 1.0 / (1.0 - d_t);
     // Hub row: tau moved to the left with its acceleration term.
-    e[(n, n)] += law.d_t * fe.ir * g;
-    a[(n, 0)] += law.d_theta * g;
-    a[(n, n)] += law.d_rate * g;
+    e.push((n, n, d_t * fe.ir * g));
+    a.push((n, 0, law.d_theta * g));
+    a.push((n, n, law.d_rate * g));
     for j in 0..ns {
-        a[(n, 2 * n + j)] += law.c[j] * g;
+        a.push((n, 2 * n + j, law.c[j] * g));
     }
     // Controller rows: xi' = A xi + b_theta theta + b_rate thetadot + b_T T,
     // T = (d_theta theta + d_rate thetadot + c.xi - I_r thetaddot) g.
     for i in 0..ns {
         let r = 2 * n + i;
-        e[(r, r)] = 1.0;
-        e[(r, n)] = law.b_t[i] * fe.ir * g;
+        e.push((r, r, 1.0));
+        e.push((r, n, b_t[i] * fe.ir * g));
         for j in 0..ns {
-            a[(r, 2 * n + j)] = law.a[i * ns + j] + law.b_t[i] * law.c[j] * g;
+            a.push((r, 2 * n + j, law.a[i * ns + j] + b_t[i] * law.c[j] * g));
         }
-        a[(r, 0)] = law.b_theta[i] + law.b_t[i] * law.d_theta * g;
-        a[(r, n)] = law.b_rate[i] + law.b_t[i] * law.d_rate * g;
+        a.push((r, 0, law.b_theta[i] + b_t[i] * law.d_theta * g));
+        a.push((r, n, law.b_rate[i] + b_t[i] * law.d_rate * g));
     }
-    (a, e)
+    if let LoopT::ShapeDerivatives(tc, bk) = loop_t {
+        let rows = std::iter::once((n, law.d_t)).chain((0..ns).map(|i| (2 * n + i, law.b_t[i])));
+        for (row, gain) in rows {
+            for j in 0..2 {
+                a.push((row, 1 + j, gain * tc[j]));
+                a.push((row, n + 1 + j, gain * tc[j] * bk));
+            }
+        }
+    }
+    (a, e, dim)
+}
+
+/// Above this pencil dimension the poles come from sparse shift-invert Arnoldi, which
+/// returns only the slowest ones (those it converges), instead of a dense solve.
+pub const DENSE_LIMIT: usize = 1200;
+
+/// The slowest poles of a large pencil: Arnoldi on `(A - sigma E)^-1 E` with a sparse LU.
+fn sparse_slowest(
+    a: &Triplets,
+    e: &Triplets,
+    dim: usize,
+) -> Result<Vec<Complex<f64>>, SolverError> {
+    let mut shifted = a.clone();
+    shifted.extend(e.iter().map(|&(i, j, v)| (i, j, -SHIFT * v)));
+    let mut lu = SparseLu::from_triplets(dim, &shifted)?;
+    let mut ex = vec![0.0; dim];
+    let start: Vec<f64> = (0..dim)
+        .map(|i| 1.0 + ((i * 7919) % 97) as f64 / 97.0)
+        .collect();
+    let ritz = arnoldi(dim, 160, &start, 1e-11, |x, y| {
+        ex.iter_mut().for_each(|v| *v = 0.0);
+        for &(i, j, v) in e {
+            ex[i] += v * x[j];
+        }
+        lu.solve_in_place(&mut ex);
+        y.copy_from_slice(&ex);
+    });
+    Ok(ritz
+        .iter()
+        .map(|r| Complex::new(SHIFT, 0.0) + Complex::new(1.0, 0.0) / r.value)
+        .collect())
 }
 
 /// Closed-loop poles of a law on the FE model, sorted by `|s|`.
@@ -243,10 +302,15 @@ pub fn closed_loop_poles_with(
     loop_t: LoopT,
 ) -> Result<Vec<Complex<f64>>, SolverError> {
     let fe = FeMatrices::new(plant);
-    let (a, e) = closed_loop_pencil_with(&fe, law, loop_t);
-    // A shift that is no pole: a rigid mode sits at 0 in open loop.
-    let mut s =
-        pencil_shift_invert(&a, &e, SHIFT).or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?;
+    let (at, et, dim) = pencil_triplets(&fe, law, loop_t);
+    let mut s = if dim > DENSE_LIMIT {
+        sparse_slowest(&at, &et, dim)?
+    } else {
+        let (a, e) = (dense(dim, &at), dense(dim, &et));
+        // A shift that is no pole: a rigid mode sits at 0 in open loop.
+        pencil_shift_invert(&a, &e, SHIFT)
+            .or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?
+    };
     sort_by_magnitude(&mut s);
     Ok(s)
 }
@@ -278,6 +342,7 @@ pub fn closed_loop_modes(plant: &Plant, law: &LinearLaw) -> Result<Vec<PoleMode>
     let (a, e) = closed_loop_pencil(&fe, law);
     let n = fe.n();
     let vecs = pencil_shift_invert_vectors(&a, &e, SHIFT)?;
+    let mass = fe.mass();
     let mut out: Vec<PoleMode> = vecs
         .into_iter()
         .map(|(s, v)| {
@@ -287,7 +352,7 @@ pub fn closed_loop_modes(plant: &Plant, law: &LinearLaw) -> Result<Vec<PoleMode>
                 let mut q = 0.0;
                 for i in from..n {
                     for j in from..n {
-                        q += (vel[i].conj() * vel[j]).re * fe.m[(i, j)];
+                        q += (vel[i].conj() * vel[j]).re * mass[(i, j)];
                     }
                 }
                 q

@@ -5,6 +5,7 @@
 //!
 //! - [`hermite`]: Euler-Bernoulli beam elements with Hermite-cubic shape functions,
 //!   consistent mass, and point-load vectors anywhere along an element.
+//! - [`arnoldi`]: a few largest eigenvalues of an operator (shift-invert on large pencils).
 //! - [`band`]: symmetric banded storage, assembly of element matrices into it, and
 //!   allocation-free matrix-vector products and quadratic forms.
 //! - [`bordered`]: the step solver: banded LU of the beam block plus a dense Schur
@@ -27,6 +28,7 @@
 // `!(x > 0.0)` are deliberate: they also catch NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod arnoldi;
 pub mod band;
 pub mod bordered;
 pub mod collocation;
