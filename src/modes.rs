@@ -6,21 +6,27 @@
 //! `tau = d_theta theta + d_rate thetadot + d_T T + c.xi` becomes
 //! `tau = (d_theta theta + d_rate thetadot + c.xi - d_T I_r thetaddot) / (1 - d_T)`, so the
 //! closed loop is the pencil `A z = s E z` in `z = (X, Xdot, xi)`, with the acceleration
-//! feedback in `E`. Its finite eigenvalues are the poles, found by shift-invert near
-//! `s = 0` (dense LU, then faer's eigensolver): the beam's stiffness spans `N^4` in scale,
-//! and a plain QZ would cost the slow poles a relative `eps |s_max| / |s|`. The undamped
-//! frequencies come from the singular values of the stiffness factor (element curvatures),
-//! which keep `eps N^2` relative accuracy where the assembled stiffness keeps `eps N^4`.
+//! feedback in `E`. Its finite eigenvalues are the poles.
+//!
+//! Round-off decides how far this can be verified. The assembled stiffness spans `N^4` in
+//! scale and would cost the slow poles a relative `eps N^4`; so the poles come from the
+//! same equations in energy coordinates ([`pencil_triplets_factored`]), whose entries scale
+//! as `N^2`, by shift-invert near `s = 0`: dense LU and faer's eigensolver up to
+//! [`DENSE_LIMIT`] unknowns, a sparse LU and Arnoldi above. The first pole of fig4 then
+//! converges at order 4 to 4e-14 at N = 512. The undamped frequencies come from the
+//! singular values of the stiffness factor (element curvatures), likewise `eps N^2`.
+//! The shape-derivative ablation, which needs nodal displacements, uses the assembled
+//! pencil ([`pencil_triplets`]).
 
 use crate::control::LinearLaw;
 use crate::plant::{Plant, FIRST_FREE};
 use nalgebra::{Complex, DMatrix};
+use slewlab_solvers::arnoldi::arnoldi;
 use slewlab_solvers::eigen::{
     factored_symmetric, pencil_shift_invert, pencil_shift_invert_vectors,
 };
-use slewlab_solvers::SolverError;
-use slewlab_solvers::arnoldi::arnoldi;
 use slewlab_solvers::sparse::SparseLu;
+use slewlab_solvers::SolverError;
 
 /// The shift of the shift-invert pole solver (1/s): near the slow poles, which verification
 /// needs most accurately, and clear of the open loop's rigid pole at `s = 0`.
@@ -302,16 +308,23 @@ pub fn closed_loop_poles_with(
     loop_t: LoopT,
 ) -> Result<Vec<Complex<f64>>, SolverError> {
     let fe = FeMatrices::new(plant);
-    let (at, et, dim) = pencil_triplets(&fe, law, loop_t);
+    let (at, et, dim, finite) = match loop_t {
+        LoopT::Reaction => pencil_triplets_factored(plant, law),
+        LoopT::ShapeDerivatives(..) => {
+            let (a, e, d) = pencil_triplets(&fe, law, loop_t);
+            (a, e, d, d)
+        }
+    };
     let mut s = if dim > DENSE_LIMIT {
         sparse_slowest(&at, &et, dim)?
     } else {
         let (a, e) = (dense(dim, &at), dense(dim, &et));
         // A shift that is no pole: a rigid mode sits at 0 in open loop.
-        pencil_shift_invert(&a, &e, SHIFT)
-            .or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?
+        pencil_shift_invert(&a, &e, SHIFT).or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?
     };
     sort_by_magnitude(&mut s);
+    // The algebraic rows' infinite eigenvalues come out huge: keep the finite ones.
+    s.truncate(finite);
     Ok(s)
 }
 
@@ -376,4 +389,76 @@ pub fn first_flexible(modes: &[PoleMode]) -> Option<PoleMode> {
         .iter()
         .copied()
         .find(|m| m.s.im > 0.0 && m.elastic_share > 0.5)
+}
+
+/// The pencil in energy coordinates, for the reaction-recovery loop: the unknowns are
+/// `(theta, kappa, Xdot, sigma, xi)` with `kappa = C X` the weighted curvatures
+/// ([`stiffness_factor`]) and the algebraic `sigma = kappa + bk C Xdot` the Kelvin-Voigt
+/// stress, so that `K = C^T C` and `bk K` are never formed:
+///
+/// ```text
+/// theta' = Xdot_0,  kappa' = C Xdot,  M Xdot' = -C^T sigma - alpha_R M_beam Xdot + e_0 tau,
+/// 0 = sigma - kappa - bk C Xdot
+/// ```
+///
+/// The entries then scale as `N^2` instead of `N^4`, and so does the round-off in the
+/// slow poles. The algebraic rows add infinite eigenvalues, which are dropped. Returns the
+/// entries, the dimension and the number of finite eigenvalues.
+pub fn pencil_triplets_factored(
+    plant: &Plant,
+    law: &LinearLaw,
+) -> (Triplets, Triplets, usize, usize) {
+    let fe = FeMatrices::new(plant);
+    let c = stiffness_factor(plant, true);
+    let (r, n, ns) = (c.nrows(), fe.n(), law.n_states());
+    let (ok, ov) = (1, 1 + r);
+    let os = ov + n;
+    let ox = os + r;
+    let dim = ox + ns;
+    let (am, bk) = (plant.damp_mass(), plant.damp_stiff());
+    let (mut a, mut e) = (Vec::new(), Vec::new());
+    e.push((0, 0, 1.0));
+    a.push((0, ov, 1.0));
+    for k in 0..r {
+        e.push((ok + k, ok + k, 1.0));
+        a.push((os + k, os + k, 1.0));
+        a.push((os + k, ok + k, -1.0));
+        for j in 0..n {
+            let v = c[(k, j)];
+            if v != 0.0 {
+                a.push((ok + k, ov + j, v));
+                a.push((ov + j, os + k, -v));
+                a.push((os + k, ov + j, -bk * v));
+            }
+        }
+    }
+    for &(i, j, v) in &fe.m {
+        e.push((ov + i, ov + j, v));
+        let hub = if i == 0 && j == 0 {
+            plant.params.ir
+        } else {
+            0.0
+        };
+        if am != 0.0 {
+            a.push((ov + i, ov + j, -am * (v - hub)));
+        }
+    }
+    let g = 1.0 / (1.0 - law.d_t);
+    e.push((ov, ov, law.d_t * fe.ir * g));
+    a.push((ov, 0, law.d_theta * g));
+    a.push((ov, ov, law.d_rate * g));
+    for j in 0..ns {
+        a.push((ov, ox + j, law.c[j] * g));
+    }
+    for i in 0..ns {
+        let row = ox + i;
+        e.push((row, row, 1.0));
+        e.push((row, ov, law.b_t[i] * fe.ir * g));
+        for j in 0..ns {
+            a.push((row, ox + j, law.a[i * ns + j] + law.b_t[i] * law.c[j] * g));
+        }
+        a.push((row, 0, law.b_theta[i] + law.b_t[i] * law.d_theta * g));
+        a.push((row, ov, law.b_rate[i] + law.b_t[i] * law.d_rate * g));
+    }
+    (a, e, dim, dim - r)
 }

@@ -91,7 +91,11 @@ mod tests {
         });
         assert!(r.len() >= 5, "{r:?}");
         for (k, ritz) in r.iter().take(5).enumerate() {
-            assert!((ritz.value.re - d[k]).abs() < 1e-10, "{k}: {:?}", ritz.value);
+            assert!(
+                (ritz.value.re - d[k]).abs() < 1e-10,
+                "{k}: {:?}",
+                ritz.value
+            );
         }
     }
 }
