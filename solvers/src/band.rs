@@ -96,6 +96,43 @@ impl SymBand {
     pub fn bilinear(&self, x: &[f64], y: &[f64]) -> f64 {
         let (n, kd) = (self.n, self.kd);
         assert!(x.len() == n && y.len() == n);
+        if kd == 3 {
+            // The beam's half-bandwidth: a fixed-width kernel, called every step for the
+            // kinetic energy.
+            return self.bilinear_fixed::<3, 4>(x, y);
+        }
+        self.bilinear_generic(x, y)
+    }
+
+    fn bilinear_fixed<const KD: usize, const W: usize>(&self, x: &[f64], y: &[f64]) -> f64 {
+        let n = self.n;
+        if n <= KD {
+            return self.bilinear_generic(x, y);
+        }
+        let mut s = 0.0;
+        for i in 0..n - KD {
+            let row: &[f64; W] = self.data[i * W..i * W + W].try_into().expect("W entries");
+            let xs: &[f64; W] = x[i..i + W].try_into().expect("W entries");
+            let ys: &[f64; W] = y[i..i + W].try_into().expect("W entries");
+            let mut acc = row[0] * xs[0] * ys[0];
+            for j in 1..W {
+                acc += row[j] * (xs[0] * ys[j] + xs[j] * ys[0]);
+            }
+            s += acc;
+        }
+        for i in n - KD..n {
+            let row = &self.data[i * W..i * W + W];
+            let mut acc = row[0] * x[i] * y[i];
+            for j in 1..n - i {
+                acc += row[j] * (x[i] * y[i + j] + x[i + j] * y[i]);
+            }
+            s += acc;
+        }
+        s
+    }
+
+    fn bilinear_generic(&self, x: &[f64], y: &[f64]) -> f64 {
+        let (n, kd) = (self.n, self.kd);
         let w = kd + 1;
         let mut s = 0.0;
         for i in 0..n {
@@ -128,6 +165,23 @@ impl SymBand {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn fixed_width_bilinear_equals_the_generic_one() {
+        for n in [1usize, 3, 4, 5, 17] {
+            let mut a = SymBand::zeros(n, 3);
+            for i in 0..n {
+                for j in i..(i + 4).min(n) {
+                    a.add(i, j, 1.0 + ((i * 7 + j * 3) % 5) as f64);
+                }
+            }
+            let x: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
+            let y: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin() + 0.1).collect();
+            let (f, g) = (a.bilinear(&x, &y), a.bilinear_generic(&x, &y));
+            assert!((f - g).abs() <= 1e-13 * (1.0 + g.abs()), "n {n}: {f} vs {g}");
+        }
+    }
+
     use super::*;
     use proptest::prelude::*;
 

@@ -170,8 +170,18 @@ fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError
     Ok(a)
 }
 
-// Solves L U x = b in place.
+// Solves L U x = b in place: most of a step's cost. The half-bandwidths of the steppers
+// (3 for Newmark, 7 for the collocation schemes) get kernels with the width fixed at
+// compile time, whose inner products unroll into straight-line code.
 fn band_solve(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
+    match kd {
+        3 => band_solve_fixed::<3>(n, lu, b),
+        7 => band_solve_fixed::<7>(n, lu, b),
+        _ => band_solve_generic(n, kd, lu, b),
+    }
+}
+
+fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
     let w1 = 2 * kd + 1;
     for i in 0..n {
         let row = &lu[i * w1..(i + 1) * w1];
@@ -188,6 +198,49 @@ fn band_solve(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
             s -= row[j + kd - i] * b[j];
         }
         b[i] = s / row[kd];
+    }
+}
+
+fn band_solve_fixed<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
+    if n < 2 * KD + 2 {
+        return band_solve_generic(n, KD, lu, b);
+    }
+    let w1 = 2 * KD + 1;
+    // Forward: the first KD rows have short windows.
+    for i in 0..KD {
+        let row = &lu[i * w1..(i + 1) * w1];
+        let mut s = b[i];
+        for k in 0..i {
+            s -= row[k + KD - i] * b[k];
+        }
+        b[i] = s;
+    }
+    for i in KD..n {
+        let l: &[f64; KD] = lu[i * w1..i * w1 + KD].try_into().expect("KD entries");
+        let x: &[f64; KD] = b[i - KD..i].try_into().expect("KD entries");
+        let mut s = 0.0;
+        for k in 0..KD {
+            s += l[k] * x[k];
+        }
+        b[i] -= s;
+    }
+    // Backward: the last KD rows have short windows.
+    for i in (n - KD..n).rev() {
+        let row = &lu[i * w1..(i + 1) * w1];
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= row[j + KD - i] * b[j];
+        }
+        b[i] = s / row[KD];
+    }
+    for i in (0..n - KD).rev() {
+        let u: &[f64; KD] = lu[i * w1 + KD + 1..(i + 1) * w1].try_into().expect("KD entries");
+        let x: &[f64; KD] = b[i + 1..i + 1 + KD].try_into().expect("KD entries");
+        let mut s = 0.0;
+        for k in 0..KD {
+            s += u[k] * x[k];
+        }
+        b[i] = (b[i] - s) / lu[i * w1 + KD];
     }
 }
 
@@ -226,6 +279,25 @@ mod tests {
             BorderedBand::from_triplets(n, m, kd, &e).unwrap().solve_in_place(&mut b);
             for i in 0..n + m {
                 prop_assert!((a[i] - b[i]).abs() < 1e-10 * (1.0 + a[i].abs()), "{i}: {} vs {}", a[i], b[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_width_kernels_equal_the_generic_one() {
+        for kd in [3usize, 7] {
+            for n in [1usize, 5, 2 * kd + 1, 2 * kd + 2, 40] {
+                let w1 = 2 * kd + 1;
+                let lu: Vec<f64> = (0..n * w1)
+                    .map(|i| if i % w1 == kd { 3.0 + (i % 5) as f64 } else { ((i * 37) % 11) as f64 / 11.0 - 0.5 })
+                    .collect();
+                let b0: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+                let (mut a, mut b) = (b0.clone(), b0.clone());
+                band_solve(n, kd, &lu, &mut a);
+                band_solve_generic(n, kd, &lu, &mut b);
+                for i in 0..n {
+                    assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + b[i].abs()), "kd {kd} n {n} i {i}");
+                }
             }
         }
     }
