@@ -52,6 +52,29 @@ pub enum Command {
     /// The paper's truncated exact-modes model against the converged FE model: maximum
     /// errors of theta, thetadot, M0, S0, tau and M for each number of modes.
     CompareModal(CompareArgs),
+    /// Cost per mesh size: microseconds per step, factorization time, peak memory, and the
+    /// fitted scaling exponent of the step time in N.
+    Bench(BenchArgs),
+}
+
+/// Options of `bench`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Element counts (comma-separated), run in ascending order.
+    #[arg(long, default_value = "1024,4096,16384,65536")]
+    pub elements: String,
+    /// Time steps per level.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: u64,
+    /// Scenario file [default: the embedded fig4].
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Time integrator (overrides the scenario's).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Print JSON: {"rows": [{"elements", "dofs", "us_per_step", "factor_ms", "peak_rss_mb"}], "scaling_exponent"}.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Options of `compare-modal`.
@@ -225,6 +248,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Modes(args)) => crate::modes_cli::run(&args),
         Some(Command::Study { kind }) => crate::study_cli::run(&kind),
         Some(Command::CompareModal(args)) => crate::compare_cli::run(&args),
+        Some(Command::Bench(args)) => crate::bench_cli::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -25,6 +25,7 @@
 // `!(x > 0.0)` are deliberate: they also catch NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+mod bench_cli;
 pub mod cli;
 mod compare_cli;
 pub mod control;

@@ -35,7 +35,7 @@
 use crate::control::{Certificate, Controller, LinearLaw, Midpoint};
 use crate::lyapunov::{LyapunovViolation, Monitor};
 use crate::plant::{dot, Plant, FIRST_FREE};
-use slewlab_solvers::bordered::BorderedBand;
+use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::collocation::Tableau;
 use slewlab_solvers::newmark::NewmarkParams;
 use slewlab_solvers::SolverError;
@@ -553,49 +553,46 @@ impl Simulation {
             m0: 0.0,
         };
         let kd = plant.mass.kd();
-        let lu0 = BorderedBand::from_triplets(
-            nf,
-            nsys - nf,
-            kd,
-            // At t = 0 a lagged loop has no previous T: start consistent, as the method does.
-            &assemble(
-                &plant,
-                &law,
-                0.0,
-                0.0,
-                0.0,
-                1.0,
-                Ablation {
-                    algebraic_loop: AlgebraicLoop::Implicit,
-                    ..cfg.ablation
-                },
-            ),
-        )?;
+        let mut b0 = BorderedBuilder::new(nf, nsys - nf, kd);
+        // At t = 0 a lagged loop has no previous T: start consistent, as the method does.
+        let consistent = Ablation {
+            algebraic_loop: AlgebraicLoop::Implicit,
+            ..cfg.ablation
+        };
+        assemble(
+            &plant,
+            &law,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            consistent,
+            &mut |r, c, v| b0.add(r, c, v),
+        );
+        let lu0 = b0.factor()?;
         let (lu, rhs_stages) = match cfg.integrator {
             Integrator::Newmark(p) => {
                 let (cv, cu) = p.corrector(cfg.dt);
-                let m = assemble(
+                let mut bld = BorderedBuilder::new(nf, nsys - nf, kd);
+                let (dt, s) = (cfg.dt, 1.0 + p.alpha);
+                assemble(
                     &plant,
                     &law,
                     cv,
                     cu,
-                    0.5 * cfg.dt,
-                    1.0 + p.alpha,
+                    0.5 * dt,
+                    s,
                     cfg.ablation,
+                    &mut |r, c, v| bld.add(r, c, v),
                 );
-                (
-                    BorderedBand::from_triplets(nf, nsys - nf, kd, &m)?,
-                    Vec::new(),
-                )
+                (bld.factor()?, Vec::new())
             }
             Integrator::GaussLegendre2 | Integrator::RadauIIA2 => {
                 // Stages interleaved per DOF keep the band: half-bandwidth 2 kd + 1.
                 let tab = cfg.integrator.tableau().expect("a collocation scheme");
-                let m = assemble_collocation(&plant, &law, cfg.dt, &tab);
-                (
-                    BorderedBand::from_triplets(2 * nf, 2 * (nsys - nf), 2 * kd + 1, &m)?,
-                    vec![0.0; 2 * nsys],
-                )
+                let mut bld = BorderedBuilder::new(2 * nf, 2 * (nsys - nf), 2 * kd + 1);
+                assemble_collocation(&plant, &law, cfg.dt, &tab, &mut |r, c, v| bld.add(r, c, v));
+                (bld.factor()?, vec![0.0; 2 * nsys])
             }
         };
         let mut sim = Self {
@@ -626,6 +623,14 @@ impl Simulation {
             sim.refresh_hht_history();
         }
         Ok(sim)
+    }
+
+    /// Advances `steps` steps with no observer and no monitor: the bare cost of stepping,
+    /// for benchmarks. A run goes through [`Simulation::run`].
+    pub fn advance(&mut self, steps: u64) {
+        for _ in 0..steps {
+            self.step();
+        }
     }
 
     /// The plant.
@@ -1177,31 +1182,31 @@ fn assemble(
     hs: f64,
     s: f64,
     ab: Ablation,
-) -> Vec<(usize, usize, f64)> {
+    add: &mut dyn FnMut(usize, usize, f64),
+) {
     let nf = p.free_dofs();
     let (ith, itau) = (nf, nf + 1);
     let ns = law.n_states();
     let ir = p.params.ir;
     let coef_m = 1.0 + s * cv * p.damp_mass();
     let coef_k = s * (cv * p.damp_stiff() + cu);
-    let mut t = Vec::with_capacity(7 * nf + 4 * nf + 8 + ns * (ns + 4));
     for (i, j, v) in p.mass.upper_entries() {
         if i >= FIRST_FREE && j >= FIRST_FREE {
             let val = coef_m * v + coef_k * p.stiffness.get(i, j);
             let (a, b) = (i - FIRST_FREE, j - FIRST_FREE);
-            t.push((a, b, val));
+            add(a, b, val);
             if a != b {
-                t.push((b, a, val));
+                add(b, a, val);
             }
         }
     }
     for i in FIRST_FREE..p.dofs() {
         let v = coef_m * p.m_r[i];
-        t.push((i - FIRST_FREE, ith, v));
-        t.push((ith, i - FIRST_FREE, v));
+        add(i - FIRST_FREE, ith, v);
+        add(ith, i - FIRST_FREE, v);
     }
-    t.push((ith, ith, ir + coef_m * p.i_beam));
-    t.push((ith, itau, -1.0));
+    add(ith, ith, ir + coef_m * p.i_beam);
+    add(ith, itau, -1.0);
     // How T enters the law rows: implicitly as T = tau - I_r thetaddot (the method); as
     // the shape-derivative T of the new displacements (ablation a); or not at all, its
     // lagged value being on the right-hand side (ablation b).
@@ -1210,31 +1215,30 @@ fn assemble(
         && ab.root_forces == RootForces::ShapeDerivatives;
     let tc = p.derivative_torque_coefficients();
     let sd_coef = cu + p.damp_stiff() * cv;
-    let t_terms = |t: &mut Vec<(usize, usize, f64)>, row: usize, g: f64| {
+    let t_terms = |add: &mut dyn FnMut(usize, usize, f64), row: usize, g: f64| {
         if implicit {
-            t.push((row, ith, g * ir));
-            t.push((row, itau, -g));
+            add(row, ith, g * ir);
+            add(row, itau, -g);
         } else if sd {
-            t.push((row, 0, -g * tc[0] * sd_coef));
-            t.push((row, 1, -g * tc[1] * sd_coef));
+            add(row, 0, -g * tc[0] * sd_coef);
+            add(row, 1, -g * tc[1] * sd_coef);
         }
     };
-    t.push((itau, ith, -law.d_theta * cu - law.d_rate * cv));
-    t.push((itau, itau, 1.0));
-    t_terms(&mut t, itau, law.d_t);
+    add(itau, ith, -law.d_theta * cu - law.d_rate * cv);
+    add(itau, itau, 1.0);
+    t_terms(add, itau, law.d_t);
     for k in 0..ns {
-        t.push((itau, itau + 1 + k, -law.c[k] * hs));
+        add(itau, itau + 1 + k, -law.c[k] * hs);
     }
     for k in 0..ns {
         let row = itau + 1 + k;
-        t.push((row, row, 1.0));
+        add(row, row, 1.0);
         for j in 0..ns {
-            t.push((row, itau + 1 + j, -law.a[k * ns + j] * hs));
+            add(row, itau + 1 + j, -law.a[k * ns + j] * hs);
         }
-        t.push((row, ith, -law.b_theta[k] * cu - law.b_rate[k] * cv));
-        t_terms(&mut t, row, law.b_t[k]);
+        add(row, ith, -law.b_theta[k] * cu - law.b_rate[k] * cv);
+        t_terms(add, row, law.b_t[k]);
     }
-    t
 }
 
 /// The two-stage collocation step matrix. Unknowns and rows are ordered with the two
@@ -1250,7 +1254,8 @@ fn assemble_collocation(
     law: &LinearLaw,
     h: f64,
     tab: &Tableau,
-) -> Vec<(usize, usize, f64)> {
+    add: &mut dyn FnMut(usize, usize, f64),
+) {
     let nf = p.free_dofs();
     let ns = law.n_states();
     let ga = tab.a;
@@ -1265,7 +1270,6 @@ fn assemble_collocation(
     // Mass and stiffness coefficients of the (i, j) stage coupling.
     let cm = |i: usize, j: usize| delta(i, j) + h * ga[i][j] * am;
     let ck = |i: usize, j: usize| h * ga[i][j] * bk + h * h * a2[i][j];
-    let mut t = Vec::with_capacity(4 * 11 * nf + 8 * nf + 16 + 4 * ns * (ns + 4));
     for (r, c, mv) in p.mass.upper_entries() {
         if r < FIRST_FREE || c < FIRST_FREE {
             continue;
@@ -1275,9 +1279,9 @@ fn assemble_collocation(
         for i in 0..2 {
             for j in 0..2 {
                 let v = mv * cm(i, j) + kv * ck(i, j);
-                t.push((2 * a + i, 2 * b + j, v));
+                add(2 * a + i, 2 * b + j, v);
                 if a != b {
-                    t.push((2 * b + i, 2 * a + j, v));
+                    add(2 * b + i, 2 * a + j, v);
                 }
             }
         }
@@ -1287,34 +1291,33 @@ fn assemble_collocation(
         for i in 0..2 {
             for j in 0..2 {
                 let v = p.m_r[d] * cm(i, j);
-                t.push((2 * a + i, th(j), v));
-                t.push((th(i), 2 * a + j, v));
+                add(2 * a + i, th(j), v);
+                add(th(i), 2 * a + j, v);
             }
         }
     }
     for i in 0..2 {
         for j in 0..2 {
-            t.push((th(i), th(j), ir * delta(i, j) + p.i_beam * cm(i, j)));
+            add(th(i), th(j), ir * delta(i, j) + p.i_beam * cm(i, j));
             // Law output row at stage i, with T_i = tau_i - I_r thetaddot_i.
             let dth = -(law.d_theta * h * h * a2[i][j] + law.d_rate * h * ga[i][j])
                 + delta(i, j) * law.d_t * ir;
-            t.push((tau(i), th(j), dth));
+            add(tau(i), th(j), dth);
             for k in 0..ns {
-                t.push((tau(i), xi(j, k), -law.c[k] * h * ga[i][j]));
+                add(tau(i), xi(j, k), -law.c[k] * h * ga[i][j]);
                 let bth = -(law.b_theta[k] * h * h * a2[i][j] + law.b_rate[k] * h * ga[i][j])
                     + delta(i, j) * law.b_t[k] * ir;
-                t.push((xi(i, k), th(j), bth));
+                add(xi(i, k), th(j), bth);
                 for l in 0..ns {
                     let v = delta(i, j) * delta(k, l) - law.a[k * ns + l] * h * ga[i][j];
-                    t.push((xi(i, k), xi(j, l), v));
+                    add(xi(i, k), xi(j, l), v);
                 }
             }
         }
-        t.push((th(i), tau(i), -1.0));
-        t.push((tau(i), tau(i), 1.0 - law.d_t));
+        add(th(i), tau(i), -1.0);
+        add(tau(i), tau(i), 1.0 - law.d_t);
         for k in 0..ns {
-            t.push((xi(i, k), tau(i), -law.b_t[k]));
+            add(xi(i, k), tau(i), -law.b_t[k]);
         }
     }
-    t
 }

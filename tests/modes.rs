@@ -172,13 +172,20 @@ fn the_energy_coordinate_pencil_keeps_order_four_past_the_assembled_floor() {
     let law = sc.law.controller().law();
     let model = ExactModel::new(&sc.plant, Problem::ClosedLoop(law.clone()));
     let err = |n: i64| {
-        let ov = Overrides { elements: Some(n), ..Default::default() };
+        let ov = Overrides {
+            elements: Some(n),
+            ..Default::default()
+        };
         let path = format!("{}/data/scenarios/fig4_pd.toml", env!("CARGO_MANIFEST_DIR"));
-        let s = Scenario::parse(&std::fs::read_to_string(&path).unwrap(), &path, "fig4", &ov).unwrap();
+        let s =
+            Scenario::parse(&std::fs::read_to_string(&path).unwrap(), &path, "fig4", &ov).unwrap();
         let fe = closed_loop_poles(&s.plant(), &law).unwrap()[0];
         let (e, _) = model.refine(fe).unwrap();
         (fe - e).norm() / e.norm()
     };
     let (e64, e256) = (err(64), err(256));
-    assert!(e256 < 2e-12 && e64 / e256 > 100.0, "N = 64: {e64:e}, N = 256: {e256:e}");
+    assert!(
+        e256 < 2e-12 && e64 / e256 > 100.0,
+        "N = 64: {e64:e}, N = 256: {e256:e}"
+    );
 }

@@ -178,7 +178,10 @@ mod tests {
             let x: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
             let y: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin() + 0.1).collect();
             let (f, g) = (a.bilinear(&x, &y), a.bilinear_generic(&x, &y));
-            assert!((f - g).abs() <= 1e-13 * (1.0 + g.abs()), "n {n}: {f} vs {g}");
+            assert!(
+                (f - g).abs() <= 1e-13 * (1.0 + g.abs()),
+                "n {n}: {f} vs {g}"
+            );
         }
     }
 

@@ -46,29 +46,22 @@ impl BorderedBand {
         kd: usize,
         entries: &[(usize, usize, f64)],
     ) -> Result<Self, SolverError> {
-        let w1 = 2 * kd + 1;
-        let mut b = vec![0.0; n * w1];
-        let mut e = vec![0.0; n * m];
-        let mut f = vec![0.0; m * n];
-        let mut g = DMatrix::<f64>::zeros(m, m);
+        let mut bld = BorderedBuilder::new(n, m, kd);
         for &(r, c, v) in entries {
-            match (r < n, c < n) {
-                (true, true) => {
-                    if r.abs_diff(c) > kd {
-                        return Err(SolverError::Factorization {
-                            n: n + m,
-                            reason: format!(
-                                "entry ({r}, {c}) lies outside the half-bandwidth {kd}"
-                            ),
-                        });
-                    }
-                    b[r * w1 + (c + kd - r)] += v;
-                }
-                (true, false) => e[(c - n) * n + r] += v,
-                (false, true) => f[(r - n) * n + c] += v,
-                (false, false) => g[(r - n, c - n)] += v,
-            }
+            bld.add(r, c, v);
         }
+        bld.factor()
+    }
+
+    fn factor_parts(
+        n: usize,
+        m: usize,
+        kd: usize,
+        b: Vec<f64>,
+        e: Vec<f64>,
+        f: Vec<f64>,
+        g: DMatrix<f64>,
+    ) -> Result<Self, SolverError> {
         let lu = band_lu(n, kd, b)?;
         let mut w = e;
         for col in w.chunks_mut(n.max(1)).take(m) {
@@ -138,6 +131,64 @@ impl BorderedBand {
             }
         }
         r2.copy_from_slice(x2);
+    }
+}
+
+/// Assembles a [`BorderedBand`] entry by entry straight into its band and border storage,
+/// so that a large system never exists as a list of triplets (at N = 65536 the collocation
+/// matrix's list alone took 176 MB).
+#[derive(Debug, Clone)]
+pub struct BorderedBuilder {
+    n: usize,
+    m: usize,
+    kd: usize,
+    b: Vec<f64>,
+    e: Vec<f64>,
+    f: Vec<f64>,
+    g: DMatrix<f64>,
+    error: Option<SolverError>,
+}
+
+impl BorderedBuilder {
+    pub fn new(n: usize, m: usize, kd: usize) -> Self {
+        Self {
+            n,
+            m,
+            kd,
+            b: vec![0.0; n * (2 * kd + 1)],
+            e: vec![0.0; n * m],
+            f: vec![0.0; m * n],
+            g: DMatrix::zeros(m, m),
+            error: None,
+        }
+    }
+
+    /// Adds `v` at `(r, c)`.
+    pub fn add(&mut self, r: usize, c: usize, v: f64) {
+        let (n, kd) = (self.n, self.kd);
+        match (r < n, c < n) {
+            (true, true) => {
+                if r.abs_diff(c) > kd {
+                    self.error.get_or_insert(SolverError::Factorization {
+                        n,
+                        reason: format!("entry ({r}, {c}) lies outside the half-bandwidth {kd}"),
+                    });
+                    return;
+                }
+                self.b[r * (2 * kd + 1) + (c + kd - r)] += v;
+            }
+            (true, false) => self.e[(c - n) * n + r] += v,
+            (false, true) => self.f[(r - n) * n + c] += v,
+            (false, false) => self.g[(r - n, c - n)] += v,
+        }
+    }
+
+    /// Factors what was added.
+    pub fn factor(self) -> Result<BorderedBand, SolverError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        BorderedBand::factor_parts(self.n, self.m, self.kd, self.b, self.e, self.f, self.g)
     }
 }
 
@@ -234,7 +285,9 @@ fn band_solve_fixed<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
         b[i] = s / row[KD];
     }
     for i in (0..n - KD).rev() {
-        let u: &[f64; KD] = lu[i * w1 + KD + 1..(i + 1) * w1].try_into().expect("KD entries");
+        let u: &[f64; KD] = lu[i * w1 + KD + 1..(i + 1) * w1]
+            .try_into()
+            .expect("KD entries");
         let x: &[f64; KD] = b[i + 1..i + 1 + KD].try_into().expect("KD entries");
         let mut s = 0.0;
         for k in 0..KD {
@@ -289,14 +342,23 @@ mod tests {
             for n in [1usize, 5, 2 * kd + 1, 2 * kd + 2, 40] {
                 let w1 = 2 * kd + 1;
                 let lu: Vec<f64> = (0..n * w1)
-                    .map(|i| if i % w1 == kd { 3.0 + (i % 5) as f64 } else { ((i * 37) % 11) as f64 / 11.0 - 0.5 })
+                    .map(|i| {
+                        if i % w1 == kd {
+                            3.0 + (i % 5) as f64
+                        } else {
+                            ((i * 37) % 11) as f64 / 11.0 - 0.5
+                        }
+                    })
                     .collect();
                 let b0: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
                 let (mut a, mut b) = (b0.clone(), b0.clone());
                 band_solve(n, kd, &lu, &mut a);
                 band_solve_generic(n, kd, &lu, &mut b);
                 for i in 0..n {
-                    assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + b[i].abs()), "kd {kd} n {n} i {i}");
+                    assert!(
+                        (a[i] - b[i]).abs() <= 1e-12 * (1.0 + b[i].abs()),
+                        "kd {kd} n {n} i {i}"
+                    );
                 }
             }
         }

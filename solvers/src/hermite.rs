@@ -18,6 +18,10 @@ pub struct Mesh {
     pub elements: usize,
     /// Node positions, increasing, `elements + 1` of them.
     nodes: Vec<f64>,
+    /// Element lengths and their reciprocals, kept because every step's force and energy
+    /// loops need them: a multiplication instead of three divisions per element.
+    lengths: Vec<f64>,
+    inv_lengths: Vec<f64>,
 }
 
 impl Mesh {
@@ -33,23 +37,27 @@ impl Mesh {
         assert!(elements >= 1, "a mesh needs at least one element");
         assert!(g > 0.0 && g <= 1.0, "grading must satisfy 0 < g <= 1");
         let n = elements as f64;
-        let nodes = (0..=elements)
+        let nodes: Vec<f64> = (0..=elements)
             .map(|i| {
                 let s = i as f64 / n;
                 x0 + length * (g * s + (1.0 - g) * s * s)
             })
             .collect();
+        let lengths: Vec<f64> = nodes.windows(2).map(|w: &[f64]| w[1] - w[0]).collect();
+        let inv_lengths = lengths.iter().map(|h| 1.0 / h).collect();
         Self {
             x0,
             length,
             elements,
             nodes,
+            lengths,
+            inv_lengths,
         }
     }
 
     /// Length of element `e`.
     pub fn h(&self, e: usize) -> f64 {
-        self.nodes[e + 1] - self.nodes[e]
+        self.lengths[e]
     }
 
     /// Number of nodes.
@@ -161,14 +169,23 @@ pub fn element_curvatures(h: f64, d: [f64; 4]) -> (f64, f64) {
 /// summed element by element from curvatures (each term non-negative, no cancellation).
 pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
     let mut s = 0.0;
-    for e in 0..mesh.elements {
-        let h = mesh.h(e);
-        let d = [q[2 * e], q[2 * e + 1], q[2 * e + 2], q[2 * e + 3]];
-        let (ka, kb) = element_curvatures(h, d);
+    for (e, (&h, &ih)) in mesh.lengths.iter().zip(&mesh.inv_lengths).enumerate() {
+        let d: &[f64; 4] = q[2 * e..2 * e + 4].try_into().expect("4 element DOFs");
+        let (ka, kb) = curvatures_inv(ih, d);
         // w'' is linear in the element: int_0^h w''^2 = h (ka^2 + ka kb + kb^2) / 3.
         s += h * (ka * ka + ka * kb + kb * kb);
     }
     0.5 * ei * s / 3.0
+}
+
+/// [`element_curvatures`] with the reciprocal length.
+#[inline(always)]
+fn curvatures_inv(ih: f64, d: &[f64; 4]) -> (f64, f64) {
+    let chord = (d[2] - d[0]) * ih;
+    (
+        (6.0 * chord - 4.0 * d[1] - 2.0 * d[3]) * ih,
+        (-6.0 * chord + 2.0 * d[1] + 4.0 * d[3]) * ih,
+    )
 }
 
 /// Element bending force `K_e d` from the end curvatures:
@@ -193,19 +210,25 @@ pub fn bending_force_add(
     qd: &[f64],
     out: &mut [f64],
 ) {
-    for e in 0..mesh.elements {
-        let h = mesh.h(e);
+    let se = scale * ei;
+    for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
         let i = 2 * e;
+        let qe: &[f64; 4] = q[i..i + 4].try_into().expect("4 element DOFs");
+        let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
         let d = [
-            q[i] + c * qd[i],
-            q[i + 1] + c * qd[i + 1],
-            q[i + 2] + c * qd[i + 2],
-            q[i + 3] + c * qd[i + 3],
+            qe[0] + c * ve[0],
+            qe[1] + c * ve[1],
+            qe[2] + c * ve[2],
+            qe[3] + c * ve[3],
         ];
-        let f = element_bending_force(ei, h, d);
-        for k in 0..4 {
-            out[i + k] += scale * f[k];
-        }
+        let (ka, kb) = curvatures_inv(ih, &d);
+        // element_bending_force: EI [(kb - ka)/h, -ka, -(kb - ka)/h, kb].
+        let shear = se * (kb - ka) * ih;
+        let o: &mut [f64; 4] = (&mut out[i..i + 4]).try_into().expect("4 element DOFs");
+        o[0] += shear;
+        o[1] -= se * ka;
+        o[2] -= shear;
+        o[3] += se * kb;
     }
 }
 

@@ -1,0 +1,80 @@
+//! Cost against mesh size, N = 64 to 65536 elements, for the parts of a run: assembly of
+//! the plant, set-up (assembly of the step matrices, both factorizations and the initial
+//! solve) and one time step (Radau IIA, as in the scenarios, and Newmark). Throughput is in
+//! DOFs for the set-up parts and in DOF-steps for the step, so criterion's elements/s is
+//! DOF-steps per second.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use slewlab::control::ConstantGain;
+use slewlab::plant::{Plant, PlantParams};
+use slewlab::sim::{InitialState, Integrator, SimConfig, Simulation};
+use slewlab_solvers::hermite::Mesh;
+use std::time::Duration;
+
+const SIZES: [usize; 4] = [64, 1024, 16384, 65536];
+
+fn plant(n: usize) -> Plant {
+    let p = PlantParams::benchmark();
+    let mesh = Mesh::graded(p.l0, p.l, n, 0.25);
+    Plant::with_mesh(p, mesh)
+}
+
+fn sim(n: usize, integrator: Integrator) -> Simulation {
+    let mut cfg = SimConfig::new(1e-3, 1.0);
+    cfg.integrator = integrator;
+    Simulation::new(
+        plant(n),
+        Box::new(ConstantGain::paper()),
+        InitialState {
+            theta: -std::f64::consts::FRAC_PI_3,
+            theta_dot: 0.0,
+        },
+        cfg,
+    )
+    .expect("set-up")
+}
+
+fn assembly(c: &mut Criterion) {
+    let mut g = c.benchmark_group("assembly");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for n in SIZES {
+        g.throughput(Throughput::Elements(2 * n as u64 + 2));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+            b.iter(|| plant(n))
+        });
+    }
+    g.finish();
+}
+
+fn setup(c: &mut Criterion) {
+    let mut g = c.benchmark_group("factorization");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for n in SIZES {
+        g.throughput(Throughput::Elements(2 * n as u64 + 2));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+            b.iter(|| sim(n, Integrator::RadauIIA2))
+        });
+    }
+    g.finish();
+}
+
+fn step(c: &mut Criterion) {
+    for (name, integrator) in [
+        ("step_radau", Integrator::RadauIIA2),
+        ("step_newmark", Integrator::average_acceleration()),
+    ] {
+        let mut g = c.benchmark_group(name);
+        g.sample_size(10).measurement_time(Duration::from_secs(2));
+        for n in SIZES {
+            let mut s = sim(n, integrator);
+            g.throughput(Throughput::Elements(2 * n as u64 + 2));
+            g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+                b.iter(|| s.advance(1))
+            });
+        }
+        g.finish();
+    }
+}
+
+criterion_group!(benches, assembly, setup, step);
+criterion_main!(benches);

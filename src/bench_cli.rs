@@ -1,0 +1,115 @@
+//! `slewlab bench`: the cost of a step against the mesh size.
+//!
+//! Each level is the scenario (default: the embedded fig4) at N elements for `--steps`
+//! steps, with the Lyapunov monitor on and no output. `factor_ms` is the set-up: assembly,
+//! both factorizations and the consistent initial solve. `peak_rss_mb` is the process's
+//! high-water mark (`VmHWM`) after the level; the levels run in ascending N, so it is that
+//! level's peak. The scaling exponent is the least-squares slope of `ln(us_per_step)`
+//! against `ln N`.
+
+use crate::cli::{load, BenchArgs, CliError};
+use crate::scenario::Overrides;
+use std::time::Instant;
+
+/// The process's peak resident set (MB), from `/proc/self/status`; NaN where unavailable.
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// Least-squares slope of `ln y` against `ln x`.
+pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
+    let p: Vec<(f64, f64)> = x.iter().zip(y).map(|(a, b)| (a.ln(), b.ln())).collect();
+    let n = p.len() as f64;
+    let (mx, my) = (
+        p.iter().map(|q| q.0).sum::<f64>() / n,
+        p.iter().map(|q| q.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = p.iter().map(|q| (q.0 - mx) * (q.0 - mx)).sum();
+    sxy / sxx
+}
+
+pub fn run(a: &BenchArgs) -> Result<(), CliError> {
+    let mut levels: Vec<i64> = a
+        .elements
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<i64>()
+                .ok()
+                .filter(|n| *n >= 1)
+                .ok_or_else(|| {
+                    CliError::Input(format!(
+                        "`--elements` = {}: `{}` is not a positive integer",
+                        a.elements,
+                        v.trim()
+                    ))
+                })
+        })
+        .collect::<Result<_, _>>()?;
+    levels.sort_unstable();
+    levels.dedup();
+    let mut rows = Vec::new();
+    if !a.json {
+        println!(
+            "{:>9} {:>9} {:>12} {:>11} {:>12} {:>16}",
+            "elements", "dofs", "us/step", "factor ms", "peak RSS MB", "DOF-steps/s"
+        );
+    }
+    for &n in &levels {
+        let probe = load(a.scenario.as_deref(), &Overrides::default())?;
+        let ov = Overrides {
+            elements: Some(n),
+            t_end: Some(a.steps as f64 * probe.config.dt),
+            integrator: a.integrator.clone(),
+            ..Default::default()
+        };
+        let sc = load(a.scenario.as_deref(), &ov)?;
+        let t0 = Instant::now();
+        let mut sim = sc.simulation()?;
+        let factor_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let t1 = Instant::now();
+        let s = sim.run(&mut [])?;
+        let us = t1.elapsed().as_secs_f64() * 1e6 / s.steps.max(1) as f64;
+        let dofs = sim.plant().dofs();
+        let rss = peak_rss_mb();
+        if !a.json {
+            println!(
+                "{n:>9} {dofs:>9} {us:>12.3} {factor_ms:>11.3} {rss:>12.1} {:>16.3e}",
+                dofs as f64 / us * 1e6
+            );
+        }
+        rows.push((n, dofs, us, factor_ms, rss));
+    }
+    let x: Vec<f64> = rows.iter().map(|r| r.0 as f64).collect();
+    let y: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    let exponent = if rows.len() >= 2 {
+        loglog_slope(&x, &y)
+    } else {
+        f64::NAN
+    };
+    if a.json {
+        let j = serde_json::json!({
+            "rows": rows.iter().map(|r| serde_json::json!({
+                "elements": r.0, "dofs": r.1, "us_per_step": r.2, "factor_ms": r.3, "peak_rss_mb": r.4,
+            })).collect::<Vec<_>>(),
+            "scaling_exponent": exponent,
+            "steps": a.steps,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("JSON of numbers")
+        );
+    } else {
+        println!("scaling exponent of the step time in N: {exponent:.3}");
+    }
+    Ok(())
+}
