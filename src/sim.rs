@@ -1174,6 +1174,7 @@ fn derivative_torque(p: &Plant, q: &[f64], qd: &[f64]) -> f64 {
 /// The step matrix for correctors `v = v~ + cv a`, `u = u~ + cu a`, states
 /// `xi = xi~ + hs xidot`, and HHT weight `s = 1 + alpha`. `cv = cu = hs = 0` gives the
 /// matrix of the initial-acceleration problem.
+#[allow(clippy::too_many_arguments)]
 fn assemble(
     p: &Plant,
     law: &LinearLaw,

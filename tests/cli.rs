@@ -659,3 +659,33 @@ fn decay_study_matches_the_slowest_pole_and_the_kelvin_voigt_decrement() {
     let want = std::f64::consts::PI * eta * w / (1.0 - (eta * w / 2.0).powi(2)).sqrt();
     assert!((d[0] - want).abs() < 1e-5 * want, "{} vs {want}", d[0]);
 }
+
+#[test]
+fn bench_json_has_the_documented_rows_and_exponent() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &["bench", "--elements", "16,64", "--steps", "20", "--json"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = j["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for key in [
+        "elements",
+        "dofs",
+        "us_per_step",
+        "factor_ms",
+        "peak_rss_mb",
+    ] {
+        assert!(rows[0][key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    assert_eq!(rows[1]["dofs"].as_u64(), Some(130));
+    assert!(j["scaling_exponent"].as_f64().unwrap().is_finite());
+    let bad = slewlab(dir.path(), &["bench", "--elements", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -12,8 +12,12 @@ is then a sparse product and a triangular solve.
     python3 benches/peers/scipy_newmark.py --elements 4096 --steps 1000
 
 prints the median time per step over 5 repetitions and theta after the run. Run it next to
-`slewlab bench --integrator newmark --elements 4096 --steps 1000`; the two thetas agree to
-round-off (the script checks this against `--expect-theta` when given).
+`slewlab bench --integrator newmark --elements 4096 --steps 1000`.
+
+The thetas agree to 1e-9 up to N = 256 (`--expect-theta` checks this when given). Beyond,
+this script's product with the assembled stiffness loses about eps N^4: theta after 500
+steps is off by 1.7e-8 at N = 1024 and 3e-6 at N = 4096. slewlab's element-curvature forces
+hold theta to 1e-10 at every N.
 """
 import argparse
 import time
