@@ -66,6 +66,14 @@ pub fn run(a: &DecayArgs) -> Result<(), CliError> {
         let plant = sc.plant();
         let ctrl = sc.law.controller();
         let law = ctrl.law();
+        let dim = 2 * (plant.free_dofs() + 1) + law.n_states();
+        if dim > crate::modes::DENSE_LIMIT {
+            return Err(CliError::Input(format!(
+                "`--elements` = {}: the decay study finds mode shapes densely, which allows at most {} elements",
+                sc.elements,
+                (crate::modes::DENSE_LIMIT - law.n_states() - 2) / 4
+            )));
+        }
         let poles = closed_loop_poles(&plant, &law).map_err(|e| CliError::Run(e.to_string()))?;
         let slow = poles
             .iter()

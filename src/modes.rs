@@ -352,6 +352,16 @@ pub struct PoleMode {
 /// Closed-loop poles with their elastic shares, sorted by `|s|`.
 pub fn closed_loop_modes(plant: &Plant, law: &LinearLaw) -> Result<Vec<PoleMode>, SolverError> {
     let fe = FeMatrices::new(plant);
+    let dim = 2 * fe.n() + law.n_states();
+    if dim > DENSE_LIMIT {
+        return Err(SolverError::Dense {
+            what: "closed-loop eigenvectors",
+            reason: format!(
+                "{dim} unknowns exceed the dense limit {DENSE_LIMIT}: use at most {} elements",
+                (DENSE_LIMIT - law.n_states() - 2) / 4
+            ),
+        });
+    }
     let (a, e) = closed_loop_pencil(&fe, law);
     let n = fe.n();
     let vecs = pencil_shift_invert_vectors(&a, &e, SHIFT)?;
