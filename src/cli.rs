@@ -110,6 +110,35 @@ pub enum StudyCommand {
     /// 2 |Re| of the slowest closed-loop pole, and the first flexible mode's logarithmic
     /// decrement, for each scenario given.
     Decay(DecayArgs),
+    /// A gain sweep: one law parameter over a list of values, run in parallel, with the
+    /// certificate, final angle, peak torque and decay of each.
+    Gains(GainArgs),
+}
+
+/// Options of `study gains`.
+#[derive(Args, Debug, Clone)]
+pub struct GainArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// The `[law]` key to sweep, e.g. `k`, `c`, `filter.D` (a key of a law table).
+    #[arg(long)]
+    pub key: String,
+    /// Its values (comma-separated; negative values allowed). Variants whose stability
+    /// condition fails still run: the sweep reports their certificates.
+    #[arg(long, allow_hyphen_values = true)]
+    pub values: String,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Output HDF5 file [default: slewlab-study-gains-NAME.h5].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `study decay`.

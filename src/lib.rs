@@ -31,6 +31,7 @@ mod compare_cli;
 pub mod control;
 mod decay;
 pub mod exact;
+mod gains;
 pub mod io;
 pub mod lyapunov;
 pub mod modal;

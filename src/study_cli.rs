@@ -25,6 +25,7 @@ pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
         StudyCommand::Mesh(a) => (StudyKind::Mesh, a),
         StudyCommand::Dt(a) => (StudyKind::Dt, a),
         StudyCommand::Decay(a) => return crate::decay::run(a),
+        StudyCommand::Gains(a) => return crate::gains::run(a),
     };
     run_kind(kind, a)
 }

@@ -689,3 +689,57 @@ fn bench_json_has_the_documented_rows_and_exponent() {
     let bad = slewlab(dir.path(), &["bench", "--elements", "0"]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn gain_sweep_reports_each_value_and_validates_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &scenario("fig4_pd.toml"),
+            "--key",
+            "k",
+            "--values",
+            "-0.05,0.55,1.5",
+            "--t-end",
+            "5",
+            "--elements",
+            "8",
+            "--out",
+            "g.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("Eq. 7 FAILS") && stdout.contains("Eq. 7 holds"),
+        "{stdout}"
+    );
+    let f = hdf5::File::open(dir.path().join("g.h5")).unwrap();
+    let rate: Vec<f64> = f.dataset("decay_rate").unwrap().read_raw().unwrap();
+    // More rate gain drains M faster over this range; a negative gain does not drain it.
+    assert!(rate[0] < rate[1], "{rate:?}");
+    let bad = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &scenario("fig4_pd.toml"),
+            "--key",
+            "zz",
+            "--values",
+            "1",
+            "--out",
+            "b.h5",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no key `zz`"));
+    assert!(!dir.path().join("b.h5").exists());
+}
