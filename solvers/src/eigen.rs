@@ -8,6 +8,22 @@
 use crate::SolverError;
 use nalgebra::{Complex, DMatrix};
 
+/// The Cholesky factor `L` of the mass matrix, `M = L L^T`.
+fn mass_factor(m: &DMatrix<f64>) -> Result<DMatrix<f64>, SolverError> {
+    let chol = m.clone().cholesky().ok_or(SolverError::Dense {
+        what: "Cholesky factorization of the mass matrix",
+        reason: "the matrix is not positive definite".into(),
+    })?;
+    Ok(chol.l())
+}
+
+fn singular() -> SolverError {
+    SolverError::Dense {
+        what: "triangular solve",
+        reason: "singular factor".into(),
+    }
+}
+
 fn to_faer(a: &DMatrix<f64>) -> faer::Mat<f64> {
     faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
 }
@@ -18,15 +34,7 @@ pub fn generalized_symmetric(
     k: &DMatrix<f64>,
     m: &DMatrix<f64>,
 ) -> Result<(Vec<f64>, DMatrix<f64>), SolverError> {
-    let chol = m.clone().cholesky().ok_or(SolverError::Dense {
-        what: "Cholesky factorization of the mass matrix",
-        reason: "the matrix is not positive definite".into(),
-    })?;
-    let l = chol.l();
-    let singular = || SolverError::Dense {
-        what: "triangular solve",
-        reason: "singular factor".into(),
-    };
+    let l = mass_factor(m)?;
     let linv_k = l.solve_lower_triangular(k).ok_or_else(singular)?;
     let a = l
         .solve_lower_triangular(&linv_k.transpose())
@@ -87,15 +95,7 @@ pub fn factored_symmetric(
     c: &DMatrix<f64>,
     m: &DMatrix<f64>,
 ) -> Result<(Vec<f64>, DMatrix<f64>), SolverError> {
-    let chol = m.clone().cholesky().ok_or(SolverError::Dense {
-        what: "Cholesky factorization of the mass matrix",
-        reason: "the matrix is not positive definite".into(),
-    })?;
-    let l = chol.l();
-    let singular = || SolverError::Dense {
-        what: "triangular solve",
-        reason: "singular factor".into(),
-    };
+    let l = mass_factor(m)?;
     let gt = l
         .solve_lower_triangular(&c.transpose())
         .ok_or_else(singular)?;

@@ -77,16 +77,7 @@ impl Hdf5Writer {
         every: u64,
         force: bool,
     ) -> Result<Self, OutputError> {
-        if path.exists() && !force {
-            return Err(OutputError::Exists(path.to_path_buf()));
-        }
-        let mut partial = path.as_os_str().to_owned();
-        partial.push(".partial");
-        let partial = PathBuf::from(partial);
-        let file = hdf5::File::create(&partial).map_err(|e| OutputError::Create {
-            path: path.to_path_buf(),
-            reason: hdf5_reason(&e),
-        })?;
+        let (partial, file) = create_partial(path, force)?;
         Ok(Self {
             path: path.to_path_buf(),
             partial,
@@ -272,6 +263,25 @@ impl Hdf5Writer {
 
 fn ndarray_view(v: &[f64], rows: usize, cols: usize) -> ndarray::ArrayView2<'_, f64> {
     ndarray::ArrayView2::from_shape((rows, cols), v).expect("row-major buffer of rows x cols")
+}
+
+/// Refuses an existing `path` unless `force`, then creates `path.partial`, where a file is
+/// written until it is complete and renamed.
+pub(crate) fn create_partial(
+    path: &Path,
+    force: bool,
+) -> Result<(PathBuf, hdf5::File), OutputError> {
+    if path.exists() && !force {
+        return Err(OutputError::Exists(path.to_path_buf()));
+    }
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    let file = hdf5::File::create(&partial).map_err(|e| OutputError::Create {
+        path: path.to_path_buf(),
+        reason: hdf5_reason(&e),
+    })?;
+    Ok((partial, file))
 }
 
 pub(crate) fn hdf5_reason(e: &hdf5::Error) -> String {

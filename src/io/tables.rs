@@ -1,7 +1,7 @@
 //! HDF5 files of tables (studies, comparisons): whole 1-D datasets with units, written to
 //! `NAME.partial` and renamed when complete, like a run's file.
 
-use super::hdf5_writer::{hdf5_reason, num_attr, str_attr};
+use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr};
 use super::OutputError;
 use std::path::{Path, PathBuf};
 
@@ -15,16 +15,7 @@ pub struct TableFile {
 impl TableFile {
     /// Creates `path.partial`; refuses an existing `path` unless `force`.
     pub fn create(path: &Path, force: bool) -> Result<Self, OutputError> {
-        if path.exists() && !force {
-            return Err(OutputError::Exists(path.to_path_buf()));
-        }
-        let mut partial = path.as_os_str().to_owned();
-        partial.push(".partial");
-        let partial = PathBuf::from(partial);
-        let file = hdf5::File::create(&partial).map_err(|e| OutputError::Create {
-            path: path.to_path_buf(),
-            reason: hdf5_reason(&e),
-        })?;
+        let (partial, file) = create_partial(path, force)?;
         Ok(Self {
             path: path.to_path_buf(),
             partial,
