@@ -53,15 +53,17 @@ impl BorderedBand {
         bld.factor()
     }
 
-    fn factor_parts(
-        n: usize,
-        m: usize,
-        kd: usize,
-        b: Vec<f64>,
-        e: Vec<f64>,
-        f: Vec<f64>,
-        g: DMatrix<f64>,
-    ) -> Result<Self, SolverError> {
+    fn factor_parts(parts: BorderedBuilder) -> Result<Self, SolverError> {
+        let BorderedBuilder {
+            n,
+            m,
+            kd,
+            b,
+            e,
+            f,
+            g,
+            ..
+        } = parts;
         let lu = band_lu(n, kd, b)?;
         let mut w = e;
         for col in w.chunks_mut(n.max(1)).take(m) {
@@ -184,11 +186,11 @@ impl BorderedBuilder {
     }
 
     /// Factors what was added.
-    pub fn factor(self) -> Result<BorderedBand, SolverError> {
-        if let Some(e) = self.error {
+    pub fn factor(mut self) -> Result<BorderedBand, SolverError> {
+        if let Some(e) = self.error.take() {
             return Err(e);
         }
-        BorderedBand::factor_parts(self.n, self.m, self.kd, self.b, self.e, self.f, self.g)
+        BorderedBand::factor_parts(self)
     }
 }
 
