@@ -26,12 +26,13 @@ pub struct BorderedBand {
     m: usize,
     kd: usize,
     /// LU factors of the band, `lu[i * (2 kd + 1) + (j + kd - i)] = (L or U)[i, j]`;
-    /// `L` has a unit diagonal.
+    /// `L` has a unit diagonal, and the diagonal of `U` is stored as its reciprocal, so that
+    /// the back substitution's serial chain multiplies instead of divides.
     lu: Vec<f64>,
-    /// `W = B^{-1} E`, column-major n x m.
+    /// `W = B^{-1} E`, row-major n x m: one solve reads each row's m entries together.
     w: Vec<f64>,
-    /// `F`, row-major m x n.
-    f: Vec<f64>,
+    /// `F^T`, row-major n x m, for the same reason.
+    ft: Vec<f64>,
     /// `S^{-1}`, row-major m x m.
     s_inv: Vec<f64>,
     tmp: Vec<f64>,
@@ -91,13 +92,18 @@ impl BorderedBand {
                 reason: "the Schur complement is numerically singular".into(),
             });
         }
+        let interleave = |cols: &[f64]| -> Vec<f64> {
+            (0..n)
+                .flat_map(|k| (0..m).map(move |j| cols[j * n + k]))
+                .collect()
+        };
         Ok(Self {
             n,
             m,
             kd,
             lu,
-            w,
-            f,
+            w: interleave(&w),
+            ft: interleave(&f),
             s_inv,
             tmp: vec![0.0; 2 * m],
         })
@@ -115,22 +121,13 @@ impl BorderedBand {
         let (r1, r2) = rhs.split_at_mut(n);
         band_solve(n, self.kd, &self.lu, r1);
         let (t, x2) = self.tmp.split_at_mut(m);
-        for i in 0..m {
-            let fy: f64 = self.f[i * n..(i + 1) * n]
-                .iter()
-                .zip(r1.iter())
-                .map(|(a, b)| a * b)
-                .sum();
-            t[i] = r2[i] - fy;
-        }
-        for i in 0..m {
-            x2[i] = (0..m).map(|j| self.s_inv[i * m + j] * t[j]).sum();
-        }
-        for j in 0..m {
-            let c = x2[j];
-            for (x, wv) in r1.iter_mut().zip(&self.w[j * n..(j + 1) * n]) {
-                *x -= wv * c;
-            }
+        match m {
+            1 => border_fixed::<1>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
+            2 => border_fixed::<2>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
+            3 => border_fixed::<3>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
+            4 => border_fixed::<4>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
+            6 => border_fixed::<6>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
+            _ => border_generic(m, &self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
         }
         r2.copy_from_slice(x2);
     }
@@ -220,7 +217,74 @@ fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError
             }
         }
     }
+    for k in 0..n {
+        a[at(k, k)] = 1.0 / a[at(k, k)];
+    }
     Ok(a)
+}
+
+// The border of a solve, `x2 = S^{-1} (r2 - F y)` and `x1 = y - W x2`, in one pass over the
+// rows for each product, with the m entries of a row together.
+#[allow(clippy::too_many_arguments)]
+fn border_generic(
+    m: usize,
+    ft: &[f64],
+    w: &[f64],
+    s_inv: &[f64],
+    r1: &mut [f64],
+    r2: &[f64],
+    t: &mut [f64],
+    x2: &mut [f64],
+) {
+    t.copy_from_slice(r2);
+    for (y, f) in r1.iter().zip(ft.chunks_exact(m)) {
+        for (ti, fi) in t.iter_mut().zip(f) {
+            *ti -= fi * y;
+        }
+    }
+    for (i, x) in x2.iter_mut().enumerate() {
+        *x = (0..m).map(|j| s_inv[i * m + j] * t[j]).sum();
+    }
+    for (y, wr) in r1.iter_mut().zip(w.chunks_exact(m)) {
+        *y -= wr.iter().zip(x2.iter()).map(|(a, b)| a * b).sum::<f64>();
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn border_fixed<const M: usize>(
+    ft: &[f64],
+    w: &[f64],
+    s_inv: &[f64],
+    r1: &mut [f64],
+    r2: &[f64],
+    t: &mut [f64],
+    x2: &mut [f64],
+) {
+    let mut acc = [0.0; M];
+    for (y, f) in r1.iter().zip(ft.chunks_exact(M)) {
+        let f: &[f64; M] = f.try_into().expect("M entries");
+        for i in 0..M {
+            acc[i] += f[i] * y;
+        }
+    }
+    let mut x = [0.0; M];
+    for i in 0..M {
+        let mut s = 0.0;
+        for j in 0..M {
+            s += s_inv[i * M + j] * (r2[j] - acc[j]);
+        }
+        x[i] = s;
+    }
+    for (y, wr) in r1.iter_mut().zip(w.chunks_exact(M)) {
+        let wr: &[f64; M] = wr.try_into().expect("M entries");
+        let mut s = 0.0;
+        for j in 0..M {
+            s += wr[j] * x[j];
+        }
+        *y -= s;
+    }
+    t[..M].copy_from_slice(&acc);
+    x2[..M].copy_from_slice(&x);
 }
 
 // Solves L U x = b in place: most of a step's cost. The half-bandwidths of the steppers
@@ -250,7 +314,7 @@ fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
         for j in i + 1..=(i + kd).min(n.saturating_sub(1)) {
             s -= row[j + kd - i] * b[j];
         }
-        b[i] = s / row[kd];
+        b[i] = s * row[kd];
     }
 }
 
@@ -284,7 +348,7 @@ fn band_solve_fixed<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
         for j in i + 1..n {
             s -= row[j + KD - i] * b[j];
         }
-        b[i] = s / row[KD];
+        b[i] = s * row[KD];
     }
     for i in (0..n - KD).rev() {
         let u: &[f64; KD] = lu[i * w1 + KD + 1..(i + 1) * w1]
@@ -295,7 +359,7 @@ fn band_solve_fixed<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
         for k in 0..KD {
             s += u[k] * x[k];
         }
-        b[i] = (b[i] - s) / lu[i * w1 + KD];
+        b[i] = (b[i] - s) * lu[i * w1 + KD];
     }
 }
 
@@ -307,7 +371,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn agrees_with_sparse_lu(seed in proptest::collection::vec(-1.0f64..1.0, 200), n in 1usize..30, m in 1usize..4) {
+        fn agrees_with_sparse_lu(seed in proptest::collection::vec(-1.0f64..1.0, 200), n in 1usize..30, m in 1usize..9) {
             let kd = 3;
             let mut e = Vec::new();
             let mut s = seed.iter().cycle();
