@@ -224,6 +224,32 @@ impl Plant {
         drag + 2.0 * self.damp_stiff() * self.strain(qd)
     }
 
+    /// The dissipation rates at two collocation stages, whose beam velocities
+    /// `qd + coef_i0 a_0 + coef_i1 a_1` are formed on the fly from the interleaved stage
+    /// accelerations `acc2` (`acc2[2 j + k]`: DOF j at stage k). `buf` is scratch for the
+    /// mass-proportional part, used only when that damping is on.
+    pub fn dissipation_pair(
+        &self,
+        rate: [f64; 2],
+        qd: &[f64],
+        acc2: &[f64],
+        coef: [[f64; 2]; 2],
+        buf: &mut [f64],
+    ) -> [f64; 2] {
+        let strain = hermite::bending_energy_pair(&self.mesh, self.params.ei, qd, acc2, coef);
+        let mut out = [0.0; 2];
+        for i in 0..2 {
+            out[i] = 2.0 * self.damp_stiff() * strain[i];
+            if self.damp_mass() != 0.0 {
+                for (j, b) in buf.iter_mut().enumerate() {
+                    *b = qd[j] + coef[i][0] * acc2[2 * j] + coef[i][1] * acc2[2 * j + 1];
+                }
+                out[i] += 2.0 * self.damp_mass() * self.kinetic(rate[i], buf);
+            }
+        }
+        out
+    }
+
     /// Angular momentum about O, `(I_r + r^T M r) thetadot + (M r)^T qdot`.
     pub fn angular_momentum(&self, theta_dot: f64, qd: &[f64]) -> f64 {
         self.total_inertia() * theta_dot + dot(&self.m_r, qd)
@@ -244,13 +270,7 @@ impl Plant {
         qd: &[f64],
         out: &mut [f64],
     ) {
-        let am = self.damp_mass();
-        if am != 0.0 {
-            self.mass.mul_add(scale * am, qd, out);
-            for (o, m) in out.iter_mut().zip(&self.m_r) {
-                *o += scale * am * theta_dot * m;
-            }
-        }
+        self.drag_and_load_add(scale, theta_dot, qd, out);
         // K (q + (eta + beta_R) qd) from curvatures: N^2 less round-off than a band product.
         hermite::bending_force_add(
             &self.mesh,
@@ -261,9 +281,43 @@ impl Plant {
             qd,
             out,
         );
+    }
+
+    /// Adds `scale * (C_mass V - F)`: the part of [`Plant::internal_force_add`] that does not
+    /// depend on the positions, shared by both collocation stages.
+    pub fn drag_and_load_add(&self, scale: f64, theta_dot: f64, qd: &[f64], out: &mut [f64]) {
+        let am = self.damp_mass();
+        if am != 0.0 {
+            self.mass.mul_add(scale * am, qd, out);
+            for (o, m) in out.iter_mut().zip(&self.m_r) {
+                *o += scale * am * theta_dot * m;
+            }
+        }
         for (o, f) in out.iter_mut().zip(&self.load) {
             *o -= scale * f;
         }
+    }
+
+    /// The stiffness forces of two collocation stages at positions `q + shift_i qd`, in one
+    /// pass: `out2[2 j + i] += scale K (q + shift_i qd + (eta + beta_R) qd)` at DOF j.
+    pub fn stiffness_force_pair_add(
+        &self,
+        scale: f64,
+        q: &[f64],
+        qd: &[f64],
+        shift: [f64; 2],
+        out2: &mut [f64],
+    ) {
+        hermite::bending_force_pair_add(
+            &self.mesh,
+            self.params.ei,
+            scale,
+            q,
+            self.damp_stiff(),
+            qd,
+            shift,
+            out2,
+        );
     }
 
     /// The rotational component `r^T (C V + K q - F)`; `r^T K = 0`.

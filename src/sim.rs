@@ -494,6 +494,8 @@ pub struct Simulation {
     moment_prev: f64,
     root_prev: [f64; 2],
     qbuf: Vec<f64>,
+    /// Both collocation stages interleaved, `2 j + i` (DOF j, stage i), clamped DOFs zero.
+    pair: Vec<f64>,
     qd_prev: Vec<f64>,
     xi_prev: Vec<f64>,
     xi_buf: Vec<f64>,
@@ -611,6 +613,7 @@ impl Simulation {
             moment_prev: 0.0,
             root_prev: [0.0; 2],
             qbuf: vec![0.0; n],
+            pair: vec![0.0; 2 * n],
             qd_prev: vec![0.0; n],
             xi_prev: vec![0.0; ns],
             xi_buf: vec![0.0; ns],
@@ -883,16 +886,22 @@ impl Simulation {
         let st = &self.st;
         let rs = &mut self.rhs_stages;
         let border = 2 * nf;
+        // Both stages' forces at the stage predictors q + h c_i qd, in one pass.
+        self.fint.iter_mut().for_each(|v| *v = 0.0);
+        p.drag_and_load_add(-1.0, st.theta_dot, &st.qd, &mut self.fint);
+        self.pair.iter_mut().for_each(|v| *v = 0.0);
+        p.stiffness_force_pair_add(-1.0, &st.q, &st.qd, [h * gc[0], h * gc[1]], &mut self.pair);
+        for ((r, f2), f) in rs[..border]
+            .chunks_exact_mut(2)
+            .zip(self.pair[2 * FIRST_FREE..].chunks_exact(2))
+            .zip(&self.fint[FIRST_FREE..])
+        {
+            r[0] = f2[0] + f;
+            r[1] = f2[1] + f;
+        }
+        let moment = -p.internal_moment(st.theta_dot, &st.qd);
         for i in 0..2 {
-            for (qb, (q, qd)) in self.qbuf.iter_mut().zip(st.q.iter().zip(&st.qd)) {
-                *qb = q + h * gc[i] * qd;
-            }
-            self.fint.iter_mut().for_each(|v| *v = 0.0);
-            p.internal_force_add(-1.0, st.theta_dot, &self.qbuf, &st.qd, &mut self.fint);
-            for a in 0..nf {
-                rs[2 * a + i] = self.fint[FIRST_FREE + a];
-            }
-            rs[border + i] = -p.internal_moment(st.theta_dot, &st.qd);
+            rs[border + i] = moment;
             let th_i = st.theta + h * gc[i] * st.theta_dot;
             let u = self.controller.exogenous(t0 + gc[i] * h, &mut self.e);
             let law = &self.law;
@@ -907,7 +916,6 @@ impl Simulation {
         }
         self.lu.solve_in_place(rs);
         let rs = &self.rhs_stages;
-        let acc = |a: usize, j: usize| rs[2 * a + j];
         let thdd = [rs[border], rs[border + 1]];
         let tau = [rs[border + 2], rs[border + 3]];
         let xid = |j: usize, k: usize| rs[border + 4 + j * ns + k];
@@ -916,19 +924,20 @@ impl Simulation {
         // The rate of M at each stage: dM = h sum_i b_i rate(Y_i), exactly for Gauss-Legendre,
         // minus a non-negative numerical dissipation for Radau IIA.
         let (_, bw) = self.controller.weights();
+        self.pair[2 * FIRST_FREE..].copy_from_slice(&rs[..border]);
+        self.pair[..2 * FIRST_FREE].iter_mut().for_each(|v| *v = 0.0);
+        let rates = [0, 1].map(|i| st.theta_dot + h * (ga[i][0] * thdd[0] + ga[i][1] * thdd[1]));
+        let coef = [0, 1].map(|i| [h * ga[i][0], h * ga[i][1]]);
+        let diss = p.dissipation_pair(rates, &st.qd, &self.pair, coef, &mut self.qbuf);
         let mut predicted = 0.0;
         for i in 0..2 {
-            for a in 0..nf {
-                self.qbuf[FIRST_FREE + a] =
-                    st.qd[FIRST_FREE + a] + h * (ga[i][0] * acc(a, 0) + ga[i][1] * acc(a, 1));
-            }
             for k in 0..ns {
                 self.xi_buf[k] = st.xi[k] + h * (ga[i][0] * xid(0, k) + ga[i][1] * xid(1, k));
             }
             let th_i = st.theta
                 + h * gc[i] * st.theta_dot
                 + h * h * (a2[i][0] * thdd[0] + a2[i][1] * thdd[1]);
-            let rate_i = st.theta_dot + h * (ga[i][0] * thdd[0] + ga[i][1] * thdd[1]);
+            let rate_i = rates[i];
             let pt = Midpoint {
                 t: t0 + gc[i] * h,
                 theta: th_i,
@@ -937,16 +946,18 @@ impl Simulation {
                 t_root: tau[i] - p.params.ir * thdd[i],
                 xi: &self.xi_buf,
             };
-            predicted +=
-                h * gb[i] * (self.controller.rate(&pt) - bw * p.dissipation(rate_i, &self.qbuf));
+            predicted += h * gb[i] * (self.controller.rate(&pt) - bw * diss[i]);
         }
 
         let st = &mut self.st;
-        for a in 0..nf {
-            let d = FIRST_FREE + a;
-            let (a0, a1) = (acc(a, 0), acc(a, 1));
-            st.q[d] += h * st.qd[d] + h * h * (ba[0] * a0 + ba[1] * a1);
-            st.qd[d] += h * (gb[0] * a0 + gb[1] * a1);
+        let (cq, cv) = ([h * h * ba[0], h * h * ba[1]], [h * gb[0], h * gb[1]]);
+        for ((q, qd), a) in st.q[FIRST_FREE..]
+            .iter_mut()
+            .zip(&mut st.qd[FIRST_FREE..])
+            .zip(rs[..border].chunks_exact(2))
+        {
+            *q += h * *qd + cq[0] * a[0] + cq[1] * a[1];
+            *qd += cv[0] * a[0] + cv[1] * a[1];
         }
         st.theta += h * st.theta_dot + h * h * (ba[0] * thdd[0] + ba[1] * thdd[1]);
         st.theta_dot += h * (gb[0] * thdd[0] + gb[1] * thdd[1]);
@@ -958,8 +969,8 @@ impl Simulation {
             // The end state is stage 2, whose accelerations, torque and law rates already
             // satisfy the equations at t_{n+1}: no further solve.
             let rs = &self.rhs_stages;
-            for a in 0..nf {
-                st.qdd[FIRST_FREE + a] = rs[2 * a + 1];
+            for (qdd, a) in st.qdd[FIRST_FREE..].iter_mut().zip(rs[..border].chunks_exact(2)) {
+                *qdd = a[1];
             }
             st.theta_ddot = thdd[1];
             st.tau = tau[1];

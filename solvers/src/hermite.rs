@@ -200,6 +200,78 @@ pub fn element_bending_force(ei: f64, h: f64, d: [f64; 4]) -> [f64; 4] {
     [shear, -ei * ka, -shear, ei * kb]
 }
 
+/// The bending forces of two collocation stages in one pass over the elements:
+/// `out[2 j + i] += scale K (q + (c + shift_i) qd)` at DOF j, for i = 0, 1.
+///
+/// Curvatures are linear in the DOFs, so each element forms those of `q + c qd` and of
+/// `qd` once and combines them per stage; this fuses the stage predictors
+/// `q + h c_i qd` with the force product, with the round-off of [`bending_force_add`].
+#[allow(clippy::too_many_arguments)]
+pub fn bending_force_pair_add(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    shift: [f64; 2],
+    out: &mut [f64],
+) {
+    let se = scale * ei;
+    for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
+        let i = 2 * e;
+        let qe: &[f64; 4] = q[i..i + 4].try_into().expect("4 element DOFs");
+        let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
+        let d = [
+            qe[0] + c * ve[0],
+            qe[1] + c * ve[1],
+            qe[2] + c * ve[2],
+            qe[3] + c * ve[3],
+        ];
+        let (ka, kb) = curvatures_inv(ih, &d);
+        let (va, vb) = curvatures_inv(ih, ve);
+        let o: &mut [f64; 8] = (&mut out[2 * i..2 * i + 8])
+            .try_into()
+            .expect("8 interleaved entries");
+        for (st, &sh) in shift.iter().enumerate() {
+            let (a, b) = (ka + sh * va, kb + sh * vb);
+            let shear = se * (b - a) * ih;
+            o[st] += shear;
+            o[2 + st] -= se * a;
+            o[4 + st] -= shear;
+            o[6 + st] += se * b;
+        }
+    }
+}
+
+/// The bending energies of two DOF vectors `v + coef_i0 a_0 + coef_i1 a_1`, i = 0, 1, in one
+/// pass, with `a` interleaved (`a[2 j + k]` is DOF j of `a_k`). Used for the dissipation at
+/// both collocation stages, whose velocities are formed on the fly.
+pub fn bending_energy_pair(
+    mesh: &Mesh,
+    ei: f64,
+    v: &[f64],
+    a: &[f64],
+    coef: [[f64; 2]; 2],
+) -> [f64; 2] {
+    let mut s = [0.0; 2];
+    for (e, (&h, &ih)) in mesh.lengths.iter().zip(&mesh.inv_lengths).enumerate() {
+        let i = 2 * e;
+        let ve: &[f64; 4] = v[i..i + 4].try_into().expect("4 element DOFs");
+        let ae: &[f64; 8] = a[2 * i..2 * i + 8].try_into().expect("8 interleaved entries");
+        let (va, vb) = curvatures_inv(ih, ve);
+        let (a0a, a0b) = curvatures_inv(ih, &[ae[0], ae[2], ae[4], ae[6]]);
+        let (a1a, a1b) = curvatures_inv(ih, &[ae[1], ae[3], ae[5], ae[7]]);
+        for (si, c) in s.iter_mut().zip(&coef) {
+            let ka = va + c[0] * a0a + c[1] * a1a;
+            let kb = vb + c[0] * a0b + c[1] * a1b;
+            *si += h * (ka * ka + ka * kb + kb * kb);
+        }
+    }
+    [0.5 * ei * s[0] / 3.0, 0.5 * ei * s[1] / 3.0]
+}
+
+
 /// `out += scale * K (q + c qd)`, assembled element by element from curvatures.
 pub fn bending_force_add(
     mesh: &Mesh,
@@ -235,6 +307,35 @@ pub fn bending_force_add(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // The paired passes are the single passes of the combined vectors, to round-off.
+    #[test]
+    fn paired_stage_passes_match_single_passes() {
+        let mesh = Mesh::graded(0.1, 1.0, 7, 0.3);
+        let n = mesh.dofs();
+        let f = |k: f64| -> Vec<f64> { (0..n).map(|i| (k * i as f64 + 0.3).sin()).collect() };
+        let (q, qd, a0, a1) = (f(0.7), f(1.3), f(0.4), f(2.1));
+        let (ei, c, shift) = (0.045, 0.02, [0.001, 0.004]);
+        let mut pair = vec![0.0; 2 * n];
+        bending_force_pair_add(&mesh, ei, -1.0, &q, c, &qd, shift, &mut pair);
+        let a2: Vec<f64> = (0..n).flat_map(|j| [a0[j], a1[j]]).collect();
+        let coef = [[0.3, -0.1], [0.7, 0.25]];
+        let energies = bending_energy_pair(&mesh, ei, &qd, &a2, coef);
+        for st in 0..2 {
+            let qs: Vec<f64> = (0..n).map(|j| q[j] + shift[st] * qd[j]).collect();
+            let mut single = vec![0.0; n];
+            bending_force_add(&mesh, ei, -1.0, &qs, c, &qd, &mut single);
+            for j in 0..n {
+                let d = (pair[2 * j + st] - single[j]).abs();
+                assert!(d < 1e-12 * single[j].abs().max(1.0), "stage {st}, dof {j}: {d:e}");
+            }
+            let v: Vec<f64> = (0..n)
+                .map(|j| qd[j] + coef[st][0] * a0[j] + coef[st][1] * a1[j])
+                .collect();
+            let e1 = bending_energy(&mesh, ei, &v);
+            assert!((energies[st] - e1).abs() < 1e-13 * e1, "{} vs {e1}", energies[st]);
+        }
+    }
 
     #[test]
     fn bending_force_equals_stiffness_product() {
