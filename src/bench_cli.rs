@@ -9,6 +9,7 @@
 
 use crate::cli::{load, BenchArgs, CliError};
 use crate::scenario::Overrides;
+use crate::io::TableFile;
 use std::time::Instant;
 
 /// The process's peak resident set (MB), from `/proc/self/status`; NaN where unavailable.
@@ -57,6 +58,11 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         .collect::<Result<_, _>>()?;
     levels.sort_unstable();
     levels.dedup();
+    // Refuse a clobber or an unwritable path before the work.
+    let table = match &a.out {
+        Some(p) => Some(TableFile::create(p, a.force)?),
+        None => None,
+    };
     let mut rows = Vec::new();
     if !a.json {
         println!(
@@ -110,6 +116,44 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         );
     } else {
         println!("scaling exponent of the step time in N: {exponent:.3}");
+    }
+    if let Some(table) = table {
+        let col = |f: &dyn Fn(&(i64, usize, f64, f64, f64)) -> f64| -> Vec<f64> {
+            rows.iter().map(f).collect()
+        };
+        table.attr("/", "software", "slewlab")?;
+        table.attr("/", "version", env!("CARGO_PKG_VERSION"))?;
+        table.attr(
+            "/",
+            "bench",
+            a.integrator.as_deref().unwrap_or("the scenario's integrator"),
+        )?;
+        table.num("/", "steps", a.steps as f64)?;
+        table.num("/", "scaling_exponent", exponent)?;
+        table.dataset("bench/elements", &col(&|r| r.0 as f64), "1", "beam elements N")?;
+        table.dataset("bench/dofs", &col(&|r| r.1 as f64), "1", "degrees of freedom")?;
+        table.dataset(
+            "bench/us_per_step",
+            &col(&|r| r.2),
+            "us",
+            "wall time per step, monitor on, no output",
+        )?;
+        table.dataset(
+            "bench/factor_ms",
+            &col(&|r| r.3),
+            "ms",
+            "set-up: assembly, both factorizations, initial solve",
+        )?;
+        table.dataset(
+            "bench/peak_rss_mb",
+            &col(&|r| r.4),
+            "MB",
+            "peak resident memory of the process so far",
+        )?;
+        let path = table.finish()?;
+        if !a.json {
+            println!("wrote {}", path.display());
+        }
     }
     Ok(())
 }

@@ -5,7 +5,7 @@
 //! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run.
 
 use crate::control::Verdict;
-use crate::io::{Hdf5Writer, OutputError};
+use crate::io::{Hdf5Writer, OutputError, ReadError};
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::{SimError, Status};
 use clap::{Args, Parser, Subcommand};
@@ -55,6 +55,43 @@ pub enum Command {
     /// Cost per mesh size: microseconds per step, factorization time, peak memory, and the
     /// fitted scaling exponent of the step time in N.
     Bench(BenchArgs),
+    /// PNG figures from a slewlab HDF5 file: for a run, the paper's four panels (theta,
+    /// thetadot, M0, tau) and the Lyapunov function with its parts; for a study, bench or
+    /// modal comparison, its log-log chart.
+    Plot(PlotArgs),
+    /// Regenerate the paper's Figs. 4-9: run the six embedded scenarios in parallel and
+    /// write each one's HDF5 file and figures (figN_*.h5, figN_*.png, figN_*_lyapunov.png).
+    Figures(FiguresArgs),
+}
+
+/// Options of `plot`.
+#[derive(Args, Debug, Clone)]
+pub struct PlotArgs {
+    /// A file written by `run`, `study`, `bench --out` or `compare-modal`.
+    pub file: PathBuf,
+    /// Directory for the PNGs [default: the file's directory].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing PNGs.
+    #[arg(long)]
+    pub force: bool,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Options of `figures`.
+#[derive(Args, Debug, Clone)]
+pub struct FiguresArgs {
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "figures")]
+    pub out: PathBuf,
+    /// Overwrite existing files there.
+    #[arg(long)]
+    pub force: bool,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Options of `bench`.
@@ -75,6 +112,12 @@ pub struct BenchArgs {
     /// Print JSON: {"rows": [{"elements", "dofs", "us_per_step", "factor_ms", "peak_rss_mb"}], "scaling_exponent"}.
     #[arg(long)]
     pub json: bool,
+    /// Also write the table to this HDF5 file (`slewlab plot` draws it).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `compare-modal`.
@@ -219,8 +262,9 @@ pub struct RunOptions {
     /// End time in seconds (overrides time.t_end).
     #[arg(long = "t-end")]
     pub t_end: Option<f64>,
-    /// Time integrator: newmark (average acceleration), hht, or gauss (2-stage
-    /// Gauss-Legendre, order 4) (overrides time.integrator).
+    /// Time integrator (overrides time.integrator): newmark (average acceleration, exact
+    /// Lyapunov identity), hht, gauss (2-stage Gauss-Legendre, order 4, exact identity) or
+    /// radau (2-stage Radau IIA, order 3, L-stable; the scenarios' choice).
     #[arg(long)]
     pub integrator: Option<String>,
     /// Output file [default: slewlab-NAME.h5 in the working directory].
@@ -254,6 +298,8 @@ pub enum CliError {
     #[error(transparent)]
     Output(#[from] OutputError),
     #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error(transparent)]
     Sim(#[from] SimError),
     #[error("{0}")]
     Run(String),
@@ -263,7 +309,9 @@ impl CliError {
     /// The exit status: 2 for input errors, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Input(_) | CliError::Scenario(_) | CliError::Output(_) => 2,
+            CliError::Input(_) | CliError::Scenario(_) | CliError::Output(_) | CliError::Read(_) => {
+                2
+            }
             CliError::Sim(_) | CliError::Run(_) => 1,
         }
     }
@@ -278,6 +326,8 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Study { kind }) => crate::study_cli::run(&kind),
         Some(Command::CompareModal(args)) => crate::compare_cli::run(&args),
         Some(Command::Bench(args)) => crate::bench_cli::run(&args),
+        Some(Command::Plot(args)) => crate::plot_cli::run(&args),
+        Some(Command::Figures(args)) => crate::plot_cli::figures(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

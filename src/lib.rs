@@ -37,6 +37,7 @@ pub mod lyapunov;
 pub mod modal;
 pub mod modes;
 mod modes_cli;
+mod plot_cli;
 pub mod plant;
 pub mod plot;
 pub mod record;

@@ -1,5 +1,6 @@
 //! PNG figures with plotters and an embedded font (DejaVu Sans, `assets/fonts`), so that no
-//! system font packages are needed.
+//! system font packages are needed: log-log convergence charts, panels of time series (the
+//! paper's Figs. 4-9) and semi-log charts of the Lyapunov function and its parts.
 
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -115,4 +116,245 @@ pub fn loglog(
         .map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))?;
     Ok(())
+}
+
+/// Size of the time-series figures: the paper's four panels need room to be read.
+pub const FIGURE_SIZE: (u32, u32) = (1600, 1100);
+
+/// One panel of a time-series figure.
+pub struct Panel {
+    pub title: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+// Long runs have 10^5 samples; a panel is ~1500 pixels wide. Keeping each bucket's first,
+// minimum and maximum points draws the same envelope from a few thousand points, peaks
+// included.
+fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 3 * buckets {
+        return points.to_vec();
+    }
+    let per = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(3 * buckets + 1);
+    for chunk in points.chunks(per) {
+        let (mut lo, mut hi) = (chunk[0], chunk[0]);
+        for p in chunk {
+            if p.1 < lo.1 {
+                lo = *p;
+            }
+            if p.1 > hi.1 {
+                hi = *p;
+            }
+        }
+        let mut three = [chunk[0], lo, hi];
+        three.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.extend_from_slice(&three);
+    }
+    out.push(*points.last().expect("non-empty"));
+    out
+}
+
+fn finite_range(series: &[Series], f: impl Fn(&(f64, f64)) -> Option<f64>) -> Option<(f64, f64)> {
+    let mut r: Option<(f64, f64)> = None;
+    for v in series.iter().flat_map(|s| s.points.iter()).filter_map(f) {
+        if v.is_finite() {
+            r = Some(r.map_or((v, v), |(a, b)| (a.min(v), b.max(v))));
+        }
+    }
+    r
+}
+
+/// Tick labels with as many decimals as the axis span needs, and no "-0.000".
+fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
+    let decimals = (1.0 - (span / 5.0).log10().floor()).clamp(0.0, 12.0) as usize;
+    move |v: &f64| {
+        if v.abs() < 1e-9 * span {
+            "0".into()
+        } else if span < 1e-4 || span > 1e5 {
+            format!("{v:.2e}")
+        } else {
+            format!("{v:.decimals$}")
+        }
+    }
+}
+
+/// A figure of panels of time series (2 x 2 for four panels), headed by a title (the run
+/// and its law) and a subtitle (the parameters).
+pub fn time_panels(
+    path: &Path,
+    title: &str,
+    subtitle: &str,
+    panels: &[Panel],
+) -> Result<(), PlotError> {
+    register_embedded_font();
+    let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let (head, root) = root.split_vertically(86);
+    let centre = |size: u32| {
+        ("sans-serif", size)
+            .into_text_style(&head)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Top,
+            ))
+    };
+    let mid = (FIGURE_SIZE.0 / 2) as i32;
+    head.draw_text(title, &centre(30), (mid, 10))
+        .map_err(|e| err(path, e))?;
+    head.draw_text(subtitle, &centre(19), (mid, 52))
+        .map_err(|e| err(path, e))?;
+    let cols = if panels.len() > 2 { 2 } else { 1 };
+    let rows = panels.len().div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let (t0, t1) = finite_range(&panel.series, |p| Some(p.0)).unwrap_or((0.0, 1.0));
+        let (mut y0, mut y1) = finite_range(&panel.series, |p| Some(p.1)).unwrap_or((-1.0, 1.0));
+        let pad = 0.06 * (y1 - y0).max(1e-12 * y1.abs().max(1e-300));
+        y0 -= pad;
+        y1 += pad;
+        let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(48)
+            .y_label_area_size(96)
+            .build_cartesian_2d(t0..t1, y0..y1)
+            .map_err(|e| err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(&panel.y_label)
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .y_label_formatter(&tick_formatter(y0, y1))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| err(path, e))?;
+        for (i, s) in panel.series.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(
+                    decimate(&s.points, 1500),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| err(path, e))?
+                .label(&s.name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| err(path, e))?;
+    }
+    root.present().map_err(|e| err(path, e))?;
+    Ok(())
+}
+
+/// A chart against time on a logarithmic y axis spanning `decades` below the largest value.
+/// Values below that floor, zero and negative ones included, are drawn on the floor, so a
+/// zero crossing shows as a dip to the axis rather than a gap.
+pub fn semilogy(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    decades: f64,
+    series: &[Series],
+) -> Result<(), PlotError> {
+    register_embedded_font();
+    let positive: Vec<Series> = series
+        .iter()
+        .map(|s| Series {
+            name: s.name.clone(),
+            points: s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.1 > 0.0 && p.1.is_finite())
+                .collect(),
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    let Some((_, y1)) = finite_range(&positive, |p| Some(p.1)) else {
+        return Err(err(path, "no positive values to draw on a log axis"));
+    };
+    let (y0, _) = finite_range(&positive, |p| Some(p.1)).expect("non-empty");
+    let y0 = y0.max(y1 * 10f64.powf(-decades));
+    let (t0, t1) = finite_range(series, |p| Some(p.0)).unwrap_or((0.0, 1.0));
+    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(24)
+        .x_label_area_size(60)
+        .y_label_area_size(100)
+        .build_cartesian_2d(t0..t1, (y0..y1 * 2.0).log_scale())
+        .map_err(|e| err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(y_label)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 22))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()
+        .map_err(|e| err(path, e))?;
+    for (i, s) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let data: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| !p.1.is_nan())
+            .map(|p| (p.0, p.1.clamp(y0, y1 * 2.0)))
+            .collect();
+        chart
+            // One pixel wide: plotters joins wider strokes with mitres, which spike far past
+            // the sharp dips that energies have on a log axis.
+            .draw_series(LineSeries::new(decimate(&data, 1500), color.stroke_width(1)))
+            .map_err(|e| err(path, e))?
+            .label(&s.name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(3))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 18))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_every_peak() {
+        let pts: Vec<(f64, f64)> = (0..100_000)
+            .map(|i| {
+                let t = i as f64 * 1e-3;
+                (t, (7.0 * t).sin() + if i == 54_321 { 5.0 } else { 0.0 })
+            })
+            .collect();
+        let d = decimate(&pts, 1000);
+        assert!(d.len() <= 3001 + 1, "{}", d.len());
+        let max = d.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let min = d.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert_eq!(max, pts[54_321].1);
+        assert_eq!(min, pts.iter().map(|p| p.1).fold(f64::MAX, f64::min));
+        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0), "time stays ordered");
+    }
 }

@@ -213,6 +213,8 @@ pub struct Snapshot<'a> {
     pub h_beam: f64,
     /// The law's part of the Lyapunov function (`(c/2) theta^2` for Eq. 71).
     pub potential: f64,
+    /// The controller-state terms within `potential` ([`Controller::state_terms`]).
+    pub state_terms: f64,
     /// The monitored Lyapunov function.
     pub lyapunov: f64,
     /// `dV/dt` at fixed coordinates (the multiplier method's Eq. 63; 0 otherwise).
@@ -318,8 +320,14 @@ pub const SIGNALS: &[Signal] = &[
     Signal {
         path: "lyapunov/potential",
         units: "J",
-        description: "the law's potential and state terms",
+        description: "the law's part: V(q) plus the controller-state terms",
         get: |s| s.potential,
+    },
+    Signal {
+        path: "lyapunov/state_terms",
+        units: "J",
+        description: "the controller-state terms within potential (0 for static laws)",
+        get: |s| s.state_terms,
     },
     Signal {
         path: "lyapunov/dM",
@@ -373,6 +381,8 @@ pub struct RunInfo {
     pub law: String,
     pub equation: &'static str,
     pub lyapunov_kind: &'static str,
+    /// The weights `(a, b)` of `H_hub` and `H_beam` in the monitored function.
+    pub weights: (f64, f64),
     pub state_count: usize,
     pub integrator: Integrator,
     /// The law's stability condition, checked.
@@ -452,6 +462,7 @@ struct Energies {
     h_hub: f64,
     h_beam: f64,
     potential: f64,
+    state_terms: f64,
     m: f64,
     scale: f64,
 }
@@ -662,6 +673,7 @@ impl Simulation {
             law: self.controller.describe(),
             equation: self.controller.equation(),
             lyapunov_kind: self.controller.lyapunov_kind(),
+            weights: self.controller.weights(),
             state_count: self.law.n_states(),
             integrator: self.cfg.integrator,
             certificate: self.controller.certificate(),
@@ -999,13 +1011,16 @@ impl Simulation {
         let h_hub = p.h_hub(st.theta_dot);
         let (ke, se) = (p.kinetic(st.theta_dot, &st.qd), p.strain(&st.q));
         let u = p.load_potential(st.theta, &st.q);
-        let potential =
-            self.controller
-                .potential(st.step as f64 * self.cfg.dt, st.theta, st.theta_dot, &st.xi);
+        let t = st.step as f64 * self.cfg.dt;
+        let potential = self.controller.potential(t, st.theta, st.theta_dot, &st.xi);
+        let state_terms = self
+            .controller
+            .state_terms(t, st.theta, st.theta_dot, &st.xi);
         Energies {
             h_hub,
             h_beam: ke + se + u,
             potential,
+            state_terms,
             m: a * h_hub + b * (ke + se + u) + potential,
             // Size of the terms, for a tolerance when M(0) = 0.
             scale: a * h_hub + b * (ke + se + u.abs()) + potential.abs(),
@@ -1028,6 +1043,7 @@ impl Simulation {
             h_hub: en.h_hub,
             h_beam: en.h_beam,
             potential: en.potential,
+            state_terms: en.state_terms,
             lyapunov: en.m,
             dv_dt: self.controller.dv_dt(st.theta, &st.xi),
             lyapunov_change: change,

@@ -60,14 +60,17 @@ impl Controller for LowPassRate {
     fn lyapunov_kind(&self) -> &'static str {
         "M_f"
     }
-    fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+        0.5 * self.c * theta * theta + self.state_terms(t, theta, theta_dot, xi)
+    }
+    fn state_terms(&self, _t: f64, _theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
         // Without k1 > 0 there is no P_f; the state then stays 0 (k1 = 0) or M_f is indefinite.
         let pf = if self.k1 != 0.0 {
             self.t / self.k1
         } else {
             0.0
         };
-        0.5 * self.c * theta * theta + 0.5 * pf * xi[0] * xi[0]
+        0.5 * pf * xi[0] * xi[0]
     }
     fn rate(&self, mid: &Midpoint) -> f64 {
         if self.k1 != 0.0 {
@@ -187,9 +190,12 @@ impl Controller for MinimalObserver {
     fn lyapunov_kind(&self) -> &'static str {
         "M_o"
     }
-    fn potential(&self, _t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+        0.5 * self.c * theta * theta + self.state_terms(t, theta, theta_dot, xi)
+    }
+    fn state_terms(&self, _t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
         let e = self.error(theta, theta_dot, xi[0]);
-        0.5 * self.c * theta * theta + 0.5 * (self.k / (2.0 * self.lo)) * e * e
+        0.5 * (self.k / (2.0 * self.lo)) * e * e
     }
     fn rate(&self, mid: &Midpoint) -> f64 {
         let e = self.error(mid.theta, mid.theta_dot, mid.xi[0]);
@@ -311,11 +317,14 @@ impl Controller for Prefilter {
     fn lyapunov_kind(&self) -> &'static str {
         "M_r"
     }
-    fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+        let dth = theta - self.target();
+        0.5 * self.c * dth * dth + self.state_terms(t, theta, theta_dot, xi)
+    }
+    fn state_terms(&self, _t: f64, _theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
         let [p11, p12, p22] = self.p_r();
         let (d0, d1) = (xi[0] - self.target(), xi[1]);
-        let dth = theta - self.target();
-        0.5 * self.c * dth * dth + 0.5 * (p11 * d0 * d0 + 2.0 * p12 * d0 * d1 + p22 * d1 * d1)
+        0.5 * (p11 * d0 * d0 + 2.0 * p12 * d0 * d1 + p22 * d1 * d1)
     }
     fn rate(&self, mid: &Midpoint) -> f64 {
         let eps = mid.xi[0] - self.target();
@@ -404,8 +413,11 @@ impl Controller for IntegralAction {
     fn weights(&self) -> (f64, f64) {
         (self.a, self.b)
     }
-    fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
-        self.c2 * xi[0] * theta + 0.5 * self.c1 * theta * theta
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+        0.5 * self.c1 * theta * theta + self.state_terms(t, theta, theta_dot, xi)
+    }
+    fn state_terms(&self, _t: f64, theta: f64, _theta_dot: f64, xi: &[f64]) -> f64 {
+        self.c2 * xi[0] * theta
     }
     fn dv_dt(&self, theta: f64, _xi: &[f64]) -> f64 {
         self.c2 * theta * theta

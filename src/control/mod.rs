@@ -133,6 +133,12 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     /// The law's part of the Lyapunov function: `V(q)` and any controller-state terms
     /// (which may involve the rate, as the observer's error does).
     fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64;
+    /// The controller-state terms of [`Controller::potential`] alone (the filter's
+    /// `x_f^T P_f x_f / 2`, the observer's `e^T S e / 2`, the prefilter's term, the integral
+    /// state's coupling), so that a plot can show them apart from `V(q)`.
+    fn state_terms(&self, _t: f64, _theta: f64, _theta_dot: f64, _xi: &[f64]) -> f64 {
+        0.0
+    }
     /// `dV/dt` at fixed coordinates (Eq. 63); nonzero only for the multiplier method.
     fn dv_dt(&self, _theta: f64, _xi: &[f64]) -> f64 {
         0.0

@@ -270,25 +270,49 @@ impl StateSpaceLaw {
         )
     }
 
-    /// `w = (x_f, thetadot, [e], [e_r])` at a state.
-    fn w(&self, theta: f64, theta_dot: f64, xi: &[f64]) -> Vec<f64> {
+    /// `w = (x_f, thetadot, [e], [e_r])` at a state, written into `w` (its length is the
+    /// order of Eq. 53's `Pi`).
+    fn w(&self, theta: f64, theta_dot: f64, xi: &[f64], w: &mut [f64]) {
         let d = &self.design;
-        let mut w: Vec<f64> =
-            d.xf.iter()
-                .map(|r| r.eval(theta, theta_dot, 0.0, xi))
-                .collect();
-        w.push(theta_dot);
+        let nf = d.xf.len();
+        for (wi, r) in w.iter_mut().zip(&d.xf) {
+            *wi = r.eval(theta, theta_dot, 0.0, xi);
+        }
+        let mut i = nf;
+        w[i] = theta_dot;
+        i += 1;
         if self.spec.observer.is_some() {
-            w.push(d.rate.eval(theta, theta_dot, 0.0, xi) - theta_dot);
+            w[i] = d.rate.eval(theta, theta_dot, 0.0, xi) - theta_dot;
+            i += 1;
         }
         if let Some(p) = &self.spec.prefilter {
-            let e_r: f64 = (0..p.n())
-                .map(|i| p.c[(0, i)] * (xi[d.or + i] - d.xbar[i]))
+            w[i] = (0..p.n())
+                .map(|j| p.c[(0, j)] * (xi[d.or + j] - d.xbar[j]))
                 .sum();
-            w.push(e_r);
         }
-        w
     }
+}
+
+/// Runs `f` on a zeroed scratch vector of length `n`: on the stack for the orders met in
+/// practice, so the per-step energies and rates allocate nothing.
+fn with_scratch<R>(n: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
+    const STACK: usize = 24;
+    if n <= STACK {
+        let mut buf = [0.0; STACK];
+        f(&mut buf[..n])
+    } else {
+        f(&mut vec![0.0; n])
+    }
+}
+
+/// `x^T m x` for `x_i = x(i)`, with `x` formed in scratch storage.
+fn quad_of(m: &DMatrix<f64>, n: usize, x: impl Fn(usize) -> f64) -> f64 {
+    with_scratch(n, |buf| {
+        for (i, b) in buf.iter_mut().enumerate() {
+            *b = x(i);
+        }
+        quad(m, buf)
+    })
 }
 
 fn quad(m: &DMatrix<f64>, x: &[f64]) -> f64 {
@@ -722,31 +746,34 @@ impl Controller for StateSpaceLaw {
             _ => "M_rof",
         }
     }
-    fn potential(&self, _t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+        let dth = theta - self.design.qbar;
+        0.5 * self.spec.c * dth * dth + self.state_terms(t, theta, theta_dot, xi)
+    }
+    fn state_terms(&self, _t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
         let d = &self.design;
-        let dth = theta - d.qbar;
-        let mut v = 0.5 * self.spec.c * dth * dth;
+        let mut v = 0.0;
         if self.spec.filter.is_some() {
-            let xf: Vec<f64> =
-                d.xf.iter()
-                    .map(|r| r.eval(theta, theta_dot, 0.0, xi))
-                    .collect();
-            v += 0.5 * quad(&d.p_f, &xf);
+            v += 0.5 * quad_of(&d.p_f, d.xf.len(), |i| {
+                d.xf[i].eval(theta, theta_dot, 0.0, xi)
+            });
         }
         if let Some(o) = &self.spec.observer {
-            let eps: Vec<f64> = (0..o.n())
-                .map(|i| xi[d.oz + i] - d.n_obs[(i, 0)] * theta_dot - d.n_obs[(i, 1)] * theta)
-                .collect();
-            v += 0.5 * quad(&d.s, &eps);
+            v += 0.5 * quad_of(&d.s, o.n(), |i| {
+                xi[d.oz + i] - d.n_obs[(i, 0)] * theta_dot - d.n_obs[(i, 1)] * theta
+            });
         }
         if let Some(p) = &self.spec.prefilter {
-            let dr: Vec<f64> = (0..p.n()).map(|i| xi[d.or + i] - d.xbar[i]).collect();
-            v += 0.5 * quad(&d.p_r, &dr);
+            v += 0.5 * quad_of(&d.p_r, p.n(), |i| xi[d.or + i] - d.xbar[i]);
         }
         v
     }
     fn rate(&self, mid: &Midpoint) -> f64 {
-        -0.5 * quad(&self.design.pi, &self.w(mid.theta, mid.theta_dot, mid.xi))
+        let pi = &self.design.pi;
+        -0.5 * with_scratch(pi.nrows(), |w| {
+            self.w(mid.theta, mid.theta_dot, mid.xi, w);
+            quad(pi, w)
+        })
     }
     fn certifies_decrease(&self) -> bool {
         self.design.failures.is_empty()
@@ -798,12 +825,11 @@ impl Controller for StateSpaceLaw {
         let d = &self.design;
         let mut i = 0;
         if let Some(f) = &self.spec.filter {
-            let xf: Vec<f64> =
-                d.xf.iter()
-                    .map(|r| r.eval(theta, theta_dot, 0.0, xi))
-                    .collect();
             let v = d.rate.eval(theta, theta_dot, 0.0, xi);
-            out[i] = (0..f.n()).map(|j| f.c[(0, j)] * xf[j]).sum::<f64>() + f.d * v;
+            out[i] = (0..f.n())
+                .map(|j| f.c[(0, j)] * d.xf[j].eval(theta, theta_dot, 0.0, xi))
+                .sum::<f64>()
+                + f.d * v;
             i += 1;
         }
         if self.spec.observer.is_some() {

@@ -9,8 +9,9 @@
 //! /time                  (n,)  s
 //! /hub/{theta, theta_dot, theta_ddot, torque}
 //! /beam/{root_shear, root_moment, tip_deflection}
-//! /lyapunov/{M, H_hub, H_beam, potential, dM, dM_predicted}
-//!                        attrs: kind, max_increase, violations, tolerance, max_identity_residual
+//! /lyapunov/{M, H_hub, H_beam, potential, state_terms, dM, dV_dt, dM_predicted}
+//!                        attrs: kind, a, b, max_increase, violations, tolerance,
+//!                               max_identity_residual, M0
 //! /diagnostics/angular_momentum
 //! /mesh/x                (nodes,) m
 //! /controller/states     (n, n_states), only for laws with states
@@ -194,6 +195,8 @@ impl Hdf5Writer {
         }
         let g = f.group("lyapunov")?;
         str_attr(&g, "kind", info.lyapunov_kind)?;
+        num_attr(&g, "a", info.weights.0)?;
+        num_attr(&g, "b", info.weights.1)?;
         Ok(())
     }
 

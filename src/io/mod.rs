@@ -1,8 +1,10 @@
-//! Output: the HDF5 writer, an observer of the simulation loop, and table files for
-//! studies and comparisons.
+//! Output: the HDF5 writer, an observer of the simulation loop; table files for studies,
+//! comparisons and benches; and a reader of both for `slewlab plot`.
 
 mod hdf5_writer;
+mod reader;
 mod tables;
 
 pub use hdf5_writer::{Hdf5Writer, OutputError};
+pub use reader::{FileKind, H5File, ReadError};
 pub use tables::TableFile;
