@@ -228,6 +228,9 @@ pub struct StudyArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Options of `modes`.
@@ -421,7 +424,11 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             );
         }
     }
-    let s = sim.run(&mut [&mut writer])?;
+    let progress = crate::progress::Progress::new(info.steps, &sc.name, o.quiet);
+    let mut ticker = progress.ticker();
+    let s = sim.run(&mut [&mut writer, &mut ticker]);
+    progress.finish();
+    let s = s?;
     if !o.quiet {
         println!(
             "  final theta        {:+.9e} rad at t = {} s",

@@ -40,6 +40,7 @@ mod modes_cli;
 mod plot_cli;
 pub mod plant;
 pub mod plot;
+pub mod progress;
 pub mod record;
 pub mod reference;
 pub mod scenario;

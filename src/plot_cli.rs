@@ -9,6 +9,7 @@
 use crate::cli::{CliError, FiguresArgs, PlotArgs};
 use crate::io::{FileKind, H5File, Hdf5Writer};
 use crate::plot::{loglog, semilogy, time_panels, Panel, Series};
+use crate::progress::Progress;
 use crate::scenario::{Overrides, Scenario};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -319,24 +320,29 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
     }
     refuse_clobber(&all, a.force)?;
     ensure_dir(&dir)?;
-    let done: Vec<Result<(String, f64), CliError>> = PAPER_FIGURES
+    let scenarios: Vec<(&str, Scenario)> = PAPER_FIGURES
+        .iter()
+        .map(|(stem, text)| {
+            let source = format!("embedded {stem}.toml");
+            Ok((*stem, Scenario::parse(text, &source, stem, &Overrides::default())?))
+        })
+        .collect::<Result<_, CliError>>()?;
+    let total = scenarios.iter().map(|(_, sc)| sc.config.steps()).sum();
+    let progress = Progress::new(total, "figures", a.quiet);
+    let done: Vec<Result<(String, f64), CliError>> = scenarios
         .par_iter()
-        .map(|(stem, text)| -> Result<(String, f64), CliError> {
-            let sc = Scenario::parse(
-                text,
-                &format!("embedded {stem}.toml"),
-                stem,
-                &Overrides::default(),
-            )?;
+        .map(|(stem, sc)| -> Result<(String, f64), CliError> {
             let h5 = dir.join(format!("{stem}.h5"));
             let mut w = Hdf5Writer::create(&h5, &sc.text, 1, a.force)?;
             let mut sim = sc.simulation()?;
-            let s = sim.run(&mut [&mut w])?;
+            let mut ticker = progress.ticker();
+            let s = sim.run(&mut [&mut w, &mut ticker])?;
             let f = H5File::open(&h5)?;
             draw(&f, FileKind::Run, stem, &outputs(FileKind::Run, &dir, stem))?;
             Ok((stem.to_string(), s.wall_seconds))
         })
         .collect();
+    progress.finish();
     for r in done {
         let (stem, wall) = r?;
         if !a.quiet {

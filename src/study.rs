@@ -9,6 +9,7 @@
 //! reference, and the study says so. Errors are maxima over the saved times relative to the
 //! reference's peak, so levels beyond the floor show their round-off.
 
+use crate::progress::Progress;
 use crate::record::Recorder;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::SimError;
@@ -114,6 +115,7 @@ pub fn run_study(
     kind: StudyKind,
     values: &[f64],
     base: &Overrides,
+    progress: &Progress,
 ) -> Result<Study, StudyError> {
     if values.len() < 2 {
         return Err(StudyError::Input(format!(
@@ -168,7 +170,8 @@ pub fn run_study(
             let start = Instant::now();
             let mut sim = sc.simulation()?;
             let mut rec = Recorder::every(k);
-            let s = sim.run(&mut [&mut rec])?;
+            let mut ticker = progress.ticker();
+            let s = sim.run(&mut [&mut rec, &mut ticker])?;
             Ok((
                 rec,
                 LevelCost {

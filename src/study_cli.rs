@@ -1,5 +1,6 @@
 //! `slewlab study mesh|dt`: the table, the HDF5 file and the PNG of a convergence study.
 
+use crate::progress::Progress;
 use crate::cli::{load, CliError, StudyArgs, StudyCommand};
 use crate::io::TableFile;
 use crate::plot::{loglog, Series};
@@ -86,8 +87,17 @@ fn run_kind(kind: StudyKind, a: &StudyArgs) -> Result<(), CliError> {
     }
     let table = TableFile::create(&out, a.force)?;
     let source = a.scenario.display().to_string();
-    let study =
-        run_study(&sc.text, &source, &sc.name, kind, &values, &base).map_err(|e| match e {
+    let total: u64 = match kind {
+        StudyKind::Mesh => sc.config.steps() * values.len() as u64,
+        StudyKind::Dt => values
+            .iter()
+            .map(|dt| (sc.config.t_end / dt).round().max(0.0) as u64)
+            .sum(),
+    };
+    let progress = Progress::new(total, &format!("study {}", kind.name()), a.quiet);
+    let study = run_study(&sc.text, &source, &sc.name, kind, &values, &base, &progress);
+    progress.finish();
+    let study = study.map_err(|e| match e {
             StudyError::Input(m) => CliError::Input(m),
             StudyError::Scenario(e) => CliError::Scenario(e),
             StudyError::Sim(e) => CliError::Sim(e),

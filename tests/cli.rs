@@ -743,3 +743,39 @@ fn gain_sweep_reports_each_value_and_validates_the_key() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no key `zz`"));
     assert!(!dir.path().join("b.h5").exists());
 }
+
+// A bar would corrupt piped or logged output: with stdout and stderr not terminals there is
+// none, however long the run.
+#[test]
+fn no_progress_bar_when_output_is_not_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "1024",
+            "--t-end",
+            "15",
+            "--save-every",
+            "100",
+            "--out",
+            "long.h5",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // The run lasted over the bar's one-second delay, so a bar would have been drawn.
+    let wall: f64 = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("steps"))
+        .and_then(|l| l.split(" in ").nth(1))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .expect("the summary's wall time");
+    assert!(wall > 1.0, "the run took {wall} s, too short to test the bar");
+    for text in [&stdout, &String::from_utf8_lossy(&out.stderr)] {
+        assert!(!text.contains("steps  eta") && !text.contains("[="), "{text}");
+    }
+}
