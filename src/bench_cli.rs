@@ -8,8 +8,8 @@
 //! against `ln N`.
 
 use crate::cli::{load, BenchArgs, CliError};
-use crate::scenario::Overrides;
 use crate::io::TableFile;
+use crate::scenario::Overrides;
 use std::time::Instant;
 
 /// The process's peak resident set (MB), from `/proc/self/status`; NaN where unavailable.
@@ -118,20 +118,31 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         println!("scaling exponent of the step time in N: {exponent:.3}");
     }
     if let Some(table) = table {
-        let col = |f: &dyn Fn(&(i64, usize, f64, f64, f64)) -> f64| -> Vec<f64> {
-            rows.iter().map(f).collect()
-        };
+        type Row = (i64, usize, f64, f64, f64);
+        let col = |f: &dyn Fn(&Row) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };
         table.attr("/", "software", "slewlab")?;
         table.attr("/", "version", env!("CARGO_PKG_VERSION"))?;
         table.attr(
             "/",
             "bench",
-            a.integrator.as_deref().unwrap_or("the scenario's integrator"),
+            a.integrator
+                .as_deref()
+                .unwrap_or("the scenario's integrator"),
         )?;
         table.num("/", "steps", a.steps as f64)?;
         table.num("/", "scaling_exponent", exponent)?;
-        table.dataset("bench/elements", &col(&|r| r.0 as f64), "1", "beam elements N")?;
-        table.dataset("bench/dofs", &col(&|r| r.1 as f64), "1", "degrees of freedom")?;
+        table.dataset(
+            "bench/elements",
+            &col(&|r| r.0 as f64),
+            "1",
+            "beam elements N",
+        )?;
+        table.dataset(
+            "bench/dofs",
+            &col(&|r| r.1 as f64),
+            "1",
+            "degrees of freedom",
+        )?;
         table.dataset(
             "bench/us_per_step",
             &col(&|r| r.2),

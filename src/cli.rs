@@ -2,7 +2,8 @@
 //!
 //! Exit status: 0 on success, 2 for bad input (scenario, flags, an output path that
 //! cannot be written or exists without `--force`), 1 when a run diverges, breaks the
-//! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run.
+//! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run, and 130 when
+//! SIGINT or SIGTERM stopped it (its file then reads `interrupted` and keeps every saved step).
 
 use crate::control::Verdict;
 use crate::io::{Hdf5Writer, OutputError, ReadError};
@@ -11,6 +12,8 @@ use crate::sim::{SimError, Status};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -306,16 +309,21 @@ pub enum CliError {
     Sim(#[from] SimError),
     #[error("{0}")]
     Run(String),
+    /// Stopped by SIGINT or SIGTERM; exits 130, as shells expect of an interrupted job.
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 impl CliError {
     /// The exit status: 2 for input errors, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Input(_) | CliError::Scenario(_) | CliError::Output(_) | CliError::Read(_) => {
-                2
-            }
+            CliError::Input(_)
+            | CliError::Scenario(_)
+            | CliError::Output(_)
+            | CliError::Read(_) => 2,
             CliError::Sim(_) | CliError::Run(_) => 1,
+            CliError::Interrupted(_) => 130,
         }
     }
 }
@@ -393,6 +401,14 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     let mut sc = sc;
     sc.config = cfg;
     let mut sim = sc.simulation()?;
+    // SIGINT and SIGTERM set a flag; the loop finishes its step, and the writer closes the
+    // file with every saved step and status `interrupted`.
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))
+            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
+    }
+    sim.stop_when(stop);
     let info = sim.info();
     if !o.quiet {
         println!(
@@ -480,5 +496,9 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             writer.path().display()
         ))),
         Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),
+        Status::Interrupted { step, time } => Err(CliError::Interrupted(format!(
+            "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step, with status interrupted",
+            writer.path().display()
+        ))),
     }
 }

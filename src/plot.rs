@@ -172,7 +172,7 @@ fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     move |v: &f64| {
         if v.abs() < 1e-9 * span {
             "0".into()
-        } else if span < 1e-4 || span > 1e5 {
+        } else if !(1e-4..=1e5).contains(&span) {
             format!("{v:.2e}")
         } else {
             format!("{v:.decimals$}")
@@ -318,7 +318,10 @@ pub fn semilogy(
         chart
             // One pixel wide: plotters joins wider strokes with mitres, which spike far past
             // the sharp dips that energies have on a log axis.
-            .draw_series(LineSeries::new(decimate(&data, 1500), color.stroke_width(1)))
+            .draw_series(LineSeries::new(
+                decimate(&data, 1500),
+                color.stroke_width(1),
+            ))
             .map_err(|e| err(path, e))?
             .label(&s.name)
             .legend(move |(x, y)| {

@@ -17,10 +17,22 @@ use std::path::{Path, PathBuf};
 /// The six scenarios of the paper's Figs. 4-9, embedded so that `figures` needs no files.
 pub const PAPER_FIGURES: [(&str, &str); 6] = [
     ("fig4_pd", include_str!("../data/scenarios/fig4_pd.toml")),
-    ("fig5_filter", include_str!("../data/scenarios/fig5_filter.toml")),
-    ("fig6_observer", include_str!("../data/scenarios/fig6_observer.toml")),
-    ("fig7_prefilter", include_str!("../data/scenarios/fig7_prefilter.toml")),
-    ("fig8_pd_force", include_str!("../data/scenarios/fig8_pd_force.toml")),
+    (
+        "fig5_filter",
+        include_str!("../data/scenarios/fig5_filter.toml"),
+    ),
+    (
+        "fig6_observer",
+        include_str!("../data/scenarios/fig6_observer.toml"),
+    ),
+    (
+        "fig7_prefilter",
+        include_str!("../data/scenarios/fig7_prefilter.toml"),
+    ),
+    (
+        "fig8_pd_force",
+        include_str!("../data/scenarios/fig8_pd_force.toml"),
+    ),
     (
         "fig9_integral_force",
         include_str!("../data/scenarios/fig9_integral_force.toml"),
@@ -124,7 +136,9 @@ fn series(name: &str, t: &[f64], y: &[f64]) -> Series {
 /// The figure title (the run's name, its law and the paper's equations) and subtitle (the
 /// law's parameters, the mesh and the step).
 fn run_title(f: &H5File, stem: &str) -> (String, String) {
-    let law = f.str_attr("", "law").unwrap_or_else(|| "unknown law".into());
+    let law = f
+        .str_attr("", "law")
+        .unwrap_or_else(|| "unknown law".into());
     let eq = f.str_attr("", "equation").unwrap_or_default();
     // `law` reads "name (Eq. N): parameters".
     let (name, params) = law.split_once(": ").unwrap_or((&law, ""));
@@ -179,9 +193,7 @@ fn draw_run(f: &H5File, stem: &str, out: &Path) -> Result<(), CliError> {
 
 fn draw_lyapunov(f: &H5File, stem: &str, out: &Path) -> Result<(), CliError> {
     let t = f.series("time")?;
-    let kind = f
-        .str_attr("lyapunov", "kind")
-        .unwrap_or_else(|| "M".into());
+    let kind = f.str_attr("lyapunov", "kind").unwrap_or_else(|| "M".into());
     // Files from before the weights were recorded plot the unweighted parts.
     let a = f.num_attr("lyapunov", "a").unwrap_or(1.0);
     let b = f.num_attr("lyapunov", "b").unwrap_or(1.0);
@@ -194,9 +206,21 @@ fn draw_lyapunov(f: &H5File, stem: &str, out: &Path) -> Result<(), CliError> {
         .unwrap_or_else(|| vec![0.0; potential.len()]);
     let v: Vec<f64> = potential.iter().zip(&state).map(|(p, s)| p - s).collect();
     let mut list = vec![
-        series(&format!("{kind}, the monitored function"), &t, &f.series("lyapunov/M")?),
-        series(&format!("a H_hub (a = {a})"), &t, &scaled("lyapunov/H_hub", a)?),
-        series(&format!("b H_beam (b = {b})"), &t, &scaled("lyapunov/H_beam", b)?),
+        series(
+            &format!("{kind}, the monitored function"),
+            &t,
+            &f.series("lyapunov/M")?,
+        ),
+        series(
+            &format!("a H_hub (a = {a})"),
+            &t,
+            &scaled("lyapunov/H_hub", a)?,
+        ),
+        series(
+            &format!("b H_beam (b = {b})"),
+            &t,
+            &scaled("lyapunov/H_beam", b)?,
+        ),
         series("V(q), the law's potential", &t, &v),
     ];
     if state.iter().any(|s| *s != 0.0) {
@@ -226,8 +250,13 @@ fn draw_lyapunov(f: &H5File, stem: &str, out: &Path) -> Result<(), CliError> {
             y_label: "energy (J)".into(),
             series: list,
         };
-        return time_panels(out, &format!("{stem}: {kind} and its parts"), &verdict, &[panel])
-            .map_err(plot_err);
+        return time_panels(
+            out,
+            &format!("{stem}: {kind} and its parts"),
+            &verdict,
+            &[panel],
+        )
+        .map_err(plot_err);
     }
     let title = format!("{stem}: {kind} and its parts; {verdict}");
     semilogy(
@@ -324,7 +353,10 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
         .iter()
         .map(|(stem, text)| {
             let source = format!("embedded {stem}.toml");
-            Ok((*stem, Scenario::parse(text, &source, stem, &Overrides::default())?))
+            Ok((
+                *stem,
+                Scenario::parse(text, &source, stem, &Overrides::default())?,
+            ))
         })
         .collect::<Result<_, CliError>>()?;
     let total = scenarios.iter().map(|(_, sc)| sc.config.steps()).sum();

@@ -39,6 +39,8 @@ use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::collocation::Tableau;
 use slewlab_solvers::newmark::NewmarkParams;
 use slewlab_solvers::SolverError;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The time integrator.
@@ -405,6 +407,11 @@ pub enum Status {
     },
     /// A strict-mode Lyapunov increase.
     LyapunovViolation(LyapunovViolation),
+    /// Stopped on request (SIGINT or SIGTERM) after the step that was under way.
+    Interrupted {
+        step: u64,
+        time: f64,
+    },
 }
 
 impl Status {
@@ -413,6 +420,7 @@ impl Status {
         match self {
             Status::Complete => "complete",
             Status::Diverged { .. } | Status::LyapunovViolation(_) => "diverged",
+            Status::Interrupted { .. } => "interrupted",
         }
     }
 }
@@ -497,6 +505,8 @@ pub struct Simulation {
     lu0: BorderedBand,
     factorizations: usize,
     st: State,
+    /// Set from outside (a signal handler) to stop after the current step.
+    stop: Option<Arc<AtomicBool>>,
     // Workspace, made once.
     rhs: Vec<f64>,
     rhs_stages: Vec<f64>,
@@ -630,6 +640,7 @@ impl Simulation {
             xi_buf: vec![0.0; ns],
             e: vec![0.0; ns],
             sig_buf: Vec::new(),
+            stop: None,
         };
         sim.sig_buf = vec![0.0; sim.controller.signals().len()];
         sim.solve_instantaneous();
@@ -937,7 +948,9 @@ impl Simulation {
         // minus a non-negative numerical dissipation for Radau IIA.
         let (_, bw) = self.controller.weights();
         self.pair[2 * FIRST_FREE..].copy_from_slice(&rs[..border]);
-        self.pair[..2 * FIRST_FREE].iter_mut().for_each(|v| *v = 0.0);
+        self.pair[..2 * FIRST_FREE]
+            .iter_mut()
+            .for_each(|v| *v = 0.0);
         let rates = [0, 1].map(|i| st.theta_dot + h * (ga[i][0] * thdd[0] + ga[i][1] * thdd[1]));
         let coef = [0, 1].map(|i| [h * ga[i][0], h * ga[i][1]]);
         let diss = p.dissipation_pair(rates, &st.qd, &self.pair, coef, &mut self.qbuf);
@@ -981,7 +994,10 @@ impl Simulation {
             // The end state is stage 2, whose accelerations, torque and law rates already
             // satisfy the equations at t_{n+1}: no further solve.
             let rs = &self.rhs_stages;
-            for (qdd, a) in st.qdd[FIRST_FREE..].iter_mut().zip(rs[..border].chunks_exact(2)) {
+            for (qdd, a) in st.qdd[FIRST_FREE..]
+                .iter_mut()
+                .zip(rs[..border].chunks_exact(2))
+            {
                 *qdd = a[1];
             }
             st.theta_ddot = thdd[1];
@@ -1056,6 +1072,12 @@ impl Simulation {
         }
     }
 
+    /// Makes [`Simulation::run`] stop, with status `Interrupted`, after the first step that
+    /// ends with `flag` set; the observers have seen that step.
+    pub fn stop_when(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
     /// Runs to `t_end`, feeding every observer. Returns the summary; a divergence or a
     /// strict Lyapunov violation ends the run early with that status.
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<RunSummary, SimError> {
@@ -1124,6 +1146,17 @@ impl Simulation {
             }
             if let Err(v) = check {
                 status = Status::LyapunovViolation(v);
+                break;
+            }
+            if self
+                .stop
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+            {
+                status = Status::Interrupted {
+                    step: self.st.step,
+                    time: t1,
+                };
                 break;
             }
             let st = &self.st;

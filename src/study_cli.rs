@@ -1,9 +1,9 @@
 //! `slewlab study mesh|dt`: the table, the HDF5 file and the PNG of a convergence study.
 
-use crate::progress::Progress;
 use crate::cli::{load, CliError, StudyArgs, StudyCommand};
 use crate::io::TableFile;
 use crate::plot::{loglog, Series};
+use crate::progress::Progress;
 use crate::scenario::Overrides;
 use crate::study::{run_study, StudyError, StudyKind, STUDY_SIGNALS};
 use std::path::PathBuf;
@@ -98,10 +98,10 @@ fn run_kind(kind: StudyKind, a: &StudyArgs) -> Result<(), CliError> {
     let study = run_study(&sc.text, &source, &sc.name, kind, &values, &base, &progress);
     progress.finish();
     let study = study.map_err(|e| match e {
-            StudyError::Input(m) => CliError::Input(m),
-            StudyError::Scenario(e) => CliError::Scenario(e),
-            StudyError::Sim(e) => CliError::Sim(e),
-        })?;
+        StudyError::Input(m) => CliError::Input(m),
+        StudyError::Scenario(e) => CliError::Scenario(e),
+        StudyError::Sim(e) => CliError::Sim(e),
+    })?;
     print!("{}", study.table());
 
     let (lv_name, lv_units) = match kind {

@@ -764,7 +764,11 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
             "long.h5",
         ],
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     // The run lasted over the bar's one-second delay, so a bar would have been drawn.
     let wall: f64 = stdout
@@ -774,8 +778,76 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
         .and_then(|l| l.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .expect("the summary's wall time");
-    assert!(wall > 1.0, "the run took {wall} s, too short to test the bar");
+    assert!(
+        wall > 1.0,
+        "the run took {wall} s, too short to test the bar"
+    );
     for text in [&stdout, &String::from_utf8_lossy(&out.stderr)] {
-        assert!(!text.contains("steps  eta") && !text.contains("[="), "{text}");
+        assert!(
+            !text.contains("steps  eta") && !text.contains("[="),
+            "{text}"
+        );
     }
+}
+
+// SIGINT mid-run: the step under way finishes, the file closes under its final name with
+// status `interrupted`, and it holds every step saved up to there, in order.
+#[test]
+fn sigint_leaves_a_valid_interrupted_file_with_every_saved_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args([
+            "run",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "1024",
+            "--t-end",
+            "200",
+            "--out",
+            "int.h5",
+        ])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The partial file appears just before the handler is installed and the set-up (a few
+    // milliseconds); half a second later the run is inside its time loop, far from its end.
+    let partial = dir.path().join("int.h5.partial");
+    for _ in 0..400 {
+        if partial.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted after step"), "{err}");
+    assert!(!dir.path().join("int.h5.partial").exists());
+    let f = hdf5::File::open(dir.path().join("int.h5")).unwrap();
+    let attr = |n: &str| -> String {
+        f.attr(n)
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(attr("status"), "interrupted");
+    assert!(attr("status_reason").contains("signal"));
+    let steps: u64 = f.attr("steps").unwrap().read_scalar().unwrap();
+    assert!(steps > 0 && steps < 200_000, "{steps}");
+    let t: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
+    let theta: Vec<f64> = f.dataset("hub/theta").unwrap().read_raw().unwrap();
+    assert_eq!(t.len() as u64, steps + 1, "t = 0 plus every step");
+    assert_eq!(theta.len(), t.len());
+    assert!((t[t.len() - 1] - steps as f64 * 1e-3).abs() < 1e-9);
+    assert!(t.windows(2).all(|w| (w[1] - w[0] - 1e-3).abs() < 1e-9));
+    assert!(theta.iter().all(|v| v.is_finite()));
 }

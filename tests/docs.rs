@@ -63,7 +63,11 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
                 "-q",
             ],
         );
-        assert!(r.status.success(), "{s}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "{s}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         let f = hdf5::File::open(&out).unwrap();
         let mut objects = vec![(String::new(), f.attr_names().unwrap())];
         walk(&f, "", &mut objects);
@@ -74,7 +78,10 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
                 || path
                     .strip_prefix("controller/")
                     .is_some_and(|sig| named(sig) || sig == "states")
-                || matches!(path.as_str(), "hub" | "beam" | "lyapunov" | "diagnostics" | "mesh" | "controller");
+                || matches!(
+                    path.as_str(),
+                    "hub" | "beam" | "lyapunov" | "diagnostics" | "mesh" | "controller"
+                );
             if !ok {
                 missing.push(format!("{s}: dataset or group {path}"));
             }
@@ -87,7 +94,11 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
     }
     missing.sort();
     missing.dedup();
-    assert!(missing.is_empty(), "docs/hdf5-layout.md lacks:\n{}", missing.join("\n"));
+    assert!(
+        missing.is_empty(),
+        "docs/hdf5-layout.md lacks:\n{}",
+        missing.join("\n")
+    );
 }
 
 // Width and height from a PNG's IHDR chunk.
@@ -113,7 +124,11 @@ fn figures_writes_the_six_figures_of_the_gallery_and_refuses_to_clobber() {
                 name.starts_with(&format!("fig{n}_")) && name.ends_with(".png")
             })
             .collect();
-        assert_eq!(pngs.len(), 2, "fig{n}: the panels and the Lyapunov figure: {pngs:?}");
+        assert_eq!(
+            pngs.len(),
+            2,
+            "fig{n}: the panels and the Lyapunov figure: {pngs:?}"
+        );
         for p in &pngs {
             let (w, h) = png_size(p);
             assert!(w >= 1000 && h >= 700, "{}: {w} x {h}", p.display());
@@ -134,7 +149,10 @@ fn figures_writes_the_six_figures_of_the_gallery_and_refuses_to_clobber() {
     let again = slewlab(dir.path(), &["figures", "--out", "figs"]);
     assert_eq!(again.status.code(), Some(2));
     let err = String::from_utf8_lossy(&again.stderr);
-    assert!(err.contains("fig4_pd.png") && err.contains("--force"), "{err}");
+    assert!(
+        err.contains("fig4_pd.png") && err.contains("--force"),
+        "{err}"
+    );
     let after = std::fs::metadata(dir.path().join("figs/fig4_pd.png"))
         .unwrap()
         .modified()
@@ -148,10 +166,22 @@ fn plot_draws_runs_studies_and_benches_and_refuses_other_files() {
     let d = dir.path();
     let ok = |args: &[&str]| {
         let r = slewlab(d, args);
-        assert!(r.status.success(), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
     };
     let sc = repo("data/scenarios/fig6_observer.toml");
-    ok(&["run", sc.to_str().unwrap(), "--t-end", "1", "--out", "obs.h5", "-q"]);
+    ok(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--t-end",
+        "1",
+        "--out",
+        "obs.h5",
+        "-q",
+    ]);
     ok(&["plot", "obs.h5", "-q"]);
     for p in ["obs.png", "obs_lyapunov.png"] {
         let (w, h) = png_size(&d.join(p));
@@ -178,7 +208,15 @@ fn plot_draws_runs_studies_and_benches_and_refuses_other_files() {
     ok(&["plot", "mesh.h5", "-q"]);
     assert!(png_size(&d.join("mesh.png")).0 >= 1000);
 
-    ok(&["bench", "--elements", "16,32", "--steps", "20", "--out", "bench.h5"]);
+    ok(&[
+        "bench",
+        "--elements",
+        "16,32",
+        "--steps",
+        "20",
+        "--out",
+        "bench.h5",
+    ]);
     ok(&["plot", "bench.h5", "-q"]);
     assert!(png_size(&d.join("bench.png")).0 >= 1000);
 

@@ -258,7 +258,9 @@ pub fn bending_energy_pair(
     for (e, (&h, &ih)) in mesh.lengths.iter().zip(&mesh.inv_lengths).enumerate() {
         let i = 2 * e;
         let ve: &[f64; 4] = v[i..i + 4].try_into().expect("4 element DOFs");
-        let ae: &[f64; 8] = a[2 * i..2 * i + 8].try_into().expect("8 interleaved entries");
+        let ae: &[f64; 8] = a[2 * i..2 * i + 8]
+            .try_into()
+            .expect("8 interleaved entries");
         let (va, vb) = curvatures_inv(ih, ve);
         let (a0a, a0b) = curvatures_inv(ih, &[ae[0], ae[2], ae[4], ae[6]]);
         let (a1a, a1b) = curvatures_inv(ih, &[ae[1], ae[3], ae[5], ae[7]]);
@@ -270,7 +272,6 @@ pub fn bending_energy_pair(
     }
     [0.5 * ei * s[0] / 3.0, 0.5 * ei * s[1] / 3.0]
 }
-
 
 /// `out += scale * K (q + c qd)`, assembled element by element from curvatures.
 pub fn bending_force_add(
@@ -327,13 +328,20 @@ mod tests {
             bending_force_add(&mesh, ei, -1.0, &qs, c, &qd, &mut single);
             for j in 0..n {
                 let d = (pair[2 * j + st] - single[j]).abs();
-                assert!(d < 1e-12 * single[j].abs().max(1.0), "stage {st}, dof {j}: {d:e}");
+                assert!(
+                    d < 1e-12 * single[j].abs().max(1.0),
+                    "stage {st}, dof {j}: {d:e}"
+                );
             }
             let v: Vec<f64> = (0..n)
                 .map(|j| qd[j] + coef[st][0] * a0[j] + coef[st][1] * a1[j])
                 .collect();
             let e1 = bending_energy(&mesh, ei, &v);
-            assert!((energies[st] - e1).abs() < 1e-13 * e1, "{} vs {e1}", energies[st]);
+            assert!(
+                (energies[st] - e1).abs() < 1e-13 * e1,
+                "{} vs {e1}",
+                energies[st]
+            );
         }
     }
 

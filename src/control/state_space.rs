@@ -754,14 +754,16 @@ impl Controller for StateSpaceLaw {
         let d = &self.design;
         let mut v = 0.0;
         if self.spec.filter.is_some() {
-            v += 0.5 * quad_of(&d.p_f, d.xf.len(), |i| {
-                d.xf[i].eval(theta, theta_dot, 0.0, xi)
-            });
+            v += 0.5
+                * quad_of(&d.p_f, d.xf.len(), |i| {
+                    d.xf[i].eval(theta, theta_dot, 0.0, xi)
+                });
         }
         if let Some(o) = &self.spec.observer {
-            v += 0.5 * quad_of(&d.s, o.n(), |i| {
-                xi[d.oz + i] - d.n_obs[(i, 0)] * theta_dot - d.n_obs[(i, 1)] * theta
-            });
+            v += 0.5
+                * quad_of(&d.s, o.n(), |i| {
+                    xi[d.oz + i] - d.n_obs[(i, 0)] * theta_dot - d.n_obs[(i, 1)] * theta
+                });
         }
         if let Some(p) = &self.spec.prefilter {
             v += 0.5 * quad_of(&d.p_r, p.n(), |i| xi[d.or + i] - d.xbar[i]);

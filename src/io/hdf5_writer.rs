@@ -258,6 +258,13 @@ impl Hdf5Writer {
         if let crate::sim::Status::LyapunovViolation(v) = &s.status {
             str_attr(&f, "status_reason", &v.to_string())?;
         }
+        if let crate::sim::Status::Interrupted { step, time } = &s.status {
+            str_attr(
+                &f,
+                "status_reason",
+                &format!("interrupted by a signal after step {step}, t = {time} s"),
+            )?;
+        }
         set_str_attr(&f, "status", s.status.word())?;
         f.flush()?;
         Ok(())

@@ -140,7 +140,10 @@ impl H5File {
         ds.read_raw::<f64>().map_err(|e| {
             self.kind_error(
                 "file of this kind",
-                format!("dataset `{path}` cannot be read as numbers: {}", hdf5_reason(&e)),
+                format!(
+                    "dataset `{path}` cannot be read as numbers: {}",
+                    hdf5_reason(&e)
+                ),
             )
         })
     }
