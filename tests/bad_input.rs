@@ -101,7 +101,10 @@ const CASES: &[Case] = &[
         "fractional elements",
         "fig4_pd.toml",
         &[("elements = 64", "elements = 64.5")],
-        &["line 14", "invalid type: floating point `64.5`, expected i64"],
+        &[
+            "line 14",
+            "invalid type: floating point `64.5`, expected i64",
+        ],
     ),
     edit(
         "absurd elements",
@@ -224,7 +227,10 @@ const CASES: &[Case] = &[
         what: "output path that cannot be written",
         input: Input::Edit("fig4_pd.toml", &[]),
         extra: &["--out", "/nonexistent-dir/x.h5"],
-        says: &["cannot create output file /nonexistent-dir/x.h5", "No such file"],
+        says: &[
+            "cannot create output file /nonexistent-dir/x.h5",
+            "No such file",
+        ],
     },
     Case {
         what: "bad override",
@@ -329,6 +335,9 @@ fn an_existing_output_is_refused_and_kept() {
     let out = run_case(dir.path(), &c);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("keep.h5 exists") && err.contains("--force"), "{err}");
+    assert!(
+        err.contains("keep.h5 exists") && err.contains("--force"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(&out_path).unwrap(), b"precious");
 }

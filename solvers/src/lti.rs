@@ -21,12 +21,32 @@ pub fn spectral_abscissa(a: &DMatrix<f64>) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Numerical rank, with the usual threshold `max(m, n) eps sigma_max`.
+/// Singular values, or `None` for a matrix with a NaN or infinite entry.
+///
+/// nalgebra's SVD panics when a singular value comes out NaN, which entries near f64::MAX
+/// cause by overflowing; the matrix is scaled to unit largest entry first, so every finite
+/// matrix gets its singular values.
+pub fn singular_values(m: &DMatrix<f64>) -> Option<Vec<f64>> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if m.is_empty() || scale == 0.0 {
+        return Some(vec![0.0; m.nrows().min(m.ncols())]);
+    }
+    let sv = (m / scale).svd(false, false).singular_values;
+    Some(sv.iter().map(|s| s * scale).collect())
+}
+
+/// Numerical rank, with the usual threshold `max(m, n) eps sigma_max`; 0 for a matrix that
+/// is not finite.
 pub fn numerical_rank(m: &DMatrix<f64>) -> usize {
     if m.is_empty() {
         return 0;
     }
-    let sv = m.clone().svd(false, false).singular_values;
+    let Some(sv) = singular_values(m) else {
+        return 0;
+    };
     let smax = sv.iter().copied().fold(0.0, f64::max);
     let tol = (m.nrows().max(m.ncols()) as f64) * f64::EPSILON * smax;
     sv.iter().filter(|&&s| s > tol).count()
@@ -472,6 +492,9 @@ fn riccati_pr_margin(
             .copy_from(&(-(z.view((0, 0), (n, n)) + DMatrix::identity(n, n) * sgn)));
         rhs.view_mut((n, 0), (n, n))
             .copy_from(&(-z.view((n, 0), (n, n))));
+        if !lhs.iter().chain(rhs.iter()).all(|v| v.is_finite()) {
+            continue;
+        }
         let Ok(p) = lhs.svd(true, true).solve(&rhs, 1e-14) else {
             continue;
         };

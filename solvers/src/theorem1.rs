@@ -40,12 +40,8 @@ impl Inclusion {
 }
 
 fn rank(m: &DMatrix<f64>, tol: f64) -> usize {
-    if m.is_empty() {
-        return 0;
-    }
-    m.clone()
-        .svd(false, false)
-        .singular_values
+    crate::lti::singular_values(m)
+        .unwrap_or_default()
         .iter()
         .filter(|&&s| s > tol)
         .count()
@@ -64,7 +60,18 @@ pub fn null_space_inclusion(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Inclusion {
             .copy_from(&b.transpose());
         m
     };
-    let sv_ab = ab.clone().svd(false, false).singular_values;
+    if !ab.iter().all(|v| v.is_finite()) {
+        // No rank is defined; the inclusion cannot be shown.
+        return Inclusion {
+            holds: false,
+            rank_a: 0,
+            rank_ab: 0,
+            tolerance: f64::NAN,
+            lambda_p: 0.0,
+            sigma_max_b: f64::NAN,
+        };
+    }
+    let sv_ab = crate::lti::singular_values(&ab).expect("finite");
     let smax = sv_ab.iter().copied().fold(0.0, f64::max);
     let tol = (ab.nrows().max(ab.ncols()) as f64) * f64::EPSILON * smax.max(f64::MIN_POSITIVE);
     let rank_a = rank(a, tol);
@@ -78,9 +85,8 @@ pub fn null_space_inclusion(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Inclusion {
     let sigma_max_b = if b.is_empty() {
         0.0
     } else {
-        b.clone()
-            .svd(false, false)
-            .singular_values
+        crate::lti::singular_values(b)
+            .expect("finite")
             .iter()
             .copied()
             .fold(0.0, f64::max)

@@ -563,6 +563,12 @@ fn design(sp: &StateSpaceSpec) -> Design {
     if sp.prefilter.is_some() {
         bblk[(row, nf)] = -sp.c;
     }
+    if !kblk.iter().chain(bblk.iter()).all(|v| v.is_finite()) {
+        failures.push(
+            "the design overflowed: the blocks of Eq. 53 are not finite (entries too large for f64)"
+                .into(),
+        );
+    }
     let (inclusion, rr) = if rows > 0 {
         let inc = null_space_inclusion(&kblk, &bblk);
         let s = if inc.lambda_p > 0.0 {
