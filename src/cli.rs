@@ -62,6 +62,10 @@ pub enum Command {
     /// thetadot, M0, tau) and the Lyapunov function with its parts; for a study, bench or
     /// modal comparison, its log-log chart.
     Plot(PlotArgs),
+    /// Continue an interrupted run (status `interrupted`, or a crashed run's FILE.h5.partial
+    /// with a checkpoint) to t_end, in the same file; the result equals that of an
+    /// uninterrupted run.
+    Resume(ResumeArgs),
     /// Regenerate the paper's Figs. 4-9: run the six embedded scenarios in parallel and
     /// write each one's HDF5 file and figures (figN_*.h5, figN_*.png, figN_*_lyapunov.png).
     Figures(FiguresArgs),
@@ -78,6 +82,16 @@ pub struct PlotArgs {
     /// Overwrite existing PNGs.
     #[arg(long)]
     pub force: bool,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Options of `resume`.
+#[derive(Args, Debug, Clone)]
+pub struct ResumeArgs {
+    /// The run's output file.
+    pub file: PathBuf,
     /// Print only errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -289,6 +303,11 @@ pub struct RunOptions {
     /// Run a law whose stability condition fails (the HDF5 file records it).
     #[arg(long = "allow-uncertified")]
     pub allow_uncertified: bool,
+    /// Store the full state in the output file every K steps (group `checkpoint`), so that
+    /// `slewlab resume` can continue the run after a crash. A run stopped by SIGINT or
+    /// SIGTERM always stores one. 0: only then.
+    #[arg(long = "checkpoint-every", default_value_t = 0)]
+    pub checkpoint_every: u64,
     /// Print only errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -339,6 +358,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Bench(args)) => crate::bench_cli::run(&args),
         Some(Command::Plot(args)) => crate::plot_cli::run(&args),
         Some(Command::Figures(args)) => crate::plot_cli::figures(&args),
+        Some(Command::Resume(args)) => resume(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -376,20 +396,45 @@ pub(crate) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliE
     )?)
 }
 
+/// The options a run was started with, kept in its file (`run_options`) so that `resume`
+/// rebuilds the same model and run.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct RunRecord {
+    elements: Option<i64>,
+    dt: Option<f64>,
+    t_end: Option<f64>,
+    integrator: Option<String>,
+    save_every: u64,
+    strict_lyapunov: bool,
+    checkpoint_every: u64,
+}
+
+impl RunRecord {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            elements: self.elements,
+            dt: self.dt,
+            t_end: self.t_end,
+            integrator: self.integrator.clone(),
+        }
+    }
+}
+
 fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
-    let ov = Overrides {
+    let record = RunRecord {
         elements: o.elements,
         dt: o.dt,
         t_end: o.t_end,
         integrator: o.integrator.clone(),
+        save_every: o.save_every,
+        strict_lyapunov: o.strict_lyapunov,
+        checkpoint_every: o.checkpoint_every,
     };
-    let sc = load(path, &ov)?;
+    let sc = load(path, &record.overrides())?;
     let out = o
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("slewlab-{}.h5", sc.name)));
-    let mut cfg = sc.config;
-    cfg.strict_lyapunov = o.strict_lyapunov;
     // Refuse a clobber or an unwritable path before any work is done.
     let cert = sc.law.controller().certificate();
     if cert.verdict == Verdict::Fails && !o.allow_uncertified {
@@ -398,11 +443,77 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
         )));
     }
     let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
-    let mut sc = sc;
-    sc.config = cfg;
+    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
+    execute(sc, &record, writer, None, o.quiet)
+}
+
+/// `slewlab resume FILE.h5`: continues an interrupted (or crashed, `FILE.h5.partial`) run
+/// from its checkpoint to t_end, in the same file.
+fn resume(a: &ResumeArgs) -> Result<(), CliError> {
+    let mut partial = a.file.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    let source = if a.file.exists() {
+        a.file.clone()
+    } else if partial.exists() {
+        partial.clone()
+    } else {
+        return Err(CliError::Input(format!(
+            "cannot resume {}: no such file (nor {})",
+            a.file.display(),
+            partial.display()
+        )));
+    };
+    let (text, record) = {
+        let f = crate::io::H5File::open(&source)?;
+        let status = f.str_attr("", "status").unwrap_or_default();
+        if status == "complete" {
+            return Err(CliError::Input(format!(
+                "{} is complete (status complete): nothing to resume",
+                source.display()
+            )));
+        }
+        if !f.has("checkpoint") {
+            return Err(CliError::Input(format!(
+                "{} (status {status}) has no checkpoint: only runs stopped by a signal, or run with --checkpoint-every K, can be resumed",
+                source.display()
+            )));
+        }
+        let json = f.str_attr("", "run_options").unwrap_or_default();
+        let record: RunRecord = serde_json::from_str(&json).map_err(|e| {
+            CliError::Input(format!(
+                "{}: attribute run_options = {json:?} cannot be read: {e}",
+                source.display()
+            ))
+        })?;
+        (f.str_attr("", "scenario").unwrap_or_default(), record)
+    };
+    let stem = a.file.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    let sc = Scenario::parse(
+        &text,
+        &source.display().to_string(),
+        stem,
+        &record.overrides(),
+    )?;
+    let (mut writer, cp) = Hdf5Writer::reopen(&a.file, &source)?;
+    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
+    execute(sc, &record, writer, Some(&cp), a.quiet)
+}
+
+/// Runs (or continues from `checkpoint`) with SIGINT/SIGTERM handling, a progress bar and the
+/// summary on stdout.
+fn execute(
+    mut sc: Scenario,
+    record: &RunRecord,
+    mut writer: Hdf5Writer,
+    checkpoint: Option<&crate::sim::Checkpoint>,
+    quiet: bool,
+) -> Result<(), CliError> {
+    sc.config.strict_lyapunov = record.strict_lyapunov;
+    sc.config.checkpoint_every = record.checkpoint_every;
     let mut sim = sc.simulation()?;
     // SIGINT and SIGTERM set a flag; the loop finishes its step, and the writer closes the
-    // file with every saved step and status `interrupted`.
+    // file with every saved step, a checkpoint and status `interrupted`.
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop))
@@ -410,7 +521,7 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     }
     sim.stop_when(stop);
     let info = sim.info();
-    if !o.quiet {
+    if !quiet {
         println!(
             "slewlab {}: {}, {}",
             env!("CARGO_PKG_VERSION"),
@@ -430,8 +541,13 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             info.steps,
             info.integrator.describe()
         );
-    }
-    if !o.quiet {
+        if let Some(c) = checkpoint {
+            println!(
+                "  resumed            from step {} (t = {:.6} s)",
+                c.step,
+                c.step as f64 * info.dt
+            );
+        }
         println!("  certificate        {}", info.certificate);
         if info.ablation.any() {
             println!(
@@ -440,12 +556,16 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
             );
         }
     }
-    let progress = crate::progress::Progress::new(info.steps, &sc.name, o.quiet);
+    let done = checkpoint.map_or(0, |c| c.step);
+    let progress = crate::progress::Progress::new(info.steps.saturating_sub(done), &sc.name, quiet);
     let mut ticker = progress.ticker();
-    let s = sim.run(&mut [&mut writer, &mut ticker]);
+    let s = match checkpoint {
+        Some(c) => sim.resume(&mut [&mut writer, &mut ticker], c),
+        None => sim.run(&mut [&mut writer, &mut ticker]),
+    };
     progress.finish();
     let s = s?;
-    if !o.quiet {
+    if !quiet {
         println!(
             "  final theta        {:+.9e} rad at t = {} s",
             s.final_theta, s.final_time
@@ -476,11 +596,17 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
                 s.law_updates
             );
         }
+        let taken = s.steps - done;
         println!(
-            "  steps              {} in {:.3} s wall ({:.0} steps/s), {} factorizations",
+            "  steps              {}{} in {:.3} s wall ({:.0} steps/s), {} factorizations",
             s.steps,
+            if done > 0 {
+                format!(" ({taken} after the resume)")
+            } else {
+                String::new()
+            },
             s.wall_seconds,
-            s.steps_per_second(),
+            taken as f64 / s.wall_seconds.max(1e-9),
             s.factorizations
         );
         println!(
@@ -497,7 +623,8 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
         ))),
         Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),
         Status::Interrupted { step, time } => Err(CliError::Interrupted(format!(
-            "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step, with status interrupted",
+            "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step, with status interrupted; continue it with `slewlab resume {}`",
+            writer.path().display(),
             writer.path().display()
         ))),
     }

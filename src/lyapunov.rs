@@ -99,6 +99,25 @@ impl Monitor {
         self.last = m;
     }
 
+    /// The running record, `[last, max_increase, violations, max_identity_residual]`, for a
+    /// checkpoint.
+    pub fn record(&self) -> [f64; 4] {
+        [
+            self.last,
+            self.max_increase,
+            self.violations as f64,
+            self.max_identity_residual,
+        ]
+    }
+
+    /// Continues from a [`Monitor::record`].
+    pub fn restore(&mut self, r: [f64; 4]) {
+        self.last = r[0];
+        self.max_increase = r[1];
+        self.violations = r[2] as u64;
+        self.max_identity_residual = r[3];
+    }
+
     /// Records the value after step `step` (ending at `time`) and the predicted change.
     pub fn check(
         &mut self,

@@ -171,6 +171,9 @@ pub struct SimConfig {
     pub lyapunov_rel_tol: f64,
     /// Ablations (default: none).
     pub ablation: Ablation,
+    /// Offer observers a [`Checkpoint`] every this many steps (0: never; an interrupted run
+    /// always offers one).
+    pub checkpoint_every: u64,
 }
 
 impl SimConfig {
@@ -183,6 +186,7 @@ impl SimConfig {
             strict_lyapunov: false,
             lyapunov_rel_tol: 1e-12,
             ablation: Ablation::default(),
+            checkpoint_every: 0,
         }
     }
 
@@ -357,6 +361,29 @@ pub const SIGNALS: &[Signal] = &[
     },
 ];
 
+/// The full state of a run between two steps, enough to continue it bit for bit: the
+/// mechanical and controller states with their rates, the HHT history, the law's own
+/// parameters and the monitor's record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// Steps taken.
+    pub step: u64,
+    /// Named vectors (`q`, `qd`, `qdd`, `xi`, `xid`, `hub`, `fint_prev`, `history`,
+    /// `controller`, `monitor`).
+    pub values: Vec<(String, Vec<f64>)>,
+}
+
+impl Checkpoint {
+    /// The vector called `name`.
+    pub fn get(&self, name: &str) -> Result<&[f64], SimError> {
+        self.values
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+            .ok_or_else(|| SimError::Resume(format!("the checkpoint has no `{name}`")))
+    }
+}
+
 /// An observer of the simulation loop.
 pub trait Observer {
     /// Called once with the state at `t = 0`.
@@ -365,6 +392,10 @@ pub trait Observer {
     fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError>;
     /// Called once at the end, whatever the outcome.
     fn observe_final(&mut self, summary: &RunSummary) -> Result<(), ObserverError>;
+    /// A checkpoint, every `checkpoint_every` steps and when the run is interrupted.
+    fn observe_checkpoint(&mut self, _c: &Checkpoint) -> Result<(), ObserverError> {
+        Ok(())
+    }
 }
 
 /// An observer failed (for example, the output file could not be written).
@@ -462,6 +493,9 @@ pub enum SimError {
     Observer(#[from] ObserverError),
     #[error("unsupported configuration: {0}")]
     Unsupported(String),
+    /// A checkpoint that does not fit the model it should continue.
+    #[error("cannot resume: {0}")]
+    Resume(String),
 }
 
 /// The energies that make up the monitored function at one time level.
@@ -1078,14 +1112,108 @@ impl Simulation {
         self.stop = Some(flag);
     }
 
+    fn checkpoint(
+        &self,
+        mon: &Monitor,
+        m0: f64,
+        scale: f64,
+        peak_tau: f64,
+        updates: u64,
+    ) -> Checkpoint {
+        let st = &self.st;
+        let v = |n: &str, x: &[f64]| (n.to_string(), x.to_vec());
+        let r = mon.record();
+        Checkpoint {
+            step: st.step,
+            values: vec![
+                v("q", &st.q),
+                v("qd", &st.qd),
+                v("qdd", &st.qdd),
+                v("xi", &st.xi),
+                v("xid", &st.xid),
+                v(
+                    "hub",
+                    &[st.theta, st.theta_dot, st.theta_ddot, st.tau, st.s0, st.m0],
+                ),
+                v("fint_prev", &self.fint_prev),
+                v(
+                    "history",
+                    &[self.moment_prev, self.root_prev[0], self.root_prev[1]],
+                ),
+                v("controller", &self.controller.save_state()),
+                v(
+                    "monitor",
+                    &[m0, scale, r[0], r[1], r[2], r[3], peak_tau, updates as f64],
+                ),
+            ],
+        }
+    }
+
+    fn restore(&mut self, c: &Checkpoint) -> Result<(), SimError> {
+        let sized = |name: &str, n: usize| -> Result<&[f64], SimError> {
+            let x = c.get(name)?;
+            if x.len() == n {
+                Ok(x)
+            } else {
+                Err(SimError::Resume(format!(
+                    "checkpoint `{name}` has {} values, the model needs {n}",
+                    x.len()
+                )))
+            }
+        };
+        let (n, ns) = (self.st.q.len(), self.st.xi.len());
+        self.st.q.copy_from_slice(sized("q", n)?);
+        self.st.qd.copy_from_slice(sized("qd", n)?);
+        self.st.qdd.copy_from_slice(sized("qdd", n)?);
+        self.st.xi.copy_from_slice(sized("xi", ns)?);
+        self.st.xid.copy_from_slice(sized("xid", ns)?);
+        let h = sized("hub", 6)?;
+        let st = &mut self.st;
+        (st.theta, st.theta_dot, st.theta_ddot, st.tau, st.s0, st.m0) =
+            (h[0], h[1], h[2], h[3], h[4], h[5]);
+        st.step = c.step;
+        self.fint_prev.copy_from_slice(sized("fint_prev", n)?);
+        let hist = sized("history", 3)?;
+        self.moment_prev = hist[0];
+        self.root_prev = [hist[1], hist[2]];
+        self.controller.load_state(c.get("controller")?);
+        sized("monitor", 8)?;
+        Ok(())
+    }
+
     /// Runs to `t_end`, feeding every observer. Returns the summary; a divergence or a
     /// strict Lyapunov violation ends the run early with that status.
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<RunSummary, SimError> {
+        self.run_from(observers, None)
+    }
+
+    /// Continues a run from `checkpoint` to `t_end`: the same steps, to the bit, as the run
+    /// that wrote it would have taken. Observers get `observe_init` with the restored state.
+    pub fn resume(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        checkpoint: &Checkpoint,
+    ) -> Result<RunSummary, SimError> {
+        self.restore(checkpoint)?;
+        self.run_from(observers, Some(checkpoint))
+    }
+
+    fn run_from(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        resumed: Option<&Checkpoint>,
+    ) -> Result<RunSummary, SimError> {
         let start = Instant::now();
         let info = self.info();
         self.update_law_signals();
         let en0 = self.energies();
-        let (m0, scale) = (en0.m, en0.scale);
+        let (m0, scale) = match resumed {
+            Some(c) => {
+                let r = c.get("monitor")?;
+                (r[0], r[1])
+            }
+            None => (en0.m, en0.scale),
+        };
         let strict = self.cfg.strict_lyapunov
             && self.cfg.integrator.keeps_decrease()
             && self.controller.certifies_decrease();
@@ -1096,6 +1224,16 @@ impl Simulation {
             self.cfg.lyapunov_rel_tol,
             strict,
         );
+        let mut peak_tau = self.st.tau.abs();
+        let mut m_last = m0;
+        let mut law_updates = 0u64;
+        if let Some(c) = resumed {
+            let r = c.get("monitor")?;
+            mon.restore([r[2], r[3], r[4], r[5]]);
+            m_last = r[2];
+            peak_tau = r[6];
+            law_updates = r[7] as u64;
+        }
         {
             let snap = self.snapshot(&en0, 0.0, 0.0);
             for o in observers.iter_mut() {
@@ -1104,10 +1242,7 @@ impl Simulation {
         }
         let dt = self.cfg.dt;
         let nsteps = self.cfg.steps();
-        let mut peak_tau = self.st.tau.abs();
         let mut status = Status::Complete;
-        let mut m_last = m0;
-        let mut law_updates = 0u64;
         // A certified law cannot let M grow, so a huge M is divergence; other laws (open
         // loop, HHT) are judged by NaN and Inf only.
         let runaway = if self.controller.certifies_decrease() && m0.abs().max(scale) > 0.0 {
@@ -1115,7 +1250,7 @@ impl Simulation {
         } else {
             f64::INFINITY
         };
-        for _ in 0..nsteps {
+        while self.st.step < nsteps {
             let predicted = self.step();
             let t1 = self.st.step as f64 * dt;
             self.update_law_signals();
@@ -1148,17 +1283,6 @@ impl Simulation {
                 status = Status::LyapunovViolation(v);
                 break;
             }
-            if self
-                .stop
-                .as_ref()
-                .is_some_and(|f| f.load(Ordering::Relaxed))
-            {
-                status = Status::Interrupted {
-                    step: self.st.step,
-                    time: t1,
-                };
-                break;
-            }
             let st = &self.st;
             if self.controller.update(t1, dt, st.theta, st.theta_dot) {
                 // A restart from the current state with the law's new parameters.
@@ -1166,6 +1290,26 @@ impl Simulation {
                 law_updates += 1;
                 m_last = self.energies().m;
                 mon.rebase(m_last);
+            }
+            // The step is complete, law update included: a checkpoint here continues it
+            // exactly.
+            let stop = self
+                .stop
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed));
+            let every = self.cfg.checkpoint_every;
+            if stop || (every > 0 && self.st.step.is_multiple_of(every)) {
+                let c = self.checkpoint(&mon, m0, scale, peak_tau, law_updates);
+                for o in observers.iter_mut() {
+                    o.observe_checkpoint(&c)?;
+                }
+            }
+            if stop {
+                status = Status::Interrupted {
+                    step: self.st.step,
+                    time: t1,
+                };
+                break;
             }
         }
         let summary = RunSummary {

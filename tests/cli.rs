@@ -851,3 +851,157 @@ fn sigint_leaves_a_valid_interrupted_file_with_every_saved_step() {
     assert!(t.windows(2).all(|w| (w[1] - w[0] - 1e-3).abs() < 1e-9));
     assert!(theta.iter().all(|v| v.is_finite()));
 }
+
+// Every dataset of a run file outside `checkpoint/`, by path.
+fn datasets(f: &hdf5::File) -> Vec<(String, Vec<f64>)> {
+    fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<f64>)>) {
+        for name in g.member_names().unwrap() {
+            let path = format!("{prefix}{name}");
+            if let Ok(ds) = g.dataset(&name) {
+                out.push((path, ds.read_raw::<f64>().unwrap()));
+            } else if name != "checkpoint" {
+                walk(&g.group(&name).unwrap(), &format!("{path}/"), out);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(f, "", &mut out);
+    out
+}
+
+// Interrupted by SIGINT, then resumed: the file equals that of an uninterrupted run, to the
+// bit, over every dataset and the monitor's record, and reads `complete`. The discrete
+// multiplier law changes its own parameters mid-run, so its state must be in the checkpoint.
+#[test]
+fn resume_reproduces_the_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sc = scenario("multiplier_force.toml");
+    let args = |out: &'static str| -> Vec<String> {
+        [
+            "run",
+            &sc,
+            "--elements",
+            "256",
+            "--save-every",
+            "3",
+            "--out",
+            out,
+            "-q",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let full = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args(args("full.h5"))
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert!(
+        full.status.success(),
+        "{}",
+        String::from_utf8_lossy(&full.stderr)
+    );
+    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args(args("cut.h5"))
+        .current_dir(d)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = d.join("cut.h5.partial");
+    for _ in 0..400 {
+        if partial.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let cut = child.wait_with_output().unwrap();
+    assert_eq!(
+        cut.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&cut.stderr)
+    );
+    assert!(String::from_utf8_lossy(&cut.stderr).contains("slewlab resume cut.h5"));
+    // Resuming a complete file is refused; resuming the interrupted one completes it.
+    assert_eq!(slewlab(d, &["resume", "full.h5"]).status.code(), Some(2));
+    let r = slewlab(d, &["resume", "cut.h5"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("resumed            from step"));
+    let (a, b) = (
+        hdf5::File::open(d.join("full.h5")).unwrap(),
+        hdf5::File::open(d.join("cut.h5")).unwrap(),
+    );
+    let status = b
+        .attr("status")
+        .unwrap()
+        .read_scalar::<hdf5::types::VarLenUnicode>()
+        .unwrap();
+    assert_eq!(status.as_str(), "complete");
+    let (da, db) = (datasets(&a), datasets(&b));
+    assert_eq!(da.len(), db.len());
+    for ((pa, va), (pb, vb)) in da.iter().zip(&db) {
+        assert_eq!(pa, pb);
+        assert_eq!(va.len(), vb.len(), "{pa}");
+        let same = va.iter().zip(vb).all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same, "{pa} differs after the resume");
+    }
+    for name in ["max_increase", "max_identity_residual", "M0"] {
+        let x: f64 = a
+            .group("lyapunov")
+            .unwrap()
+            .attr(name)
+            .unwrap()
+            .read_scalar()
+            .unwrap();
+        let y: f64 = b
+            .group("lyapunov")
+            .unwrap()
+            .attr(name)
+            .unwrap()
+            .read_scalar()
+            .unwrap();
+        assert_eq!(x.to_bits(), y.to_bits(), "lyapunov.{name}");
+    }
+}
+
+// --checkpoint-every writes the state at the last multiple of K, with the rows saved so far,
+// and a file without one is refused by `resume` with the reason.
+#[test]
+fn checkpoint_every_stores_the_state_and_resume_needs_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sc = scenario("fig6_observer.toml");
+    let base = ["run", &sc, "--t-end", "1.05", "--elements", "8", "-q"];
+    let mut with = base.to_vec();
+    with.extend(["--checkpoint-every", "200", "--out", "cp.h5"]);
+    assert!(slewlab(d, &with).status.success());
+    let f = hdf5::File::open(d.join("cp.h5")).unwrap();
+    let g = f.group("checkpoint").unwrap();
+    let step: u64 = g.attr("step").unwrap().read_scalar().unwrap();
+    let rows: u64 = g.attr("rows").unwrap().read_scalar().unwrap();
+    assert_eq!((step, rows), (1000, 1001));
+    let q: Vec<f64> = g.dataset("q").unwrap().read_raw().unwrap();
+    assert_eq!(q.len(), 18, "2 (N + 1) beam DOFs");
+    let xi: Vec<f64> = g.dataset("xi").unwrap().read_raw().unwrap();
+    let z: Vec<f64> = f.dataset("controller/z").unwrap().read_raw().unwrap();
+    assert_eq!(xi[0], z[1000], "the observer state at step 1000");
+    let mut without = base.to_vec();
+    without.extend(["--out", "plain.h5"]);
+    assert!(slewlab(d, &without).status.success());
+    // A complete file is refused as complete; the check for a checkpoint comes with it.
+    let r = slewlab(d, &["resume", "plain.h5"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("nothing to resume"));
+    let r = slewlab(d, &["resume", "missing.h5"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("no such file"));
+}

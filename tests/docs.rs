@@ -58,6 +58,8 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
                 "0.05",
                 "--elements",
                 "8",
+                "--checkpoint-every",
+                "10",
                 "--out",
                 out.to_str().unwrap(),
                 "-q",
@@ -78,9 +80,18 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
                 || path
                     .strip_prefix("controller/")
                     .is_some_and(|sig| named(sig) || sig == "states")
+                || path
+                    .strip_prefix("checkpoint/")
+                    .is_some_and(&named)
                 || matches!(
                     path.as_str(),
-                    "hub" | "beam" | "lyapunov" | "diagnostics" | "mesh" | "controller"
+                    "hub"
+                        | "beam"
+                        | "lyapunov"
+                        | "diagnostics"
+                        | "mesh"
+                        | "controller"
+                        | "checkpoint"
                 );
             if !ok {
                 missing.push(format!("{s}: dataset or group {path}"));

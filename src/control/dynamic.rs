@@ -514,6 +514,16 @@ impl Controller for DiscreteMultiplier {
             ),
         }
     }
+    fn save_state(&self) -> Vec<f64> {
+        vec![self.lambda, self.settled_for, self.updates as f64]
+    }
+    fn load_state(&mut self, s: &[f64]) {
+        if let [lambda, settled, updates] = *s {
+            self.lambda = lambda;
+            self.settled_for = settled;
+            self.updates = updates as u32;
+        }
+    }
     fn update(&mut self, _t: f64, dt: f64, theta: f64, theta_dot: f64) -> bool {
         if theta_dot.abs() <= self.settle_rate {
             self.settled_for += dt;

@@ -163,6 +163,13 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     /// (the discrete multiplier method) returns true; the simulation then restarts from the
     /// current state with consistent accelerations, and the monitor rebases, because the
     /// monitored function changes there by design.
+    /// Parameters the law changes while it runs (the discrete multiplier's lambda), for a
+    /// checkpoint; empty for laws whose state lives in the controller states alone.
+    fn save_state(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Restores what [`Controller::save_state`] returned.
+    fn load_state(&mut self, _s: &[f64]) {}
     fn update(&mut self, _t: f64, _dt: f64, _theta: f64, _theta_dot: f64) -> bool {
         false
     }

@@ -23,7 +23,7 @@
 //! run ends, so a reader never sees a half-written file under the final name, and `status`
 //! reads `running` until the end.
 
-use crate::sim::{Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
+use crate::sim::{Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -59,6 +59,10 @@ pub struct Hdf5Writer {
     law_bufs: Vec<Vec<f64>>,
     n_states: usize,
     written: usize,
+    /// The options the run was started with (JSON), for `resume`.
+    run_options: String,
+    /// Continuing a file from its checkpoint: keep its header and its first `written` rows.
+    resumed: bool,
 }
 
 impl std::fmt::Debug for Hdf5Writer {
@@ -79,11 +83,61 @@ impl Hdf5Writer {
         force: bool,
     ) -> Result<Self, OutputError> {
         let (partial, file) = create_partial(path, force)?;
-        Ok(Self {
+        Ok(Self::from_file(path, partial, file, scenario_text, every))
+    }
+
+    /// Records the run's command-line options (JSON) as the root attribute `run_options`.
+    pub fn set_run_options(&mut self, json: String) {
+        self.run_options = json;
+    }
+
+    /// Reopens a file with a checkpoint to continue it: `source` is the file under its final
+    /// name `path` (an interrupted run) or `path.partial` (a crashed one). The file goes back
+    /// to `path.partial` with status `running` until the run ends; rows after the checkpoint
+    /// are dropped. Returns the writer and the checkpoint.
+    pub fn reopen(path: &Path, source: &Path) -> Result<(Self, Checkpoint), OutputError> {
+        let mut partial = path.as_os_str().to_owned();
+        partial.push(".partial");
+        let partial = PathBuf::from(partial);
+        let fail = |reason: String| OutputError::Write {
+            path: path.to_path_buf(),
+            reason,
+        };
+        if source != partial {
+            std::fs::rename(source, &partial)
+                .map_err(|e| fail(format!("renaming to {}: {e}", partial.display())))?;
+        }
+        let file = hdf5::File::open_rw(&partial).map_err(|e| fail(hdf5_reason(&e)))?;
+        let read = || -> hdf5::Result<(Checkpoint, u64, u64, String)> {
+            let g = file.group("checkpoint")?;
+            let step: u64 = g.attr("step")?.read_scalar()?;
+            let rows: u64 = g.attr("rows")?.read_scalar()?;
+            let mut values = Vec::new();
+            for name in g.member_names()? {
+                values.push((name.clone(), g.dataset(&name)?.read_raw::<f64>()?));
+            }
+            let every: u64 = file.attr("save_every")?.read_scalar()?;
+            let text = file.attr("scenario")?.read_scalar::<VarLenUnicode>()?;
+            set_str_attr(&file, "status", "running")?;
+            if file.attr("status_reason").is_ok() {
+                file.delete_attr("status_reason")?;
+            }
+            file.flush()?;
+            Ok((Checkpoint { step, values }, rows, every, text.to_string()))
+        };
+        let (cp, rows, every, text) = read().map_err(|e| fail(hdf5_reason(&e)))?;
+        let mut w = Self::from_file(path, partial, file, &text, every);
+        w.written = rows as usize;
+        w.resumed = true;
+        Ok((w, cp))
+    }
+
+    fn from_file(path: &Path, partial: PathBuf, file: hdf5::File, text: &str, every: u64) -> Self {
+        Self {
             path: path.to_path_buf(),
             partial,
             file: Some(file),
-            scenario_text: scenario_text.to_string(),
+            scenario_text: text.to_string(),
             every: every.max(1),
             datasets: Vec::new(),
             buffers: vec![Vec::with_capacity(CHUNK); SIGNALS.len()],
@@ -93,7 +147,53 @@ impl Hdf5Writer {
             law_bufs: Vec::new(),
             n_states: 0,
             written: 0,
-        })
+            run_options: String::new(),
+            resumed: false,
+        }
+    }
+
+    // The datasets of a resumed file, cut back to the checkpoint's rows.
+    fn init_resumed(&mut self, info: &RunInfo) -> hdf5::Result<()> {
+        let f = self.file().clone();
+        let rows = self.written;
+        for s in SIGNALS {
+            let ds = f.dataset(s.path)?;
+            ds.resize(rows)?;
+            self.datasets.push(ds);
+        }
+        self.n_states = info.state_count;
+        if self.n_states > 0 {
+            let ds = f.dataset("controller/states")?;
+            ds.resize((rows, self.n_states))?;
+            self.states = Some(ds);
+        }
+        for (name, _) in &info.law_signals {
+            let ds = f.dataset(&format!("controller/{name}"))?;
+            ds.resize(rows)?;
+            self.law_sets.push(ds);
+            self.law_bufs.push(Vec::with_capacity(CHUNK));
+        }
+        Ok(())
+    }
+
+    // Every saved row goes to the file, then the checkpoint replaces the last one, so that
+    // the rows and the checkpoint on disk always agree.
+    fn write_checkpoint(&mut self, c: &Checkpoint) -> hdf5::Result<()> {
+        self.flush()?;
+        let f = self.file().clone();
+        if f.link_exists("checkpoint") {
+            f.unlink("checkpoint")?;
+        }
+        let g = f.create_group("checkpoint")?;
+        for (name, v) in &c.values {
+            g.new_dataset::<f64>()
+                .shape(v.len())
+                .create(name.as_str())?
+                .write_raw(v)?;
+        }
+        int_attr(&g, "step", c.step)?;
+        int_attr(&g, "rows", self.written as u64)?;
+        f.flush()
     }
 
     /// The final path.
@@ -120,6 +220,7 @@ impl Hdf5Writer {
         str_attr(&f, "software", "slewlab")?;
         str_attr(&f, "version", env!("CARGO_PKG_VERSION"))?;
         str_attr(&f, "scenario", &self.scenario_text)?;
+        str_attr(&f, "run_options", &self.run_options)?;
         str_attr(&f, "status", "running")?;
         str_attr(&f, "law", &info.law)?;
         str_attr(&f, "equation", info.equation)?;
@@ -303,9 +404,18 @@ pub(crate) fn hdf5_reason(e: &hdf5::Error) -> String {
         .to_string()
 }
 
+// A resumed file already has the attributes its first run wrote: replace, not add.
+fn fresh(loc: &hdf5::Location, name: &str) -> hdf5::Result<()> {
+    if loc.attr(name).is_ok() {
+        loc.delete_attr(name)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
     let v =
         VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
+    fresh(loc, name)?;
     loc.new_attr::<VarLenUnicode>()
         .shape(())
         .create(name)?
@@ -319,6 +429,7 @@ fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<(
 }
 
 fn int_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
+    fresh(loc, name)?;
     loc.new_attr::<u64>()
         .shape(())
         .create(name)?
@@ -326,6 +437,7 @@ fn int_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
 }
 
 pub(crate) fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
+    fresh(loc, name)?;
     loc.new_attr::<f64>()
         .shape(())
         .create(name)?
@@ -334,8 +446,16 @@ pub(crate) fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Re
 
 impl Observer for Hdf5Writer {
     fn observe_init(&mut self, info: &RunInfo, snap: &Snapshot) -> Result<(), ObserverError> {
+        if self.resumed {
+            // The header and the rows up to the checkpoint are already there.
+            return self.init_resumed(info).map_err(|e| self.err(e));
+        }
         self.init(info).map_err(|e| self.err(e))?;
         self.push(snap).map_err(|e| self.err(e))
+    }
+
+    fn observe_checkpoint(&mut self, c: &Checkpoint) -> Result<(), ObserverError> {
+        self.write_checkpoint(c).map_err(|e| self.err(e))
     }
 
     fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
