@@ -1005,3 +1005,32 @@ fn checkpoint_every_stores_the_state_and_resume_needs_one() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("no such file"));
 }
+
+// A run that blows up stops in the step where it happens, says when and why, exits 1, and its
+// file keeps every step before that one, with status `diverged`.
+#[test]
+fn divergence_is_reported_with_its_step_and_the_file_keeps_what_came_before() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &["run", &scenario("ablation_lagged_loop.toml"), "--out", "div.h5"],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run diverged at step") && err.contains("t = "), "{err}");
+    let f = hdf5::File::open(dir.path().join("div.h5")).unwrap();
+    let text = |n: &str| -> String {
+        f.attr(n)
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(text("status"), "diverged");
+    assert!(text("status_reason").contains("1e8 times its initial size"));
+    let steps: u64 = f.attr("steps").unwrap().read_scalar().unwrap();
+    let theta: Vec<f64> = f.dataset("hub/theta").unwrap().read_raw().unwrap();
+    // t = 0 and every step before the one that diverged, all finite.
+    assert_eq!(theta.len() as u64, steps);
+    assert!(theta.iter().all(|v| v.is_finite()));
+}
