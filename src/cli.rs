@@ -21,7 +21,7 @@ use std::sync::Arc;
     version,
     about = "Verify Lyapunov-based slew controllers against converged hub-beam FE simulations",
     long_about = "slewlab simulates the paper's slewing hub-beam benchmark with Hermite-cubic \
-Euler-Bernoulli elements and implicit Newmark stepping, monitors the control law's Lyapunov \
+Euler-Bernoulli elements and implicit time stepping (Newmark, HHT, Gauss-Legendre or Radau IIA), monitors the control law's Lyapunov \
 function at every step, and writes HDF5.\n\nWith no command it runs the embedded Fig. 4 \
 scenario and writes slewlab-fig4_pd.h5 in the working directory.",
     args_conflicts_with_subcommands = true
