@@ -368,11 +368,12 @@ impl Scenario {
         fallback_name: &str,
         ov: &Overrides,
     ) -> Result<Self, ScenarioError> {
-        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        let (spec, unknown) = parse_spec(text).map_err(|message| ScenarioError::Parse {
             source_name: source_name.into(),
-            message: e.to_string().trim_end().to_string(),
+            message,
         })?;
         let mut v = Validator::default();
+        v.problems.extend(unknown);
         let s = &spec;
         let p = &s.plant;
         v.positive("plant.Ir", p.ir);
@@ -580,6 +581,87 @@ impl Scenario {
     /// The embedded default scenario (Fig. 4).
     pub fn default_fig4(ov: &Overrides) -> Result<Self, ScenarioError> {
         Self::parse(DEFAULT_FIG4, "embedded fig4_pd.toml", "fig4_pd", ov)
+    }
+}
+
+/// Deserializes the file, collecting every unknown key rather than stopping at the first:
+/// each is reported as a problem, its line set aside, and the file read again, so that a
+/// misspelt key and a bad value show up in one message. Any other error (syntax, a wrong type,
+/// a missing field) ends the reading, and is reported with the unknown keys found before it.
+fn parse_spec(text: &str) -> Result<(ScenarioSpec, Vec<Problem>), String> {
+    const MAX_UNKNOWN: usize = 64;
+    let mut t = text.to_string();
+    let mut unknown = Vec::new();
+    let mut messages = Vec::new();
+    loop {
+        let e = match toml::from_str::<ScenarioSpec>(&t) {
+            Ok(spec) => return Ok((spec, unknown)),
+            Err(e) => e,
+        };
+        let field = e
+            .message()
+            .strip_prefix("unknown field `")
+            .and_then(|m| m.split('`').next())
+            .map(str::to_string);
+        match (field, e.span()) {
+            (Some(field), Some(span)) if unknown.len() < MAX_UNKNOWN => {
+                let start = t[..span.start].rfind('\n').map_or(0, |i| i + 1);
+                let end = t[span.start..]
+                    .find('\n')
+                    .map_or(t.len(), |i| span.start + i);
+                let line = t[..start].matches('\n').count() + 1;
+                let table = t[..start]
+                    .lines()
+                    .rev()
+                    .map(str::trim)
+                    .find(|l| l.starts_with('['))
+                    .map(|l| {
+                        l.split(']')
+                            .next()
+                            .unwrap_or("")
+                            .trim_start_matches('[')
+                            .trim()
+                    })
+                    .unwrap_or("")
+                    .to_string();
+                let key = if table.is_empty() {
+                    field
+                } else {
+                    format!("{table}.{field}")
+                };
+                let rule = e.message().replacen(
+                    &format!("unknown field `{}`", key.rsplit('.').next().unwrap_or("")),
+                    &format!("is not a key here (line {line})"),
+                    1,
+                );
+                unknown.push(Problem {
+                    key,
+                    value: "(set)".into(),
+                    rule,
+                });
+                // Blank the line, keeping the byte offsets (and so the line numbers) of the
+                // rest for later errors.
+                let blank: String = t[start..end].chars().map(|_| ' ').collect();
+                t.replace_range(start..end, &blank);
+            }
+            _ => {
+                messages.extend(unknown.iter().map(|p| p.to_string()));
+                messages.push(e.to_string().trim_end().to_string());
+                return Err(if messages.len() == 1 {
+                    messages.remove(0)
+                } else {
+                    format!(
+                        "{} problem(s):\n{}",
+                        messages.len(),
+                        messages
+                            .iter()
+                            .map(|m| format!("  - {}", m.replace('\n', "\n    ")))
+                            .collect::<Vec<_>>()
+                            .join("\n")
+                    )
+                });
+            }
+        }
     }
 }
 
@@ -1245,7 +1327,11 @@ mod tests {
     fn unknown_key_is_refused_with_its_name() {
         let text = DEFAULT_FIG4.replace("eta = 0.005", "eta = 0.005\nzeta = 1.0");
         let e = Scenario::parse(&text, "t.toml", "t", &Overrides::default()).unwrap_err();
-        assert!(matches!(e, ScenarioError::Parse { .. }));
-        assert!(e.to_string().contains("zeta"), "{e}");
+        // Reported as a problem of its table, alongside any others.
+        let ScenarioError::Invalid { problems, .. } = &e else {
+            panic!("expected a list of problems, got {e}");
+        };
+        assert_eq!(problems.len(), 1, "{e}");
+        assert_eq!(problems[0].key, "plant.zeta");
     }
 }

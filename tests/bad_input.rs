@@ -173,7 +173,10 @@ const CASES: &[Case] = &[
         "unknown key",
         "fig4_pd.toml",
         &[("eta = 0.005", "eta = 0.005\nfoo = 1")],
-        &["line 12", "unknown field `foo`", "expected one of `Ir`"],
+        &[
+            "`plant.foo` = (set): is not a key here (line 12)",
+            "expected one of `Ir`",
+        ],
     ),
     edit(
         "wrong type",
@@ -340,4 +343,51 @@ fn an_existing_output_is_refused_and_kept() {
         "{err}"
     );
     assert_eq!(std::fs::read(&out_path).unwrap(), b"precious");
+}
+
+// A misspelt key no longer hides the rest: unknown keys in several tables and a bad value
+// come in one message, each with its table, its line and the keys that table takes.
+#[test]
+fn unknown_keys_and_bad_values_are_reported_together() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = edit(
+        "two unknown keys and a bad value",
+        "fig4_pd.toml",
+        &[
+            ("eta = 0.005", "eta = 0.005\nEl = 0.05"),
+            ("dt = 0.001", "dt = 0.001\nsteps = 10"),
+            ("a = 1.0", "a = 0.0"),
+        ],
+        &[],
+    );
+    let out = run_case(dir.path(), &c);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for want in [
+        "3 problem(s)",
+        "`plant.El` = (set): is not a key here (line 12), expected one of `Ir`",
+        "`time.steps` = (set): is not a key here (line 21)",
+        "`law.a` = 0: must be > 0",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in {err}");
+    }
+    // After an unknown key, an error that stops the reading is reported with it.
+    let c = edit(
+        "an unknown key, then a wrong type",
+        "fig4_pd.toml",
+        &[
+            ("eta = 0.005", "eta = 0.005\nfoo = 1"),
+            ("dt = 0.001", "dt = \"fast\""),
+        ],
+        &[],
+    );
+    let out = run_case(dir.path(), &c);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("2 problem(s)")
+            && err.contains("`plant.foo`")
+            && err.contains("invalid type: string \"fast\""),
+        "{err}"
+    );
 }

@@ -1013,11 +1013,19 @@ fn divergence_is_reported_with_its_step_and_the_file_keeps_what_came_before() {
     let dir = tempfile::tempdir().unwrap();
     let out = slewlab(
         dir.path(),
-        &["run", &scenario("ablation_lagged_loop.toml"), "--out", "div.h5"],
+        &[
+            "run",
+            &scenario("ablation_lagged_loop.toml"),
+            "--out",
+            "div.h5",
+        ],
     );
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("run diverged at step") && err.contains("t = "), "{err}");
+    assert!(
+        err.contains("run diverged at step") && err.contains("t = "),
+        "{err}"
+    );
     let f = hdf5::File::open(dir.path().join("div.h5")).unwrap();
     let text = |n: &str| -> String {
         f.attr(n)

@@ -80,9 +80,7 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
                 || path
                     .strip_prefix("controller/")
                     .is_some_and(|sig| named(sig) || sig == "states")
-                || path
-                    .strip_prefix("checkpoint/")
-                    .is_some_and(&named)
+                || path.strip_prefix("checkpoint/").is_some_and(&named)
                 || matches!(
                     path.as_str(),
                     "hub"
