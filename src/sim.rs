@@ -421,7 +421,7 @@ pub struct RunInfo {
     /// The law's stability condition, checked.
     pub certificate: Certificate,
     /// The law's named signals and their units.
-    pub law_signals: Vec<(&'static str, &'static str)>,
+    pub law_signals: Vec<(&'static str, &'static str, &'static str)>,
     /// Ablations in effect.
     pub ablation: Ablation,
 }

@@ -30,8 +30,8 @@ impl Controller for LowPassRate {
     fn kind(&self) -> &'static str {
         "pr_filter"
     }
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
-        vec![("filter_state", "N m")]
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
+        vec![("filter_state", "N m", "the state of the Eq. 72 filter")]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -158,8 +158,15 @@ impl Controller for MinimalObserver {
     fn kind(&self) -> &'static str {
         "observer"
     }
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
-        vec![("z", "rad/s"), ("theta_dot_estimate", "rad/s")]
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
+        vec![
+            ("z", "rad/s", "the observer state z (Eq. 77)"),
+            (
+                "theta_dot_estimate",
+                "rad/s",
+                "the estimate of thetadot (Eq. 78)",
+            ),
+        ]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -281,8 +288,11 @@ impl Controller for Prefilter {
     fn kind(&self) -> &'static str {
         "prefilter"
     }
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
-        vec![("theta_ref", "rad"), ("theta_ref_dot", "rad/s")]
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
+        vec![
+            ("theta_ref", "rad", "the prefilter output theta_r (Eq. 79)"),
+            ("theta_ref_dot", "rad/s", "the rate of theta_r"),
+        ]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -386,8 +396,15 @@ impl Controller for IntegralAction {
     fn kind(&self) -> &'static str {
         "integral"
     }
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
-        vec![("theta_integral", "rad s"), ("multiplier", "N m")]
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
+        vec![
+            ("theta_integral", "rad s", "the integral of theta (Eq. 83)"),
+            (
+                "multiplier",
+                "N m",
+                "the multiplier, c2 times the integral of theta (Eqs. 59-61)",
+            ),
+        ]
     }
     fn signal_values(&self, theta: f64, _theta_dot: f64, xi: &[f64], out: &mut [f64]) {
         let _ = theta;
@@ -477,8 +494,8 @@ impl Controller for DiscreteMultiplier {
     fn kind(&self) -> &'static str {
         "multiplier"
     }
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
-        vec![("multiplier", "N m")]
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
+        vec![("multiplier", "N m", "the multiplier lambda_i (Eqs. 57-58)")]
     }
     fn signal_values(&self, _theta: f64, _theta_dot: f64, _xi: &[f64], out: &mut [f64]) {
         out[0] = self.lambda;

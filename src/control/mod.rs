@@ -153,8 +153,9 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     fn describe(&self) -> String;
     /// The stability condition of the law, checked with its parameters.
     fn certificate(&self) -> Certificate;
-    /// Named signals of the law, with units, written to `controller/<name>`.
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+    /// Named signals of the law, `(name, units, description)`, written to
+    /// `controller/<name>`.
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
         Vec::new()
     }
     /// Values of [`Controller::signals`] for a state, in the same order.

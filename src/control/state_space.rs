@@ -816,16 +816,24 @@ impl Controller for StateSpaceLaw {
             }
         }
     }
-    fn signals(&self) -> Vec<(&'static str, &'static str)> {
+    fn signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
         let mut s = Vec::new();
         if self.spec.filter.is_some() {
-            s.push(("filter_output", "N m"));
+            s.push((
+                "filter_output",
+                "N m",
+                "the PR filter output C_f x_f + D_f v (Eq. 10)",
+            ));
         }
         if self.spec.observer.is_some() {
-            s.push(("theta_dot_estimate", "rad/s"));
+            s.push((
+                "theta_dot_estimate",
+                "rad/s",
+                "the observer estimate of thetadot",
+            ));
         }
         if self.spec.prefilter.is_some() {
-            s.push(("theta_ref", "rad"));
+            s.push(("theta_ref", "rad", "the prefilter output theta_r"));
         }
         s
     }

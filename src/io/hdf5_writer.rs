@@ -167,7 +167,7 @@ impl Hdf5Writer {
             ds.resize((rows, self.n_states))?;
             self.states = Some(ds);
         }
-        for (name, _) in &info.law_signals {
+        for (name, _, _) in &info.law_signals {
             let ds = f.dataset(&format!("controller/{name}"))?;
             ds.resize(rows)?;
             self.law_sets.push(ds);
@@ -280,7 +280,7 @@ impl Hdf5Writer {
             str_attr(&ds, "description", "the law's states, one row per record")?;
             self.states = Some(ds);
         }
-        for (name, units) in &info.law_signals {
+        for (name, units, description) in &info.law_signals {
             let g = match f.group("controller") {
                 Ok(g) => g,
                 Err(_) => f.create_group("controller")?,
@@ -291,6 +291,7 @@ impl Hdf5Writer {
                 .shape(0..)
                 .create(*name)?;
             str_attr(&ds, "units", units)?;
+            str_attr(&ds, "description", description)?;
             self.law_sets.push(ds);
             self.law_bufs.push(Vec::with_capacity(CHUNK));
         }
