@@ -106,14 +106,7 @@ pub fn loglog(
             .draw_series(data.iter().map(|p| Circle::new(*p, 5, color.filled())))
             .map_err(|e| err(path, e))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 18))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| err(path, e))?;
+    draw_legend(&mut chart, path, 18)?;
     root.present().map_err(|e| err(path, e))?;
     Ok(())
 }
@@ -180,6 +173,50 @@ fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     }
 }
 
+// A time series as a line with its legend entry, in the i-th palette colour.
+fn draw_line<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    path: &Path,
+    i: usize,
+    name: &str,
+    points: Vec<(f64, f64)>,
+    width: u32,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let color = Palette99::pick(i).to_rgba();
+    chart
+        .draw_series(LineSeries::new(points, color.stroke_width(width)))
+        .map_err(|e| err(path, e))?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(3)));
+    Ok(())
+}
+
+// The legend box, upper right.
+fn draw_legend<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    path: &Path,
+    font: u32,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| err(path, e))
+}
+
 /// A figure of panels of time series (2 x 2 for four panels), headed by a title (the run
 /// and its law) and a subtitle (the parameters).
 pub fn time_panels(
@@ -233,26 +270,9 @@ pub fn time_panels(
             .draw()
             .map_err(|e| err(path, e))?;
         for (i, s) in panel.series.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(
-                    decimate(&s.points, 1500),
-                    color.stroke_width(2),
-                ))
-                .map_err(|e| err(path, e))?
-                .label(&s.name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(3))
-                });
+            draw_line(&mut chart, path, i, &s.name, decimate(&s.points, 1500), 2)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(path, e))?;
+        draw_legend(&mut chart, path, 16)?;
     }
     root.present().map_err(|e| err(path, e))?;
     Ok(())
@@ -308,34 +328,17 @@ pub fn semilogy(
         .draw()
         .map_err(|e| err(path, e))?;
     for (i, s) in series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
         let data: Vec<(f64, f64)> = s
             .points
             .iter()
             .filter(|p| !p.1.is_nan())
             .map(|p| (p.0, p.1.clamp(y0, y1 * 2.0)))
             .collect();
-        chart
-            // One pixel wide: plotters joins wider strokes with mitres, which spike far past
-            // the sharp dips that energies have on a log axis.
-            .draw_series(LineSeries::new(
-                decimate(&data, 1500),
-                color.stroke_width(1),
-            ))
-            .map_err(|e| err(path, e))?
-            .label(&s.name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(3))
-            });
+        // One pixel wide: plotters joins wider strokes with mitres, which spike far past the
+        // sharp dips that energies have on a log axis.
+        draw_line(&mut chart, path, i, &s.name, decimate(&data, 1500), 1)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 18))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| err(path, e))?;
+    draw_legend(&mut chart, path, 18)?;
     root.present().map_err(|e| err(path, e))?;
     Ok(())
 }

@@ -27,6 +27,42 @@ fn variant(dir: &Path, name: &str, from: &str, edits: &[(&str, &str)]) -> String
     path.to_str().unwrap().to_string()
 }
 
+// A root string attribute of a run file.
+fn text_attr(f: &hdf5::File, name: &str) -> String {
+    f.attr(name)
+        .unwrap()
+        .read_scalar::<hdf5::types::VarLenUnicode>()
+        .unwrap()
+        .to_string()
+}
+
+// Starts `slewlab args` in `dir`, sends SIGINT once it is inside its time loop, and waits.
+// The partial file `out.partial` appears just before the handler is installed and the set-up
+// (a few milliseconds); half a second later the run is stepping, far from its end.
+fn interrupted(dir: &Path, args: &[&str], out: &str) -> std::process::Output {
+    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = dir.join(format!("{out}.partial"));
+    for _ in 0..400 {
+        if partial.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    child.wait_with_output().unwrap()
+}
+
 #[test]
 fn default_run_writes_the_documented_layout_and_refuses_to_clobber() {
     let dir = tempfile::tempdir().unwrap();
@@ -795,52 +831,25 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
 #[test]
 fn sigint_leaves_a_valid_interrupted_file_with_every_saved_step() {
     let dir = tempfile::tempdir().unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args([
-            "run",
-            &scenario("fig4_pd.toml"),
-            "--elements",
-            "1024",
-            "--t-end",
-            "200",
-            "--out",
-            "int.h5",
-        ])
-        .current_dir(dir.path())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The partial file appears just before the handler is installed and the set-up (a few
-    // milliseconds); half a second later the run is inside its time loop, far from its end.
-    let partial = dir.path().join("int.h5.partial");
-    for _ in 0..400 {
-        if partial.exists() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
-    std::thread::sleep(std::time::Duration::from_millis(500));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let out = child.wait_with_output().unwrap();
+    let sc = scenario("fig4_pd.toml");
+    let args = [
+        "run",
+        &sc,
+        "--elements",
+        "1024",
+        "--t-end",
+        "200",
+        "--out",
+        "int.h5",
+    ];
+    let out = interrupted(dir.path(), &args, "int.h5");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted after step"), "{err}");
     assert!(!dir.path().join("int.h5.partial").exists());
     let f = hdf5::File::open(dir.path().join("int.h5")).unwrap();
-    let attr = |n: &str| -> String {
-        f.attr(n)
-            .unwrap()
-            .read_scalar::<hdf5::types::VarLenUnicode>()
-            .unwrap()
-            .to_string()
-    };
-    assert_eq!(attr("status"), "interrupted");
-    assert!(attr("status_reason").contains("signal"));
+    assert_eq!(text_attr(&f, "status"), "interrupted");
+    assert!(text_attr(&f, "status_reason").contains("signal"));
     let steps: u64 = f.attr("steps").unwrap().read_scalar().unwrap();
     assert!(steps > 0 && steps < 200_000, "{steps}");
     let t: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
@@ -903,27 +912,9 @@ fn resume_reproduces_the_uninterrupted_run() {
         "{}",
         String::from_utf8_lossy(&full.stderr)
     );
-    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args(args("cut.h5"))
-        .current_dir(d)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let partial = d.join("cut.h5.partial");
-    for _ in 0..400 {
-        if partial.exists() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
-    std::thread::sleep(std::time::Duration::from_millis(400));
-    assert!(Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success());
-    let cut = child.wait_with_output().unwrap();
+    let cut_args = args("cut.h5");
+    let cut_args: Vec<&str> = cut_args.iter().map(String::as_str).collect();
+    let cut = interrupted(d, &cut_args, "cut.h5");
     assert_eq!(
         cut.status.code(),
         Some(130),
@@ -940,12 +931,7 @@ fn resume_reproduces_the_uninterrupted_run() {
         hdf5::File::open(d.join("full.h5")).unwrap(),
         hdf5::File::open(d.join("cut.h5")).unwrap(),
     );
-    let status = b
-        .attr("status")
-        .unwrap()
-        .read_scalar::<hdf5::types::VarLenUnicode>()
-        .unwrap();
-    assert_eq!(status.as_str(), "complete");
+    assert_eq!(text_attr(&b, "status"), "complete");
     let (da, db) = (datasets(&a), datasets(&b));
     assert_eq!(da.len(), db.len());
     for ((pa, va), (pb, vb)) in da.iter().zip(&db) {
@@ -1027,15 +1013,8 @@ fn divergence_is_reported_with_its_step_and_the_file_keeps_what_came_before() {
         "{err}"
     );
     let f = hdf5::File::open(dir.path().join("div.h5")).unwrap();
-    let text = |n: &str| -> String {
-        f.attr(n)
-            .unwrap()
-            .read_scalar::<hdf5::types::VarLenUnicode>()
-            .unwrap()
-            .to_string()
-    };
-    assert_eq!(text("status"), "diverged");
-    assert!(text("status_reason").contains("1e8 times its initial size"));
+    assert_eq!(text_attr(&f, "status"), "diverged");
+    assert!(text_attr(&f, "status_reason").contains("1e8 times its initial size"));
     let steps: u64 = f.attr("steps").unwrap().read_scalar().unwrap();
     let theta: Vec<f64> = f.dataset("hub/theta").unwrap().read_raw().unwrap();
     // t = 0 and every step before the one that diverged, all finite.
