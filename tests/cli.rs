@@ -793,7 +793,7 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
             "--elements",
             "1024",
             "--t-end",
-            "15",
+            "40",
             "--save-every",
             "100",
             "--out",
