@@ -3,13 +3,8 @@
 use std::path::Path;
 use std::process::Command;
 
-fn slewlab(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run slewlab")
-}
+mod common;
+use common::slewlab;
 
 fn scenario(name: &str) -> String {
     format!("{}/data/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))

@@ -79,3 +79,12 @@ pub fn pr_filter_matrices(
     let c0 = DMatrix::from_fn(1, n, |_, j| poles[j].1);
     Some((&tm * a0 * &ti, &tm * b0, c0 * ti))
 }
+
+/// Runs the `slewlab` binary with `args` in `dir`.
+pub fn slewlab(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run slewlab")
+}

@@ -3,15 +3,9 @@
 //! write what the README's gallery shows, at a readable size.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn slewlab(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run slewlab")
-}
+mod common;
+use common::slewlab;
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)

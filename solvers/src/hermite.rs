@@ -220,26 +220,17 @@ pub fn bending_force_pair_add(
     let se = scale * ei;
     for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
         let i = 2 * e;
-        let qe: &[f64; 4] = q[i..i + 4].try_into().expect("4 element DOFs");
         let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
-        let d = [
-            qe[0] + c * ve[0],
-            qe[1] + c * ve[1],
-            qe[2] + c * ve[2],
-            qe[3] + c * ve[3],
-        ];
-        let (ka, kb) = curvatures_inv(ih, &d);
+        let (ka, kb) = curvatures_inv(ih, &damped(&q[i..i + 4], ve, c));
         let (va, vb) = curvatures_inv(ih, ve);
         let o: &mut [f64; 8] = (&mut out[2 * i..2 * i + 8])
             .try_into()
             .expect("8 interleaved entries");
         for (st, &sh) in shift.iter().enumerate() {
-            let (a, b) = (ka + sh * va, kb + sh * vb);
-            let shear = se * (b - a) * ih;
-            o[st] += shear;
-            o[2 + st] -= se * a;
-            o[4 + st] -= shear;
-            o[6 + st] += se * b;
+            let f = element_force_of(se, ih, ka + sh * va, kb + sh * vb);
+            for (k, fk) in f.iter().enumerate() {
+                o[2 * k + st] += fk;
+            }
         }
     }
 }
@@ -286,23 +277,32 @@ pub fn bending_force_add(
     let se = scale * ei;
     for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
         let i = 2 * e;
-        let qe: &[f64; 4] = q[i..i + 4].try_into().expect("4 element DOFs");
         let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
-        let d = [
-            qe[0] + c * ve[0],
-            qe[1] + c * ve[1],
-            qe[2] + c * ve[2],
-            qe[3] + c * ve[3],
-        ];
-        let (ka, kb) = curvatures_inv(ih, &d);
-        // element_bending_force: EI [(kb - ka)/h, -ka, -(kb - ka)/h, kb].
-        let shear = se * (kb - ka) * ih;
-        let o: &mut [f64; 4] = (&mut out[i..i + 4]).try_into().expect("4 element DOFs");
-        o[0] += shear;
-        o[1] -= se * ka;
-        o[2] -= shear;
-        o[3] += se * kb;
+        let (ka, kb) = curvatures_inv(ih, &damped(&q[i..i + 4], ve, c));
+        let f = element_force_of(se, ih, ka, kb);
+        for (o, fk) in out[i..i + 4].iter_mut().zip(&f) {
+            *o += fk;
+        }
     }
+}
+
+// `q + c qd` over one element's 4 DOFs: the Kelvin-Voigt (and Rayleigh) damped displacement.
+#[inline(always)]
+fn damped(q: &[f64], ve: &[f64; 4], c: f64) -> [f64; 4] {
+    [
+        q[0] + c * ve[0],
+        q[1] + c * ve[1],
+        q[2] + c * ve[2],
+        q[3] + c * ve[3],
+    ]
+}
+
+// The element bending force from its end curvatures, times `se = scale EI`:
+// `[(kb - ka)/h, -ka, -(kb - ka)/h, kb]`, as in `element_bending_force`.
+#[inline(always)]
+fn element_force_of(se: f64, ih: f64, ka: f64, kb: f64) -> [f64; 4] {
+    let shear = se * (kb - ka) * ih;
+    [shear, -se * ka, -shear, se * kb]
 }
 
 #[cfg(test)]
