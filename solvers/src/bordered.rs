@@ -25,9 +25,9 @@ pub struct BorderedBand {
     n: usize,
     m: usize,
     kd: usize,
-    /// LU factors of the band, `lu[i * (2 kd + 1) + (j + kd - i)] = (L or U)[i, j]`;
-    /// `L` has a unit diagonal, and the diagonal of `U` is stored as its reciprocal, so that
-    /// the back substitution's serial chain multiplies instead of divides.
+    /// LDU factors of the band, `lu[i * (2 kd + 1) + (j + kd - i)]`: `L[i, j]` below the
+    /// diagonal, `1 / D[i]` on it and `U1[i, j]` above it (`L` and `U1` unit triangular),
+    /// so that each row of the back substitution is multiply-adds only.
     lu: Vec<f64>,
     /// `W = B^{-1} E`, row-major n x m: one solve reads each row's m entries together.
     w: Vec<f64>,
@@ -217,8 +217,14 @@ fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError
             }
         }
     }
+    // U = D U1 with U1 unit upper: store 1/D and the rows of U1, so that the back
+    // substitution's serial chain is one multiply-add per row, with no division.
     for k in 0..n {
-        a[at(k, k)] = 1.0 / a[at(k, k)];
+        let r = 1.0 / a[at(k, k)];
+        for j in k + 1..=(k + kd).min(n - 1) {
+            a[at(k, j)] *= r;
+        }
+        a[at(k, k)] = r;
     }
     Ok(a)
 }
@@ -287,7 +293,7 @@ fn border_fixed<const M: usize>(
     x2[..M].copy_from_slice(&x);
 }
 
-// Solves L U x = b in place: most of a step's cost. The half-bandwidths of the steppers
+// Solves L D U1 x = b in place: most of a step's cost. The half-bandwidths of the steppers
 // (3 for Newmark, 7 for the collocation schemes) get kernels with the width fixed at
 // compile time, whose inner products unroll into straight-line code.
 fn band_solve(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
@@ -310,11 +316,32 @@ fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
     }
     for i in (0..n).rev() {
         let row = &lu[i * w1..(i + 1) * w1];
-        let mut s = b[i];
-        for j in i + 1..=(i + kd).min(n.saturating_sub(1)) {
+        let mut s = b[i] * row[kd];
+        for j in (i + 1..=(i + kd).min(n.saturating_sub(1))).rev() {
             s -= row[j + kd - i] * b[j];
         }
-        b[i] = s * row[kd];
+        b[i] = s;
+    }
+}
+
+/// `c - a b`, rounded twice or, where the CPU has it, fused into one multiply-add.
+trait NegMulAdd {
+    fn nma(a: f64, b: f64, c: f64) -> f64;
+}
+
+struct Separate;
+impl NegMulAdd for Separate {
+    #[inline(always)]
+    fn nma(a: f64, b: f64, c: f64) -> f64 {
+        c - a * b
+    }
+}
+
+struct Fused;
+impl NegMulAdd for Fused {
+    #[inline(always)]
+    fn nma(a: f64, b: f64, c: f64) -> f64 {
+        (-a).mul_add(b, c)
     }
 }
 
@@ -322,44 +349,132 @@ fn band_solve_fixed<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
     if n < 2 * KD + 2 {
         return band_solve_generic(n, KD, lu, b);
     }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has FMA, as just checked.
+        return unsafe { band_solve_fma::<KD>(n, lu, b) };
+    }
+    #[cfg(target_arch = "aarch64")]
+    return band_solve_kernel::<KD, Fused>(n, lu, b);
+    #[allow(unreachable_code)]
+    band_solve_kernel::<KD, Separate>(n, lu, b)
+}
+
+// The binary stays baseline x86-64; this copy of the kernel is compiled with FMA and picked
+// at run time. Its results differ from the portable copy's in the last bits only.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn band_solve_fma<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
+    band_solve_kernel::<KD, Fused>(n, lu, b)
+}
+
+// The sweeps are serial: row i waits for row i - 1 (forward) or i + 1 (backward). The
+// latest unknowns stay in registers, and each row's sum takes the farthest term first and
+// the latest last, so that only one multiply-add per row sits on the serial chain (about
+// 4 cycles with FMA, 8 without); the older terms overlap with the previous rows. Summing
+// the latest term first, as before, put the whole row's sum on the chain: 2.5-5x slower.
+#[inline(always)]
+fn band_solve_kernel<const KD: usize, A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
+    if KD == 3 {
+        return band_solve_kernel3::<A>(n, lu, b);
+    }
     let w1 = 2 * KD + 1;
-    // Forward: the first KD rows have short windows.
+    head_rows::<KD, A>(lu, b);
+    // win[k] = x[i - 1 - k]: win[0] is the latest. The shifts are element-wise and run
+    // towards the latest (here and below): with copy_within or the other direction, LLVM
+    // moved the window through memory, and its loads waited on store forwarding.
+    let mut win = [0.0; KD];
+    for (k, w) in win.iter_mut().enumerate() {
+        *w = b[KD - 1 - k];
+    }
+    for (l, bi) in lu[KD * w1..].chunks_exact(w1).zip(&mut b[KD..n]) {
+        let mut s = *bi;
+        for k in (0..KD).rev() {
+            s = A::nma(l[KD - 1 - k], win[k], s);
+        }
+        *bi = s;
+        for k in (1..KD).rev() {
+            win[k] = win[k - 1];
+        }
+        win[0] = s;
+    }
+    tail_rows::<KD, A>(n, lu, b);
+    // win[k] = x[i + 1 + k]: win[0] is the latest.
+    for (k, w) in win.iter_mut().enumerate() {
+        *w = b[n - KD + k];
+    }
+    for (row, bi) in lu[..(n - KD) * w1]
+        .chunks_exact(w1)
+        .zip(&mut b[..n - KD])
+        .rev()
+    {
+        let mut s = *bi * row[KD];
+        for k in (0..KD).rev() {
+            s = A::nma(row[KD + 1 + k], win[k], s);
+        }
+        *bi = s;
+        for k in (1..KD).rev() {
+            win[k] = win[k - 1];
+        }
+        win[0] = s;
+    }
+}
+
+// The same for KD = 3 with the window in named scalars: as an array, LLVM's SLP
+// vectorizer paired its shifts into one 16-byte move through the stack.
+#[inline(always)]
+fn band_solve_kernel3<A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
+    const KD: usize = 3;
+    const W1: usize = 2 * KD + 1;
+    head_rows::<KD, A>(lu, b);
+    let (mut x1, mut x2, mut x3) = (b[2], b[1], b[0]);
+    for (l, bi) in lu[KD * W1..].chunks_exact(W1).zip(&mut b[KD..n]) {
+        let s = A::nma(l[2], x1, A::nma(l[1], x2, A::nma(l[0], x3, *bi)));
+        *bi = s;
+        (x3, x2, x1) = (x2, x1, s);
+    }
+    tail_rows::<KD, A>(n, lu, b);
+    let (mut x1, mut x2, mut x3) = (b[n - 3], b[n - 2], b[n - 1]);
+    for (row, bi) in lu[..(n - KD) * W1]
+        .chunks_exact(W1)
+        .zip(&mut b[..n - KD])
+        .rev()
+    {
+        let s = A::nma(
+            row[4],
+            x1,
+            A::nma(row[5], x2, A::nma(row[6], x3, *bi * row[3])),
+        );
+        *bi = s;
+        (x3, x2, x1) = (x2, x1, s);
+    }
+}
+
+// Forward rows 0..KD, whose windows are cut short by the top of the matrix.
+#[inline(always)]
+fn head_rows<const KD: usize, A: NegMulAdd>(lu: &[f64], b: &mut [f64]) {
+    let w1 = 2 * KD + 1;
     for i in 0..KD {
         let row = &lu[i * w1..(i + 1) * w1];
         let mut s = b[i];
         for k in 0..i {
-            s -= row[k + KD - i] * b[k];
+            s = A::nma(row[k + KD - i], b[k], s);
         }
         b[i] = s;
     }
-    for i in KD..n {
-        let l: &[f64; KD] = lu[i * w1..i * w1 + KD].try_into().expect("KD entries");
-        let x: &[f64; KD] = b[i - KD..i].try_into().expect("KD entries");
-        let mut s = 0.0;
-        for k in 0..KD {
-            s += l[k] * x[k];
-        }
-        b[i] -= s;
-    }
-    // Backward: the last KD rows have short windows.
+}
+
+// Backward rows n - KD..n, whose windows are cut short by the bottom of the matrix.
+#[inline(always)]
+fn tail_rows<const KD: usize, A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
+    let w1 = 2 * KD + 1;
     for i in (n - KD..n).rev() {
         let row = &lu[i * w1..(i + 1) * w1];
-        let mut s = b[i];
-        for j in i + 1..n {
-            s -= row[j + KD - i] * b[j];
+        let mut s = b[i] * row[KD];
+        for j in (i + 1..n).rev() {
+            s = A::nma(row[j + KD - i], b[j], s);
         }
-        b[i] = s * row[KD];
-    }
-    for i in (0..n - KD).rev() {
-        let u: &[f64; KD] = lu[i * w1 + KD + 1..(i + 1) * w1]
-            .try_into()
-            .expect("KD entries");
-        let x: &[f64; KD] = b[i + 1..i + 1 + KD].try_into().expect("KD entries");
-        let mut s = 0.0;
-        for k in 0..KD {
-            s += u[k] * x[k];
-        }
-        b[i] = (b[i] - s) * lu[i * w1 + KD];
+        b[i] = s;
     }
 }
 
@@ -417,14 +532,34 @@ mod tests {
                     })
                     .collect();
                 let b0: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-                let (mut a, mut b) = (b0.clone(), b0.clone());
-                band_solve(n, kd, &lu, &mut a);
+                let mut b = b0.clone();
                 band_solve_generic(n, kd, &lu, &mut b);
-                for i in 0..n {
-                    assert!(
-                        (a[i] - b[i]).abs() <= 1e-12 * (1.0 + b[i].abs()),
-                        "kd {kd} n {n} i {i}"
-                    );
+                // The dispatched kernel and, where the window fits, both arithmetic
+                // variants (fused multiply-add is emulated in software without FMA).
+                let mut variants: Vec<(&str, fn(usize, &[f64], &mut [f64]))> =
+                    vec![("dispatched", |n, lu, x| {
+                        band_solve(n, (lu.len() / n - 1) / 2, lu, x)
+                    })];
+                if n >= 2 * kd + 2 {
+                    if kd == 3 {
+                        variants.push(("separate", band_solve_kernel::<3, Separate>));
+                        variants.push(("fused", band_solve_kernel::<3, Fused>));
+                    } else {
+                        variants.push(("separate", band_solve_kernel::<7, Separate>));
+                        variants.push(("fused", band_solve_kernel::<7, Fused>));
+                    }
+                }
+                for (name, solve) in variants {
+                    let mut a = b0.clone();
+                    solve(n, &lu, &mut a);
+                    for i in 0..n {
+                        assert!(
+                            (a[i] - b[i]).abs() <= 1e-12 * (1.0 + b[i].abs()),
+                            "{name}: kd {kd} n {n} i {i}: {} vs {}",
+                            a[i],
+                            b[i]
+                        );
+                    }
                 }
             }
         }
