@@ -322,7 +322,12 @@ impl Plant {
 
     /// The rotational component `r^T (C V + K q - F)`; `r^T K = 0`.
     pub fn internal_moment(&self, theta_dot: f64, qd: &[f64]) -> f64 {
-        self.damp_mass() * (self.i_beam * theta_dot + dot(&self.m_r, qd)) - self.load_moment
+        let am = self.damp_mass();
+        if am == 0.0 {
+            // Without mass-proportional damping, skip an O(N) product that would be zeroed.
+            return -self.load_moment;
+        }
+        am * (self.i_beam * theta_dot + dot(&self.m_r, qd)) - self.load_moment
     }
 
     /// Root rows of `C V + K q - F`: O(1), the root couples only to the first element.
@@ -409,11 +414,9 @@ impl Plant {
     }
 }
 
-/// Dot product.
-#[inline]
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
+/// Dot product over the common length, with several accumulators
+/// ([`slewlab_solvers::reduce`]).
+pub use slewlab_solvers::reduce::dot;
 
 #[cfg(test)]
 mod tests {

@@ -5,6 +5,8 @@
 //! Products and quadratic forms then cost O(n) and allocate nothing, which is what the
 //! time-step loop needs.
 
+use crate::reduce::sum_terms;
+
 /// A symmetric matrix stored by its upper band: `data[i * (kd + 1) + j] = A[i, i + j]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SymBand {
@@ -109,8 +111,8 @@ impl SymBand {
         if n <= KD {
             return self.bilinear_generic(x, y);
         }
-        let mut s = 0.0;
-        for i in 0..n - KD {
+        // The rows' sums spread over several accumulators (see `reduce`).
+        let [mut s] = sum_terms(n - KD, |i| {
             let row: &[f64; W] = self.data[i * W..i * W + W].try_into().expect("W entries");
             let xs: &[f64; W] = x[i..i + W].try_into().expect("W entries");
             let ys: &[f64; W] = y[i..i + W].try_into().expect("W entries");
@@ -118,8 +120,8 @@ impl SymBand {
             for j in 1..W {
                 acc += row[j] * (xs[0] * ys[j] + xs[j] * ys[0]);
             }
-            s += acc;
-        }
+            [acc]
+        });
         for i in n - KD..n {
             let row = &self.data[i * W..i * W + W];
             let mut acc = row[0] * x[i] * y[i];
@@ -147,9 +149,27 @@ impl SymBand {
         s
     }
 
-    /// `x^T A x`.
+    /// `x^T A x`: the kinetic energy, every step.
     pub fn quad(&self, x: &[f64]) -> f64 {
-        self.bilinear(x, x)
+        assert_eq!(x.len(), self.n);
+        if self.kd != 3 || self.n <= 3 {
+            return self.bilinear(x, x);
+        }
+        const W: usize = 4;
+        let n = self.n;
+        // Row i: x_i (a_ii x_i + 2 sum_j a_i,i+j x_i+j), half the products of `bilinear`.
+        let [mut s] = sum_terms(n - 3, |i| {
+            let row: &[f64; W] = self.data[i * W..i * W + W].try_into().expect("W entries");
+            let xs: &[f64; W] = x[i..i + W].try_into().expect("W entries");
+            let off = row[1] * xs[1] + row[2] * xs[2] + row[3] * xs[3];
+            [xs[0] * (row[0] * xs[0] + 2.0 * off)]
+        });
+        for i in n - 3..n {
+            let row = &self.data[i * W..i * W + W];
+            let off: f64 = (1..n - i).map(|j| row[j] * x[i + j]).sum();
+            s += x[i] * (row[0] * x[i] + 2.0 * off);
+        }
+        s
     }
 
     /// Upper-triangle entries `(i, j, value)` with `i <= j`, for assembling other formats.
@@ -181,6 +201,11 @@ mod tests {
             assert!(
                 (f - g).abs() <= 1e-13 * (1.0 + g.abs()),
                 "n {n}: {f} vs {g}"
+            );
+            let (f, g) = (a.quad(&x), a.bilinear_generic(&x, &x));
+            assert!(
+                (f - g).abs() <= 1e-13 * (1.0 + g.abs()),
+                "quad, n {n}: {f} vs {g}"
             );
         }
     }

@@ -6,6 +6,8 @@
 //! mass), which gives frequency errors of O(h^4) and nodally exact static deflections
 //! under point loads.
 
+use crate::reduce::sum_terms;
+
 /// A mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements, uniform or
 /// graded towards `x0`.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,13 +170,13 @@ pub fn element_curvatures(h: f64, d: [f64; 4]) -> (f64, f64) {
 /// Bending energy `1/2 int EI (w'')^2 dx = 1/2 q^T K q` of a nodal vector over the mesh,
 /// summed element by element from curvatures (each term non-negative, no cancellation).
 pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for (e, (&h, &ih)) in mesh.lengths.iter().zip(&mesh.inv_lengths).enumerate() {
+    let (lengths, inv) = (&mesh.lengths, &mesh.inv_lengths);
+    let [s] = sum_terms(lengths.len(), |e| {
         let d: &[f64; 4] = q[2 * e..2 * e + 4].try_into().expect("4 element DOFs");
-        let (ka, kb) = curvatures_inv(ih, d);
+        let (ka, kb) = curvatures_inv(inv[e], d);
         // w'' is linear in the element: int_0^h w''^2 = h (ka^2 + ka kb + kb^2) / 3.
-        s += h * (ka * ka + ka * kb + kb * kb);
-    }
+        [lengths[e] * (ka * ka + ka * kb + kb * kb)]
+    });
     0.5 * ei * s / 3.0
 }
 
@@ -218,20 +220,31 @@ pub fn bending_force_pair_add(
     out: &mut [f64],
 ) {
     let se = scale * ei;
+    let ne = mesh.inv_lengths.len();
+    // The far node's share of element e stays in registers for element e + 1 (see
+    // `bending_force_add`).
+    let mut carry = [0.0; 4];
     for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
         let i = 2 * e;
         let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
         let (ka, kb) = curvatures_inv(ih, &damped(&q[i..i + 4], ve, c));
         let (va, vb) = curvatures_inv(ih, ve);
-        let o: &mut [f64; 8] = (&mut out[2 * i..2 * i + 8])
+        let f = [
+            element_force_of(se, ih, ka + shift[0] * va, kb + shift[0] * vb),
+            element_force_of(se, ih, ka + shift[1] * va, kb + shift[1] * vb),
+        ];
+        let o: &mut [f64; 4] = (&mut out[2 * i..2 * i + 4])
             .try_into()
-            .expect("8 interleaved entries");
-        for (st, &sh) in shift.iter().enumerate() {
-            let f = element_force_of(se, ih, ka + sh * va, kb + sh * vb);
-            for (k, fk) in f.iter().enumerate() {
-                o[2 * k + st] += fk;
+            .expect("4 interleaved entries");
+        for k in 0..2 {
+            for st in 0..2 {
+                o[2 * k + st] += f[st][k] + carry[2 * k + st];
             }
         }
+        carry = [f[0][2], f[1][2], f[0][3], f[1][3]];
+    }
+    for (o, c) in out[4 * ne..4 * ne + 4].iter_mut().zip(carry) {
+        *o += c;
     }
 }
 
@@ -245,9 +258,9 @@ pub fn bending_energy_pair(
     a: &[f64],
     coef: [[f64; 2]; 2],
 ) -> [f64; 2] {
-    let mut s = [0.0; 2];
-    for (e, (&h, &ih)) in mesh.lengths.iter().zip(&mesh.inv_lengths).enumerate() {
-        let i = 2 * e;
+    let (lengths, inv) = (&mesh.lengths, &mesh.inv_lengths);
+    let s = sum_terms(lengths.len(), |e| {
+        let (i, ih) = (2 * e, inv[e]);
         let ve: &[f64; 4] = v[i..i + 4].try_into().expect("4 element DOFs");
         let ae: &[f64; 8] = a[2 * i..2 * i + 8]
             .try_into()
@@ -255,12 +268,22 @@ pub fn bending_energy_pair(
         let (va, vb) = curvatures_inv(ih, ve);
         let (a0a, a0b) = curvatures_inv(ih, &[ae[0], ae[2], ae[4], ae[6]]);
         let (a1a, a1b) = curvatures_inv(ih, &[ae[1], ae[3], ae[5], ae[7]]);
-        for (si, c) in s.iter_mut().zip(&coef) {
-            let ka = va + c[0] * a0a + c[1] * a1a;
-            let kb = vb + c[0] * a0b + c[1] * a1b;
-            *si += h * (ka * ka + ka * kb + kb * kb);
-        }
-    }
+        // Written out: as `coef.map(closure)`, this was at times left as a call.
+        let (c0, c1) = (coef[0], coef[1]);
+        let (ka0, kb0) = (
+            va + c0[0] * a0a + c0[1] * a1a,
+            vb + c0[0] * a0b + c0[1] * a1b,
+        );
+        let (ka1, kb1) = (
+            va + c1[0] * a0a + c1[1] * a1a,
+            vb + c1[0] * a0b + c1[1] * a1b,
+        );
+        let h = lengths[e];
+        [
+            h * (ka0 * ka0 + ka0 * kb0 + kb0 * kb0),
+            h * (ka1 * ka1 + ka1 * kb1 + kb1 * kb1),
+        ]
+    });
     [0.5 * ei * s[0] / 3.0, 0.5 * ei * s[1] / 3.0]
 }
 
@@ -275,15 +298,22 @@ pub fn bending_force_add(
     out: &mut [f64],
 ) {
     let se = scale * ei;
+    let ne = mesh.inv_lengths.len();
+    // Each node gets the far end of element e - 1 and the near end of element e. Carrying
+    // the far end in registers, instead of adding it into `out` and reading it back for
+    // the next element, keeps a store-to-load round trip per element off the loop's chain.
+    let mut carry = [0.0; 2];
     for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
         let i = 2 * e;
         let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
         let (ka, kb) = curvatures_inv(ih, &damped(&q[i..i + 4], ve, c));
         let f = element_force_of(se, ih, ka, kb);
-        for (o, fk) in out[i..i + 4].iter_mut().zip(&f) {
-            *o += fk;
-        }
+        out[i] += f[0] + carry[0];
+        out[i + 1] += f[1] + carry[1];
+        carry = [f[2], f[3]];
     }
+    out[2 * ne] += carry[0];
+    out[2 * ne + 1] += carry[1];
 }
 
 // `q + c qd` over one element's 4 DOFs: the Kelvin-Voigt (and Rayleigh) damped displacement.

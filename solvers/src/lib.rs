@@ -16,6 +16,8 @@
 //!   their admissible ranges checked, and the predictor/corrector formulas.
 //! - [`collocation`]: two-stage Gauss-Legendre (order 4, exact discrete Lyapunov identity)
 //!   and Radau IIA (order 3, L-stable, algebraically stable) tableaux.
+//! - [`reduce`]: dot products and sums with several accumulators, so that their adds
+//!   overlap instead of waiting on each other.
 //! - [`eigen`]: a dense symmetric-definite generalized eigensolver for verification.
 //!
 //! - [`lti`]: small LTI systems: stability, minimality, frequency response, Lyapunov and
@@ -36,6 +38,7 @@ pub mod eigen;
 pub mod hermite;
 pub mod lti;
 pub mod newmark;
+pub mod reduce;
 pub mod sparse;
 pub mod theorem1;
 
