@@ -369,84 +369,72 @@ unsafe fn band_solve_fma<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
 }
 
 // The sweeps are serial: row i waits for row i - 1 (forward) or i + 1 (backward). The
-// latest unknowns stay in registers, and each row's sum takes the farthest term first and
-// the latest last, so that only one multiply-add per row sits on the serial chain (about
-// 4 cycles with FMA, 8 without); the older terms overlap with the previous rows. Summing
-// the latest term first, as before, put the whole row's sum on the chain: 2.5-5x slower.
+// latest KD unknowns stay in registers, and each row's sum takes the farthest term first
+// and the latest last, so that only one multiply-add per row sits on the serial chain
+// (about 4 cycles with FMA, 8 without); the older terms overlap with the previous rows.
+// Summing the latest term first, as before, put the whole row's sum on the chain:
+// 2.5-5x slower.
+//
+// The window is a ring: rows go in blocks of KD, and row t of a block finds its unknowns
+// at `win[(t + k) % KD]` and writes over the farthest, `win[t]`. Unrolled, every index is
+// a constant, so the window lives in registers and moves nothing; shifting it instead
+// cost KD register moves a row (a third of the loop), and LLVM's SLP vectorizer at times
+// sent the shifts through the stack, where the loads waited on store forwarding.
 #[inline(always)]
 fn band_solve_kernel<const KD: usize, A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
-    if KD == 3 {
-        return band_solve_kernel3::<A>(n, lu, b);
-    }
     let w1 = 2 * KD + 1;
     head_rows::<KD, A>(lu, b);
-    // win[k] = x[i - 1 - k]: win[0] is the latest. The shifts are element-wise and run
-    // towards the latest (here and below): with copy_within or the other direction, LLVM
-    // moved the window through memory, and its loads waited on store forwarding.
+    // Forward, rows KD..n: win[k] = x[i - KD + k] at the start of a block.
     let mut win = [0.0; KD];
-    for (k, w) in win.iter_mut().enumerate() {
-        *w = b[KD - 1 - k];
+    win.copy_from_slice(&b[..KD]);
+    let rows = n - KD;
+    let blocks = lu[KD * w1..n * w1].chunks_exact(KD * w1);
+    let rest = KD + rows / KD * KD;
+    for (lb, bb) in blocks.zip(b[KD..n].chunks_exact_mut(KD)) {
+        for t in 0..KD {
+            let l = &lb[t * w1..t * w1 + KD];
+            let mut s = bb[t];
+            for k in 0..KD {
+                s = A::nma(l[k], win[(t + k) % KD], s);
+            }
+            bb[t] = s;
+            win[t] = s;
+        }
     }
-    for (l, bi) in lu[KD * w1..].chunks_exact(w1).zip(&mut b[KD..n]) {
-        let mut s = *bi;
-        for k in (0..KD).rev() {
-            s = A::nma(l[KD - 1 - k], win[k], s);
+    for i in rest..n {
+        let l = &lu[i * w1..i * w1 + KD];
+        let mut s = b[i];
+        for k in 0..KD {
+            s = A::nma(l[k], b[i - KD + k], s);
         }
-        *bi = s;
-        for k in (1..KD).rev() {
-            win[k] = win[k - 1];
-        }
-        win[0] = s;
+        b[i] = s;
     }
     tail_rows::<KD, A>(n, lu, b);
-    // win[k] = x[i + 1 + k]: win[0] is the latest.
-    for (k, w) in win.iter_mut().enumerate() {
-        *w = b[n - KD + k];
+    // Backward, rows n - KD - 1 down to 0: win[j] = x[i + KD - j] at the start of a block.
+    for (j, w) in win.iter_mut().enumerate() {
+        *w = b[n - 1 - j];
     }
-    for (row, bi) in lu[..(n - KD) * w1]
-        .chunks_exact(w1)
-        .zip(&mut b[..n - KD])
-        .rev()
-    {
-        let mut s = *bi * row[KD];
-        for k in (0..KD).rev() {
-            s = A::nma(row[KD + 1 + k], win[k], s);
+    let top = rows % KD;
+    let blocks = lu[top * w1..rows * w1].rchunks_exact(KD * w1);
+    for (lb, bb) in blocks.zip(b[top..rows].rchunks_exact_mut(KD)) {
+        for t in 0..KD {
+            let r = KD - 1 - t;
+            let row = &lb[r * w1..(r + 1) * w1];
+            let mut s = bb[r] * row[KD];
+            for j in 0..KD {
+                s = A::nma(row[2 * KD - j], win[(t + j) % KD], s);
+            }
+            bb[r] = s;
+            win[t] = s;
         }
-        *bi = s;
-        for k in (1..KD).rev() {
-            win[k] = win[k - 1];
+    }
+    for i in (0..top).rev() {
+        let row = &lu[i * w1..(i + 1) * w1];
+        let mut s = b[i] * row[KD];
+        for j in 0..KD {
+            s = A::nma(row[2 * KD - j], b[i + KD - j], s);
         }
-        win[0] = s;
-    }
-}
-
-// The same for KD = 3 with the window in named scalars: as an array, LLVM's SLP
-// vectorizer paired its shifts into one 16-byte move through the stack.
-#[inline(always)]
-fn band_solve_kernel3<A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
-    const KD: usize = 3;
-    const W1: usize = 2 * KD + 1;
-    head_rows::<KD, A>(lu, b);
-    let (mut x1, mut x2, mut x3) = (b[2], b[1], b[0]);
-    for (l, bi) in lu[KD * W1..].chunks_exact(W1).zip(&mut b[KD..n]) {
-        let s = A::nma(l[2], x1, A::nma(l[1], x2, A::nma(l[0], x3, *bi)));
-        *bi = s;
-        (x3, x2, x1) = (x2, x1, s);
-    }
-    tail_rows::<KD, A>(n, lu, b);
-    let (mut x1, mut x2, mut x3) = (b[n - 3], b[n - 2], b[n - 1]);
-    for (row, bi) in lu[..(n - KD) * W1]
-        .chunks_exact(W1)
-        .zip(&mut b[..n - KD])
-        .rev()
-    {
-        let s = A::nma(
-            row[4],
-            x1,
-            A::nma(row[5], x2, A::nma(row[6], x3, *bi * row[3])),
-        );
-        *bi = s;
-        (x3, x2, x1) = (x2, x1, s);
+        b[i] = s;
     }
 }
 
