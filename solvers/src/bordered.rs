@@ -25,9 +25,10 @@ pub struct BorderedBand {
     n: usize,
     m: usize,
     kd: usize,
-    /// LDU factors of the band, `lu[i * (2 kd + 1) + (j + kd - i)]`: `L[i, j]` below the
-    /// diagonal, `1 / D[i]` on it and `U1[i, j]` above it (`L` and `U1` unit triangular),
-    /// so that each row of the back substitution is multiply-adds only.
+    /// LDU factors of the band (`L` and `U1` unit triangular): first the rows of `L`,
+    /// `lu[i kd + (j + kd - i)] = L[i, j]`, then the rows of `[1/D | U1]`,
+    /// `lu[n kd + i (kd + 1) + (j - i)]`, with `1 / D[i]` at `j = i`, so that each row of the
+    /// back substitution is multiply-adds only.
     lu: Vec<f64>,
     /// `W = B^{-1} E`, row-major n x m: one solve reads each row's m entries together.
     w: Vec<f64>,
@@ -226,7 +227,23 @@ fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError
         }
         a[at(k, k)] = r;
     }
-    Ok(a)
+    Ok(split_factors(n, kd, &a))
+}
+
+// From rows `[L | 1/D | U1]` of width 2 kd + 1 to all rows of `L` (kd wide), then all rows
+// of `[1/D | U1]` (kd + 1 wide). Each sweep then streams only its own factor: with the
+// rows together, both sweeps pulled every row's cache lines, and at large N, where the
+// solve is bound by memory bandwidth, that doubled its traffic.
+fn split_factors(n: usize, kd: usize, a: &[f64]) -> Vec<f64> {
+    let w1 = 2 * kd + 1;
+    let mut out = Vec::with_capacity(n * w1);
+    for row in a.chunks_exact(w1) {
+        out.extend_from_slice(&row[..kd]);
+    }
+    for row in a.chunks_exact(w1) {
+        out.extend_from_slice(&row[kd..]);
+    }
+    out
 }
 
 // The border of a solve, `x2 = S^{-1} (r2 - F y)` and `x1 = y - W x2`, in one pass over the
@@ -305,9 +322,9 @@ fn band_solve(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
 }
 
 fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
-    let w1 = 2 * kd + 1;
+    let (l, u) = lu.split_at(n * kd);
     for i in 0..n {
-        let row = &lu[i * w1..(i + 1) * w1];
+        let row = &l[i * kd..(i + 1) * kd];
         let mut s = b[i];
         for k in i.saturating_sub(kd)..i {
             s -= row[k + kd - i] * b[k];
@@ -315,10 +332,10 @@ fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
         b[i] = s;
     }
     for i in (0..n).rev() {
-        let row = &lu[i * w1..(i + 1) * w1];
-        let mut s = b[i] * row[kd];
+        let row = &u[i * (kd + 1)..(i + 1) * (kd + 1)];
+        let mut s = b[i] * row[0];
         for j in (i + 1..=(i + kd).min(n.saturating_sub(1))).rev() {
-            s -= row[j + kd - i] * b[j];
+            s -= row[j - i] * b[j];
         }
         b[i] = s;
     }
@@ -382,57 +399,58 @@ unsafe fn band_solve_fma<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
 // sent the shifts through the stack, where the loads waited on store forwarding.
 #[inline(always)]
 fn band_solve_kernel<const KD: usize, A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
-    let w1 = 2 * KD + 1;
-    head_rows::<KD, A>(lu, b);
+    let w2 = KD + 1;
+    let (l, u) = lu.split_at(n * KD);
+    head_rows::<KD, A>(l, b);
     // Forward, rows KD..n: win[k] = x[i - KD + k] at the start of a block.
     let mut win = [0.0; KD];
     win.copy_from_slice(&b[..KD]);
     let rows = n - KD;
-    let blocks = lu[KD * w1..n * w1].chunks_exact(KD * w1);
+    let blocks = l[KD * KD..n * KD].chunks_exact(KD * KD);
     let rest = KD + rows / KD * KD;
     for (lb, bb) in blocks.zip(b[KD..n].chunks_exact_mut(KD)) {
         for t in 0..KD {
-            let l = &lb[t * w1..t * w1 + KD];
+            let lr = &lb[t * KD..(t + 1) * KD];
             let mut s = bb[t];
             for k in 0..KD {
-                s = A::nma(l[k], win[(t + k) % KD], s);
+                s = A::nma(lr[k], win[(t + k) % KD], s);
             }
             bb[t] = s;
             win[t] = s;
         }
     }
     for i in rest..n {
-        let l = &lu[i * w1..i * w1 + KD];
+        let lr = &l[i * KD..(i + 1) * KD];
         let mut s = b[i];
         for k in 0..KD {
-            s = A::nma(l[k], b[i - KD + k], s);
+            s = A::nma(lr[k], b[i - KD + k], s);
         }
         b[i] = s;
     }
-    tail_rows::<KD, A>(n, lu, b);
+    tail_rows::<KD, A>(n, u, b);
     // Backward, rows n - KD - 1 down to 0: win[j] = x[i + KD - j] at the start of a block.
     for (j, w) in win.iter_mut().enumerate() {
         *w = b[n - 1 - j];
     }
     let top = rows % KD;
-    let blocks = lu[top * w1..rows * w1].rchunks_exact(KD * w1);
+    let blocks = u[top * w2..rows * w2].rchunks_exact(KD * w2);
     for (lb, bb) in blocks.zip(b[top..rows].rchunks_exact_mut(KD)) {
         for t in 0..KD {
             let r = KD - 1 - t;
-            let row = &lb[r * w1..(r + 1) * w1];
-            let mut s = bb[r] * row[KD];
+            let row = &lb[r * w2..(r + 1) * w2];
+            let mut s = bb[r] * row[0];
             for j in 0..KD {
-                s = A::nma(row[2 * KD - j], win[(t + j) % KD], s);
+                s = A::nma(row[KD - j], win[(t + j) % KD], s);
             }
             bb[r] = s;
             win[t] = s;
         }
     }
     for i in (0..top).rev() {
-        let row = &lu[i * w1..(i + 1) * w1];
-        let mut s = b[i] * row[KD];
+        let row = &u[i * w2..(i + 1) * w2];
+        let mut s = b[i] * row[0];
         for j in 0..KD {
-            s = A::nma(row[2 * KD - j], b[i + KD - j], s);
+            s = A::nma(row[KD - j], b[i + KD - j], s);
         }
         b[i] = s;
     }
@@ -440,10 +458,9 @@ fn band_solve_kernel<const KD: usize, A: NegMulAdd>(n: usize, lu: &[f64], b: &mu
 
 // Forward rows 0..KD, whose windows are cut short by the top of the matrix.
 #[inline(always)]
-fn head_rows<const KD: usize, A: NegMulAdd>(lu: &[f64], b: &mut [f64]) {
-    let w1 = 2 * KD + 1;
+fn head_rows<const KD: usize, A: NegMulAdd>(l: &[f64], b: &mut [f64]) {
     for i in 0..KD {
-        let row = &lu[i * w1..(i + 1) * w1];
+        let row = &l[i * KD..(i + 1) * KD];
         let mut s = b[i];
         for k in 0..i {
             s = A::nma(row[k + KD - i], b[k], s);
@@ -454,13 +471,13 @@ fn head_rows<const KD: usize, A: NegMulAdd>(lu: &[f64], b: &mut [f64]) {
 
 // Backward rows n - KD..n, whose windows are cut short by the bottom of the matrix.
 #[inline(always)]
-fn tail_rows<const KD: usize, A: NegMulAdd>(n: usize, lu: &[f64], b: &mut [f64]) {
-    let w1 = 2 * KD + 1;
+fn tail_rows<const KD: usize, A: NegMulAdd>(n: usize, u: &[f64], b: &mut [f64]) {
+    let w2 = KD + 1;
     for i in (n - KD..n).rev() {
-        let row = &lu[i * w1..(i + 1) * w1];
-        let mut s = b[i] * row[KD];
+        let row = &u[i * w2..(i + 1) * w2];
+        let mut s = b[i] * row[0];
         for j in (i + 1..n).rev() {
-            s = A::nma(row[j + KD - i], b[j], s);
+            s = A::nma(row[j - i], b[j], s);
         }
         b[i] = s;
     }
@@ -519,6 +536,7 @@ mod tests {
                         }
                     })
                     .collect();
+                let lu = split_factors(n, kd, &lu);
                 let b0: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
                 let mut b = b0.clone();
                 band_solve_generic(n, kd, &lu, &mut b);
