@@ -30,10 +30,14 @@ pub struct BorderedBand {
     /// `lu[n kd + i (kd + 1) + (j - i)]`, with `1 / D[i]` at `j = i`, so that each row of the
     /// back substitution is multiply-adds only.
     lu: Vec<f64>,
-    /// `W = B^{-1} E`, row-major n x m: one solve reads each row's m entries together.
-    w: Vec<f64>,
-    /// `F^T`, row-major n x m, for the same reason.
-    ft: Vec<f64>,
+    /// The border columns `j` where `E` is not zero, and `W = B^{-1} E` there, one
+    /// column each. Most border unknowns (the torque, the law's states) do not enter the
+    /// beam's rows at all: their columns of `W` would be zeros to store and multiply.
+    e_cols: Vec<usize>,
+    w: Vec<Vec<f64>>,
+    /// The border rows `i` where `F` is not zero, and those rows.
+    f_rows: Vec<usize>,
+    f: Vec<Vec<f64>>,
     /// `S^{-1}`, row-major m x m.
     s_inv: Vec<f64>,
     tmp: Vec<f64>,
@@ -67,16 +71,24 @@ impl BorderedBand {
             ..
         } = parts;
         let lu = band_lu(n, kd, b)?;
-        let mut w = e;
-        for col in w.chunks_mut(n.max(1)).take(m) {
+        let (e_cols, mut w): (Vec<usize>, Vec<Vec<f64>>) = e
+            .into_iter()
+            .enumerate()
+            .filter(|(_, c)| c.iter().any(|&v| v != 0.0))
+            .unzip();
+        for col in &mut w {
             band_solve(n, kd, &lu, col);
         }
+        let (f_rows, f): (Vec<usize>, Vec<Vec<f64>>) = f
+            .into_iter()
+            .enumerate()
+            .filter(|(_, r)| r.iter().any(|&v| v != 0.0))
+            .unzip();
         // S = G - F W
         let mut s = g;
-        for i in 0..m {
-            for j in 0..m {
-                let fw: f64 = (0..n).map(|k| f[i * n + k] * w[j * n + k]).sum();
-                s[(i, j)] -= fw;
+        for (fr, &i) in f.iter().zip(&f_rows) {
+            for (wc, &j) in w.iter().zip(&e_cols) {
+                s[(i, j)] -= crate::reduce::dot(fr, wc);
             }
         }
         let s_inv = s.try_inverse().ok_or(SolverError::Factorization {
@@ -93,20 +105,17 @@ impl BorderedBand {
                 reason: "the Schur complement is numerically singular".into(),
             });
         }
-        let interleave = |cols: &[f64]| -> Vec<f64> {
-            (0..n)
-                .flat_map(|k| (0..m).map(move |j| cols[j * n + k]))
-                .collect()
-        };
         Ok(Self {
             n,
             m,
             kd,
             lu,
-            w: interleave(&w),
-            ft: interleave(&f),
+            e_cols,
+            w,
+            f_rows,
+            f,
             s_inv,
-            tmp: vec![0.0; 2 * m],
+            tmp: vec![0.0; m],
         })
     }
 
@@ -121,16 +130,40 @@ impl BorderedBand {
         assert_eq!(rhs.len(), n + m);
         let (r1, r2) = rhs.split_at_mut(n);
         band_solve(n, self.kd, &self.lu, r1);
-        let (t, x2) = self.tmp.split_at_mut(m);
-        match m {
-            1 => border_fixed::<1>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
-            2 => border_fixed::<2>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
-            3 => border_fixed::<3>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
-            4 => border_fixed::<4>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
-            6 => border_fixed::<6>(&self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
-            _ => border_generic(m, &self.ft, &self.w, &self.s_inv, r1, r2, t, x2),
+        // t = r2 - F y
+        let t = &mut self.tmp;
+        t.copy_from_slice(r2);
+        for (fr, &i) in self.f.iter().zip(&self.f_rows) {
+            t[i] -= crate::reduce::dot(fr, r1);
         }
-        r2.copy_from_slice(x2);
+        for (i, x) in r2.iter_mut().enumerate() {
+            *x = (0..m).map(|j| self.s_inv[i * m + j] * t[j]).sum();
+        }
+        // y - W x2, in one pass for the common counts of nonzero columns.
+        let x = |k: usize| r2[self.e_cols[k]];
+        match self.w.as_slice() {
+            [] => {}
+            [w0] => {
+                let x0 = x(0);
+                for (y, a) in r1.iter_mut().zip(w0) {
+                    *y -= a * x0;
+                }
+            }
+            [w0, w1] => {
+                let (x0, x1) = (x(0), x(1));
+                for ((y, a), b) in r1.iter_mut().zip(w0).zip(w1) {
+                    *y -= a * x0 + b * x1;
+                }
+            }
+            cols => {
+                for (k, wc) in cols.iter().enumerate() {
+                    let xk = x(k);
+                    for (y, a) in r1.iter_mut().zip(wc) {
+                        *y -= a * xk;
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -143,8 +176,9 @@ pub struct BorderedBuilder {
     m: usize,
     kd: usize,
     b: Vec<f64>,
-    e: Vec<f64>,
-    f: Vec<f64>,
+    /// Columns of `E` and rows of `F`, each allocated when its first entry arrives.
+    e: Vec<Vec<f64>>,
+    f: Vec<Vec<f64>>,
     g: DMatrix<f64>,
     error: Option<SolverError>,
 }
@@ -156,8 +190,8 @@ impl BorderedBuilder {
             m,
             kd,
             b: vec![0.0; n * (2 * kd + 1)],
-            e: vec![0.0; n * m],
-            f: vec![0.0; m * n],
+            e: vec![Vec::new(); m],
+            f: vec![Vec::new(); m],
             g: DMatrix::zeros(m, m),
             error: None,
         }
@@ -175,10 +209,10 @@ impl BorderedBuilder {
                     });
                     return;
                 }
-                self.b[r * (2 * kd + 1) + (c + kd - r)] += v;
+                self.b[band_index(n, kd, r, c)] += v;
             }
-            (true, false) => self.e[(c - n) * n + r] += v,
-            (false, true) => self.f[(r - n) * n + c] += v,
+            (true, false) => dense_at(&mut self.e[c - n], n)[r] += v,
+            (false, true) => dense_at(&mut self.f[r - n], n)[c] += v,
             (false, false) => self.g[(r - n, c - n)] += v,
         }
     }
@@ -192,10 +226,17 @@ impl BorderedBuilder {
     }
 }
 
+// A border column or row, zeros of length n until then.
+fn dense_at(v: &mut Vec<f64>, n: usize) -> &mut Vec<f64> {
+    if v.is_empty() {
+        v.resize(n, 0.0);
+    }
+    v
+}
+
 // Banded LU without pivoting, in place (Doolittle: unit lower L).
 fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError> {
-    let w1 = 2 * kd + 1;
-    let at = |i: usize, j: usize| i * w1 + (j + kd - i);
+    let at = |i: usize, j: usize| band_index(n, kd, i, j);
     for k in 0..n {
         let hi = (k + kd).min(n - 1);
         let piv = a[at(k, k)];
@@ -227,13 +268,26 @@ fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError
         }
         a[at(k, k)] = r;
     }
-    Ok(split_factors(n, kd, &a))
+    Ok(a)
 }
 
-// From rows `[L | 1/D | U1]` of width 2 kd + 1 to all rows of `L` (kd wide), then all rows
-// of `[1/D | U1]` (kd + 1 wide). Each sweep then streams only its own factor: with the
-// rows together, both sweeps pulled every row's cache lines, and at large N, where the
-// solve is bound by memory bandwidth, that doubled its traffic.
+// Where entry (i, j), |i - j| <= kd, of the band lives, in the matrix and in its factors:
+// all rows of the strict lower part (kd wide), then all rows of the diagonal and upper
+// part (kd + 1 wide). Each sweep then streams only its own factor. With the rows of both
+// together, both sweeps pulled every row's cache lines, and at large N, where the solve is
+// bound by memory bandwidth, that doubled its traffic. Assembling straight into this
+// layout costs no copy, so the peak memory stays that of the matrix.
+#[inline]
+fn band_index(n: usize, kd: usize, i: usize, j: usize) -> usize {
+    if j < i {
+        i * kd + (j + kd - i)
+    } else {
+        n * kd + i * (kd + 1) + (j - i)
+    }
+}
+
+// From rows `[L | 1/D | U1]` of width 2 kd + 1 to the layout of `band_index`.
+#[cfg(test)]
 fn split_factors(n: usize, kd: usize, a: &[f64]) -> Vec<f64> {
     let w1 = 2 * kd + 1;
     let mut out = Vec::with_capacity(n * w1);
@@ -244,70 +298,6 @@ fn split_factors(n: usize, kd: usize, a: &[f64]) -> Vec<f64> {
         out.extend_from_slice(&row[kd..]);
     }
     out
-}
-
-// The border of a solve, `x2 = S^{-1} (r2 - F y)` and `x1 = y - W x2`, in one pass over the
-// rows for each product, with the m entries of a row together.
-#[allow(clippy::too_many_arguments)]
-fn border_generic(
-    m: usize,
-    ft: &[f64],
-    w: &[f64],
-    s_inv: &[f64],
-    r1: &mut [f64],
-    r2: &[f64],
-    t: &mut [f64],
-    x2: &mut [f64],
-) {
-    t.copy_from_slice(r2);
-    for (y, f) in r1.iter().zip(ft.chunks_exact(m)) {
-        for (ti, fi) in t.iter_mut().zip(f) {
-            *ti -= fi * y;
-        }
-    }
-    for (i, x) in x2.iter_mut().enumerate() {
-        *x = (0..m).map(|j| s_inv[i * m + j] * t[j]).sum();
-    }
-    for (y, wr) in r1.iter_mut().zip(w.chunks_exact(m)) {
-        *y -= wr.iter().zip(x2.iter()).map(|(a, b)| a * b).sum::<f64>();
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn border_fixed<const M: usize>(
-    ft: &[f64],
-    w: &[f64],
-    s_inv: &[f64],
-    r1: &mut [f64],
-    r2: &[f64],
-    t: &mut [f64],
-    x2: &mut [f64],
-) {
-    let mut acc = [0.0; M];
-    for (y, f) in r1.iter().zip(ft.chunks_exact(M)) {
-        let f: &[f64; M] = f.try_into().expect("M entries");
-        for i in 0..M {
-            acc[i] += f[i] * y;
-        }
-    }
-    let mut x = [0.0; M];
-    for i in 0..M {
-        let mut s = 0.0;
-        for j in 0..M {
-            s += s_inv[i * M + j] * (r2[j] - acc[j]);
-        }
-        x[i] = s;
-    }
-    for (y, wr) in r1.iter_mut().zip(w.chunks_exact(M)) {
-        let wr: &[f64; M] = wr.try_into().expect("M entries");
-        let mut s = 0.0;
-        for j in 0..M {
-            s += wr[j] * x[j];
-        }
-        *y -= s;
-    }
-    t[..M].copy_from_slice(&acc);
-    x2[..M].copy_from_slice(&x);
 }
 
 // Solves L D U1 x = b in place: most of a step's cost. The half-bandwidths of the steppers
