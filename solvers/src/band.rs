@@ -158,12 +158,11 @@ impl SymBand {
         const W: usize = 4;
         let n = self.n;
         // Row i: x_i (a_ii x_i + 2 sum_j a_i,i+j x_i+j), half the products of `bilinear`.
-        let [mut s] = sum_terms(n - 3, |i| {
-            let row: &[f64; W] = self.data[i * W..i * W + W].try_into().expect("W entries");
-            let xs: &[f64; W] = x[i..i + W].try_into().expect("W entries");
+        let mut s = 0.0;
+        for (row, xs) in self.data.chunks_exact(W).zip(x.windows(W)) {
             let off = row[1] * xs[1] + row[2] * xs[2] + row[3] * xs[3];
-            [xs[0] * (row[0] * xs[0] + 2.0 * off)]
-        });
+            s += xs[0] * (row[0] * xs[0] + 2.0 * off);
+        }
         for i in n - 3..n {
             let row = &self.data[i * W..i * W + W];
             let off: f64 = (1..n - i).map(|j| row[j] * x[i + j]).sum();

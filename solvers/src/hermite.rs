@@ -6,8 +6,6 @@
 //! mass), which gives frequency errors of O(h^4) and nodally exact static deflections
 //! under point loads.
 
-use crate::reduce::sum_terms;
-
 /// A mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements, uniform or
 /// graded towards `x0`.
 #[derive(Debug, Clone, PartialEq)]
@@ -170,13 +168,20 @@ pub fn element_curvatures(h: f64, d: [f64; 4]) -> (f64, f64) {
 /// Bending energy `1/2 int EI (w'')^2 dx = 1/2 q^T K q` of a nodal vector over the mesh,
 /// summed element by element from curvatures (each term non-negative, no cancellation).
 pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
-    let (lengths, inv) = (&mesh.lengths, &mesh.inv_lengths);
-    let [s] = sum_terms(lengths.len(), |e| {
-        let d: &[f64; 4] = q[2 * e..2 * e + 4].try_into().expect("4 element DOFs");
-        let (ka, kb) = curvatures_inv(inv[e], d);
+    // Node by node, each element's near node carried over from the one before: no
+    // per-element slicing, and each DOF loaded once.
+    let mut nodes = q.chunks_exact(2);
+    let Some(first) = nodes.next() else {
+        return 0.0;
+    };
+    let mut prev = [first[0], first[1]];
+    let mut s = 0.0;
+    for ((cur, &h), &ih) in nodes.zip(&mesh.lengths).zip(&mesh.inv_lengths) {
+        let (ka, kb) = curvatures_inv(ih, &[prev[0], prev[1], cur[0], cur[1]]);
         // w'' is linear in the element: int_0^h w''^2 = h (ka^2 + ka kb + kb^2) / 3.
-        [lengths[e] * (ka * ka + ka * kb + kb * kb)]
-    });
+        s += h * (ka * ka + ka * kb + kb * kb);
+        prev = [cur[0], cur[1]];
+    }
     0.5 * ei * s / 3.0
 }
 
@@ -220,31 +225,34 @@ pub fn bending_force_pair_add(
     out: &mut [f64],
 ) {
     let se = scale * ei;
-    let ne = mesh.inv_lengths.len();
-    // The far node's share of element e stays in registers for element e + 1 (see
-    // `bending_force_add`).
+    // Node by node, as in `bending_force_add`; the far node's share of element e stays in
+    // registers for element e + 1.
+    let mut nodes = q.chunks_exact(2).zip(qd.chunks_exact(2));
+    let mut outs = out.chunks_exact_mut(4);
+    let Some((q0, v0)) = nodes.next() else {
+        return;
+    };
+    let (mut pd, mut pv) = (damped_node(q0, v0, c), [v0[0], v0[1]]);
     let mut carry = [0.0; 4];
-    for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
-        let i = 2 * e;
-        let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
-        let (ka, kb) = curvatures_inv(ih, &damped(&q[i..i + 4], ve, c));
-        let (va, vb) = curvatures_inv(ih, ve);
+    for (((qn, vn), &ih), o) in nodes.zip(&mesh.inv_lengths).zip(&mut outs) {
+        let (cd, cv) = (damped_node(qn, vn, c), [vn[0], vn[1]]);
+        let (ka, kb) = curvatures_inv(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let (va, vb) = curvatures_inv(ih, &[pv[0], pv[1], cv[0], cv[1]]);
         let f = [
             element_force_of(se, ih, ka + shift[0] * va, kb + shift[0] * vb),
             element_force_of(se, ih, ka + shift[1] * va, kb + shift[1] * vb),
         ];
-        let o: &mut [f64; 4] = (&mut out[2 * i..2 * i + 4])
-            .try_into()
-            .expect("4 interleaved entries");
-        for k in 0..2 {
-            for st in 0..2 {
-                o[2 * k + st] += f[st][k] + carry[2 * k + st];
-            }
-        }
+        o[0] += f[0][0] + carry[0];
+        o[1] += f[1][0] + carry[1];
+        o[2] += f[0][1] + carry[2];
+        o[3] += f[1][1] + carry[3];
         carry = [f[0][2], f[1][2], f[0][3], f[1][3]];
+        (pd, pv) = (cd, cv);
     }
-    for (o, c) in out[4 * ne..4 * ne + 4].iter_mut().zip(carry) {
-        *o += c;
+    if let Some(o) = outs.next() {
+        for (o, c) in o.iter_mut().zip(carry) {
+            *o += c;
+        }
     }
 }
 
@@ -258,33 +266,39 @@ pub fn bending_energy_pair(
     a: &[f64],
     coef: [[f64; 2]; 2],
 ) -> [f64; 2] {
-    let (lengths, inv) = (&mesh.lengths, &mesh.inv_lengths);
-    let s = sum_terms(lengths.len(), |e| {
-        let (i, ih) = (2 * e, inv[e]);
-        let ve: &[f64; 4] = v[i..i + 4].try_into().expect("4 element DOFs");
-        let ae: &[f64; 8] = a[2 * i..2 * i + 8]
-            .try_into()
-            .expect("8 interleaved entries");
-        let (va, vb) = curvatures_inv(ih, ve);
-        let (a0a, a0b) = curvatures_inv(ih, &[ae[0], ae[2], ae[4], ae[6]]);
-        let (a1a, a1b) = curvatures_inv(ih, &[ae[1], ae[3], ae[5], ae[7]]);
-        // Written out: as `coef.map(closure)`, this was at times left as a call.
-        let (c0, c1) = (coef[0], coef[1]);
-        let (ka0, kb0) = (
-            va + c0[0] * a0a + c0[1] * a1a,
-            vb + c0[0] * a0b + c0[1] * a1b,
-        );
-        let (ka1, kb1) = (
-            va + c1[0] * a0a + c1[1] * a1a,
-            vb + c1[0] * a0b + c1[1] * a1b,
-        );
-        let h = lengths[e];
-        [
-            h * (ka0 * ka0 + ka0 * kb0 + kb0 * kb0),
-            h * (ka1 * ka1 + ka1 * kb1 + kb1 * kb1),
-        ]
-    });
+    // The stage velocities are formed once per node, and each element's near node is
+    // carried over from the one before (as in `bending_energy`).
+    let mut nodes = v.chunks_exact(2).zip(a.chunks_exact(4));
+    let Some((v0, a0)) = nodes.next() else {
+        return [0.0; 2];
+    };
+    let mut prev = stage_nodes(v0, a0, coef);
+    let mut s = [0.0; 2];
+    for (((vn, an), &h), &ih) in nodes.zip(&mesh.lengths).zip(&mesh.inv_lengths) {
+        let cur = stage_nodes(vn, an, coef);
+        for st in 0..2 {
+            let d = [prev[st][0], prev[st][1], cur[st][0], cur[st][1]];
+            let (ka, kb) = curvatures_inv(ih, &d);
+            s[st] += h * (ka * ka + ka * kb + kb * kb);
+        }
+        prev = cur;
+    }
     [0.5 * ei * s[0] / 3.0, 0.5 * ei * s[1] / 3.0]
+}
+
+// A node's `(w, w')` of `v + coef_i0 a_0 + coef_i1 a_1` for both stages i, from its 2 DOFs
+// of `v` and 4 interleaved entries of `a`. A function, not a closure: LLVM left the
+// closure as a call per node.
+#[inline(always)]
+fn stage_nodes(vn: &[f64], an: &[f64], coef: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let vn: &[f64; 2] = vn.try_into().expect("2 node DOFs");
+    let an: &[f64; 4] = an.try_into().expect("4 interleaved entries");
+    coef.map(|c| {
+        [
+            vn[0] + c[0] * an[0] + c[1] * an[1],
+            vn[1] + c[0] * an[2] + c[1] * an[3],
+        ]
+    })
 }
 
 /// `out += scale * K (q + c qd)`, assembled element by element from curvatures.
@@ -298,33 +312,40 @@ pub fn bending_force_add(
     out: &mut [f64],
 ) {
     let se = scale * ei;
-    let ne = mesh.inv_lengths.len();
     // Each node gets the far end of element e - 1 and the near end of element e. Carrying
     // the far end in registers, instead of adding it into `out` and reading it back for
     // the next element, keeps a store-to-load round trip per element off the loop's chain.
+    // The loop runs over nodes, each loaded once, with no per-element slicing.
+    let mut nodes = q.chunks_exact(2).zip(qd.chunks_exact(2));
+    let mut outs = out.chunks_exact_mut(2);
+    let Some((q0, v0)) = nodes.next() else {
+        return;
+    };
+    let mut pd = damped_node(q0, v0, c);
     let mut carry = [0.0; 2];
-    for (e, &ih) in mesh.inv_lengths.iter().enumerate() {
-        let i = 2 * e;
-        let ve: &[f64; 4] = qd[i..i + 4].try_into().expect("4 element DOFs");
-        let (ka, kb) = curvatures_inv(ih, &damped(&q[i..i + 4], ve, c));
+    for (((qn, vn), &ih), o) in nodes.zip(&mesh.inv_lengths).zip(&mut outs) {
+        let cd = damped_node(qn, vn, c);
+        let (ka, kb) = curvatures_inv(ih, &[pd[0], pd[1], cd[0], cd[1]]);
         let f = element_force_of(se, ih, ka, kb);
-        out[i] += f[0] + carry[0];
-        out[i + 1] += f[1] + carry[1];
+        o[0] += f[0] + carry[0];
+        o[1] += f[1] + carry[1];
         carry = [f[2], f[3]];
+        pd = cd;
     }
-    out[2 * ne] += carry[0];
-    out[2 * ne + 1] += carry[1];
+    if let Some(o) = outs.next() {
+        o[0] += carry[0];
+        o[1] += carry[1];
+    }
 }
 
-// `q + c qd` over one element's 4 DOFs: the Kelvin-Voigt (and Rayleigh) damped displacement.
+// `q + c qd` at one node's 2 DOFs: the Kelvin-Voigt (and Rayleigh) damped displacement.
 #[inline(always)]
-fn damped(q: &[f64], ve: &[f64; 4], c: f64) -> [f64; 4] {
-    [
-        q[0] + c * ve[0],
-        q[1] + c * ve[1],
-        q[2] + c * ve[2],
-        q[3] + c * ve[3],
-    ]
+fn damped_node(q: &[f64], v: &[f64], c: f64) -> [f64; 2] {
+    let (q, v): (&[f64; 2], &[f64; 2]) = (
+        q.try_into().expect("2 node DOFs"),
+        v.try_into().expect("2 node DOFs"),
+    );
+    [q[0] + c * v[0], q[1] + c * v[1]]
 }
 
 // The element bending force from its end curvatures, times `se = scale EI`:
