@@ -99,8 +99,10 @@ pub struct Plant {
     pub m_r: Vec<f64>,
     /// `r^T M r`: the beam's rotary inertia about O.
     pub i_beam: f64,
-    /// Consistent load vector of the point force (zero without one).
-    pub load: Vec<f64>,
+    /// Consistent load vector of the point force, by its nonzero entries `(DOF, value)`:
+    /// at most the 4 DOFs of the element that holds the force (none without one), so the
+    /// steps' load terms cost O(1), not a pass over the beam.
+    pub load: Vec<(usize, f64)>,
     /// `r^T load = f x_f`: the moment of the point force about O.
     pub load_moment: f64,
 }
@@ -139,15 +141,17 @@ impl Plant {
         let mut m_r = vec![0.0; n];
         mass.mul_add(1.0, &rigid, &mut m_r);
         let i_beam = rigid.iter().zip(&m_r).map(|(a, b)| a * b).sum();
-        let mut load = vec![0.0; n];
-        let mut load_moment = 0.0;
+        let mut load: Vec<(usize, f64)> = Vec::new();
         if let Some(pf) = params.force {
             let (idx, nv) = hermite::point_interpolation(&mesh, pf.x_f);
-            for (i, v) in idx.iter().zip(nv) {
-                load[*i] += pf.f * v;
+            for (&i, v) in idx.iter().zip(nv) {
+                match load.iter_mut().find(|(j, _)| *j == i) {
+                    Some((_, w)) => *w += pf.f * v,
+                    None => load.push((i, pf.f * v)),
+                }
             }
-            load_moment = rigid.iter().zip(&load).map(|(a, b)| a * b).sum();
         }
+        let load_moment = load.iter().map(|&(i, f)| rigid[i] * f).sum();
         Self {
             params,
             mesh,
@@ -206,7 +210,7 @@ impl Plant {
 
     /// Potential of the point force, `U = -f (w(x_f) + x_f theta)` (Eq. 81).
     pub fn load_potential(&self, theta: f64, q: &[f64]) -> f64 {
-        -(dot(&self.load, q) + self.load_moment * theta)
+        -(self.load.iter().map(|&(i, f)| f * q[i]).sum::<f64>() + self.load_moment * theta)
     }
 
     /// `H_beam`: kinetic plus strain energy plus the point-force potential.
@@ -293,8 +297,8 @@ impl Plant {
                 *o += scale * am * theta_dot * m;
             }
         }
-        for (o, f) in out.iter_mut().zip(&self.load) {
-            *o -= scale * f;
+        for &(i, f) in &self.load {
+            out[i] -= scale * f;
         }
     }
 
@@ -341,7 +345,7 @@ impl Plant {
             [d(0), d(1), d(2), d(3)],
         );
         let row = |i: usize| {
-            am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load[i]
+            am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load_at(i)
         };
         [row(0), row(1)]
     }
@@ -406,6 +410,15 @@ impl Plant {
             ei * (-12.0 * l0 / (h * h * h) - 6.0 / (h * h)),
             ei * (6.0 * l0 / (h * h) + 2.0 / h),
         ]
+    }
+
+    /// Entry `i` of the load vector.
+    pub fn load_at(&self, i: usize) -> f64 {
+        self.load
+            .iter()
+            .filter(|(j, _)| *j == i)
+            .map(|(_, f)| f)
+            .sum()
     }
 
     /// `T = l0 S0 - M0`, the torque of the hub on the beam.
