@@ -7,9 +7,16 @@
 //!
 //! Factored once: a banded LU of `B` without pivoting, `W = B^{-1} E` and the inverse of
 //! the Schur complement `S = G - F W`. A solve is then `y = B^{-1} r1`,
-//! `x2 = S^{-1} (r2 - F y)`, `x1 = y - W x2`: O(n (kd + m)) work and no allocation. A general
-//! sparse LU with partial pivoting can instead pull the dense border rows into the band and
-//! fill the factors.
+//! `x2 = S^{-1} (r2 - F y)`, `x1 = y - W x2`: O(n (kd + m)) work and no allocation. Only the
+//! nonzero columns of `E` and rows of `F` are kept: in the slewing steps the torque and the
+//! law's states do not enter the beam rows, so the hub's own unknowns are all that couple
+//! to the band (1 of 2 border columns under Newmark, 2 of 4 under the collocation schemes).
+//! A general sparse LU with partial pivoting can instead pull the dense border rows into the
+//! band and fill the factors.
+//!
+//! The two triangular sweeps are serial in the rows and set the solve's time. Their kernels
+//! keep one multiply-add per row on that serial chain (see `band_solve_kernel`), and a copy
+//! compiled with FMA is chosen at run time where the CPU has it.
 //!
 //! No pivoting is safe here because the band blocks of the step matrices are
 //! `M + c1 C + c2 K` (symmetric positive definite) or, for Gauss-Legendre stages, the

@@ -2,7 +2,8 @@
 //!
 //! A sum accumulated in one variable waits a floating-point add latency (about 4 cycles)
 //! per term, whatever the width of the machine: at N = 4096 each such dot product over the
-//! beam's DOFs cost about 11 us, as long as the triangular sweeps of a whole step. Several
+//! beam's DOFs would take about 11 us (8,194 terms at 4 cycles), as long as the triangular
+//! sweeps of a whole step. Several
 //! accumulators, combined at the end, let the terms overlap. The order of the additions
 //! is fixed by the length alone, so results stay reproducible run to run; they differ from
 //! a left-to-right sum in the last bits only.
@@ -11,7 +12,7 @@
 /// x86-64 (the latency of one add covers the issue of the others).
 const DOT_LANES: usize = 8;
 
-/// Accumulators of [`sum_terms`], whose terms are whole element computations.
+/// Accumulators of [`sum_terms`], whose terms are whole row computations.
 const TERM_LANES: usize = 4;
 
 /// `sum_i a_i b_i` over the common length.
@@ -35,8 +36,10 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `sum_{i < n} term(i)`, each component of the `K`-vector separately, with the terms
-/// spread over [`TERM_LANES`] accumulators. For per-element energies: the element's own
-/// arithmetic is then the only serial part.
+/// spread over 4 accumulators. For short per-row terms (a band's rows) that would
+/// otherwise wait on one accumulator. Terms with long arithmetic of their own (a beam
+/// element's energy) do not need it: there the add is off the critical path, and a
+/// plain loop is cheaper.
 #[inline(always)]
 pub fn sum_terms<const K: usize>(n: usize, mut term: impl FnMut(usize) -> [f64; K]) -> [f64; K] {
     let mut acc = [[0.0; K]; TERM_LANES];
