@@ -944,17 +944,28 @@ impl Simulation {
         let rs = &mut self.rhs_stages;
         let border = 2 * nf;
         // Both stages' forces at the stage predictors q + h c_i qd, in one pass.
-        self.fint.iter_mut().for_each(|v| *v = 0.0);
-        p.drag_and_load_add(-1.0, st.theta_dot, &st.qd, &mut self.fint);
         self.pair.iter_mut().for_each(|v| *v = 0.0);
         p.stiffness_force_pair_add(-1.0, &st.q, &st.qd, [h * gc[0], h * gc[1]], &mut self.pair);
-        for ((r, f2), f) in rs[..border]
-            .chunks_exact_mut(2)
-            .zip(self.pair[2 * FIRST_FREE..].chunks_exact(2))
-            .zip(&self.fint[FIRST_FREE..])
-        {
-            r[0] = f2[0] + f;
-            r[1] = f2[1] + f;
+        if p.damp_mass() == 0.0 {
+            // No drag: the stages share only the point load, at most 4 entries.
+            rs[..border].copy_from_slice(&self.pair[2 * FIRST_FREE..]);
+            for &(i, f) in &p.load {
+                if i >= FIRST_FREE {
+                    rs[2 * (i - FIRST_FREE)] += f;
+                    rs[2 * (i - FIRST_FREE) + 1] += f;
+                }
+            }
+        } else {
+            self.fint.iter_mut().for_each(|v| *v = 0.0);
+            p.drag_and_load_add(-1.0, st.theta_dot, &st.qd, &mut self.fint);
+            for ((r, f2), f) in rs[..border]
+                .chunks_exact_mut(2)
+                .zip(self.pair[2 * FIRST_FREE..].chunks_exact(2))
+                .zip(&self.fint[FIRST_FREE..])
+            {
+                r[0] = f2[0] + f;
+                r[1] = f2[1] + f;
+            }
         }
         let moment = -p.internal_moment(st.theta_dot, &st.qd);
         for i in 0..2 {
