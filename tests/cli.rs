@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::slewlab;
+use common::{slewlab, succeeded};
 
 fn scenario(name: &str) -> String {
     format!("{}/data/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -62,12 +62,7 @@ fn interrupted(dir: &Path, args: &[&str], out: &str) -> std::process::Output {
 fn default_run_writes_the_documented_layout_and_refuses_to_clobber() {
     let dir = tempfile::tempdir().unwrap();
     let out = slewlab(dir.path(), &["--t-end", "0.5", "--elements", "8"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = succeeded(&out);
     for word in [
         "final theta",
         "peak |tau|",
@@ -158,11 +153,7 @@ fn run_with_save_every_and_force_scenario() {
             "8",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let f = hdf5::File::open(dir.path().join("f8.h5")).unwrap();
     assert_eq!(f.dataset("hub/theta").unwrap().shape(), vec![101]);
     let t: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
@@ -229,11 +220,7 @@ fn hht_reports_but_does_not_fail_strict_mode() {
             "--strict-lyapunov",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     assert!(String::from_utf8_lossy(&out.stdout).contains("HHT"));
 }
 
@@ -394,11 +381,7 @@ fn the_multiplier_scenario_runs_strictly() {
             "--strict-lyapunov",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let f = hdf5::File::open(dir.path().join("slewlab-multiplier_force.h5")).unwrap();
     assert!(f.dataset("controller/multiplier").is_ok());
 }
@@ -419,12 +402,7 @@ fn the_combination_writes_each_blocks_signals() {
             "c.h5",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = succeeded(&out);
     assert!(stdout.contains("Eq. 54/55 holds"), "{stdout}");
     let f = hdf5::File::open(dir.path().join("c.h5")).unwrap();
     for name in ["filter_output", "theta_dot_estimate", "theta_ref"] {
@@ -528,11 +506,7 @@ fn modes_json_has_the_documented_keys_and_exact_values() {
             "4",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let poles = j["closed_loop_poles"].as_array().unwrap();
     let mag = |p: &serde_json::Value| p[0].as_f64().unwrap().hypot(p[1].as_f64().unwrap());
@@ -568,11 +542,7 @@ fn mesh_study_shows_fourth_order_and_writes_its_files() {
             "m.h5",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let f = hdf5::File::open(dir.path().join("m.h5")).unwrap();
     let n: Vec<f64> = f.dataset("levels/elements").unwrap().read_raw().unwrap();
     assert_eq!(n, vec![8.0, 16.0, 32.0, 64.0]);
@@ -625,11 +595,7 @@ fn compare_modal_writes_errors_per_mode_count() {
             "c.h5",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let f = hdf5::File::open(dir.path().join("c.h5")).unwrap();
     let e: Vec<f64> = f.dataset("errors/tau").unwrap().read_raw().unwrap();
     assert_eq!(e.len(), 2);
@@ -663,11 +629,7 @@ fn decay_study_matches_the_slowest_pole_and_the_kelvin_voigt_decrement() {
             "d.h5",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let f = hdf5::File::open(dir.path().join("d.h5")).unwrap();
     let fit: Vec<f64> = f.dataset("decay/fitted_rate").unwrap().read_raw().unwrap();
     let pred: Vec<f64> = f
@@ -698,11 +660,7 @@ fn bench_json_has_the_documented_rows_and_exponent() {
         dir.path(),
         &["bench", "--elements", "16,64", "--steps", "20", "--json"],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = j["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
@@ -742,12 +700,7 @@ fn gain_sweep_reports_each_value_and_validates_the_key() {
             "g.h5",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = succeeded(&out);
     assert!(
         stdout.contains("Eq. 7 FAILS") && stdout.contains("Eq. 7 holds"),
         "{stdout}"
@@ -795,12 +748,7 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
             "long.h5",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = succeeded(&out);
     // The run lasted over the bar's one-second delay, so a bar would have been drawn.
     let wall: f64 = stdout
         .lines()
@@ -813,7 +761,7 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
         wall > 1.0,
         "the run took {wall} s, too short to test the bar"
     );
-    for text in [&stdout, &String::from_utf8_lossy(&out.stderr)] {
+    for text in [stdout.as_str(), &String::from_utf8_lossy(&out.stderr)] {
         assert!(
             !text.contains("steps  eta") && !text.contains("[="),
             "{text}"

@@ -88,3 +88,13 @@ pub fn slewlab(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
         .output()
         .expect("run slewlab")
 }
+
+/// Asserts that a slewlab run succeeded, showing its stderr if not, and returns its stdout.
+pub fn succeeded(out: &std::process::Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
