@@ -964,3 +964,25 @@ fn divergence_is_reported_with_its_step_and_the_file_keeps_what_came_before() {
     assert_eq!(theta.len() as u64, steps);
     assert!(theta.iter().all(|v| v.is_finite()));
 }
+
+// The default build links Debian's static HDF5 (.cargo/config.toml), so a run does not load
+// libhdf5's shared library and, through its libcurl, 30 more: 5-7 ms of every run.
+#[test]
+fn default_build_links_hdf5_statically() {
+    let dir = option_env!("HDF5_DIR").unwrap_or("");
+    if !dir.ends_with(".cargo/hdf5-debian") {
+        eprintln!("skipped: HDF5_DIR = {dir:?} is the user's own HDF5");
+        return;
+    }
+    let Ok(out) = Command::new("ldd")
+        .arg(env!("CARGO_BIN_EXE_slewlab"))
+        .output()
+    else {
+        eprintln!("skipped: no ldd on this machine");
+        return;
+    };
+    let libs = succeeded(&out);
+    for lib in ["libhdf5", "libcurl"] {
+        assert!(!libs.contains(lib), "the binary loads {lib}:\n{libs}");
+    }
+}

@@ -405,9 +405,11 @@ pub(crate) fn hdf5_reason(e: &hdf5::Error) -> String {
         .to_string()
 }
 
-// A resumed file already has the attributes its first run wrote: replace, not add.
+// A resumed file already has the attributes its first run wrote: replace, not add. Asked
+// through the names: a failed open costs HDF5 an error stack, and made 1.2 M of the 9.2 M
+// instructions a fresh file's set-up took (callgrind); the names cost 0.4 M.
 fn fresh(loc: &hdf5::Location, name: &str) -> hdf5::Result<()> {
-    if loc.attr(name).is_ok() {
+    if loc.attr_names()?.iter().any(|n| n == name) {
         loc.delete_attr(name)?;
     }
     Ok(())
