@@ -254,6 +254,39 @@ impl Plant {
         out
     }
 
+    /// The end of a stiffly accurate two-stage step, in one pass (see
+    /// [`hermite::bending_end_pass`]): the strain energy of the end state and the
+    /// dissipation rates at both stages, `[D(v + d), D(v)]` with the stage-1 offset
+    /// `d = coef_0 a_0 + coef_1 a_1` of the free DOFs' interleaved accelerations `acc2`;
+    /// and `out2`, the next step's stage forces as [`Plant::stiffness_force_pair_add`]
+    /// with `scale = -1` adds them. Only without mass-proportional damping, whose
+    /// dissipation needs the mass matrix.
+    pub fn end_pass(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        shift: [f64; 2],
+        acc2: &[f64],
+        coef: [f64; 2],
+        out2: &mut [f64],
+    ) -> (f64, [f64; 2]) {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        let c = self.damp_stiff();
+        let [strain, ev, ev1] = hermite::bending_end_pass(
+            &self.mesh,
+            self.params.ei,
+            -1.0,
+            q,
+            qd,
+            c,
+            shift,
+            acc2,
+            coef,
+            out2,
+        );
+        (strain, [2.0 * c * ev1, 2.0 * c * ev])
+    }
+
     /// Angular momentum about O, `(I_r + r^T M r) thetadot + (M r)^T qdot`.
     pub fn angular_momentum(&self, theta_dot: f64, qd: &[f64]) -> f64 {
         self.total_inertia() * theta_dot + dot(&self.m_r, qd)

@@ -551,6 +551,11 @@ pub struct Simulation {
     qbuf: Vec<f64>,
     /// Both collocation stages interleaved, `2 j + i` (DOF j, stage i), clamped DOFs zero.
     pair: Vec<f64>,
+    /// The step whose stage forces `pair` already holds, from the end pass of the step
+    /// before; `None` when it must compute them.
+    pair_for: Option<u64>,
+    /// The strain energy of the state at a step, from the same pass.
+    strain_at: Option<(u64, f64)>,
     qd_prev: Vec<f64>,
     xi_prev: Vec<f64>,
     xi_buf: Vec<f64>,
@@ -669,6 +674,8 @@ impl Simulation {
             root_prev: [0.0; 2],
             qbuf: vec![0.0; n],
             pair: vec![0.0; 2 * n],
+            pair_for: None,
+            strain_at: None,
             qd_prev: vec![0.0; n],
             xi_prev: vec![0.0; ns],
             xi_buf: vec![0.0; ns],
@@ -943,9 +950,16 @@ impl Simulation {
         let st = &self.st;
         let rs = &mut self.rhs_stages;
         let border = 2 * nf;
+        let shift = [h * gc[0], h * gc[1]];
+        // Without drag, a stiffly accurate step ends with one pass that gives the strain
+        // energy, both stage dissipations and the next step's stage forces.
+        let end_pass = tab.is_stiffly_accurate() && p.damp_mass() == 0.0;
         // Both stages' forces at the stage predictors q + h c_i qd, in one pass.
-        self.pair.iter_mut().for_each(|v| *v = 0.0);
-        p.stiffness_force_pair_add(-1.0, &st.q, &st.qd, [h * gc[0], h * gc[1]], &mut self.pair);
+        if self.pair_for != Some(st.step) {
+            self.pair.iter_mut().for_each(|v| *v = 0.0);
+            p.stiffness_force_pair_add(-1.0, &st.q, &st.qd, shift, &mut self.pair);
+        }
+        self.pair_for = None;
         if p.damp_mass() == 0.0 {
             // No drag: the stages share only the point load, at most 4 entries.
             rs[..border].copy_from_slice(&self.pair[2 * FIRST_FREE..]);
@@ -990,15 +1004,20 @@ impl Simulation {
         debug_assert_eq!(rs.len(), 2 * (nf + nb));
 
         // The rate of M at each stage: dM = h sum_i b_i rate(Y_i), exactly for Gauss-Legendre,
-        // minus a non-negative numerical dissipation for Radau IIA.
+        // minus a non-negative numerical dissipation for Radau IIA. The law's part here, the
+        // beam's dissipation (from the stage velocities) once it is known.
         let (_, bw) = self.controller.weights();
-        self.pair[2 * FIRST_FREE..].copy_from_slice(&rs[..border]);
-        self.pair[..2 * FIRST_FREE]
-            .iter_mut()
-            .for_each(|v| *v = 0.0);
         let rates = [0, 1].map(|i| st.theta_dot + h * (ga[i][0] * thdd[0] + ga[i][1] * thdd[1]));
-        let coef = [0, 1].map(|i| [h * ga[i][0], h * ga[i][1]]);
-        let diss = p.dissipation_pair(rates, &st.qd, &self.pair, coef, &mut self.qbuf);
+        let diss = if end_pass {
+            None
+        } else {
+            self.pair[2 * FIRST_FREE..].copy_from_slice(&rs[..border]);
+            self.pair[..2 * FIRST_FREE]
+                .iter_mut()
+                .for_each(|v| *v = 0.0);
+            let coef = [0, 1].map(|i| [h * ga[i][0], h * ga[i][1]]);
+            Some(p.dissipation_pair(rates, &st.qd, &self.pair, coef, &mut self.qbuf))
+        };
         let mut predicted = 0.0;
         for i in 0..2 {
             for k in 0..ns {
@@ -1016,7 +1035,7 @@ impl Simulation {
                 t_root: tau[i] - p.params.ir * thdd[i],
                 xi: &self.xi_buf,
             };
-            predicted += h * gb[i] * (self.controller.rate(&pt) - bw * diss[i]);
+            predicted += h * gb[i] * self.controller.rate(&pt);
         }
 
         let st = &mut self.st;
@@ -1055,7 +1074,27 @@ impl Simulation {
             // Accelerations, torque and root forces at t_{n+1} from the end state.
             self.solve_instantaneous();
         }
-        predicted
+        let diss = match diss {
+            Some(d) => d,
+            None => {
+                // Stage 2 is the end state; stage 1's velocity differs from it by
+                // h sum_j (a_1j - b_j) a_j.
+                let coef = [h * (ga[0][0] - gb[0]), h * (ga[0][1] - gb[1])];
+                let st = &self.st;
+                let (strain, d) = self.plant.end_pass(
+                    &st.q,
+                    &st.qd,
+                    shift,
+                    &self.rhs_stages[..border],
+                    coef,
+                    &mut self.pair,
+                );
+                self.pair_for = Some(st.step);
+                self.strain_at = Some((st.step, strain));
+                d
+            }
+        };
+        predicted - bw * h * (gb[0] * diss[0] + gb[1] * diss[1])
     }
 
     fn update_law_signals(&mut self) {
@@ -1070,7 +1109,11 @@ impl Simulation {
         let st = &self.st;
         let (a, b) = self.controller.weights();
         let h_hub = p.h_hub(st.theta_dot);
-        let (ke, se) = (p.kinetic(st.theta_dot, &st.qd), p.strain(&st.q));
+        let se = match self.strain_at {
+            Some((step, se)) if step == st.step => se,
+            _ => p.strain(&st.q),
+        };
+        let ke = p.kinetic(st.theta_dot, &st.qd);
         let u = p.load_potential(st.theta, &st.q);
         let t = st.step as f64 * self.cfg.dt;
         let potential = self.controller.potential(t, st.theta, st.theta_dot, &st.xi);
@@ -1183,6 +1226,8 @@ impl Simulation {
         (st.theta, st.theta_dot, st.theta_ddot, st.tau, st.s0, st.m0) =
             (h[0], h[1], h[2], h[3], h[4], h[5]);
         st.step = c.step;
+        self.pair_for = None;
+        self.strain_at = None;
         self.fint_prev.copy_from_slice(sized("fint_prev", n)?);
         let hist = sized("history", 3)?;
         self.moment_prev = hist[0];

@@ -175,24 +175,38 @@ pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
         return 0.0;
     };
     let mut prev = [first[0], first[1]];
-    let mut s = 0.0;
+    let mut s = [0.0; 2];
     for ((cur, &h), &ih) in nodes.zip(&mesh.lengths).zip(&mesh.inv_lengths) {
-        let (ka, kb) = curvatures_inv(ih, &[prev[0], prev[1], cur[0], cur[1]]);
-        // w'' is linear in the element: int_0^h w''^2 = h (ka^2 + ka kb + kb^2) / 3.
-        s += h * (ka * ka + ka * kb + kb * kb);
+        let (m, u) = curvature_mu(ih, &[prev[0], prev[1], cur[0], cur[1]]);
+        add_energy(&mut s, h, m, u);
         prev = [cur[0], cur[1]];
     }
-    0.5 * ei * s / 3.0
+    energy_of(ei, s)
 }
 
-/// [`element_curvatures`] with the reciprocal length.
+/// An element's curvature by its mean and half-difference, `m = (k_a + k_b)/2` and
+/// `u = (k_b - k_a)/2`, from the reciprocal length: `m = (w'_b - w'_a)/h` and
+/// `u = 3 (w'_a + w'_b - 2 chord)/h`. The same cancellation as [`element_curvatures`]
+/// (for a smooth field, `u` is a difference of slopes), in 8 operations instead of 14;
+/// the energy and the force below also cost fewer from `(m, u)` than from the end values.
 #[inline(always)]
-fn curvatures_inv(ih: f64, d: &[f64; 4]) -> (f64, f64) {
+fn curvature_mu(ih: f64, d: &[f64; 4]) -> (f64, f64) {
     let chord = (d[2] - d[0]) * ih;
-    (
-        (6.0 * chord - 4.0 * d[1] - 2.0 * d[3]) * ih,
-        (-6.0 * chord + 2.0 * d[1] + 4.0 * d[3]) * ih,
-    )
+    ((d[3] - d[1]) * ih, (d[1] + d[3] - 2.0 * chord) * (3.0 * ih))
+}
+
+// w'' is linear in the element, `k_a = m - u`, `k_b = m + u`, so
+// `int_0^h w''^2 = h (k_a^2 + k_a k_b + k_b^2) / 3 = h m^2 + h u^2 / 3`: the two sums
+// accumulate apart, and `energy_of` combines them.
+#[inline(always)]
+fn add_energy(s: &mut [f64; 2], h: f64, m: f64, u: f64) {
+    s[0] += h * m * m;
+    s[1] += h * u * u;
+}
+
+#[inline(always)]
+fn energy_of(ei: f64, s: [f64; 2]) -> f64 {
+    0.5 * ei * (s[0] + s[1] / 3.0)
 }
 
 /// Element bending force `K_e d` from the end curvatures:
@@ -210,9 +224,10 @@ pub fn element_bending_force(ei: f64, h: f64, d: [f64; 4]) -> [f64; 4] {
 /// The bending forces of two collocation stages in one pass over the elements:
 /// `out[2 j + i] += scale K (q + (c + shift_i) qd)` at DOF j, for i = 0, 1.
 ///
-/// Curvatures are linear in the DOFs, so each element forms those of `q + c qd` and of
-/// `qd` once and combines them per stage; this fuses the stage predictors
-/// `q + h c_i qd` with the force product, with the round-off of [`bending_force_add`].
+/// Curvatures are linear in the DOFs, so each element forms those of `q` and of `qd` once
+/// and combines them per stage; this fuses the stage predictors `q + h c_i qd` with the
+/// force product, with the round-off of [`bending_force_add`], and gives the same forces,
+/// to the bit, as [`bending_end_pass`] (a resumed run repeats the uninterrupted one).
 #[allow(clippy::too_many_arguments)]
 pub fn bending_force_pair_add(
     mesh: &Mesh,
@@ -232,22 +247,19 @@ pub fn bending_force_pair_add(
     let Some((q0, v0)) = nodes.next() else {
         return;
     };
-    let (mut pd, mut pv) = (damped_node(q0, v0, c), [v0[0], v0[1]]);
+    let (mut pq, mut pv) = ([q0[0], q0[1]], [v0[0], v0[1]]);
     let mut carry = [0.0; 4];
     for (((qn, vn), &ih), o) in nodes.zip(&mesh.inv_lengths).zip(&mut outs) {
-        let (cd, cv) = (damped_node(qn, vn, c), [vn[0], vn[1]]);
-        let (ka, kb) = curvatures_inv(ih, &[pd[0], pd[1], cd[0], cd[1]]);
-        let (va, vb) = curvatures_inv(ih, &[pv[0], pv[1], cv[0], cv[1]]);
-        let f = [
-            element_force_of(se, ih, ka + shift[0] * va, kb + shift[0] * vb),
-            element_force_of(se, ih, ka + shift[1] * va, kb + shift[1] * vb),
-        ];
+        let (cq, cv) = ([qn[0], qn[1]], [vn[0], vn[1]]);
+        let kq = curvature_mu(ih, &[pq[0], pq[1], cq[0], cq[1]]);
+        let kv = curvature_mu(ih, &[pv[0], pv[1], cv[0], cv[1]]);
+        let f = stage_forces(se, ih, kq, kv, c, shift);
         o[0] += f[0][0] + carry[0];
         o[1] += f[1][0] + carry[1];
         o[2] += f[0][1] + carry[2];
         o[3] += f[1][1] + carry[3];
         carry = [f[0][2], f[1][2], f[0][3], f[1][3]];
-        (pd, pv) = (cd, cv);
+        (pq, pv) = (cq, cv);
     }
     if let Some(o) = outs.next() {
         for (o, c) in o.iter_mut().zip(carry) {
@@ -273,17 +285,81 @@ pub fn bending_energy_pair(
         return [0.0; 2];
     };
     let mut prev = stage_nodes(v0, a0, coef);
-    let mut s = [0.0; 2];
+    let mut s = [[0.0; 2]; 2];
     for (((vn, an), &h), &ih) in nodes.zip(&mesh.lengths).zip(&mesh.inv_lengths) {
         let cur = stage_nodes(vn, an, coef);
         for st in 0..2 {
             let d = [prev[st][0], prev[st][1], cur[st][0], cur[st][1]];
-            let (ka, kb) = curvatures_inv(ih, &d);
-            s[st] += h * (ka * ka + ka * kb + kb * kb);
+            let (m, u) = curvature_mu(ih, &d);
+            add_energy(&mut s[st], h, m, u);
         }
         prev = cur;
     }
-    [0.5 * ei * s[0] / 3.0, 0.5 * ei * s[1] / 3.0]
+    s.map(|s| energy_of(ei, s))
+}
+
+/// What the bending stiffness gives at the end of a stiffly accurate two-stage collocation
+/// step, in one pass over the elements, for the end state `(q, v)` and the step's stage
+/// accelerations `a`:
+/// - returns the bending energies `[E(q), E(v), E(v + d)]`, `E(u) = 1/2 u^T K u`, with the
+///   stage-1 velocity offset `d = coef_0 a_0 + coef_1 a_1`;
+/// - writes the next step's stage forces `out2[2 j + i] = scale K (q + (c + shift_i) v)` at
+///   DOF j, which [`bending_force_pair_add`] would add.
+///
+/// `a` is interleaved as in [`bending_energy_pair`] but starts at the second node: the first
+/// is clamped, so its accelerations are zero. Curvatures are linear in the DOFs, so each
+/// element forms those of `q`, `v` and `d` once: three pairs where the separate passes for
+/// the strain energy, the stage dissipations and the next stage forces formed six.
+#[allow(clippy::too_many_arguments)]
+pub fn bending_end_pass(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    v: &[f64],
+    c: f64,
+    shift: [f64; 2],
+    a: &[f64],
+    coef: [f64; 2],
+    out2: &mut [f64],
+) -> [f64; 3] {
+    debug_assert_eq!(a.len() + 4, 2 * q.len());
+    let se = scale * ei;
+    let mut nodes = q.chunks_exact(2).zip(v.chunks_exact(2));
+    let mut outs = out2.chunks_exact_mut(4);
+    let Some((q0, v0)) = nodes.next() else {
+        return [0.0; 3];
+    };
+    let (mut pq, mut pv, mut pd) = ([q0[0], q0[1]], [v0[0], v0[1]], [0.0; 2]);
+    let mut carry = [0.0; 4];
+    let mut s = [[0.0; 2]; 3];
+    let elements = nodes
+        .zip(a.chunks_exact(4))
+        .zip(mesh.lengths.iter().zip(&mesh.inv_lengths));
+    for ((((qn, vn), an), (&h, &ih)), o) in elements.zip(&mut outs) {
+        let (cq, cv) = ([qn[0], qn[1]], [vn[0], vn[1]]);
+        let cd = [
+            coef[0] * an[0] + coef[1] * an[1],
+            coef[0] * an[2] + coef[1] * an[3],
+        ];
+        let (qm, qu) = curvature_mu(ih, &[pq[0], pq[1], cq[0], cq[1]]);
+        let (vm, vu) = curvature_mu(ih, &[pv[0], pv[1], cv[0], cv[1]]);
+        let (dm, du) = curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        add_energy(&mut s[0], h, qm, qu);
+        add_energy(&mut s[1], h, vm, vu);
+        add_energy(&mut s[2], h, vm + dm, vu + du);
+        let f = stage_forces(se, ih, (qm, qu), (vm, vu), c, shift);
+        o[0] = f[0][0] + carry[0];
+        o[1] = f[1][0] + carry[1];
+        o[2] = f[0][1] + carry[2];
+        o[3] = f[1][1] + carry[3];
+        carry = [f[0][2], f[1][2], f[0][3], f[1][3]];
+        (pq, pv, pd) = (cq, cv, cd);
+    }
+    if let Some(o) = outs.next() {
+        o.copy_from_slice(&carry);
+    }
+    s.map(|s| energy_of(ei, s))
 }
 
 // A node's `(w, w')` of `v + coef_i0 a_0 + coef_i1 a_1` for both stages i, from its 2 DOFs
@@ -325,8 +401,8 @@ pub fn bending_force_add(
     let mut carry = [0.0; 2];
     for (((qn, vn), &ih), o) in nodes.zip(&mesh.inv_lengths).zip(&mut outs) {
         let cd = damped_node(qn, vn, c);
-        let (ka, kb) = curvatures_inv(ih, &[pd[0], pd[1], cd[0], cd[1]]);
-        let f = element_force_of(se, ih, ka, kb);
+        let (m, u) = curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let f = element_force_mu(se, 2.0 * se * ih, m, u);
         o[0] += f[0] + carry[0];
         o[1] += f[1] + carry[1];
         carry = [f[2], f[3]];
@@ -348,12 +424,30 @@ fn damped_node(q: &[f64], v: &[f64], c: f64) -> [f64; 2] {
     [q[0] + c * v[0], q[1] + c * v[1]]
 }
 
-// The element bending force from its end curvatures, times `se = scale EI`:
-// `[(kb - ka)/h, -ka, -(kb - ka)/h, kb]`, as in `element_bending_force`.
+// Both stages' element forces at `q + (c + shift_i) qd`, from the curvatures `kq` of `q` and
+// `kv` of `qd`: one expression for `bending_force_pair_add` and `bending_end_pass`, so that
+// the two agree to the bit.
 #[inline(always)]
-fn element_force_of(se: f64, ih: f64, ka: f64, kb: f64) -> [f64; 4] {
-    let shear = se * (kb - ka) * ih;
-    [shear, -se * ka, -shear, se * kb]
+fn stage_forces(
+    se: f64,
+    ih: f64,
+    kq: (f64, f64),
+    kv: (f64, f64),
+    c: f64,
+    shift: [f64; 2],
+) -> [[f64; 4]; 2] {
+    let (km, ku) = (kq.0 + c * kv.0, kq.1 + c * kv.1);
+    let s2 = 2.0 * se * ih;
+    shift.map(|sh| element_force_mu(se, s2, km + sh * kv.0, ku + sh * kv.1))
+}
+
+// The element bending force of `element_bending_force`, times `scale`, from the curvature's
+// `(m, u)` (see `curvature_mu`), with `se = scale EI` and `s2 = 2 se / h`:
+// `se [(k_b - k_a)/h, -k_a, -(k_b - k_a)/h, k_b] = [s2 u, se (u - m), -s2 u, se (m + u)]`.
+#[inline(always)]
+fn element_force_mu(se: f64, s2: f64, m: f64, u: f64) -> [f64; 4] {
+    let shear = s2 * u;
+    [shear, se * (u - m), -shear, se * (m + u)]
 }
 
 #[cfg(test)]
@@ -396,6 +490,41 @@ mod tests {
         }
     }
 
+    // The end-of-step pass is the three passes it replaces, to round-off.
+    #[test]
+    fn end_pass_matches_separate_passes() {
+        let mesh = Mesh::graded(0.1, 1.0, 9, 0.4);
+        let n = mesh.dofs();
+        let f = |k: f64| -> Vec<f64> { (0..n).map(|i| (k * i as f64 + 0.3).sin()).collect() };
+        let (mut q, mut v, mut a0, mut a1) = (f(0.7), f(1.3), f(0.4), f(2.1));
+        // The clamped first node.
+        for x in [&mut q, &mut v, &mut a0, &mut a1] {
+            x[0] = 0.0;
+            x[1] = 0.0;
+        }
+        let (ei, c, shift, coef) = (0.045, 0.02, [0.001, 0.004], [0.3, -0.1]);
+        let a2: Vec<f64> = (0..n).flat_map(|j| [a0[j], a1[j]]).collect();
+        let mut out = vec![f64::NAN; 2 * n];
+        let e = bending_end_pass(&mesh, ei, -1.0, &q, &v, c, shift, &a2[4..], coef, &mut out);
+        let mut pair = vec![0.0; 2 * n];
+        bending_force_pair_add(&mesh, ei, -1.0, &q, c, &v, shift, &mut pair);
+        // To the bit, so that a run resumed from a checkpoint (whose first step forms the
+        // forces afresh) repeats the uninterrupted one.
+        assert_eq!(out, pair);
+        let stages = bending_energy_pair(&mesh, ei, &v, &a2, [coef, [0.0; 2]]);
+        let want = [bending_energy(&mesh, ei, &q), stages[1], stages[0]];
+        for k in 0..3 {
+            assert!(
+                (e[k] - want[k]).abs() < 1e-13 * want[k],
+                "energy {k}: {} vs {}",
+                e[k],
+                want[k]
+            );
+        }
+        // The strain energy is the same sum as `bending_energy`'s, to the bit.
+        assert_eq!(e[0], want[0]);
+    }
+
     #[test]
     fn bending_force_equals_stiffness_product() {
         let (ei, h) = (0.045, 0.13);
@@ -408,6 +537,36 @@ mod tests {
                 (f[a] - kd).abs() < 1e-12 * kd.abs().max(1.0),
                 "{a}: {} vs {kd}",
                 f[a]
+            );
+        }
+    }
+
+    // The mesh loop's force, from each element's (m, u), is the assembled stiffness product.
+    #[test]
+    fn bending_force_loop_equals_assembled_product() {
+        let mesh = Mesh::graded(0.1, 1.0, 5, 0.4);
+        let n = mesh.dofs();
+        let q: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).sin()).collect();
+        let qd: Vec<f64> = (0..n).map(|i| (1.9 * i as f64).cos()).collect();
+        let (ei, c, scale) = (0.045, 0.03, -2.0);
+        let mut want = vec![0.0; n];
+        for e in 0..mesh.elements {
+            let k = element_stiffness(ei, mesh.h(e));
+            for a in 0..4 {
+                for b in 0..4 {
+                    let j = 2 * e + b;
+                    want[2 * e + a] += scale * k[a][b] * (q[j] + c * qd[j]);
+                }
+            }
+        }
+        let mut got = vec![0.0; n];
+        bending_force_add(&mesh, ei, scale, &q, c, &qd, &mut got);
+        for j in 0..n {
+            assert!(
+                (got[j] - want[j]).abs() < 1e-12 * want[j].abs().max(1.0),
+                "dof {j}: {} vs {}",
+                got[j],
+                want[j]
             );
         }
     }
