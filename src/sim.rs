@@ -833,10 +833,14 @@ impl Simulation {
 
         // Predictors; q, qd and xi hold them until the corrector.
         let (th_p, rate_p) = nm.predict(dt, st.theta, st.theta_dot, st.theta_ddot);
-        for i in FIRST_FREE..p.dofs() {
-            let (u, v) = nm.predict(dt, st.q[i], st.qd[i], st.qdd[i]);
-            st.q[i] = u;
-            st.qd[i] = v;
+        // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at N = 4096
+        // the indexed loops took a fifth of the step's instructions).
+        for ((q, qd), &qdd) in st.q[FIRST_FREE..]
+            .iter_mut()
+            .zip(&mut st.qd[FIRST_FREE..])
+            .zip(&st.qdd[FIRST_FREE..])
+        {
+            (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
         }
         for (x, xd) in st.xi.iter_mut().zip(&st.xid) {
             *x += hs * xd;
@@ -880,12 +884,15 @@ impl Simulation {
         self.lu.solve_in_place(&mut self.rhs);
 
         // Correctors.
-        for i in 0..nf {
-            let a = self.rhs[i];
-            let d = FIRST_FREE + i;
-            st.qdd[d] = a;
-            st.q[d] += cu * a;
-            st.qd[d] += cv * a;
+        for (((qdd, q), qd), &a) in st.qdd[FIRST_FREE..]
+            .iter_mut()
+            .zip(&mut st.q[FIRST_FREE..])
+            .zip(&mut st.qd[FIRST_FREE..])
+            .zip(&self.rhs[..nf])
+        {
+            *qdd = a;
+            *q += cu * a;
+            *qd += cv * a;
         }
         st.theta_ddot = self.rhs[nf];
         st.theta = th_p + cu * st.theta_ddot;
