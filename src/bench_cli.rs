@@ -1,7 +1,11 @@
 //! `slewlab bench`: the cost of a step against the mesh size.
 //!
 //! Each level is the scenario (default: the embedded fig4) at N elements for `--steps`
-//! steps, with the Lyapunov monitor on and no output. `factor_ms` is the set-up: assembly,
+//! steps, with the Lyapunov monitor on and no output. `us_per_step` is the median over
+//! `--blocks` equal blocks of those steps, timed by an observer: on a shared machine one
+//! slow stretch then moves the figure no more than it moves one block, and the first block
+//! (cold caches, first touch of the work vectors) does not count for more than the others.
+//! `factor_ms` is the set-up: assembly,
 //! both factorizations and the consistent initial solve. `peak_rss_mb` is the process's
 //! high-water mark (`VmHWM`) after the level; the levels run in ascending N, so it is that
 //! level's peak. The scaling exponent is the least-squares slope of `ln(us_per_step)`
@@ -10,7 +14,46 @@
 use crate::cli::{load, BenchArgs, CliError};
 use crate::io::TableFile;
 use crate::scenario::Overrides;
+use crate::sim::{Observer, ObserverError, RunInfo, RunSummary, Snapshot};
 use std::time::Instant;
+
+/// Times every block of `every` steps of a run.
+struct BlockTimer {
+    every: u64,
+    last: Instant,
+    seconds: Vec<f64>,
+}
+
+impl Observer for BlockTimer {
+    fn observe_init(&mut self, _: &RunInfo, _: &Snapshot) -> Result<(), ObserverError> {
+        self.last = Instant::now();
+        Ok(())
+    }
+
+    fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
+        if snap.step.is_multiple_of(self.every) {
+            let now = Instant::now();
+            self.seconds.push((now - self.last).as_secs_f64());
+            self.last = now;
+        }
+        Ok(())
+    }
+
+    fn observe_final(&mut self, _: &RunSummary) -> Result<(), ObserverError> {
+        Ok(())
+    }
+}
+
+/// The median of `x` (the mean of the middle two for an even count); NaN when empty.
+pub fn median(x: &[f64]) -> f64 {
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
 
 /// The process's peak resident set (MB), from `/proc/self/status`; NaN where unavailable.
 pub fn peak_rss_mb() -> f64 {
@@ -58,6 +101,13 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         .collect::<Result<_, _>>()?;
     levels.sort_unstable();
     levels.dedup();
+    if a.blocks > a.steps {
+        return Err(CliError::Input(format!(
+            "`--blocks` = {}: must not exceed `--steps` = {}, since each block times at least one step",
+            a.blocks, a.steps
+        )));
+    }
+    let block = a.steps / a.blocks;
     // Refuse a clobber or an unwritable path before the work.
     let table = match &a.out {
         Some(p) => Some(TableFile::create(p, a.force)?),
@@ -74,7 +124,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         let probe = load(a.scenario.as_deref(), &Overrides::default())?;
         let ov = Overrides {
             elements: Some(n),
-            t_end: Some(a.steps as f64 * probe.config.dt),
+            t_end: Some((block * a.blocks) as f64 * probe.config.dt),
             integrator: a.integrator.clone(),
             ..Default::default()
         };
@@ -82,9 +132,13 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         let t0 = Instant::now();
         let mut sim = sc.simulation()?;
         let factor_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let t1 = Instant::now();
-        let s = sim.run(&mut [])?;
-        let us = t1.elapsed().as_secs_f64() * 1e6 / s.steps.max(1) as f64;
+        let mut timer = BlockTimer {
+            every: block,
+            last: Instant::now(),
+            seconds: Vec::with_capacity(a.blocks as usize),
+        };
+        sim.run(&mut [&mut timer])?;
+        let us = median(&timer.seconds) * 1e6 / block as f64;
         let dofs = sim.plant().dofs();
         let rss = peak_rss_mb();
         if !a.json {
@@ -108,7 +162,8 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                 "elements": r.0, "dofs": r.1, "us_per_step": r.2, "factor_ms": r.3, "peak_rss_mb": r.4,
             })).collect::<Vec<_>>(),
             "scaling_exponent": exponent,
-            "steps": a.steps,
+            "steps": block * a.blocks,
+            "blocks": a.blocks,
         });
         println!(
             "{}",
@@ -129,7 +184,8 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                 .as_deref()
                 .unwrap_or("the scenario's integrator"),
         )?;
-        table.num("/", "steps", a.steps as f64)?;
+        table.num("/", "steps", (block * a.blocks) as f64)?;
+        table.num("/", "blocks", a.blocks as f64)?;
         table.num("/", "scaling_exponent", exponent)?;
         table.dataset(
             "bench/elements",
@@ -147,7 +203,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             "bench/us_per_step",
             &col(&|r| r.2),
             "us",
-            "wall time per step, monitor on, no output",
+            "wall time per step, monitor on, no output: the median over the blocks",
         )?;
         table.dataset(
             "bench/factor_ms",
@@ -167,4 +223,25 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_even_and_empty_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        // One slow block does not move it.
+        assert_eq!(median(&[1.0, 1.0, 50.0]), 1.0);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn loglog_slope_recovers_a_power() {
+        let x = [1024.0, 4096.0, 16384.0];
+        let y: Vec<f64> = x.iter().map(|n: &f64| 3.0 * n.powf(1.1)).collect();
+        assert!((loglog_slope(&x, &y) - 1.1).abs() < 1e-12);
+    }
 }

@@ -120,6 +120,9 @@ pub struct BenchArgs {
     /// Time steps per level.
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: u64,
+    /// Blocks the steps are timed in; the time per step is the median over the blocks.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
+    pub blocks: u64,
     /// Scenario file [default: the embedded fig4].
     #[arg(long)]
     pub scenario: Option<PathBuf>,

@@ -675,8 +675,20 @@ fn bench_json_has_the_documented_rows_and_exponent() {
     }
     assert_eq!(rows[1]["dofs"].as_u64(), Some(130));
     assert!(j["scaling_exponent"].as_f64().unwrap().is_finite());
+    // 20 steps in the default 5 blocks of 4.
+    assert_eq!(
+        (j["steps"].as_u64(), j["blocks"].as_u64()),
+        (Some(20), Some(5))
+    );
     let bad = slewlab(dir.path(), &["bench", "--elements", "0"]);
     assert_eq!(bad.status.code(), Some(2));
+    let bad = slewlab(dir.path(), &["bench", "--steps", "3", "--blocks", "4"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let msg = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        msg.contains("--blocks") && msg.contains('4') && msg.contains("--steps"),
+        "{msg}"
+    );
 }
 
 #[test]
