@@ -84,6 +84,19 @@ impl PlantParams {
     }
 }
 
+/// What [`Plant::end_pass`] gives at the end of a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndOfStep {
+    /// Strain energy `1/2 q^T K q`.
+    pub strain: f64,
+    /// Beam kinetic energy, as [`Plant::kinetic`].
+    pub kinetic: f64,
+    /// `(M r)^T qdot`, for the angular momentum.
+    pub mr_qd: f64,
+    /// Dissipation rates at the two stages.
+    pub dissipation: [f64; 2],
+}
+
 /// The discretized plant: beam matrices, hub coupling and loads.
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -254,42 +267,55 @@ impl Plant {
         out
     }
 
-    /// The end of a stiffly accurate two-stage step, in one pass (see
-    /// [`hermite::bending_end_pass`]): the strain energy of the end state and the
-    /// dissipation rates at both stages, `[D(v + d), D(v)]` with the stage-1 offset
-    /// `d = coef_0 a_0 + coef_1 a_1` of the free DOFs' interleaved accelerations `acc2`;
-    /// and `out2`, the next step's stage forces as [`Plant::stiffness_force_pair_add`]
-    /// with `scale = -1` adds them. Only without mass-proportional damping, whose
-    /// dissipation needs the mass matrix.
+    /// The end of a stiffly accurate two-stage step, in one pass over the elements (see
+    /// [`hermite::end_pass`]), for the end state `(theta_dot, q, qd)`: its strain and kinetic
+    /// energies, `(M r)^T qd` for the angular momentum, and the dissipation rates at both
+    /// stages, `[D(qd + d), D(qd)]` with the stage-1 offset `d = coef_0 a_0 + coef_1 a_1` of
+    /// the free DOFs' interleaved accelerations `acc2`. It also writes `out2`, the next
+    /// step's stage forces, as [`Plant::stiffness_force_pair_add`] with `scale = -1` adds
+    /// them. Only without mass-proportional damping, whose dissipation needs the mass matrix.
+    #[allow(clippy::too_many_arguments)]
     pub fn end_pass(
         &self,
+        theta_dot: f64,
         q: &[f64],
         qd: &[f64],
         shift: [f64; 2],
         acc2: &[f64],
         coef: [f64; 2],
         out2: &mut [f64],
-    ) -> (f64, [f64; 2]) {
+    ) -> EndOfStep {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let c = self.damp_stiff();
-        let [strain, ev, ev1] = hermite::bending_end_pass(
-            &self.mesh,
-            self.params.ei,
-            -1.0,
-            q,
-            qd,
-            c,
+        let k = hermite::EndPass {
+            ei: self.params.ei,
+            rho_a: self.params.rho_a,
+            scale: -1.0,
+            c: self.damp_stiff(),
             shift,
-            acc2,
             coef,
-            out2,
-        );
-        (strain, [2.0 * c * ev1, 2.0 * c * ev])
+        };
+        let e = hermite::end_pass(&self.mesh, &k, q, qd, acc2, &self.m_r, out2);
+        let n = self.dofs();
+        // The lumped tip mass and inertia, which the element masses leave out.
+        let tip = self.params.tip_mass * qd[n - 2] * qd[n - 2]
+            + self.params.tip_inertia * qd[n - 1] * qd[n - 1];
+        let vmv = 2.0 * e.kinetic + tip;
+        EndOfStep {
+            strain: e.bending[0],
+            kinetic: 0.5 * (self.i_beam * theta_dot * theta_dot + 2.0 * theta_dot * e.dot + vmv),
+            mr_qd: e.dot,
+            dissipation: [2.0 * k.c * e.bending[2], 2.0 * k.c * e.bending[1]],
+        }
+    }
+
+    /// [`Plant::angular_momentum`] from `(M r)^T qdot`.
+    pub fn angular_momentum_from(&self, theta_dot: f64, mr_qd: f64) -> f64 {
+        self.total_inertia() * theta_dot + mr_qd
     }
 
     /// Angular momentum about O, `(I_r + r^T M r) thetadot + (M r)^T qdot`.
     pub fn angular_momentum(&self, theta_dot: f64, qd: &[f64]) -> f64 {
-        self.total_inertia() * theta_dot + dot(&self.m_r, qd)
+        self.angular_momentum_from(theta_dot, dot(&self.m_r, qd))
     }
 
     /// Tip deflection `w(l0 + l)`.

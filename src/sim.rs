@@ -34,7 +34,7 @@
 
 use crate::control::{Certificate, Controller, LinearLaw, Midpoint};
 use crate::lyapunov::{LyapunovViolation, Monitor};
-use crate::plant::{dot, Plant, FIRST_FREE};
+use crate::plant::{dot, EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::collocation::Tableau;
 use slewlab_solvers::newmark::NewmarkParams;
@@ -554,8 +554,8 @@ pub struct Simulation {
     /// The step whose stage forces `pair` already holds, from the end pass of the step
     /// before; `None` when it must compute them.
     pair_for: Option<u64>,
-    /// The strain energy of the state at a step, from the same pass.
-    strain_at: Option<(u64, f64)>,
+    /// The energies of the state at a step, from the same pass.
+    end_of_step: Option<(u64, EndOfStep)>,
     qd_prev: Vec<f64>,
     xi_prev: Vec<f64>,
     xi_buf: Vec<f64>,
@@ -675,7 +675,7 @@ impl Simulation {
             qbuf: vec![0.0; n],
             pair: vec![0.0; 2 * n],
             pair_for: None,
-            strain_at: None,
+            end_of_step: None,
             qd_prev: vec![0.0; n],
             xi_prev: vec![0.0; ns],
             xi_buf: vec![0.0; ns],
@@ -1088,7 +1088,8 @@ impl Simulation {
                 // h sum_j (a_1j - b_j) a_j.
                 let coef = [h * (ga[0][0] - gb[0]), h * (ga[0][1] - gb[1])];
                 let st = &self.st;
-                let (strain, d) = self.plant.end_pass(
+                let e = self.plant.end_pass(
+                    st.theta_dot,
                     &st.q,
                     &st.qd,
                     shift,
@@ -1097,8 +1098,8 @@ impl Simulation {
                     &mut self.pair,
                 );
                 self.pair_for = Some(st.step);
-                self.strain_at = Some((st.step, strain));
-                d
+                self.end_of_step = Some((st.step, e));
+                e.dissipation
             }
         };
         predicted - bw * h * (gb[0] * diss[0] + gb[1] * diss[1])
@@ -1116,11 +1117,10 @@ impl Simulation {
         let st = &self.st;
         let (a, b) = self.controller.weights();
         let h_hub = p.h_hub(st.theta_dot);
-        let se = match self.strain_at {
-            Some((step, se)) if step == st.step => se,
-            _ => p.strain(&st.q),
+        let (ke, se) = match self.end_of_step {
+            Some((step, e)) if step == st.step => (e.kinetic, e.strain),
+            _ => (p.kinetic(st.theta_dot, &st.qd), p.strain(&st.q)),
         };
-        let ke = p.kinetic(st.theta_dot, &st.qd);
         let u = p.load_potential(st.theta, &st.q);
         let t = st.step as f64 * self.cfg.dt;
         let potential = self.controller.potential(t, st.theta, st.theta_dot, &st.xi);
@@ -1159,7 +1159,12 @@ impl Simulation {
             dv_dt: self.controller.dv_dt(st.theta, &st.xi),
             lyapunov_change: change,
             lyapunov_predicted: predicted,
-            angular_momentum: p.angular_momentum(st.theta_dot, &st.qd),
+            angular_momentum: match self.end_of_step {
+                Some((step, e)) if step == st.step => {
+                    p.angular_momentum_from(st.theta_dot, e.mr_qd)
+                }
+                _ => p.angular_momentum(st.theta_dot, &st.qd),
+            },
             xi: &st.xi,
             law_signals: &self.sig_buf,
             q: &st.q,
@@ -1234,7 +1239,7 @@ impl Simulation {
             (h[0], h[1], h[2], h[3], h[4], h[5]);
         st.step = c.step;
         self.pair_for = None;
-        self.strain_at = None;
+        self.end_of_step = None;
         self.fint_prev.copy_from_slice(sized("fint_prev", n)?);
         let hist = sized("history", 3)?;
         self.moment_prev = hist[0];

@@ -298,45 +298,77 @@ pub fn bending_energy_pair(
     s.map(|s| energy_of(ei, s))
 }
 
-/// What the bending stiffness gives at the end of a stiffly accurate two-stage collocation
-/// step, in one pass over the elements, for the end state `(q, v)` and the step's stage
+/// The coefficients of [`end_pass`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndPass {
+    /// Bending stiffness `EI` and mass per unit length `rho A`.
+    pub ei: f64,
+    pub rho_a: f64,
+    /// The stage forces are `scale K (q + (c + shift_i) v)`.
+    pub scale: f64,
+    pub c: f64,
+    pub shift: [f64; 2],
+    /// The stage-1 velocity is `v + coef_0 a_0 + coef_1 a_1`.
+    pub coef: [f64; 2],
+}
+
+/// The sums of [`end_pass`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndSums {
+    /// Bending energies `E(u) = 1/2 u^T K u` of `q`, of `v` and of the stage-1 velocity.
+    pub bending: [f64; 3],
+    /// `1/2 v^T M v` with the consistent element masses alone (no lumped masses).
+    pub kinetic: f64,
+    /// `w . v`.
+    pub dot: f64,
+}
+
+/// Everything a stiffly accurate two-stage collocation step needs of the beam after its
+/// solve, in one pass over the elements, for the end state `(q, v)` and the step's stage
 /// accelerations `a`:
-/// - returns the bending energies `[E(q), E(v), E(v + d)]`, `E(u) = 1/2 u^T K u`, with the
-///   stage-1 velocity offset `d = coef_0 a_0 + coef_1 a_1`;
-/// - writes the next step's stage forces `out2[2 j + i] = scale K (q + (c + shift_i) v)` at
-///   DOF j, which [`bending_force_pair_add`] would add.
+/// - the sums of [`EndSums`]: the strain energy, the bending energies of both stage
+///   velocities (stage 2's is `v`, stage 1's is `v + d`, `d = coef_0 a_0 + coef_1 a_1`), the
+///   kinetic energy of the element masses and the product `w . v`;
+/// - `out2[2 j + i] = scale K (q + (c + shift_i) v)` at DOF j, the next step's stage forces,
+///   as [`bending_force_pair_add`] adds them.
 ///
 /// `a` is interleaved as in [`bending_energy_pair`] but starts at the second node: the first
 /// is clamped, so its accelerations are zero. Curvatures are linear in the DOFs, so each
 /// element forms those of `q`, `v` and `d` once: three pairs where the separate passes for
-/// the strain energy, the stage dissipations and the next stage forces formed six.
-#[allow(clippy::too_many_arguments)]
-pub fn bending_end_pass(
+/// the strain energy, the stage dissipations and the next stage forces formed six. The
+/// kinetic energy and the product take no pass over the mass band and `w` of their own.
+pub fn end_pass(
     mesh: &Mesh,
-    ei: f64,
-    scale: f64,
+    k: &EndPass,
     q: &[f64],
     v: &[f64],
-    c: f64,
-    shift: [f64; 2],
     a: &[f64],
-    coef: [f64; 2],
+    w: &[f64],
     out2: &mut [f64],
-) -> [f64; 3] {
+) -> EndSums {
     debug_assert_eq!(a.len() + 4, 2 * q.len());
-    let se = scale * ei;
-    let mut nodes = q.chunks_exact(2).zip(v.chunks_exact(2));
+    debug_assert_eq!(w.len(), v.len());
+    let (se, c, shift, coef) = (k.scale * k.ei, k.c, k.shift, k.coef);
+    let mut nodes = q
+        .chunks_exact(2)
+        .zip(v.chunks_exact(2))
+        .zip(w.chunks_exact(2));
     let mut outs = out2.chunks_exact_mut(4);
-    let Some((q0, v0)) = nodes.next() else {
-        return [0.0; 3];
+    let Some(((q0, v0), w0)) = nodes.next() else {
+        return EndSums {
+            bending: [0.0; 3],
+            kinetic: 0.0,
+            dot: 0.0,
+        };
     };
     let (mut pq, mut pv, mut pd) = ([q0[0], q0[1]], [v0[0], v0[1]], [0.0; 2]);
     let mut carry = [0.0; 4];
     let mut s = [[0.0; 2]; 3];
+    let (mut t, mut dot) = (0.0, [w0[0] * v0[0], w0[1] * v0[1]]);
     let elements = nodes
         .zip(a.chunks_exact(4))
         .zip(mesh.lengths.iter().zip(&mesh.inv_lengths));
-    for ((((qn, vn), an), (&h, &ih)), o) in elements.zip(&mut outs) {
+    for (((((qn, vn), wn), an), (&h, &ih)), o) in elements.zip(&mut outs) {
         let (cq, cv) = ([qn[0], qn[1]], [vn[0], vn[1]]);
         let cd = [
             coef[0] * an[0] + coef[1] * an[1],
@@ -348,6 +380,9 @@ pub fn bending_end_pass(
         add_energy(&mut s[0], h, qm, qu);
         add_energy(&mut s[1], h, vm, vu);
         add_energy(&mut s[2], h, vm + dm, vu + du);
+        t += h * mass_form(h, &[pv[0], pv[1], cv[0], cv[1]]);
+        dot[0] += wn[0] * cv[0];
+        dot[1] += wn[1] * cv[1];
         let f = stage_forces(se, ih, (qm, qu), (vm, vu), c, shift);
         o[0] = f[0][0] + carry[0];
         o[1] = f[1][0] + carry[1];
@@ -359,7 +394,22 @@ pub fn bending_end_pass(
     if let Some(o) = outs.next() {
         o.copy_from_slice(&carry);
     }
-    s.map(|s| energy_of(ei, s))
+    EndSums {
+        bending: s.map(|s| energy_of(k.ei, s)),
+        kinetic: 0.5 * k.rho_a / 420.0 * t,
+        dot: dot[0] + dot[1],
+    }
+}
+
+// `420 / (rho_a h) d^T M_e d` for the element DOFs `d`: the consistent mass's quadratic form
+// with its integer coefficients, on the slopes scaled by `h`.
+#[inline(always)]
+fn mass_form(h: f64, d: &[f64; 4]) -> f64 {
+    let u = [d[0], h * d[1], d[2], h * d[3]];
+    u[0] * (156.0 * u[0] + 44.0 * u[1] + 108.0 * u[2] - 26.0 * u[3])
+        + u[1] * (4.0 * u[1] + 26.0 * u[2] - 6.0 * u[3])
+        + u[2] * (156.0 * u[2] - 44.0 * u[3])
+        + 4.0 * u[3] * u[3]
 }
 
 // A node's `(w, w')` of `v + coef_i0 a_0 + coef_i1 a_1` for both stages i, from its 2 DOFs
@@ -490,39 +540,60 @@ mod tests {
         }
     }
 
-    // The end-of-step pass is the three passes it replaces, to round-off.
+    // The end-of-step pass is the passes it replaces, to round-off; its forces and strain
+    // energy to the bit.
     #[test]
     fn end_pass_matches_separate_passes() {
         let mesh = Mesh::graded(0.1, 1.0, 9, 0.4);
         let n = mesh.dofs();
         let f = |k: f64| -> Vec<f64> { (0..n).map(|i| (k * i as f64 + 0.3).sin()).collect() };
-        let (mut q, mut v, mut a0, mut a1) = (f(0.7), f(1.3), f(0.4), f(2.1));
+        let (mut q, mut v, mut a0, mut a1, w) = (f(0.7), f(1.3), f(0.4), f(2.1), f(0.9));
         // The clamped first node.
         for x in [&mut q, &mut v, &mut a0, &mut a1] {
             x[0] = 0.0;
             x[1] = 0.0;
         }
-        let (ei, c, shift, coef) = (0.045, 0.02, [0.001, 0.004], [0.3, -0.1]);
+        let k = EndPass {
+            ei: 0.045,
+            rho_a: 0.2,
+            scale: -1.0,
+            c: 0.02,
+            shift: [0.001, 0.004],
+            coef: [0.3, -0.1],
+        };
         let a2: Vec<f64> = (0..n).flat_map(|j| [a0[j], a1[j]]).collect();
         let mut out = vec![f64::NAN; 2 * n];
-        let e = bending_end_pass(&mesh, ei, -1.0, &q, &v, c, shift, &a2[4..], coef, &mut out);
-        let mut pair = vec![0.0; 2 * n];
-        bending_force_pair_add(&mesh, ei, -1.0, &q, c, &v, shift, &mut pair);
+        let e = end_pass(&mesh, &k, &q, &v, &a2[4..], &w, &mut out);
         // To the bit, so that a run resumed from a checkpoint (whose first step forms the
         // forces afresh) repeats the uninterrupted one.
+        let mut pair = vec![0.0; 2 * n];
+        bending_force_pair_add(&mesh, k.ei, -1.0, &q, k.c, &v, k.shift, &mut pair);
         assert_eq!(out, pair);
-        let stages = bending_energy_pair(&mesh, ei, &v, &a2, [coef, [0.0; 2]]);
-        let want = [bending_energy(&mesh, ei, &q), stages[1], stages[0]];
-        for k in 0..3 {
-            assert!(
-                (e[k] - want[k]).abs() < 1e-13 * want[k],
-                "energy {k}: {} vs {}",
-                e[k],
-                want[k]
-            );
+        assert_eq!(e.bending[0], bending_energy(&mesh, k.ei, &q));
+        let stages = bending_energy_pair(&mesh, k.ei, &v, &a2, [k.coef, [0.0; 2]]);
+        for (got, want) in [(e.bending[1], stages[1]), (e.bending[2], stages[0])] {
+            assert!((got - want).abs() < 1e-13 * want, "{got} vs {want}");
         }
-        // The strain energy is the same sum as `bending_energy`'s, to the bit.
-        assert_eq!(e[0], want[0]);
+        let mut kin = 0.0;
+        for el in 0..mesh.elements {
+            let m = element_mass(k.rho_a, mesh.h(el));
+            for r in 0..4 {
+                for s in 0..4 {
+                    kin += 0.5 * v[2 * el + r] * m[r][s] * v[2 * el + s];
+                }
+            }
+        }
+        assert!(
+            (e.kinetic - kin).abs() < 1e-13 * kin,
+            "{} vs {kin}",
+            e.kinetic
+        );
+        let dot: f64 = w.iter().zip(&v).map(|(a, b)| a * b).sum();
+        assert!(
+            (e.dot - dot).abs() < 1e-13 * dot.abs().max(1.0),
+            "{} vs {dot}",
+            e.dot
+        );
     }
 
     #[test]
