@@ -539,10 +539,10 @@ mod tests {
                 band_solve_generic(n, kd, &lu, &mut b);
                 // The dispatched kernel and, where the window fits, both arithmetic
                 // variants (fused multiply-add is emulated in software without FMA).
-                let mut variants: Vec<(&str, fn(usize, &[f64], &mut [f64]))> =
-                    vec![("dispatched", |n, lu, x| {
-                        band_solve(n, (lu.len() / n - 1) / 2, lu, x)
-                    })];
+                type Kernel = fn(usize, &[f64], &mut [f64]);
+                let mut variants: Vec<(&str, Kernel)> = vec![("dispatched", |n, lu, x| {
+                    band_solve(n, (lu.len() / n - 1) / 2, lu, x)
+                })];
                 if n >= 2 * kd + 2 {
                     if kd == 3 {
                         variants.push(("separate", band_solve_kernel::<3, Separate>));

@@ -349,12 +349,9 @@ pub fn end_pass(
     debug_assert_eq!(a.len() + 4, 2 * q.len());
     debug_assert_eq!(w.len(), v.len());
     let (se, c, shift, coef) = (k.scale * k.ei, k.c, k.shift, k.coef);
-    let mut nodes = q
-        .chunks_exact(2)
-        .zip(v.chunks_exact(2))
-        .zip(w.chunks_exact(2));
+    let mut nodes = q.chunks_exact(2).zip(v.chunks_exact(2));
     let mut outs = out2.chunks_exact_mut(4);
-    let Some(((q0, v0), w0)) = nodes.next() else {
+    let Some((q0, v0)) = nodes.next() else {
         return EndSums {
             bending: [0.0; 3],
             kinetic: 0.0,
@@ -364,11 +361,10 @@ pub fn end_pass(
     let (mut pq, mut pv, mut pd) = ([q0[0], q0[1]], [v0[0], v0[1]], [0.0; 2]);
     let mut carry = [0.0; 4];
     let mut s = [[0.0; 2]; 3];
-    let (mut t, mut dot) = (0.0, [w0[0] * v0[0], w0[1] * v0[1]]);
     let elements = nodes
         .zip(a.chunks_exact(4))
         .zip(mesh.lengths.iter().zip(&mesh.inv_lengths));
-    for (((((qn, vn), wn), an), (&h, &ih)), o) in elements.zip(&mut outs) {
+    for ((((qn, vn), an), (&h, &ih)), o) in elements.zip(&mut outs) {
         let (cq, cv) = ([qn[0], qn[1]], [vn[0], vn[1]]);
         let cd = [
             coef[0] * an[0] + coef[1] * an[1],
@@ -380,9 +376,6 @@ pub fn end_pass(
         add_energy(&mut s[0], h, qm, qu);
         add_energy(&mut s[1], h, vm, vu);
         add_energy(&mut s[2], h, vm + dm, vu + du);
-        t += h * mass_form(h, &[pv[0], pv[1], cv[0], cv[1]]);
-        dot[0] += wn[0] * cv[0];
-        dot[1] += wn[1] * cv[1];
         let f = stage_forces(se, ih, (qm, qu), (vm, vu), c, shift);
         o[0] = f[0][0] + carry[0];
         o[1] = f[1][0] + carry[1];
@@ -394,22 +387,44 @@ pub fn end_pass(
     if let Some(o) = outs.next() {
         o.copy_from_slice(&carry);
     }
+    // The kinetic energy and the product in a loop of their own: in the one above they
+    // made it run out of registers (161 instructions an element instead of 98, callgrind).
+    let (kinetic, dot) = kinetic_and_dot(mesh, k.rho_a, v, w);
     EndSums {
         bending: s.map(|s| energy_of(k.ei, s)),
-        kinetic: 0.5 * k.rho_a / 420.0 * t,
-        dot: dot[0] + dot[1],
+        kinetic,
+        dot,
     }
 }
 
-// `420 / (rho_a h) d^T M_e d` for the element DOFs `d`: the consistent mass's quadratic form
-// with its integer coefficients, on the slopes scaled by `h`.
+/// `1/2 v^T M v` with the consistent element masses (no lumped masses), and `w . v`, in one
+/// pass over the elements.
+pub fn kinetic_and_dot(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f64]) -> (f64, f64) {
+    let mut nodes = v.chunks_exact(2).zip(w.chunks_exact(2));
+    let Some((v0, w0)) = nodes.next() else {
+        return (0.0, 0.0);
+    };
+    let mut pv = [v0[0], v0[1]];
+    let (mut t, mut dot) = (0.0, [w0[0] * v0[0], w0[1] * v0[1]]);
+    for ((vn, wn), &h) in nodes.zip(&mesh.lengths) {
+        let cv = [vn[0], vn[1]];
+        t += h * mass_form(h, &[pv[0], pv[1], cv[0], cv[1]]);
+        dot[0] += wn[0] * cv[0];
+        dot[1] += wn[1] * cv[1];
+        pv = cv;
+    }
+    (rho_a / 1680.0 * t, dot[0] + dot[1])
+}
+
+// `840 / (rho_a h) d^T M_e d` for the element DOFs `d`. The consistent mass is symmetric
+// under the element's reflection, so in the symmetric and antisymmetric parts
+// `S = (w_a + w_b, h (w'_a - w'_b))` and `A = (w_a - w_b, h (w'_a + w'_b))` its form splits
+// into two 2 x 2 ones: `7 (30 S0^2 + 10 S0 S1 + S1^2) + (102 A0^2 + 18 A0 A1 + A1^2)`.
 #[inline(always)]
 fn mass_form(h: f64, d: &[f64; 4]) -> f64 {
-    let u = [d[0], h * d[1], d[2], h * d[3]];
-    u[0] * (156.0 * u[0] + 44.0 * u[1] + 108.0 * u[2] - 26.0 * u[3])
-        + u[1] * (4.0 * u[1] + 26.0 * u[2] - 6.0 * u[3])
-        + u[2] * (156.0 * u[2] - 44.0 * u[3])
-        + 4.0 * u[3] * u[3]
+    let (s0, s1) = (d[0] + d[2], h * (d[1] - d[3]));
+    let (a0, a1) = (d[0] - d[2], h * (d[1] + d[3]));
+    7.0 * (s0 * (30.0 * s0 + 10.0 * s1) + s1 * s1) + (a0 * (102.0 * a0 + 18.0 * a1) + a1 * a1)
 }
 
 // A node's `(w, w')` of `v + coef_i0 a_0 + coef_i1 a_1` for both stages i, from its 2 DOFs
