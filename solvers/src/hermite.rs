@@ -336,7 +336,8 @@ pub struct EndSums {
 /// is clamped, so its accelerations are zero. Curvatures are linear in the DOFs, so each
 /// element forms those of `q`, `v` and `d` once: three pairs where the separate passes for
 /// the strain energy, the stage dissipations and the next stage forces formed six. The
-/// kinetic energy and the product take no pass over the mass band and `w` of their own.
+/// kinetic energy and the product follow in a short loop over `v` and `w`
+/// ([`kinetic_and_dot`]), from the element masses instead of the assembled mass band.
 pub fn end_pass(
     mesh: &Mesh,
     k: &EndPass,
