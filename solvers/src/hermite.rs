@@ -227,7 +227,7 @@ pub fn element_bending_force(ei: f64, h: f64, d: [f64; 4]) -> [f64; 4] {
 /// Curvatures are linear in the DOFs, so each element forms those of `q` and of `qd` once
 /// and combines them per stage; this fuses the stage predictors `q + h c_i qd` with the
 /// force product, with the round-off of [`bending_force_add`], and gives the same forces,
-/// to the bit, as [`bending_end_pass`] (a resumed run repeats the uninterrupted one).
+/// to the bit, as [`end_pass`] (a resumed run repeats the uninterrupted one).
 #[allow(clippy::too_many_arguments)]
 pub fn bending_force_pair_add(
     mesh: &Mesh,
@@ -491,7 +491,7 @@ fn damped_node(q: &[f64], v: &[f64], c: f64) -> [f64; 2] {
 }
 
 // Both stages' element forces at `q + (c + shift_i) qd`, from the curvatures `kq` of `q` and
-// `kv` of `qd`: one expression for `bending_force_pair_add` and `bending_end_pass`, so that
+// `kv` of `qd`: one expression for `bending_force_pair_add` and `end_pass`, so that
 // the two agree to the bit.
 #[inline(always)]
 fn stage_forces(
