@@ -335,7 +335,7 @@ pub struct EndSums {
 /// `a` is interleaved as in [`bending_energy_pair`] but starts at the second node: the first
 /// is clamped, so its accelerations are zero. Curvatures are linear in the DOFs, so each
 /// element forms those of `q`, `v` and `d` once: three pairs where the separate passes for
-/// the strain energy, the stage dissipations and the next stage forces formed six. The
+/// the strain energy, the stage dissipations and the next stage forces formed five. The
 /// kinetic energy and the product follow in a short loop over `v` and `w`
 /// ([`kinetic_and_dot`]), from the element masses instead of the assembled mass band.
 pub fn end_pass(
