@@ -267,8 +267,9 @@ impl Plant {
         out
     }
 
-    /// The end of a stiffly accurate two-stage step, in one pass over the elements (see
-    /// [`hermite::end_pass`]), for the end state `(theta_dot, q, qd)`: its strain and kinetic
+    /// The end of a stiffly accurate two-stage step, in a pass over the elements and a short
+    /// one for the kinetic energy (see [`hermite::end_pass`]), for the end state
+    /// `(theta_dot, q, qd)`: its strain and kinetic
     /// energies, `(M r)^T qd` for the angular momentum, and the dissipation rates at both
     /// stages, `[D(qd + d), D(qd)]` with the stage-1 offset `d = coef_0 a_0 + coef_1 a_1` of
     /// the free DOFs' interleaved accelerations `acc2`. It also writes `out2`, the next
@@ -511,6 +512,58 @@ mod tests {
         let plant = Plant::with_mesh(p.clone(), Mesh::graded(p.l0, p.l, 9, 0.3));
         let exact = p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0;
         assert!((plant.i_beam - exact).abs() < 1e-14 * exact);
+    }
+
+    // The end pass's energies, product and dissipations are the plant's own, tip mass
+    // included, to round-off.
+    #[test]
+    fn end_pass_gives_the_plants_energies() {
+        let mut p = PlantParams::benchmark();
+        (p.tip_mass, p.tip_inertia) = (0.03, 2e-4);
+        let plant = Plant::with_mesh(p.clone(), Mesh::graded(p.l0, p.l, 11, 0.4));
+        let n = plant.dofs();
+        let f = |k: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    if i < FIRST_FREE {
+                        0.0
+                    } else {
+                        (k * i as f64).sin()
+                    }
+                })
+                .collect()
+        };
+        let (q, qd, a0, a1) = (f(0.7), f(1.3), f(0.4), f(2.1));
+        let acc2: Vec<f64> = (FIRST_FREE..n).flat_map(|j| [a0[j], a1[j]]).collect();
+        let (theta_dot, coef) = (0.37, [0.02, -0.01]);
+        let mut out = vec![0.0; 2 * n];
+        let e = plant.end_pass(theta_dot, &q, &qd, [1e-3, 4e-3], &acc2, coef, &mut out);
+        let close = |got: f64, want: f64, what: &str| {
+            assert!(
+                (got - want).abs() < 1e-13 * want.abs().max(1e-3),
+                "{what}: {got} vs {want}"
+            );
+        };
+        close(e.strain, plant.strain(&q), "strain");
+        close(e.kinetic, plant.kinetic(theta_dot, &qd), "kinetic");
+        close(
+            plant.angular_momentum_from(theta_dot, e.mr_qd),
+            plant.angular_momentum(theta_dot, &qd),
+            "angular momentum",
+        );
+        let v1: Vec<f64> = (0..n)
+            .map(|j| qd[j] + coef[0] * a0[j] + coef[1] * a1[j])
+            .collect();
+        close(
+            e.dissipation[0],
+            plant.dissipation(theta_dot, &v1),
+            "stage-1 dissipation",
+        );
+        close(
+            e.dissipation[1],
+            plant.dissipation(theta_dot, &qd),
+            "stage-2 dissipation",
+        );
     }
 
     #[test]

@@ -958,8 +958,8 @@ impl Simulation {
         let rs = &mut self.rhs_stages;
         let border = 2 * nf;
         let shift = [h * gc[0], h * gc[1]];
-        // Without drag, a stiffly accurate step ends with one pass that gives the strain
-        // energy, both stage dissipations and the next step's stage forces.
+        // Without drag, a stiffly accurate step ends with one pass that gives the energies,
+        // both stage dissipations and the next step's stage forces.
         let end_pass = tab.is_stiffly_accurate() && p.damp_mass() == 0.0;
         // Both stages' forces at the stage predictors q + h c_i qd, in one pass.
         if self.pair_for != Some(st.step) {
