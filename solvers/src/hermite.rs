@@ -324,8 +324,7 @@ pub struct EndSums {
 }
 
 /// Everything a stiffly accurate two-stage collocation step needs of the beam after its
-/// solve, in one pass over the elements, for the end state `(q, v)` and the step's stage
-/// accelerations `a`:
+/// solve, for the end state `(q, v)` and the step's stage accelerations `a`:
 /// - the sums of [`EndSums`]: the strain energy, the bending energies of both stage
 ///   velocities (stage 2's is `v`, stage 1's is `v + d`, `d = coef_0 a_0 + coef_1 a_1`), the
 ///   kinetic energy of the element masses and the product `w . v`;
