@@ -84,7 +84,8 @@ impl PlantParams {
     }
 }
 
-/// What [`Plant::end_pass`] gives at the end of a step.
+/// The energies of a step's end state that [`Plant::end_pass`] and [`Plant::newmark_end`]
+/// give with the step's own passes over the elements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EndOfStep {
     /// Strain energy `1/2 q^T K q`.
@@ -93,8 +94,6 @@ pub struct EndOfStep {
     pub kinetic: f64,
     /// `(M r)^T qdot`, for the angular momentum.
     pub mr_qd: f64,
-    /// Dissipation rates at the two stages.
-    pub dissipation: [f64; 2],
 }
 
 /// The discretized plant: beam matrices, hub coupling and loads.
@@ -269,9 +268,7 @@ impl Plant {
 
     /// The end of a stiffly accurate two-stage step, in a pass over the elements and a short
     /// one for the kinetic energy (see [`hermite::end_pass`]), for the end state
-    /// `(theta_dot, q, qd)`: its strain and kinetic
-    /// energies, `(M r)^T qd` for the angular momentum, and the dissipation rates at both
-    /// stages, `[D(qd + d), D(qd)]` with the stage-1 offset `d = coef_0 a_0 + coef_1 a_1` of
+    /// `(theta_dot, q, qd)`: its energies and the dissipation rates at both stages, `[D(qd + d), D(qd)]` with the stage-1 offset `d = coef_0 a_0 + coef_1 a_1` of
     /// the free DOFs' interleaved accelerations `acc2`. It also writes `out2`, the next
     /// step's stage forces, as [`Plant::stiffness_force_pair_add`] with `scale = -1` adds
     /// them. Only without mass-proportional damping, whose dissipation needs the mass matrix.
@@ -285,7 +282,7 @@ impl Plant {
         acc2: &[f64],
         coef: [f64; 2],
         out2: &mut [f64],
-    ) -> EndOfStep {
+    ) -> (EndOfStep, [f64; 2]) {
         debug_assert_eq!(self.damp_mass(), 0.0);
         let k = hermite::EndPass {
             ei: self.params.ei,
@@ -296,17 +293,45 @@ impl Plant {
             coef,
         };
         let e = hermite::end_pass(&self.mesh, &k, q, qd, acc2, &self.m_r, out2);
+        let end = EndOfStep {
+            strain: e.bending[0],
+            kinetic: self.kinetic_from(theta_dot, qd, e.kinetic, e.dot),
+            mr_qd: e.dot,
+        };
+        (end, [2.0 * k.c * e.bending[2], 2.0 * k.c * e.bending[1]])
+    }
+
+    /// The end of a Newmark step: the energies of the end state `(theta_dot, q, qd)` and the
+    /// dissipation rate at the midpoint velocity `qd_mid`, from one pass over the elements
+    /// for both bending energies and one for the kinetic energy ([`hermite::kinetic_and_dot`]),
+    /// instead of separate passes and a product with the mass band. Only without
+    /// mass-proportional damping.
+    pub fn newmark_end(
+        &self,
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        qd_mid: &[f64],
+    ) -> (EndOfStep, f64) {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        let [strain, e_mid] = hermite::bending_energy_two(&self.mesh, self.params.ei, q, qd_mid);
+        let (t, mr_qd) = hermite::kinetic_and_dot(&self.mesh, self.params.rho_a, qd, &self.m_r);
+        let end = EndOfStep {
+            strain,
+            kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
+            mr_qd,
+        };
+        (end, 2.0 * self.damp_stiff() * e_mid)
+    }
+
+    // `Plant::kinetic` from the element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`: the
+    // lumped tip mass and inertia, which the element masses leave out, are added here.
+    fn kinetic_from(&self, theta_dot: f64, qd: &[f64], elements: f64, mr_qd: f64) -> f64 {
         let n = self.dofs();
-        // The lumped tip mass and inertia, which the element masses leave out.
         let tip = self.params.tip_mass * qd[n - 2] * qd[n - 2]
             + self.params.tip_inertia * qd[n - 1] * qd[n - 1];
-        let vmv = 2.0 * e.kinetic + tip;
-        EndOfStep {
-            strain: e.bending[0],
-            kinetic: 0.5 * (self.i_beam * theta_dot * theta_dot + 2.0 * theta_dot * e.dot + vmv),
-            mr_qd: e.dot,
-            dissipation: [2.0 * k.c * e.bending[2], 2.0 * k.c * e.bending[1]],
-        }
+        let vmv = 2.0 * elements + tip;
+        0.5 * (self.i_beam * theta_dot * theta_dot + 2.0 * theta_dot * mr_qd + vmv)
     }
 
     /// [`Plant::angular_momentum`] from `(M r)^T qdot`.
@@ -537,7 +562,7 @@ mod tests {
         let acc2: Vec<f64> = (FIRST_FREE..n).flat_map(|j| [a0[j], a1[j]]).collect();
         let (theta_dot, coef) = (0.37, [0.02, -0.01]);
         let mut out = vec![0.0; 2 * n];
-        let e = plant.end_pass(theta_dot, &q, &qd, [1e-3, 4e-3], &acc2, coef, &mut out);
+        let (e, diss) = plant.end_pass(theta_dot, &q, &qd, [1e-3, 4e-3], &acc2, coef, &mut out);
         let close = |got: f64, want: f64, what: &str| {
             assert!(
                 (got - want).abs() < 1e-13 * want.abs().max(1e-3),
@@ -555,15 +580,20 @@ mod tests {
             .map(|j| qd[j] + coef[0] * a0[j] + coef[1] * a1[j])
             .collect();
         close(
-            e.dissipation[0],
+            diss[0],
             plant.dissipation(theta_dot, &v1),
             "stage-1 dissipation",
         );
         close(
-            e.dissipation[1],
+            diss[1],
             plant.dissipation(theta_dot, &qd),
             "stage-2 dissipation",
         );
+        // Newmark's end: the same energies, and the dissipation at the midpoint velocity.
+        let (nm, d_mid) = plant.newmark_end(theta_dot, &q, &qd, &v1);
+        close(nm.strain, e.strain, "Newmark strain");
+        assert_eq!((nm.kinetic, nm.mr_qd), (e.kinetic, e.mr_qd));
+        close(d_mid, diss[0], "Newmark dissipation");
     }
 
     #[test]

@@ -939,7 +939,15 @@ impl Simulation {
             xi: &self.xi_prev,
         };
         let (_, b) = self.controller.weights();
-        dt * (self.controller.rate(&mid) - b * p.dissipation(rate_mid, &self.qd_prev))
+        let dissipation = if p.damp_mass() == 0.0 {
+            // With the end state's energies, for the monitor, from the same passes.
+            let (e, d) = p.newmark_end(st.theta_dot, &st.q, &st.qd, &self.qd_prev);
+            self.end_of_step = Some((st.step, e));
+            d
+        } else {
+            p.dissipation(rate_mid, &self.qd_prev)
+        };
+        dt * (self.controller.rate(&mid) - b * dissipation)
     }
 
     // Two-stage collocation: unknowns (qddot, thetaddot, tau, xidot) at both stages,
@@ -1088,7 +1096,7 @@ impl Simulation {
                 // h sum_j (a_1j - b_j) a_j.
                 let coef = [h * (ga[0][0] - gb[0]), h * (ga[0][1] - gb[1])];
                 let st = &self.st;
-                let e = self.plant.end_pass(
+                let (e, d) = self.plant.end_pass(
                     st.theta_dot,
                     &st.q,
                     &st.qd,
@@ -1099,7 +1107,7 @@ impl Simulation {
                 );
                 self.pair_for = Some(st.step);
                 self.end_of_step = Some((st.step, e));
-                e.dissipation
+                d
             }
         };
         predicted - bw * h * (gb[0] * diss[0] + gb[1] * diss[1])

@@ -184,6 +184,26 @@ pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
     energy_of(ei, s)
 }
 
+/// The bending energies of two nodal vectors, `[E(x), E(y)]`, in one pass over the elements
+/// (the two sums of [`bending_energy`] side by side).
+pub fn bending_energy_two(mesh: &Mesh, ei: f64, x: &[f64], y: &[f64]) -> [f64; 2] {
+    let mut nodes = x.chunks_exact(2).zip(y.chunks_exact(2));
+    let Some((x0, y0)) = nodes.next() else {
+        return [0.0; 2];
+    };
+    let (mut px, mut py) = ([x0[0], x0[1]], [y0[0], y0[1]]);
+    let mut s = [[0.0; 2]; 2];
+    for (((xn, yn), &h), &ih) in nodes.zip(&mesh.lengths).zip(&mesh.inv_lengths) {
+        let (cx, cy) = ([xn[0], xn[1]], [yn[0], yn[1]]);
+        let (xm, xu) = curvature_mu(ih, &[px[0], px[1], cx[0], cx[1]]);
+        let (ym, yu) = curvature_mu(ih, &[py[0], py[1], cy[0], cy[1]]);
+        add_energy(&mut s[0], h, xm, xu);
+        add_energy(&mut s[1], h, ym, yu);
+        (px, py) = (cx, cy);
+    }
+    s.map(|s| energy_of(ei, s))
+}
+
 /// An element's curvature by its mean and half-difference, `m = (k_a + k_b)/2` and
 /// `u = (k_b - k_a)/2`, from the reciprocal length: `m = (w'_b - w'_a)/h` and
 /// `u = 3 (w'_a + w'_b - 2 chord)/h`. The same cancellation as [`element_curvatures`]
@@ -585,6 +605,9 @@ mod tests {
         bending_force_pair_add(&mesh, k.ei, -1.0, &q, k.c, &v, k.shift, &mut pair);
         assert_eq!(out, pair);
         assert_eq!(e.bending[0], bending_energy(&mesh, k.ei, &q));
+        // The same sums side by side, to the bit.
+        let two = bending_energy_two(&mesh, k.ei, &q, &v);
+        assert_eq!(two, [e.bending[0], e.bending[1]]);
         let stages = bending_energy_pair(&mesh, k.ei, &v, &a2, [k.coef, [0.0; 2]]);
         for (got, want) in [(e.bending[1], stages[1]), (e.bending[2], stages[0])] {
             assert!((got - want).abs() < 1e-13 * want, "{got} vs {want}");
