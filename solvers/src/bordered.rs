@@ -35,8 +35,11 @@ pub struct BorderedBand {
     /// LDU factors of the band (`L` and `U1` unit triangular): first the rows of `L`,
     /// `lu[i kd + (j + kd - i)] = L[i, j]`, then the rows of `[1/D | U1]`,
     /// `lu[n kd + i (kd + 1) + (j - i)]`, with `1 / D[i]` at `j = i`, so that each row of the
-    /// back substitution is multiply-adds only.
+    /// back substitution is multiply-adds only. When `blocks` is set, packed instead into
+    /// the block-tridiagonal profile of [`crate::profile`].
     lu: Vec<f64>,
+    /// The block size `p` when the factors have the block-tridiagonal profile.
+    blocks: Option<usize>,
     /// The border columns `j` where `E` is not zero, and `W = B^{-1} E` there, one
     /// column each. Most border unknowns (the torque, the law's states) do not enter the
     /// beam's rows at all: their columns of `W` would be zeros to store and multiply.
@@ -66,7 +69,29 @@ impl BorderedBand {
         bld.factor()
     }
 
-    fn factor_parts(parts: BorderedBuilder) -> Result<Self, SolverError> {
+    /// [`BorderedBand::from_triplets`], keeping the band layout whatever the profile: the
+    /// reference the profile kernels are tested against.
+    #[cfg(test)]
+    pub(crate) fn from_triplets_in_band_layout(
+        n: usize,
+        m: usize,
+        kd: usize,
+        entries: &[(usize, usize, f64)],
+    ) -> Result<Self, SolverError> {
+        let mut bld = BorderedBuilder::new(n, m, kd);
+        for &(r, c, v) in entries {
+            bld.add(r, c, v);
+        }
+        Self::factor_parts(bld, false)
+    }
+
+    /// The block size of the factors' block-tridiagonal profile, when the band has one and
+    /// the sweeps use it (see [`crate::profile`]).
+    pub fn block_size(&self) -> Option<usize> {
+        self.blocks
+    }
+
+    fn factor_parts(parts: BorderedBuilder, profile: bool) -> Result<Self, SolverError> {
         let BorderedBuilder {
             n,
             m,
@@ -77,14 +102,22 @@ impl BorderedBand {
             g,
             ..
         } = parts;
-        let lu = band_lu(n, kd, b)?;
+        let mut lu = band_lu(n, kd, b)?;
+        let blocks = if profile {
+            crate::profile::block_size(n, kd, &lu)
+        } else {
+            None
+        };
+        if let Some(p) = blocks {
+            crate::profile::compact(n, kd, p, &mut lu);
+        }
         let (e_cols, mut w): (Vec<usize>, Vec<Vec<f64>>) = e
             .into_iter()
             .enumerate()
             .filter(|(_, c)| c.iter().any(|&v| v != 0.0))
             .unzip();
         for col in &mut w {
-            band_solve(n, kd, &lu, col);
+            sweeps(n, kd, blocks, &lu, col);
         }
         let (f_rows, f): (Vec<usize>, Vec<Vec<f64>>) = f
             .into_iter()
@@ -117,6 +150,7 @@ impl BorderedBand {
             m,
             kd,
             lu,
+            blocks,
             e_cols,
             w,
             f_rows,
@@ -136,7 +170,7 @@ impl BorderedBand {
         let (n, m) = (self.n, self.m);
         assert_eq!(rhs.len(), n + m);
         let (r1, r2) = rhs.split_at_mut(n);
-        band_solve(n, self.kd, &self.lu, r1);
+        sweeps(n, self.kd, self.blocks, &self.lu, r1);
         // t = r2 - F y
         let t = &mut self.tmp;
         t.copy_from_slice(r2);
@@ -229,7 +263,7 @@ impl BorderedBuilder {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        BorderedBand::factor_parts(self)
+        BorderedBand::factor_parts(self, true)
     }
 }
 
@@ -307,6 +341,14 @@ fn split_factors(n: usize, kd: usize, a: &[f64]) -> Vec<f64> {
     out
 }
 
+// Both sweeps, over the profile when the factors were packed into it.
+fn sweeps(n: usize, kd: usize, blocks: Option<usize>, lu: &[f64], b: &mut [f64]) {
+    match blocks {
+        Some(p) => crate::profile::solve(n, p, lu, b),
+        None => band_solve(n, kd, lu, b),
+    }
+}
+
 // Solves L D U1 x = b in place: most of a step's cost. The half-bandwidths of the steppers
 // (3 for Newmark, 7 for the collocation schemes) get kernels with the width fixed at
 // compile time, whose inner products unroll into straight-line code.
@@ -339,11 +381,11 @@ fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
 }
 
 /// `c - a b`, rounded twice or, where the CPU has it, fused into one multiply-add.
-trait NegMulAdd {
+pub(crate) trait NegMulAdd {
     fn nma(a: f64, b: f64, c: f64) -> f64;
 }
 
-struct Separate;
+pub(crate) struct Separate;
 impl NegMulAdd for Separate {
     #[inline(always)]
     fn nma(a: f64, b: f64, c: f64) -> f64 {
@@ -351,7 +393,7 @@ impl NegMulAdd for Separate {
     }
 }
 
-struct Fused;
+pub(crate) struct Fused;
 impl NegMulAdd for Fused {
     #[inline(always)]
     fn nma(a: f64, b: f64, c: f64) -> f64 {

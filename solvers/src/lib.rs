@@ -16,6 +16,8 @@
 //!   their admissible ranges checked, and the predictor/corrector formulas.
 //! - [`collocation`]: two-stage Gauss-Legendre (order 4, exact discrete Lyapunov identity)
 //!   and Radau IIA (order 3, L-stable, algebraically stable) tableaux.
+//! - [`profile`]: the block-tridiagonal profile of the bordered solver's band factors,
+//!   packed and swept without the band's structural zeros.
 //! - [`reduce`]: dot products and sums with several accumulators, so that their adds
 //!   overlap instead of waiting on each other.
 //! - [`eigen`]: a dense symmetric-definite generalized eigensolver for verification.
@@ -38,6 +40,7 @@ pub mod eigen;
 pub mod hermite;
 pub mod lti;
 pub mod newmark;
+pub mod profile;
 pub mod reduce;
 pub mod sparse;
 pub mod theorem1;
