@@ -17,6 +17,8 @@
 //! The two triangular sweeps are serial in the rows and set the solve's time. Their kernels
 //! keep one multiply-add per row on that serial chain (see `band_solve_kernel`), and a copy
 //! compiled with FMA is chosen at run time where the CPU has it.
+//! When the band is block tridiagonal, as the step matrices are, its factors are packed
+//! into that profile and the sweeps skip the band's structural zeros ([`crate::profile`]).
 //!
 //! No pivoting is safe here because the band blocks of the step matrices are
 //! `M + c1 C + c2 K` (symmetric positive definite) or, for Gauss-Legendre stages, the

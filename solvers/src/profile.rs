@@ -7,8 +7,8 @@
 //! pivoting keeps that profile, so the rest of the band holds exact zeros: 6 of the 28
 //! entries of `L` per block of 4 rows, and 1 of 6 per block of 2.
 //!
-//! [`compact`] packs the factors of [`crate::bordered`]'s band layout into the profile in
-//! place, and [`solve`] runs both sweeps over it. A sweep then streams that share fewer
+//! `compact` packs the factors of [`crate::bordered`]'s band layout into the profile in
+//! place, and `solve` runs both sweeps over it. A sweep then streams that share fewer
 //! bytes and multiply-adds. Dropping a product with an exact zero changes no rounding, so
 //! the solution is bitwise that of the band kernels.
 //!
@@ -280,6 +280,26 @@ mod tests {
                 assert!((ax - rhs[i]).abs() < 1e-13, "p {p}, n {n}, row {i}");
             }
         }
+    }
+
+    // With a border too: its columns of W go through the same sweeps.
+    #[test]
+    fn bordered_profile_solve_is_the_band_solve_to_the_bit() {
+        let (p, n, m) = (4, 40, 2);
+        let mut t = block_tridiagonal(n, p);
+        for i in 0..n {
+            t.push((i, n, 0.1 * (i as f64).cos()));
+            t.push((n + 1, i, 0.2 * (i as f64).sin()));
+        }
+        t.extend([(n, n, 5.0), (n + 1, n + 1, 4.0), (n, n + 1, 0.3)]);
+        let mut a = BorderedBand::from_triplets(n, m, 2 * p - 1, &t).unwrap();
+        let mut b = BorderedBand::from_triplets_in_band_layout(n, m, 2 * p - 1, &t).unwrap();
+        assert_eq!((a.block_size(), b.block_size()), (Some(p), None));
+        let rhs: Vec<f64> = (0..n + m).map(|i| 1.0 + (0.7 * i as f64).cos()).collect();
+        let (mut x, mut y) = (rhs.clone(), rhs);
+        a.solve_in_place(&mut x);
+        b.solve_in_place(&mut y);
+        assert_eq!(x, y);
     }
 
     // A full band keeps the band layout.
