@@ -47,9 +47,13 @@ pub struct BorderedBand {
     /// beam's rows at all: their columns of `W` would be zeros to store and multiply.
     e_cols: Vec<usize>,
     w: Vec<Vec<f64>>,
-    /// The border rows `i` where `F` is not zero, and those rows.
+    /// The border rows `i` where `F` is not zero, and those rows. Two rows that live on the
+    /// even and the odd band columns alone (the two collocation stages' hub rows, each of
+    /// which touches only its own stage's unknowns) are kept merged into one, `f[0]`, with
+    /// `f_parity` set: one pass over the band's unknowns gives both products.
     f_rows: Vec<usize>,
     f: Vec<Vec<f64>>,
+    f_parity: bool,
     /// `S^{-1}`, row-major m x m.
     s_inv: Vec<f64>,
     tmp: Vec<f64>,
@@ -121,7 +125,7 @@ impl BorderedBand {
         for col in &mut w {
             sweeps(n, kd, blocks, &lu, col);
         }
-        let (f_rows, f): (Vec<usize>, Vec<Vec<f64>>) = f
+        let (mut f_rows, mut f): (Vec<usize>, Vec<Vec<f64>>) = f
             .into_iter()
             .enumerate()
             .filter(|(_, r)| r.iter().any(|&v| v != 0.0))
@@ -133,6 +137,7 @@ impl BorderedBand {
                 s[(i, j)] -= crate::reduce::dot(fr, wc);
             }
         }
+        let f_parity = merge_by_parity(&mut f_rows, &mut f);
         let s_inv = s.try_inverse().ok_or(SolverError::Factorization {
             n: n + m,
             reason: "the Schur complement of the border is singular".into(),
@@ -157,6 +162,7 @@ impl BorderedBand {
             w,
             f_rows,
             f,
+            f_parity,
             s_inv,
             tmp: vec![0.0; m],
         })
@@ -176,8 +182,14 @@ impl BorderedBand {
         // t = r2 - F y
         let t = &mut self.tmp;
         t.copy_from_slice(r2);
-        for (fr, &i) in self.f.iter().zip(&self.f_rows) {
-            t[i] -= crate::reduce::dot(fr, r1);
+        if self.f_parity {
+            let [even, odd] = crate::reduce::dot_even_odd(&self.f[0], r1);
+            t[self.f_rows[0]] -= even;
+            t[self.f_rows[1]] -= odd;
+        } else {
+            for (fr, &i) in self.f.iter().zip(&self.f_rows) {
+                t[i] -= crate::reduce::dot(fr, r1);
+            }
         }
         for (i, x) in r2.iter_mut().enumerate() {
             *x = (0..m).map(|j| self.s_inv[i * m + j] * t[j]).sum();
@@ -267,6 +279,31 @@ impl BorderedBuilder {
         }
         BorderedBand::factor_parts(self, true)
     }
+}
+
+// Two rows of F that are zero on the odd and on the even columns respectively become one
+// row, ordered (even row, odd row) in `rows`. Returns whether it merged them.
+fn merge_by_parity(rows: &mut Vec<usize>, f: &mut Vec<Vec<f64>>) -> bool {
+    let on = |r: &[f64], parity: usize| r.iter().skip(1 - parity).step_by(2).all(|&v| v == 0.0);
+    if f.len() != 2 {
+        return false;
+    }
+    let (even, odd) = if on(&f[0], 0) && on(&f[1], 1) {
+        (0, 1)
+    } else if on(&f[0], 1) && on(&f[1], 0) {
+        (1, 0)
+    } else {
+        return false;
+    };
+    let merged: Vec<f64> = f[even]
+        .iter()
+        .zip(&f[odd])
+        .enumerate()
+        .map(|(j, (a, b))| if j % 2 == 0 { *a } else { *b })
+        .collect();
+    *rows = vec![rows[even], rows[odd]];
+    *f = vec![merged];
+    true
 }
 
 // A border column or row, zeros of length n until then.
@@ -559,6 +596,49 @@ mod tests {
             BorderedBand::from_triplets(n, m, kd, &e).unwrap().solve_in_place(&mut b);
             for i in 0..n + m {
                 prop_assert!((a[i] - b[i]).abs() < 1e-10 * (1.0 + a[i].abs()), "{i}: {} vs {}", a[i], b[i]);
+            }
+        }
+    }
+
+    // Two border rows on the even and on the odd columns (the collocation stages' hub rows)
+    // are merged into one pass, in either order, and the solve agrees with faer's LU.
+    #[test]
+    fn border_rows_of_opposite_parity_are_merged() {
+        let (n, m, kd) = (24, 3, 7);
+        for swap in [false, true] {
+            let mut e = Vec::new();
+            for i in 0..n {
+                e.push((i, i, 9.0 + (i % 3) as f64));
+                for j in i + 1..(i + kd + 1).min(n) {
+                    e.push((i, j, 0.3 / (j - i) as f64));
+                    e.push((j, i, -0.2 / (j - i) as f64));
+                }
+                e.push((i, n, 0.1 * (i as f64).sin()));
+                let (even, odd) = if swap { (n + 1, n) } else { (n, n + 1) };
+                e.push((
+                    if i % 2 == 0 { even } else { odd },
+                    i,
+                    0.2 * (i as f64).cos(),
+                ));
+            }
+            for k in 0..m {
+                e.push((n + k, n + k, 4.0 + k as f64));
+            }
+            let lu = BorderedBand::from_triplets(n, m, kd, &e).unwrap();
+            assert!(lu.f_parity, "swap {swap}");
+            let rhs: Vec<f64> = (0..n + m).map(|i| (0.7 * i as f64).cos()).collect();
+            let (mut a, mut b) = (rhs.clone(), rhs);
+            SparseLu::from_triplets(n + m, &e)
+                .unwrap()
+                .solve_in_place(&mut a);
+            lu.clone().solve_in_place(&mut b);
+            for i in 0..n + m {
+                assert!(
+                    (a[i] - b[i]).abs() < 1e-12 * (1.0 + a[i].abs()),
+                    "{i}: {} vs {}",
+                    a[i],
+                    b[i]
+                );
             }
         }
     }

@@ -35,6 +35,29 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     combine(&acc) + tail
 }
 
+/// `[sum_{i even} a_i b_i, sum_{i odd} a_i b_i]`, with the accumulators of [`dot`]: two dot
+/// products whose terms interleave cost the passes of one.
+pub fn dot_even_odd(a: &[f64], b: &[f64]) -> [f64; 2] {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; DOT_LANES];
+    let (ca, cb) = (a.chunks_exact(DOT_LANES), b.chunks_exact(DOT_LANES));
+    let mut tail = [0.0; 2];
+    let start = n - ca.remainder().len();
+    for (i, (x, y)) in ca.remainder().iter().zip(cb.remainder()).enumerate() {
+        tail[(start + i) % 2] += x * y;
+    }
+    for (x, y) in ca.zip(cb) {
+        for k in 0..DOT_LANES {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    // DOT_LANES is even, so lane k holds the terms of parity k % 2.
+    let even: [f64; DOT_LANES / 2] = std::array::from_fn(|k| acc[2 * k]);
+    let odd: [f64; DOT_LANES / 2] = std::array::from_fn(|k| acc[2 * k + 1]);
+    [combine(&even) + tail[0], combine(&odd) + tail[1]]
+}
+
 /// `sum_{i < n} term(i)`, each component of the `K`-vector separately, with the terms
 /// spread over 4 accumulators. For short per-row terms (a band's rows) that would
 /// otherwise wait on one accumulator. Terms with long arithmetic of their own (a beam
@@ -100,6 +123,22 @@ mod tests {
             let bound: f64 = v.iter().zip(&b).map(|(x, y)| (x * y).abs()).sum::<f64>()
                 * 2.0 * (n as f64 + 1.0) * f64::EPSILON;
             prop_assert!((dot(&v, &b) - serial).abs() <= bound, "{} vs {serial}", dot(&v, &b));
+        }
+
+        #[test]
+        fn dot_even_odd_is_two_dot_products(v in proptest::collection::vec(-1.0f64..1.0, 0..100)) {
+            let b: Vec<f64> = v.iter().map(|x| 0.5 - x * x).collect();
+            let part = |r: usize| -> (f64, f64) {
+                let t = v.iter().zip(&b).enumerate().filter(|(i, _)| i % 2 == r);
+                let s = t.clone().map(|(_, (x, y))| x * y).sum();
+                (s, t.map(|(_, (x, y))| (x * y).abs()).sum::<f64>())
+            };
+            let got = dot_even_odd(&v, &b);
+            for r in 0..2 {
+                let (want, size) = part(r);
+                let bound = size * 2.0 * (v.len() as f64 + 1.0) * f64::EPSILON;
+                prop_assert!((got[r] - want).abs() <= bound, "parity {r}: {} vs {want}", got[r]);
+            }
         }
 
         #[test]
