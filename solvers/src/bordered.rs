@@ -68,11 +68,7 @@ impl BorderedBand {
         kd: usize,
         entries: &[(usize, usize, f64)],
     ) -> Result<Self, SolverError> {
-        let mut bld = BorderedBuilder::new(n, m, kd);
-        for &(r, c, v) in entries {
-            bld.add(r, c, v);
-        }
-        bld.factor()
+        BorderedBuilder::with_triplets(n, m, kd, entries).factor()
     }
 
     /// [`BorderedBand::from_triplets`], keeping the band layout whatever the profile: the
@@ -84,11 +80,7 @@ impl BorderedBand {
         kd: usize,
         entries: &[(usize, usize, f64)],
     ) -> Result<Self, SolverError> {
-        let mut bld = BorderedBuilder::new(n, m, kd);
-        for &(r, c, v) in entries {
-            bld.add(r, c, v);
-        }
-        Self::factor_parts(bld, false)
+        BorderedBuilder::with_triplets(n, m, kd, entries).factor_with(false)
     }
 
     /// The block size of the factors' block-tridiagonal profile, when the band has one and
@@ -252,6 +244,14 @@ impl BorderedBuilder {
         }
     }
 
+    fn with_triplets(n: usize, m: usize, kd: usize, entries: &[(usize, usize, f64)]) -> Self {
+        let mut bld = Self::new(n, m, kd);
+        for &(r, c, v) in entries {
+            bld.add(r, c, v);
+        }
+        bld
+    }
+
     /// Adds `v` at `(r, c)`.
     pub fn add(&mut self, r: usize, c: usize, v: f64) {
         let (n, kd) = (self.n, self.kd);
@@ -273,11 +273,16 @@ impl BorderedBuilder {
     }
 
     /// Factors what was added.
-    pub fn factor(mut self) -> Result<BorderedBand, SolverError> {
+    pub fn factor(self) -> Result<BorderedBand, SolverError> {
+        self.factor_with(true)
+    }
+
+    // `profile`: whether the factors may be packed into a block-tridiagonal profile.
+    fn factor_with(mut self, profile: bool) -> Result<BorderedBand, SolverError> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        BorderedBand::factor_parts(self, true)
+        BorderedBand::factor_parts(self, profile)
     }
 }
 
