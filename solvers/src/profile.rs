@@ -1,16 +1,16 @@
 //! The block-tridiagonal profile of a banded LU, for the bordered solver's sweeps.
 //!
 //! The step matrices are block tridiagonal: a beam node's unknowns (2 under Newmark, 4 with
-//! both collocation stages interleaved) couple only to their own node and the two next to
+//! both collocation stages interleaved) couple only to their own node and the two beside
 //! it. With blocks of `p` rows the half-bandwidth is `kd = 2 p - 1`, but row `i` of the
 //! matrix reaches back only `p + i % p` columns and forward `kd - i % p`. An LU without
 //! pivoting keeps that profile, so the rest of the band holds exact zeros: 6 of the 28
 //! entries of `L` per block of 4 rows, and 1 of 6 per block of 2.
 //!
 //! `compact` packs the factors of [`crate::bordered`]'s band layout into the profile in
-//! place, and `solve` runs both sweeps over it. A sweep then streams that share fewer
-//! bytes and multiply-adds. Dropping a product with an exact zero changes no rounding, so
-//! the solution is bitwise that of the band kernels.
+//! place, and `solve` runs both sweeps over it, so that they stream and multiply that share
+//! less. Dropping a product with an exact zero changes no rounding, so the solution is
+//! bitwise that of the band kernels.
 //!
 //! Layout, for `n` rows (a multiple of `p`):
 //! - `L`: row `i = g p + r` holds its `p + r` entries, farthest first, at
