@@ -5,8 +5,8 @@
 //! `--blocks` equal blocks of those steps, timed by an observer: on a shared machine one
 //! slow stretch then moves the figure no more than it moves one block, and the first block
 //! (cold caches, first touch of the work vectors) does not count for more than the others.
-//! `factor_ms` is the set-up: assembly,
-//! both factorizations and the consistent initial solve. `peak_rss_mb` is the process's
+//! `factor_ms` is the set-up: assembly, both factorizations and the consistent initial
+//! solve. `peak_rss_mb` is the process's
 //! high-water mark (`VmHWM`) after the level; the levels run in ascending N, so it is that
 //! level's peak. The scaling exponent is the least-squares slope of `ln(us_per_step)`
 //! against `ln N`.
