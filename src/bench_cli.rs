@@ -6,10 +6,9 @@
 //! slow stretch then moves the figure no more than it moves one block, and the first block
 //! (cold caches, first touch of the work vectors) does not count for more than the others.
 //! `factor_ms` is the set-up: assembly, both factorizations and the consistent initial
-//! solve. `peak_rss_mb` is the process's
-//! high-water mark (`VmHWM`) after the level; the levels run in ascending N, so it is that
-//! level's peak. The scaling exponent is the least-squares slope of `ln(us_per_step)`
-//! against `ln N`.
+//! solve. `peak_rss_mb` is the process's high-water mark (`VmHWM`) after the level; the
+//! levels run in ascending N, so it is that level's peak. The scaling exponent is the
+//! least-squares slope of `ln(us_per_step)` against `ln N`.
 
 use crate::cli::{load, BenchArgs, CliError};
 use crate::io::TableFile;
