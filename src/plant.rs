@@ -372,6 +372,28 @@ impl Plant {
         );
     }
 
+    /// [`Plant::internal_force_add`] for the free DOFs alone, written into `out_free`
+    /// (`out_free[i]` is DOF `FIRST_FREE + i`), to the bit the same. Only without
+    /// mass-proportional damping: the step's right-hand side then needs no zeroed buffer and
+    /// no copy.
+    pub fn internal_force_set_free(&self, scale: f64, q: &[f64], qd: &[f64], out_free: &mut [f64]) {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        hermite::bending_force_set_free(
+            &self.mesh,
+            self.params.ei,
+            scale,
+            q,
+            self.damp_stiff(),
+            qd,
+            out_free,
+        );
+        for &(i, f) in &self.load {
+            if i >= FIRST_FREE {
+                out_free[i - FIRST_FREE] -= scale * f;
+            }
+        }
+    }
+
     /// Adds `scale * (C_mass V - F)`: the part of [`Plant::internal_force_add`] that does not
     /// depend on the positions, shared by both collocation stages.
     pub fn drag_and_load_add(&self, scale: f64, theta_dot: f64, qd: &[f64], out: &mut [f64]) {

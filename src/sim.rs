@@ -747,9 +747,11 @@ impl Simulation {
             RootForces::Reaction => 0.0,
             RootForces::ShapeDerivatives => derivative_torque(p, &st.q, &st.qd),
         };
-        fill_rhs(
+        let nf = p.free_dofs();
+        self.rhs[..nf].copy_from_slice(&self.fint[FIRST_FREE..]);
+        fill_border_rhs(
             &mut self.rhs,
-            &self.fint,
+            nf,
             moment,
             &self.law,
             self.controller.as_ref(),
@@ -761,7 +763,6 @@ impl Simulation {
             known_t,
         );
         self.lu0.solve_in_place(&mut self.rhs);
-        let nf = p.free_dofs();
         let st = &mut self.st;
         st.qdd[FIRST_FREE..].copy_from_slice(&self.rhs[..nf]);
         st.theta_ddot = self.rhs[nf];
@@ -826,7 +827,7 @@ impl Simulation {
         let hs = 0.5 * dt;
         let nf = p.free_dofs();
         let st = &mut self.st;
-        self.qd_prev.copy_from_slice(&st.qd);
+        self.qd_prev[..FIRST_FREE].copy_from_slice(&st.qd[..FIRST_FREE]);
         self.xi_prev.copy_from_slice(&st.xi);
         let (th0, rate0, tau0) = (st.theta, st.theta_dot, st.tau);
         let troot0 = p.hub_torque_on_beam(st.s0, st.m0);
@@ -834,20 +835,29 @@ impl Simulation {
         // Predictors; q, qd and xi hold them until the corrector.
         let (th_p, rate_p) = nm.predict(dt, st.theta, st.theta_dot, st.theta_ddot);
         // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at N = 4096
-        // the indexed loops took a fifth of the step's instructions).
-        for ((q, qd), &qdd) in st.q[FIRST_FREE..]
+        // the indexed loops took a fifth of the step's instructions). qd_n is kept for the
+        // midpoint on the way.
+        for (((q, qd), &qdd), qd_n) in st.q[FIRST_FREE..]
             .iter_mut()
             .zip(&mut st.qd[FIRST_FREE..])
             .zip(&st.qdd[FIRST_FREE..])
+            .zip(&mut self.qd_prev[FIRST_FREE..])
         {
+            *qd_n = *qd;
             (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
         }
         for (x, xd) in st.xi.iter_mut().zip(&st.xid) {
             *x += hs * xd;
         }
 
-        self.fint.iter_mut().for_each(|v| *v = 0.0);
-        p.internal_force_add(-s, rate_p, &st.q, &st.qd, &mut self.fint);
+        // Without HHT's history or drag the forces go straight into the right-hand side.
+        let direct = alpha == 0.0 && p.damp_mass() == 0.0;
+        if direct {
+            p.internal_force_set_free(-s, &st.q, &st.qd, &mut self.rhs[..nf]);
+        } else {
+            self.fint.iter_mut().for_each(|v| *v = 0.0);
+            p.internal_force_add(-s, rate_p, &st.q, &st.qd, &mut self.fint);
+        }
         let mut moment = -s * p.internal_moment(rate_p, &st.qd);
         if alpha != 0.0 {
             for (f, fp) in self.fint.iter_mut().zip(&self.fint_prev) {
@@ -868,9 +878,12 @@ impl Simulation {
             } => derivative_torque(p, &st.q, &st.qd),
             _ => 0.0,
         };
-        fill_rhs(
+        if !direct {
+            self.rhs[..nf].copy_from_slice(&self.fint[FIRST_FREE..]);
+        }
+        fill_border_rhs(
             &mut self.rhs,
-            &self.fint,
+            nf,
             moment,
             &self.law,
             self.controller.as_ref(),
@@ -1412,12 +1425,12 @@ impl Simulation {
     }
 }
 
-/// Right-hand side: mechanical rows from `fint` (free DOFs) and `moment` (theta row), the
-/// law's output row and its state rows, all with the predictors of the step.
+/// The right-hand side's rows after the `nf` free DOFs' (which the caller fills): `moment`
+/// (theta row), the law's output row and its state rows, all with the predictors of the step.
 #[allow(clippy::too_many_arguments)]
-fn fill_rhs(
+fn fill_border_rhs(
     rhs: &mut [f64],
-    fint: &[f64],
+    nf: usize,
     moment: f64,
     law: &LinearLaw,
     ctrl: &dyn Controller,
@@ -1428,8 +1441,6 @@ fn fill_rhs(
     e: &mut [f64],
     known_t: f64,
 ) {
-    let nf = fint.len() - FIRST_FREE;
-    rhs[..nf].copy_from_slice(&fint[FIRST_FREE..]);
     rhs[nf] = moment;
     let u = ctrl.exogenous(t, e);
     rhs[nf + 1] = u + law.d_theta * theta + law.d_rate * rate + dot(&law.c, xi) + law.d_t * known_t;

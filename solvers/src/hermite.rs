@@ -472,30 +472,82 @@ pub fn bending_force_add(
     qd: &[f64],
     out: &mut [f64],
 ) {
+    bending_forces::<false, false>(mesh, ei, scale, q, c, qd, out);
+}
+
+/// `out[j - 2] = scale (K (q + c qd))_j` for the DOFs `j >= 2` of all but the first node,
+/// which is clamped: the forces go straight into a step's right-hand side, with no zeroed
+/// buffer and no copy. The same sums as [`bending_force_add`], to the bit.
+pub fn bending_force_set_free(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    out: &mut [f64],
+) {
+    bending_forces::<true, true>(mesh, ei, scale, q, c, qd, out);
+}
+
+// `SET`: write the nodes' forces instead of adding them. `FREE`: `out` starts at the second
+// node, and the first node's rows are dropped.
+#[inline(always)]
+fn bending_forces<const SET: bool, const FREE: bool>(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    out: &mut [f64],
+) {
     let se = scale * ei;
     // Each node gets the far end of element e - 1 and the near end of element e. Carrying
     // the far end in registers, instead of adding it into `out` and reading it back for
     // the next element, keeps a store-to-load round trip per element off the loop's chain.
     // The loop runs over nodes, each loaded once, with no per-element slicing.
     let mut nodes = q.chunks_exact(2).zip(qd.chunks_exact(2));
-    let mut outs = out.chunks_exact_mut(2);
+    let mut ihs = mesh.inv_lengths.iter();
     let Some((q0, v0)) = nodes.next() else {
         return;
     };
     let mut pd = damped_node(q0, v0, c);
     let mut carry = [0.0; 2];
-    for (((qn, vn), &ih), o) in nodes.zip(&mesh.inv_lengths).zip(&mut outs) {
+    if FREE {
+        // The first element's far end starts the carry; its near end would be the first
+        // node's rows.
+        let (Some((qn, vn)), Some(&ih)) = (nodes.next(), ihs.next()) else {
+            return;
+        };
         let cd = damped_node(qn, vn, c);
         let (m, u) = curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
         let f = element_force_mu(se, 2.0 * se * ih, m, u);
-        o[0] += f[0] + carry[0];
-        o[1] += f[1] + carry[1];
+        carry = [f[2], f[3]];
+        pd = cd;
+    }
+    let mut outs = out.chunks_exact_mut(2);
+    for (((qn, vn), &ih), o) in nodes.zip(ihs).zip(&mut outs) {
+        let cd = damped_node(qn, vn, c);
+        let (m, u) = curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let f = element_force_mu(se, 2.0 * se * ih, m, u);
+        if SET {
+            o[0] = f[0] + carry[0];
+            o[1] = f[1] + carry[1];
+        } else {
+            o[0] += f[0] + carry[0];
+            o[1] += f[1] + carry[1];
+        }
         carry = [f[2], f[3]];
         pd = cd;
     }
     if let Some(o) = outs.next() {
-        o[0] += carry[0];
-        o[1] += carry[1];
+        if SET {
+            o.copy_from_slice(&carry);
+        } else {
+            o[0] += carry[0];
+            o[1] += carry[1];
+        }
     }
 }
 
@@ -678,6 +730,20 @@ mod tests {
                 want[j]
             );
         }
+    }
+
+    // The free-DOF writer is the adding pass over a zeroed buffer, to the bit.
+    #[test]
+    fn free_force_writer_is_the_adding_pass() {
+        let mesh = Mesh::graded(0.1, 1.0, 6, 0.5);
+        let n = mesh.dofs();
+        let q: Vec<f64> = (0..n).map(|i| (0.9 * i as f64).sin()).collect();
+        let qd: Vec<f64> = (0..n).map(|i| (0.4 * i as f64).cos()).collect();
+        let mut all = vec![0.0; n];
+        bending_force_add(&mesh, 0.045, -1.5, &q, 0.01, &qd, &mut all);
+        let mut free = vec![f64::NAN; n - 2];
+        bending_force_set_free(&mesh, 0.045, -1.5, &q, 0.01, &qd, &mut free);
+        assert_eq!(free, all[2..]);
     }
 
     #[test]
