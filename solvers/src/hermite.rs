@@ -702,7 +702,7 @@ mod tests {
         }
     }
 
-    // The mesh loop's force, from each element's (m, u), is the assembled stiffness product.
+    // The mesh loops' forces, from each element's (m, u), are the assembled stiffness product.
     #[test]
     fn bending_force_loop_equals_assembled_product() {
         let mesh = Mesh::graded(0.1, 1.0, 5, 0.4);
@@ -729,10 +729,12 @@ mod tests {
                 got[j],
                 want[j]
             );
-        }
+        } // The free-DOF writer is the adding pass over a zeroed buffer, to the bit.
+        let mut free = vec![f64::NAN; n - 2];
+        bending_force_set_free(&mesh, ei, scale, &q, c, &qd, &mut free);
+        assert_eq!(free, got[2..]);
     }
 
-    // The free-DOF writer is the adding pass over a zeroed buffer, to the bit.
     #[test]
     fn free_force_writer_is_the_adding_pass() {
         let mesh = Mesh::graded(0.1, 1.0, 6, 0.5);
