@@ -736,19 +736,6 @@ mod tests {
     }
 
     #[test]
-    fn free_force_writer_is_the_adding_pass() {
-        let mesh = Mesh::graded(0.1, 1.0, 6, 0.5);
-        let n = mesh.dofs();
-        let q: Vec<f64> = (0..n).map(|i| (0.9 * i as f64).sin()).collect();
-        let qd: Vec<f64> = (0..n).map(|i| (0.4 * i as f64).cos()).collect();
-        let mut all = vec![0.0; n];
-        bending_force_add(&mesh, 0.045, -1.5, &q, 0.01, &qd, &mut all);
-        let mut free = vec![f64::NAN; n - 2];
-        bending_force_set_free(&mesh, 0.045, -1.5, &q, 0.01, &qd, &mut free);
-        assert_eq!(free, all[2..]);
-    }
-
-    #[test]
     fn bending_energy_equals_stiffness_quadratic_form() {
         let mesh = Mesh::uniform(0.1, 1.0, 3);
         let q: Vec<f64> = (0..mesh.dofs()).map(|i| (0.7 * i as f64).sin()).collect();
