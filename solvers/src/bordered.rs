@@ -445,27 +445,35 @@ impl NegMulAdd for Fused {
     }
 }
 
+/// Runs `kernel::<C, A>(n, lu, b)` with the fused multiply-add where the CPU has one. The
+/// binary stays baseline x86-64: on x86-64 a copy of the kernel compiled with FMA is picked
+/// at run time, and its results differ from the portable copy's in the last bits only.
+macro_rules! sweep_with_fma {
+    ($kernel:ident::<$c:ident>($n:expr, $lu:expr, $b:expr)) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "fma")]
+            unsafe fn with_fma<const C: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
+                $kernel::<C, $crate::bordered::Fused>(n, lu, b)
+            }
+            if std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has FMA, as just checked.
+                return unsafe { with_fma::<$c>($n, $lu, $b) };
+            }
+        }
+        #[cfg(target_arch = "aarch64")]
+        return $kernel::<$c, $crate::bordered::Fused>($n, $lu, $b);
+        #[allow(unreachable_code)]
+        $kernel::<$c, $crate::bordered::Separate>($n, $lu, $b)
+    }};
+}
+pub(crate) use sweep_with_fma;
+
 fn band_solve_fixed<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
     if n < 2 * KD + 2 {
         return band_solve_generic(n, KD, lu, b);
     }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU has FMA, as just checked.
-        return unsafe { band_solve_fma::<KD>(n, lu, b) };
-    }
-    #[cfg(target_arch = "aarch64")]
-    return band_solve_kernel::<KD, Fused>(n, lu, b);
-    #[allow(unreachable_code)]
-    band_solve_kernel::<KD, Separate>(n, lu, b)
-}
-
-// The binary stays baseline x86-64; this copy of the kernel is compiled with FMA and picked
-// at run time. Its results differ from the portable copy's in the last bits only.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn band_solve_fma<const KD: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
-    band_solve_kernel::<KD, Fused>(n, lu, b)
+    sweep_with_fma!(band_solve_kernel::<KD>(n, lu, b))
 }
 
 // The sweeps are serial: row i waits for row i - 1 (forward) or i + 1 (backward). The

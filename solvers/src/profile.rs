@@ -21,7 +21,7 @@
 //! Entries that would fall outside the matrix, in the first and last rows, are stored as
 //! the zeros the band layout holds there.
 
-use crate::bordered::{Fused, NegMulAdd, Separate};
+use crate::bordered::{sweep_with_fma, NegMulAdd};
 
 /// The block size `p` if the band factors `lu` (in the layout of [`crate::bordered`], half-
 /// bandwidth `kd`) have the block-tridiagonal profile: `kd = 2 p - 1`, `n` a multiple of `p`
@@ -80,22 +80,7 @@ pub(crate) fn solve(n: usize, p: usize, lu: &[f64], b: &mut [f64]) {
 }
 
 fn solve_fixed<const R: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU has FMA, as just checked.
-        return unsafe { solve_fma::<R>(n, lu, b) };
-    }
-    #[cfg(target_arch = "aarch64")]
-    return kernel::<R, Fused>(n, lu, b);
-    #[allow(unreachable_code)]
-    kernel::<R, Separate>(n, lu, b)
-}
-
-// As for the band kernel: an FMA copy, picked at run time.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn solve_fma<const R: usize>(n: usize, lu: &[f64], b: &mut [f64]) {
-    kernel::<R, Fused>(n, lu, b)
+    sweep_with_fma!(kernel::<R>(n, lu, b))
 }
 
 /// Sizes of a group of `p` rows in `L` and in `[1/D | U1]`, and the offset of row `r` in each.
