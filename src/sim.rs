@@ -37,6 +37,7 @@ use crate::lyapunov::{LyapunovViolation, Monitor};
 use crate::plant::{dot, EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::collocation::Tableau;
+use slewlab_solvers::csym::{CsymBordered, CsymBuilder, StagePairs, C64};
 use slewlab_solvers::newmark::NewmarkParams;
 use slewlab_solvers::SolverError;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -174,6 +175,21 @@ pub struct SimConfig {
     /// Offer observers a [`Checkpoint`] every this many steps (0: never; an interrupted run
     /// always offers one).
     pub checkpoint_every: u64,
+    /// How the collocation schemes solve their stages (default: one complex system).
+    pub stage_solve: StageSolve,
+}
+
+/// How a two-stage collocation step solves for its stages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StageSolve {
+    /// Through the tableau's complex eigenvalues: one complex symmetric band of the beam's
+    /// half-bandwidth, a third of the factor bytes of the real system
+    /// ([`slewlab_solvers::csym`]).
+    #[default]
+    Complex,
+    /// Both stages as one real system, interleaved per DOF at twice the half-bandwidth: the
+    /// reference the complex solve is checked against.
+    Real,
 }
 
 impl SimConfig {
@@ -187,6 +203,7 @@ impl SimConfig {
             lyapunov_rel_tol: 1e-12,
             ablation: Ablation::default(),
             checkpoint_every: 0,
+            stage_solve: StageSolve::Complex,
         }
     }
 
@@ -532,8 +549,8 @@ pub struct Simulation {
     controller: Box<dyn Controller>,
     law: LinearLaw,
     cfg: SimConfig,
-    /// The step matrix (Newmark: one time level; Gauss-Legendre: both stages).
-    lu: BorderedBand,
+    /// The step matrix (Newmark: one time level; the collocation schemes: both stages).
+    lu: StepMatrix,
     /// The instantaneous (dt = 0) matrix: consistent accelerations, torque and root
     /// forces for a given state, at t = 0 and, under Gauss-Legendre, at every step's end.
     lu0: BorderedBand,
@@ -647,14 +664,30 @@ impl Simulation {
                     cfg.ablation,
                     &mut |r, c, v| bld.add(r, c, v),
                 );
-                (bld.factor()?, Vec::new())
+                (StepMatrix::Band(bld.factor()?), Vec::new())
             }
             Integrator::GaussLegendre2 | Integrator::RadauIIA2 => {
-                // Stages interleaved per DOF keep the band: half-bandwidth 2 kd + 1.
                 let tab = cfg.integrator.tableau().expect("a collocation scheme");
-                let mut bld = BorderedBuilder::new(2 * nf, 2 * (nsys - nf), 2 * kd + 1);
-                assemble_collocation(&plant, &law, cfg.dt, &tab, &mut |r, c, v| bld.add(r, c, v));
-                (bld.factor()?, vec![0.0; 2 * nsys])
+                let lu = match StagePairs::from_tableau(tab.a) {
+                    Some(pairs) if cfg.stage_solve == StageSolve::Complex => {
+                        let mut bld = CsymBuilder::new(nf, nsys - nf, kd);
+                        let coupling = Coupling::complex(cfg.dt, &pairs);
+                        assemble_collocation(&plant, &law, &coupling, &mut |r, c, v| {
+                            bld.add(r, c, v)
+                        });
+                        StepMatrix::Pairs(bld.factor()?, pairs)
+                    }
+                    _ => {
+                        // Stages interleaved per DOF keep the band: half-bandwidth 2 kd + 1.
+                        let mut bld = BorderedBuilder::new(2 * nf, 2 * (nsys - nf), 2 * kd + 1);
+                        let coupling = Coupling::real(cfg.dt, &tab);
+                        assemble_collocation(&plant, &law, &coupling, &mut |r, c, v| {
+                            bld.add(r, c, v)
+                        });
+                        StepMatrix::Band(bld.factor()?)
+                    }
+                };
+                (lu, vec![0.0; 2 * nsys])
             }
         };
         let mut sim = Self {
@@ -1018,7 +1051,7 @@ impl Simulation {
             rs[border + 2 + i] =
                 u + law.d_theta * th_i + law.d_rate * st.theta_dot + dot(&law.c, &st.xi);
             for k in 0..ns {
-                rs[border + 4 + i * ns + k] = self.e[k]
+                rs[border + 4 + 2 * k + i] = self.e[k]
                     + dot(&law.a[k * ns..(k + 1) * ns], &st.xi)
                     + law.b_theta[k] * th_i
                     + law.b_rate[k] * st.theta_dot;
@@ -1028,7 +1061,7 @@ impl Simulation {
         let rs = &self.rhs_stages;
         let thdd = [rs[border], rs[border + 1]];
         let tau = [rs[border + 2], rs[border + 3]];
-        let xid = |j: usize, k: usize| rs[border + 4 + j * ns + k];
+        let xid = |j: usize, k: usize| rs[border + 4 + 2 * k + j];
         debug_assert_eq!(rs.len(), 2 * (nf + nb));
 
         // The rate of M at each stage: dM = h sum_i b_i rate(Y_i), exactly for Gauss-Legendre,
@@ -1095,7 +1128,7 @@ impl Simulation {
             st.theta_ddot = thdd[1];
             st.tau = tau[1];
             for k in 0..ns {
-                st.xid[k] = rs[border + 4 + ns + k];
+                st.xid[k] = rs[border + 4 + 2 * k + 1];
             }
             self.recover_root_forces();
         } else {
@@ -1533,83 +1566,137 @@ fn assemble(
     }
 }
 
-/// The two-stage collocation step matrix. Unknowns and rows are ordered with the two
-/// stages interleaved per beam DOF (`2 a + i`), which keeps a band, followed by the border
-/// `(thetaddot_1, thetaddot_2, tau_1, tau_2, xidot_1, xidot_2)`.
+/// A factored step matrix.
+enum StepMatrix {
+    Band(BorderedBand),
+    /// A collocation step's stages as one complex system, with the map of its real pairs.
+    Pairs(CsymBordered, StagePairs),
+}
+
+impl StepMatrix {
+    fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        match self {
+            Self::Band(b) => b.solve_in_place(rhs),
+            Self::Pairs(c, pairs) => c.solve_pairs_in_place(pairs, rhs),
+        }
+    }
+}
+
+/// How the stages of a two-stage collocation step couple: stage `i`'s equations take stage
+/// `j`'s accelerations through `d_ij M + a_ij C + a2_ij K`. Either both real stages
+/// (`d = I`, `a = h A`, `a2 = h^2 A^2`) or, through the tableau's complex eigenvalue
+/// `lambda` ([`StagePairs`]), one complex stage (`d = 1`, `a = h lambda`, `a2 = a^2`).
+struct Coupling<T> {
+    stages: usize,
+    d: [[T; 2]; 2],
+    a: [[T; 2]; 2],
+    a2: [[T; 2]; 2],
+}
+
+impl Coupling<f64> {
+    fn real(h: f64, tab: &Tableau) -> Self {
+        let a2 = tab.a_squared();
+        Self {
+            stages: 2,
+            d: [[1.0, 0.0], [0.0, 1.0]],
+            a: tab.a.map(|r| r.map(|v| h * v)),
+            a2: a2.map(|r| r.map(|v| h * h * v)),
+        }
+    }
+}
+
+impl Coupling<C64> {
+    fn complex(h: f64, pairs: &StagePairs) -> Self {
+        let (one, mu, zero) = (C64::new(1.0, 0.0), pairs.lambda * h, C64::default());
+        Self {
+            stages: 1,
+            d: [[one, zero], [zero, zero]],
+            a: [[mu, zero], [zero, zero]],
+            a2: [[mu * mu, zero], [zero, zero]],
+        }
+    }
+}
+
+/// The two-stage collocation step matrix. Every unknown comes as its stages, `S u + i`
+/// (unknown `u`, stage `i`, `S` stages of `coupling`): the beam DOFs first, which keeps a
+/// band, then the border `thetaddot`, `tau` and the law's `xidot`.
 ///
 /// ```text
-/// stage i, beam and hub rows:  sum_j [delta_ij M + h a_ij C + h^2 (A^2)_ij K] a_j - e_theta tau_i = rhs_i
+/// stage i, beam and hub rows:  sum_j [d_ij M + a_ij C + a2_ij K] a_j - e_theta tau_i = rhs_i
 /// stage i, law rows:           as in `assemble`, with theta_i, thetadot_i, xi_i the stage values
 /// ```
-fn assemble_collocation(
+fn assemble_collocation<T>(
     p: &Plant,
     law: &LinearLaw,
-    h: f64,
-    tab: &Tableau,
-    add: &mut dyn FnMut(usize, usize, f64),
-) {
+    coupling: &Coupling<T>,
+    add: &mut dyn FnMut(usize, usize, T),
+) where
+    T: Copy
+        + From<f64>
+        + std::ops::Add<Output = T>
+        + std::ops::Mul<f64, Output = T>
+        + std::ops::Neg<Output = T>,
+{
     let nf = p.free_dofs();
     let ns = law.n_states();
-    let ga = tab.a;
-    let a2 = tab.a_squared();
+    let Coupling { stages, d, a, a2 } = *coupling;
     let (am, bk) = (p.damp_mass(), p.damp_stiff());
     let ir = p.params.ir;
-    let bo = 2 * nf;
-    let th = |i: usize| bo + i;
-    let tau = |i: usize| bo + 2 + i;
-    let xi = |i: usize, k: usize| bo + 4 + i * ns + k;
-    let delta = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
+    let at = |u: usize, i: usize| stages * u + i;
+    let th = |i: usize| at(nf, i);
+    let tau = |i: usize| at(nf + 1, i);
+    let xi = |i: usize, k: usize| at(nf + 2 + k, i);
     // Mass and stiffness coefficients of the (i, j) stage coupling.
-    let cm = |i: usize, j: usize| delta(i, j) + h * ga[i][j] * am;
-    let ck = |i: usize, j: usize| h * ga[i][j] * bk + h * h * a2[i][j];
+    let cm = |i: usize, j: usize| d[i][j] + a[i][j] * am;
+    let ck = |i: usize, j: usize| a[i][j] * bk + a2[i][j];
+    let one = T::from(1.0);
     for (r, c, mv) in p.mass.upper_entries() {
         if r < FIRST_FREE || c < FIRST_FREE {
             continue;
         }
         let kv = p.stiffness.get(r, c);
-        let (a, b) = (r - FIRST_FREE, c - FIRST_FREE);
-        for i in 0..2 {
-            for j in 0..2 {
-                let v = mv * cm(i, j) + kv * ck(i, j);
-                add(2 * a + i, 2 * b + j, v);
-                if a != b {
-                    add(2 * b + i, 2 * a + j, v);
+        let (ra, cb) = (r - FIRST_FREE, c - FIRST_FREE);
+        for i in 0..stages {
+            for j in 0..stages {
+                let v = cm(i, j) * mv + ck(i, j) * kv;
+                add(at(ra, i), at(cb, j), v);
+                if ra != cb {
+                    add(at(cb, i), at(ra, j), v);
                 }
             }
         }
     }
-    for d in FIRST_FREE..p.dofs() {
-        let a = d - FIRST_FREE;
-        for i in 0..2 {
-            for j in 0..2 {
-                let v = p.m_r[d] * cm(i, j);
-                add(2 * a + i, th(j), v);
-                add(th(i), 2 * a + j, v);
+    for dof in FIRST_FREE..p.dofs() {
+        let u = dof - FIRST_FREE;
+        for i in 0..stages {
+            for j in 0..stages {
+                let v = cm(i, j) * p.m_r[dof];
+                add(at(u, i), th(j), v);
+                add(th(i), at(u, j), v);
             }
         }
     }
-    for i in 0..2 {
-        for j in 0..2 {
-            add(th(i), th(j), ir * delta(i, j) + p.i_beam * cm(i, j));
+    for i in 0..stages {
+        for j in 0..stages {
+            add(th(i), th(j), d[i][j] * ir + cm(i, j) * p.i_beam);
             // Law output row at stage i, with T_i = tau_i - I_r thetaddot_i.
-            let dth = -(law.d_theta * h * h * a2[i][j] + law.d_rate * h * ga[i][j])
-                + delta(i, j) * law.d_t * ir;
+            let dth = -(a2[i][j] * law.d_theta + a[i][j] * law.d_rate) + d[i][j] * (law.d_t * ir);
             add(tau(i), th(j), dth);
             for k in 0..ns {
-                add(tau(i), xi(j, k), -law.c[k] * h * ga[i][j]);
-                let bth = -(law.b_theta[k] * h * h * a2[i][j] + law.b_rate[k] * h * ga[i][j])
-                    + delta(i, j) * law.b_t[k] * ir;
+                add(tau(i), xi(j, k), a[i][j] * -law.c[k]);
+                let bth = -(a2[i][j] * law.b_theta[k] + a[i][j] * law.b_rate[k])
+                    + d[i][j] * (law.b_t[k] * ir);
                 add(xi(i, k), th(j), bth);
                 for l in 0..ns {
-                    let v = delta(i, j) * delta(k, l) - law.a[k * ns + l] * h * ga[i][j];
-                    add(xi(i, k), xi(j, l), v);
+                    let id = if k == l { d[i][j] } else { d[i][j] * 0.0 };
+                    add(xi(i, k), xi(j, l), id + a[i][j] * -law.a[k * ns + l]);
                 }
             }
         }
-        add(th(i), tau(i), -1.0);
-        add(tau(i), tau(i), 1.0 - law.d_t);
+        add(th(i), tau(i), -one);
+        add(tau(i), tau(i), one * (1.0 - law.d_t));
         for k in 0..ns {
-            add(xi(i, k), tau(i), -law.b_t[k]);
+            add(xi(i, k), tau(i), one * -law.b_t[k]);
         }
     }
 }

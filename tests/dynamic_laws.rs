@@ -171,3 +171,53 @@ fn discrete_multiplier_finds_lambda_and_m_never_rises_between_updates() {
     );
     assert!(worst <= 1e-12 * s.m0.abs(), "identity residual {worst:e}");
 }
+
+// The collocation steps solve their stages as one complex system (the tableau's complex
+// eigenvalues); the real system of both stages is the reference. Both are exact solves of
+// the same equations, so they agree to round-off: a wrong map of the pairs, of the border
+// or of the law's states would show at O(1).
+#[test]
+fn complex_stage_solve_equals_the_real_one() {
+    use slewlab::sim::StageSolve;
+    for integrator in [Integrator::RadauIIA2, Integrator::GaussLegendre2] {
+        let rec = |stage_solve| {
+            let mut cfg = SimConfig::new(2e-3, 0.6);
+            cfg.integrator = integrator;
+            cfg.stage_solve = stage_solve;
+            let law = IntegralAction {
+                a: 1.0,
+                b: 3.0,
+                c1: 0.4,
+                c2: 0.1,
+                k: 0.7,
+            };
+            let init = InitialState {
+                theta: THETA0,
+                theta_dot: 0.0,
+            };
+            run(PlantParams::benchmark(), 12, Box::new(law), init, cfg, 1).1
+        };
+        let (c, r) = (rec(StageSolve::Complex), rec(StageSolve::Real));
+        for path in [
+            "hub/theta",
+            "hub/torque",
+            "beam/root_shear",
+            "beam/root_moment",
+            "lyapunov/M",
+        ] {
+            let scale = max_abs(r.signal(path));
+            let d = max_diff(c.signal(path), r.signal(path));
+            assert!(
+                d <= 1e-11 * scale,
+                "{integrator:?} {path}: {d:e} of {scale:e}"
+            );
+        }
+        let states = |r: &slewlab::record::Recorder| r.states.concat();
+        let (sc, sr) = (states(&c), states(&r));
+        assert!(!sr.is_empty());
+        assert!(
+            max_diff(&sc, &sr) <= 1e-11 * max_abs(&sr),
+            "{integrator:?} law states"
+        );
+    }
+}

@@ -14,6 +14,9 @@
 //!   allocating (the symbolic and numeric factorizations are kept).
 //! - [`newmark`]: parameters of the Newmark family (average acceleration, HHT-alpha) with
 //!   their admissible ranges checked, and the predictor/corrector formulas.
+//! - [`csym`]: complex symmetric bordered bands, and the real two-stage collocation systems
+//!   solved through one of them (the tableau's complex eigenvalues), at a third of the
+//!   factor bytes.
 //! - [`collocation`]: two-stage Gauss-Legendre (order 4, exact discrete Lyapunov identity)
 //!   and Radau IIA (order 3, L-stable, algebraically stable) tableaux.
 //! - [`profile`]: the block-tridiagonal profile of the bordered solver's band factors,
@@ -36,6 +39,7 @@ pub mod arnoldi;
 pub mod band;
 pub mod bordered;
 pub mod collocation;
+pub mod csym;
 pub mod eigen;
 pub mod hermite;
 pub mod lti;
