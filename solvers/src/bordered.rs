@@ -427,6 +427,33 @@ fn band_solve_generic(n: usize, kd: usize, lu: &[f64], b: &mut [f64]) {
 /// `c - a b`, rounded twice or, where the CPU has it, fused into one multiply-add.
 pub(crate) trait NegMulAdd {
     fn nma(a: f64, b: f64, c: f64) -> f64;
+
+    /// `c - a b` on both lanes of a pair, with the same rounding as `nma`. On x86-64 as one
+    /// packed instruction: LLVM did not pack the complex sweeps of [`crate::csym`] by itself.
+    #[inline(always)]
+    fn nma2(a: f64, b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+        [Self::nma(a, b[0], c[0]), Self::nma(a, b[1], c[1])]
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod packed {
+    use std::arch::x86_64::{__m128d, _mm_set1_pd};
+    #[inline(always)]
+    pub fn to(v: [f64; 2]) -> __m128d {
+        // SAFETY: both are two f64 in the same layout.
+        unsafe { std::mem::transmute::<[f64; 2], __m128d>(v) }
+    }
+    #[inline(always)]
+    pub fn from(v: __m128d) -> [f64; 2] {
+        // SAFETY: as above.
+        unsafe { std::mem::transmute::<__m128d, [f64; 2]>(v) }
+    }
+    #[inline(always)]
+    pub fn splat(a: f64) -> __m128d {
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe { _mm_set1_pd(a) }
+    }
 }
 
 pub(crate) struct Separate;
@@ -435,6 +462,15 @@ impl NegMulAdd for Separate {
     fn nma(a: f64, b: f64, c: f64) -> f64 {
         c - a * b
     }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn nma2(a: f64, b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+        use std::arch::x86_64::{_mm_mul_pd, _mm_sub_pd};
+        // SAFETY: SSE2 is part of x86-64.
+        let r = unsafe { _mm_sub_pd(packed::to(c), _mm_mul_pd(packed::splat(a), packed::to(b))) };
+        packed::from(r)
+    }
 }
 
 pub(crate) struct Fused;
@@ -442,6 +478,17 @@ impl NegMulAdd for Fused {
     #[inline(always)]
     fn nma(a: f64, b: f64, c: f64) -> f64 {
         (-a).mul_add(b, c)
+    }
+
+    // Only ever inlined into the copies compiled with FMA (`sweep_with_fma`,
+    // `csym::CsymBordered::solve_fma`), which check the CPU first.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn nma2(a: f64, b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+        use std::arch::x86_64::_mm_fnmadd_pd;
+        // SAFETY: callers run on a CPU with FMA (see above).
+        let r = unsafe { _mm_fnmadd_pd(packed::splat(a), packed::to(b), packed::to(c)) };
+        packed::from(r)
     }
 }
 

@@ -38,7 +38,6 @@
 use crate::bordered::{Fused, NegMulAdd, Separate};
 use crate::SolverError;
 use nalgebra::{Complex, DMatrix};
-use std::cell::Cell;
 
 /// A complex number, `re + i im`.
 pub type C64 = Complex<f64>;
@@ -179,7 +178,7 @@ pub struct CsymBordered {
     m: usize,
     kd: usize,
     /// Row `i`: `L[i, i - kd .. i]` (unit lower `L`, zeros outside the matrix), then
-    /// `1 / D[i]`; `kd + 1` entries.
+    /// `1 / D[i]`; `kd + 1` entries. Then `kd` rows of zeros.
     rows: Vec<C64>,
     /// The nonzero border columns `j` of `E`, and `D^{-1} L^{-1} E` there.
     e_cols: Vec<usize>,
@@ -300,7 +299,7 @@ impl CsymBordered {
         type P = [f64; 2];
         #[inline(always)]
         fn nma2<A: NegMulAdd>(a: f64, b: P, c: P) -> P {
-            [A::nma(a, b[0], c[0]), A::nma(a, b[1], c[1])]
+            A::nma2(a, b, c)
         }
         // c - l x, with xi = i x.
         #[inline(always)]
@@ -339,53 +338,39 @@ impl CsymBordered {
         let mut x2 = [C64::default(); 8];
         let x2 = &mut x2[..self.m];
         Self::border(&self.s_inv, &mut self.t, pairs, r2, x2);
-        // Backward: x1 = L^{-T} (D^{-1} z - e x2); pend[k] is the sum of row j - k. The
-        // right-hand side is read three rows ahead of where the solution is written, through
-        // cells, since both walk the same slice.
+        // Backward: x1 = L^{-T} (D^{-1} z - e x2), row i from the bottom up:
+        // x_i = y_i - L[i+3, i] x_{i+3} - L[i+2, i] x_{i+2} - L[i+1, i] x_{i+1}. Those entries
+        // lie in the three rows below, just read, so they come from the cache through three
+        // walks lagging by 1-3 rows over the zero rows that pad the factors; every access to
+        // the right-hand side is at row i. (Carried in registers instead, they ran the loop
+        // out of them, and LLVM fell back to scalar code.)
         let ex = x2[self.e_cols[0]];
         let (ex, exi) = ([ex.re, ex.im], [-ex.im, ex.re]);
-        // y_i = D_i^{-1} z_i - e_i x2.
-        let y = |z: &[Cell<f64>], row: &[C64], ek: C64| {
-            let z = [z[0].get(), z[1].get()];
-            let d = row[3];
-            let w = nma2::<A>(-d.im, times_i(z), [d.re * z[0], d.re * z[1]]);
-            cnma::<A>(ek, ex, exi, w)
-        };
         let (u_re, u_im) = (
             [2.0 * pairs.u[0].re, 2.0 * pairs.u[1].re],
             [2.0 * pairs.u[0].im, 2.0 * pairs.u[1].im],
         );
-        // Row j: x_j is complete; it updates the rows above, and row j - 3 enters with `next`.
-        let back_row = |pend: &mut [P; 3], row: &[C64], next: P, out: &[Cell<f64>]| {
-            let x = pend[0];
-            let xi = times_i(x);
-            *pend = [
-                cnma::<A>(row[2], x, xi, pend[1]),
-                cnma::<A>(row[1], x, xi, pend[2]),
-                cnma::<A>(row[0], x, xi, next),
-            ];
-            let o = nma2::<A>(x[1], u_im, [x[0] * u_re[0], x[0] * u_re[1]]);
-            out[0].set(o[0]);
-            out[1].set(o[1]);
-        };
-        let cells = Cell::from_mut(r1).as_slice_of_cells();
-        let at = |i: usize| (&cells[2 * i..2 * i + 2], &rows[4 * i..4 * i + 4], e[i]);
-        let mut pend = [n - 1, n - 2, n - 3].map(|i| {
-            let (z, row, ek) = at(i);
-            y(z, row, ek)
-        });
-        let mut write = cells.chunks_exact(2).rev().zip(rows.chunks_exact(4).rev());
-        let ahead = cells[..2 * (n - 3)]
-            .chunks_exact(2)
+        let below = |k: usize| self.rows[4 * k..4 * (n + k)].chunks_exact(4).rev();
+        let (mut win, mut wini) = ([[0.0; 2]; 3], [[0.0; 2]; 3]);
+        let walk = rows
+            .chunks_exact(4)
             .rev()
-            .zip(rows[..4 * (n - 3)].chunks_exact(4).rev())
-            .zip(e[..n - 3].iter().rev());
-        // `ahead` first: at its end the zip stops without taking a row from `write`.
-        for (((z, zrow), ek), (out, row)) in ahead.zip(write.by_ref()) {
-            back_row(&mut pend, row, y(z, zrow, *ek), out);
-        }
-        for (out, row) in write {
-            back_row(&mut pend, row, [0.0; 2], out);
+            .zip(r1.chunks_exact_mut(2).rev())
+            .zip(e.iter().rev())
+            .zip(below(1).zip(below(2)).zip(below(3)));
+        for (((row, r), ek), ((b1, b2), b3)) in walk {
+            let d = row[3];
+            let z = [r[0], r[1]];
+            let y = nma2::<A>(-d.im, times_i(z), [d.re * z[0], d.re * z[1]]);
+            let mut x = cnma::<A>(*ek, ex, exi, y);
+            // win[k] = x_{i+3-k}: the farthest first, the newest last.
+            x = cnma::<A>(b3[0], win[0], wini[0], x);
+            x = cnma::<A>(b2[1], win[1], wini[1], x);
+            x = cnma::<A>(b1[2], win[2], wini[2], x);
+            let o = nma2::<A>(x[1], u_im, [x[0] * u_re[0], x[0] * u_re[1]]);
+            r.copy_from_slice(&o);
+            win = [win[1], win[2], x];
+            wini = [wini[1], wini[2], times_i(x)];
         }
         for (r, x) in r2.chunks_exact_mut(2).zip(x2.iter()) {
             r.copy_from_slice(&pairs.outward(*x));
@@ -469,7 +454,8 @@ impl CsymBordered {
 fn ldlt(n: usize, kd: usize, b: &[C64]) -> Result<Vec<C64>, SolverError> {
     let w = 2 * kd + 1;
     let at = |i: usize, j: usize| b[i * w + (j + kd - i)];
-    let mut rows = vec![C64::default(); n * (kd + 1)];
+    // kd zero rows past the end, for the kernel's lagging walks.
+    let mut rows = vec![C64::default(); (n + kd) * (kd + 1)];
     let mut d = vec![C64::default(); n];
     for i in 0..n {
         let lo = i.saturating_sub(kd);
@@ -483,8 +469,9 @@ fn ldlt(n: usize, kd: usize, b: &[C64]) -> Result<Vec<C64>, SolverError> {
                 });
             }
         }
-        let row_norm = (lo..=(i + kd).min(n - 1))
-            .map(|j| at(i, j).norm())
+        // Squared moduli: `norm` calls hypot, which took half the factorization's time.
+        let row_norm2 = (lo..=(i + kd).min(n - 1))
+            .map(|j| at(i, j).norm_sqr())
             .fold(0.0, f64::max);
         // l_ij d_j = a_ij - sum_k l_ik d_k l_jk, k < j.
         for j in lo..i {
@@ -500,7 +487,7 @@ fn ldlt(n: usize, kd: usize, b: &[C64]) -> Result<Vec<C64>, SolverError> {
             piv -= l * l * d[k];
         }
         let finite = piv.re.is_finite() && piv.im.is_finite();
-        if !(piv.norm() > 1e-14 * row_norm && finite) {
+        if !(piv.norm_sqr() > 1e-28 * row_norm2 && finite) {
             return Err(SolverError::Factorization {
                 n,
                 reason: format!(
