@@ -1,13 +1,14 @@
 //! Cost against mesh size, N = 64 to 65536 elements, for the parts of a run: assembly of
 //! the plant, set-up (assembly of the step matrices, both factorizations and the initial
-//! solve) and one time step (Radau IIA, as in the scenarios, and Newmark). Throughput is in
+//! solve) and one time step (Radau IIA, as in the scenarios, with its stages as one complex
+//! system and, for comparison, as the real system of both; and Newmark). Throughput is in
 //! DOFs for the set-up parts and in DOF-steps for the step, so criterion's elements/s is
 //! DOF-steps per second.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use slewlab::control::ConstantGain;
 use slewlab::plant::{Plant, PlantParams};
-use slewlab::sim::{InitialState, Integrator, SimConfig, Simulation};
+use slewlab::sim::{InitialState, Integrator, SimConfig, Simulation, StageSolve};
 use slewlab_solvers::hermite::Mesh;
 use std::time::Duration;
 
@@ -19,9 +20,10 @@ fn plant(n: usize) -> Plant {
     Plant::with_mesh(p, mesh)
 }
 
-fn sim(n: usize, integrator: Integrator) -> Simulation {
+fn sim(n: usize, integrator: Integrator, stage_solve: StageSolve) -> Simulation {
     let mut cfg = SimConfig::new(1e-3, 1.0);
     cfg.integrator = integrator;
+    cfg.stage_solve = stage_solve;
     Simulation::new(
         plant(n),
         Box::new(ConstantGain::paper()),
@@ -52,21 +54,30 @@ fn setup(c: &mut Criterion) {
     for n in SIZES {
         g.throughput(Throughput::Elements(2 * n as u64 + 2));
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
-            b.iter(|| sim(n, Integrator::RadauIIA2))
+            b.iter(|| sim(n, Integrator::RadauIIA2, StageSolve::Complex))
         });
     }
     g.finish();
 }
 
 fn step(c: &mut Criterion) {
-    for (name, integrator) in [
-        ("step_radau", Integrator::RadauIIA2),
-        ("step_newmark", Integrator::average_acceleration()),
+    for (name, integrator, stages) in [
+        ("step_radau", Integrator::RadauIIA2, StageSolve::Complex),
+        (
+            "step_radau_real_stages",
+            Integrator::RadauIIA2,
+            StageSolve::Real,
+        ),
+        (
+            "step_newmark",
+            Integrator::average_acceleration(),
+            StageSolve::Complex,
+        ),
     ] {
         let mut g = c.benchmark_group(name);
         g.sample_size(10).measurement_time(Duration::from_secs(2));
         for n in SIZES {
-            let mut s = sim(n, integrator);
+            let mut s = sim(n, integrator, stages);
             g.throughput(Throughput::Elements(2 * n as u64 + 2));
             g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
                 b.iter(|| s.advance(1))

@@ -20,13 +20,18 @@
 //! `M + gamma dt C + beta dt^2 K`, mass-dominated and well conditioned although `K` alone
 //! has a condition number of order N^4. The matrix is constant for a fixed `dt`, so it is
 //! factored once (plus once more for the consistent initial accelerations at `t = 0`), as a
-//! banded Cholesky of the beam block with a dense Schur complement for the border (hub,
-//! torque, law states), and each step then costs O(N) with no allocation.
+//! banded LU without pivoting of the beam block with a dense Schur complement for the border
+//! (hub, torque, law states), and each step then costs O(N) with no allocation.
 //!
 //! The two-stage collocation schemes (Gauss-Legendre, Radau IIA; see
-//! `slewlab_solvers::collocation`) solve the same equations at both stages at once, with
-//! the stages interleaved per beam DOF so that the matrix keeps a band. The end-point
-//! torque and root forces then come from the instantaneous (dt = 0) system at the new state.
+//! `slewlab_solvers::collocation`) solve the same equations at both stages at once. Their
+//! stages couple through the tableau `A` alone, and `A` has complex eigenvalues, so the
+//! coupled system reduces to one complex symmetric system of the beam's size and
+//! half-bandwidth ([`StageSolve::Complex`], `slewlab_solvers::csym`), with the border along.
+//! The real system of both stages, interleaved per DOF so that it keeps a band, is kept as
+//! the reference ([`StageSolve::Real`]). Radau IIA is stiffly accurate: its end-point torque
+//! and root forces are stage 2's. Gauss-Legendre's come from the instantaneous (dt = 0)
+//! system at the new state.
 //!
 //! # Output
 //! Output is an observer ([`Observer`]): the HDF5 writer, an in-memory recorder for tests
