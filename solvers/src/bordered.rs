@@ -90,16 +90,10 @@ impl BorderedBand {
     }
 
     fn factor_parts(parts: BorderedBuilder, profile: bool) -> Result<Self, SolverError> {
-        let BorderedBuilder {
-            n,
-            m,
-            kd,
-            b,
-            e,
-            f,
-            g,
-            ..
-        } = parts;
+        let BorderedBuilder { b, border } = parts;
+        let Border {
+            n, m, kd, e, f, g, ..
+        } = border;
         let mut lu = band_lu(n, kd, b)?;
         let blocks = if profile {
             crate::profile::block_size(n, kd, &lu)
@@ -109,19 +103,11 @@ impl BorderedBand {
         if let Some(p) = blocks {
             crate::profile::compact(n, kd, p, &mut lu);
         }
-        let (e_cols, mut w): (Vec<usize>, Vec<Vec<f64>>) = e
-            .into_iter()
-            .enumerate()
-            .filter(|(_, c)| c.iter().any(|&v| v != 0.0))
-            .unzip();
+        let (e_cols, mut w) = Border::nonzero(e);
         for col in &mut w {
             sweeps(n, kd, blocks, &lu, col);
         }
-        let (mut f_rows, mut f): (Vec<usize>, Vec<Vec<f64>>) = f
-            .into_iter()
-            .enumerate()
-            .filter(|(_, r)| r.iter().any(|&v| v != 0.0))
-            .unzip();
+        let (mut f_rows, mut f) = Border::nonzero(f);
         // S = G - F W
         let mut s = g;
         for (fr, &i) in f.iter().zip(&f_rows) {
@@ -219,28 +205,15 @@ impl BorderedBand {
 /// matrix's list alone took 176 MB).
 #[derive(Debug, Clone)]
 pub struct BorderedBuilder {
-    n: usize,
-    m: usize,
-    kd: usize,
     b: Vec<f64>,
-    /// Columns of `E` and rows of `F`, each allocated when its first entry arrives.
-    e: Vec<Vec<f64>>,
-    f: Vec<Vec<f64>>,
-    g: DMatrix<f64>,
-    error: Option<SolverError>,
+    border: Border<f64>,
 }
 
 impl BorderedBuilder {
     pub fn new(n: usize, m: usize, kd: usize) -> Self {
         Self {
-            n,
-            m,
-            kd,
             b: vec![0.0; n * (2 * kd + 1)],
-            e: vec![Vec::new(); m],
-            f: vec![Vec::new(); m],
-            g: DMatrix::zeros(m, m),
-            error: None,
+            border: Border::new(n, m, kd),
         }
     }
 
@@ -254,21 +227,9 @@ impl BorderedBuilder {
 
     /// Adds `v` at `(r, c)`.
     pub fn add(&mut self, r: usize, c: usize, v: f64) {
-        let (n, kd) = (self.n, self.kd);
-        match (r < n, c < n) {
-            (true, true) => {
-                if r.abs_diff(c) > kd {
-                    self.error.get_or_insert(SolverError::Factorization {
-                        n,
-                        reason: format!("entry ({r}, {c}) lies outside the half-bandwidth {kd}"),
-                    });
-                    return;
-                }
-                self.b[band_index(n, kd, r, c)] += v;
-            }
-            (true, false) => dense_at(&mut self.e[c - n], n)[r] += v,
-            (false, true) => dense_at(&mut self.f[r - n], n)[c] += v,
-            (false, false) => self.g[(r - n, c - n)] += v,
+        if self.border.add(r, c, v) {
+            let (n, kd) = (self.border.n, self.border.kd);
+            self.b[band_index(n, kd, r, c)] += v;
         }
     }
 
@@ -279,10 +240,79 @@ impl BorderedBuilder {
 
     // `profile`: whether the factors may be packed into a block-tridiagonal profile.
     fn factor_with(mut self, profile: bool) -> Result<BorderedBand, SolverError> {
-        if let Some(e) = self.error.take() {
+        if let Some(e) = self.border.error.take() {
             return Err(e);
         }
         BorderedBand::factor_parts(self, profile)
+    }
+}
+
+/// The border of a bordered system under assembly, for any scalar: the columns of `E` and
+/// rows of `F`, each allocated when its first entry arrives, and `G`. It also checks that the
+/// band's entries lie within its half-bandwidth.
+#[derive(Debug, Clone)]
+pub(crate) struct Border<T: nalgebra::Scalar> {
+    pub n: usize,
+    pub m: usize,
+    pub kd: usize,
+    pub e: Vec<Vec<T>>,
+    pub f: Vec<Vec<T>>,
+    pub g: DMatrix<T>,
+    pub error: Option<SolverError>,
+}
+
+impl<T: nalgebra::Scalar + Copy + Default + std::ops::AddAssign> Border<T> {
+    pub fn new(n: usize, m: usize, kd: usize) -> Self {
+        Self {
+            n,
+            m,
+            kd,
+            e: vec![Vec::new(); m],
+            f: vec![Vec::new(); m],
+            g: DMatrix::from_element(m, m, T::default()),
+            error: None,
+        }
+    }
+
+    /// Adds `v` at `(r, c)` if it lies in the border. Returns whether it belongs to the band
+    /// instead, and lies within the half-bandwidth; an entry outside it is recorded as the
+    /// error that `factor` returns.
+    pub fn add(&mut self, r: usize, c: usize, v: T) -> bool {
+        let (n, kd) = (self.n, self.kd);
+        let dense = |w: &mut Vec<T>| {
+            if w.is_empty() {
+                w.resize(n, T::default());
+            }
+        };
+        match (r < n, c < n) {
+            (true, true) => {
+                if r.abs_diff(c) <= kd {
+                    return true;
+                }
+                self.error.get_or_insert(SolverError::Factorization {
+                    n,
+                    reason: format!("entry ({r}, {c}) lies outside the half-bandwidth {kd}"),
+                });
+            }
+            (true, false) => {
+                dense(&mut self.e[c - n]);
+                self.e[c - n][r] += v;
+            }
+            (false, true) => {
+                dense(&mut self.f[r - n]);
+                self.f[r - n][c] += v;
+            }
+            (false, false) => self.g[(r - n, c - n)] += v,
+        }
+        false
+    }
+
+    /// The columns or rows that are not all zero, with their indices.
+    pub fn nonzero(v: Vec<Vec<T>>) -> (Vec<usize>, Vec<Vec<T>>) {
+        v.into_iter()
+            .enumerate()
+            .filter(|(_, c)| c.iter().any(|&x| x != T::default()))
+            .unzip()
     }
 }
 
@@ -309,14 +339,6 @@ fn merge_by_parity(rows: &mut Vec<usize>, f: &mut Vec<Vec<f64>>) -> bool {
     *rows = vec![rows[even], rows[odd]];
     *f = vec![merged];
     true
-}
-
-// A border column or row, zeros of length n until then.
-fn dense_at(v: &mut Vec<f64>, n: usize) -> &mut Vec<f64> {
-    if v.is_empty() {
-        v.resize(n, 0.0);
-    }
-    v
 }
 
 // Banded LU without pivoting, in place (Doolittle: unit lower L).

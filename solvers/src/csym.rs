@@ -19,12 +19,12 @@
 //! that half-bandwidth. Per unknown of the beam the factors hold 8 reals instead of 24 (in
 //! [`crate::profile`]'s packing), so a large mesh streams a third of the bytes.
 //!
-//! **Why no pivoting.** For the step matrices `M + mu C + mu^2 K` with `M, C, K` symmetric
-//! positive (semi)definite and `mu = h lambda` in the open right half-plane with
-//! `|arg mu| < 45 deg` (35.3 deg for Radau IIA, 30 deg for Gauss-Legendre), `e^{-i arg mu} B`
-//! has a positive-definite Hermitian part. Elimination without pivoting keeps that property in
-//! every Schur complement, so no pivot vanishes and none grows. A pivot that is tiny against
-//! its row is still reported.
+//! **Why no pivoting.** The step matrices are `B = M + mu C + mu^2 K`, with `M, K` symmetric
+//! positive definite, `C` positive semidefinite and `mu = h lambda = |mu| e^{i phi}` in the
+//! open right half-plane (`phi` = 35.3 deg for Radau IIA, 30 deg for Gauss-Legendre). Then
+//! `e^{-i phi} B` has the Hermitian part `cos(phi) (M + |mu|^2 K) + |mu| C`, positive
+//! definite. Elimination without pivoting keeps that property in every Schur complement, so
+//! no pivot vanishes. A pivot that is tiny against its row is still reported.
 //!
 //! **The solve**, with `z = L^{-1} r1`:
 //! `F B^{-1} r1 = f^T z` with `f = D^{-1} L^{-1} F^T`, and
@@ -32,12 +32,12 @@
 //! rides on the forward sweep and its correction on the backward one, and the right-hand
 //! side is read and written once by each sweep: two passes over it in all, where a solve
 //! with `W = B^{-1} E` needs four. Both sweeps read the same rows of `L` (the backward one
-//! scatters them into the pending sums of the rows above), one row and `1 / D` per 64-byte
-//! line at half-bandwidth 3.
+//! takes column `i` of `L` from the three rows below, just read), one row and `1 / D` per
+//! 64-byte line at half-bandwidth 3.
 
-use crate::bordered::{Fused, NegMulAdd, Separate};
+use crate::bordered::{Border, Fused, NegMulAdd, Separate};
 use crate::SolverError;
-use nalgebra::{Complex, DMatrix};
+use nalgebra::Complex;
 
 /// A complex number, `re + i im`.
 pub type C64 = Complex<f64>;
@@ -45,73 +45,45 @@ pub type C64 = Complex<f64>;
 /// Assembles a [`CsymBordered`] entry by entry.
 #[derive(Debug, Clone)]
 pub struct CsymBuilder {
-    n: usize,
-    m: usize,
-    kd: usize,
     /// Rows of the band, `2 kd + 1` wide: `b[i (2 kd + 1) + (j + kd - i)]`.
     b: Vec<C64>,
-    e: Vec<Vec<C64>>,
-    f: Vec<Vec<C64>>,
-    g: DMatrix<C64>,
-    error: Option<SolverError>,
+    border: Border<C64>,
 }
 
 impl CsymBuilder {
     /// A system of `n` band unknowns at half-bandwidth `kd` and `m` border unknowns.
     pub fn new(n: usize, m: usize, kd: usize) -> Self {
         Self {
-            n,
-            m,
-            kd,
             b: vec![C64::default(); n * (2 * kd + 1)],
-            e: vec![Vec::new(); m],
-            f: vec![Vec::new(); m],
-            g: DMatrix::zeros(m, m),
-            error: None,
+            border: Border::new(n, m, kd),
         }
     }
 
     /// Adds `v` at `(r, c)`.
     pub fn add(&mut self, r: usize, c: usize, v: C64) {
-        let (n, kd) = (self.n, self.kd);
-        let dense = |w: &mut Vec<C64>| {
-            if w.is_empty() {
-                w.resize(n, C64::default());
-            }
-        };
-        match (r < n, c < n) {
-            (true, true) => {
-                if r.abs_diff(c) > kd {
-                    self.error.get_or_insert(SolverError::Factorization {
-                        n,
-                        reason: format!("entry ({r}, {c}) lies outside the half-bandwidth {kd}"),
-                    });
-                    return;
-                }
-                self.b[r * (2 * kd + 1) + (c + kd - r)] += v;
-            }
-            (true, false) => {
-                let w = &mut self.e[c - n];
-                dense(w);
-                w[r] += v;
-            }
-            (false, true) => {
-                let w = &mut self.f[r - n];
-                dense(w);
-                w[c] += v;
-            }
-            (false, false) => self.g[(r - n, c - n)] += v,
+        if self.border.add(r, c, v) {
+            let kd = self.border.kd;
+            self.b[r * (2 * kd + 1) + (c + kd - r)] += v;
         }
     }
 
     /// Factors what was added. The band must be symmetric entry for entry.
-    pub fn factor(mut self) -> Result<CsymBordered, SolverError> {
-        if let Some(e) = self.error.take() {
+    pub fn factor(self) -> Result<CsymBordered, SolverError> {
+        let Self { b, border } = self;
+        let Border {
+            n,
+            m,
+            kd,
+            e,
+            f,
+            g,
+            error,
+        } = border;
+        if let Some(e) = error {
             return Err(e);
         }
-        let (n, m, kd) = (self.n, self.m, self.kd);
-        let rows = ldlt(n, kd, &self.b)?;
-        drop(std::mem::take(&mut self.b));
+        let rows = ldlt(n, kd, &b)?;
+        drop(b);
         let mut sys = CsymBordered {
             n,
             m,
@@ -124,16 +96,10 @@ impl CsymBuilder {
             s_inv: Vec::new(),
             t: vec![C64::default(); m],
         };
-        let keep = |v: Vec<Vec<C64>>| -> (Vec<usize>, Vec<Vec<C64>>) {
-            v.into_iter()
-                .enumerate()
-                .filter(|(_, c)| c.iter().any(|&x| x != C64::default()))
-                .unzip()
-        };
-        let (e_cols, e) = keep(self.e);
-        let (f_rows, f) = keep(self.f);
+        let (e_cols, e) = Border::nonzero(e);
+        let (f_rows, f) = Border::nonzero(f);
         // S = G - F B^{-1} E, from W = B^{-1} E.
-        let mut s = self.g;
+        let mut s = g;
         for (col, &j) in e.iter().zip(&e_cols) {
             let mut w = col.clone();
             sys.solve_band(&mut w);
@@ -504,6 +470,7 @@ fn ldlt(n: usize, kd: usize, b: &[C64]) -> Result<Vec<C64>, SolverError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
     use proptest::prelude::*;
 
     // A random complex symmetric band `M + mu K`, sectorial as the step matrices are, with a
