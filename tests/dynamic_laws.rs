@@ -179,7 +179,18 @@ fn discrete_multiplier_finds_lambda_and_m_never_rises_between_updates() {
 #[test]
 fn complex_stage_solve_equals_the_real_one() {
     use slewlab::sim::StageSolve;
-    for integrator in [Integrator::RadauIIA2, Integrator::GaussLegendre2] {
+    // The benchmark plant, and one with mass-proportional damping (drag) and a tip mass.
+    let mut dragged = PlantParams::benchmark();
+    (
+        dragged.rayleigh_alpha,
+        dragged.tip_mass,
+        dragged.tip_inertia,
+    ) = (0.4, 0.05, 1e-4);
+    let plants = [PlantParams::benchmark(), dragged];
+    for (integrator, params) in [Integrator::RadauIIA2, Integrator::GaussLegendre2]
+        .into_iter()
+        .flat_map(|i| plants.clone().map(|p| (i, p)))
+    {
         let rec = |stage_solve| {
             let mut cfg = SimConfig::new(2e-3, 0.6);
             cfg.integrator = integrator;
@@ -195,7 +206,7 @@ fn complex_stage_solve_equals_the_real_one() {
                 theta: THETA0,
                 theta_dot: 0.0,
             };
-            run(PlantParams::benchmark(), 12, Box::new(law), init, cfg, 1).1
+            run(params.clone(), 12, Box::new(law), init, cfg, 1).1
         };
         let (c, r) = (rec(StageSolve::Complex), rec(StageSolve::Real));
         for path in [
