@@ -49,7 +49,10 @@
 //!
 //! `[numerics]` selects the ablations of issue 4, which show why the design matters:
 //! `root_forces = "shape_derivatives"` (instead of `"reaction"`) and
-//! `algebraic_loop = "lagged"` (instead of `"implicit"`); Newmark family only.
+//! `algebraic_loop = "lagged"` (instead of `"implicit"`); Newmark family only. It also
+//! chooses how `"gauss"` and `"radau"` solve their stages: `stage_solve = "complex"` (one
+//! complex system, the default, the fastest) or `"real"` (both stages as one real system,
+//! with less round-off on meshes of thousands of elements; see the README).
 //!
 //! Unknown keys are errors. Validation collects every problem in the file and reports
 //! each with its key, its value and the rule it breaks.
@@ -63,6 +66,7 @@ use crate::plant::Plant;
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::{
     Ablation, AlgebraicLoop, InitialState, Integrator, RootForces, SimConfig, SimError, Simulation,
+    StageSolve,
 };
 use nalgebra::DMatrix;
 use serde::Deserialize;
@@ -283,6 +287,7 @@ impl LawSpec {
 struct NumericsSpec {
     root_forces: Option<String>,
     algebraic_loop: Option<String>,
+    stage_solve: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -499,7 +504,24 @@ impl Scenario {
             PointForce { f: f.f, x_f: f.x_f }
         });
         let mut ablation = Ablation::default();
+        let mut stage_solve = StageSolve::Complex;
         if let Some(nu) = &s.numerics {
+            match nu.stage_solve.as_deref() {
+                None | Some("complex") => {}
+                Some("real") => stage_solve = StageSolve::Real,
+                Some(other) => v.push(
+                    "numerics.stage_solve",
+                    format!("\"{other}\""),
+                    "must be \"complex\" (the stages as one complex system, the default) or \"real\" (both stages as one real system)",
+                ),
+            }
+            if nu.stage_solve.is_some() && !matches!(integrator_name.as_str(), "gauss" | "radau") {
+                v.push(
+                    "numerics.stage_solve",
+                    format!("\"{}\"", nu.stage_solve.as_deref().unwrap_or_default()),
+                    &format!("applies only with integrator = \"gauss\" or \"radau\", not \"{integrator_name}\""),
+                );
+            }
             match nu.root_forces.as_deref() {
                 None | Some("reaction") => {}
                 Some("shape_derivatives") => ablation.root_forces = RootForces::ShapeDerivatives,
@@ -535,6 +557,7 @@ impl Scenario {
         let mut config = SimConfig::new(dt, t_end);
         config.integrator = integrator.expect("validated");
         config.ablation = ablation;
+        config.stage_solve = stage_solve;
         Ok(Scenario {
             name: s.name.clone().unwrap_or_else(|| fallback_name.to_string()),
             text: text.to_string(),
@@ -1321,6 +1344,18 @@ mod tests {
             e.to_string().contains("`plant.EI` = -1: must be > 0"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn stage_solve_is_read_from_numerics() {
+        let default = Scenario::default_fig4(&Overrides::default()).unwrap();
+        assert_eq!(default.config.stage_solve, StageSolve::Complex);
+        let text = DEFAULT_FIG4.replace(
+            "[initial]",
+            "[numerics]\nstage_solve = \"real\"\n\n[initial]",
+        );
+        let s = Scenario::parse(&text, "t.toml", "t", &Overrides::default()).unwrap();
+        assert_eq!(s.config.stage_solve, StageSolve::Real);
     }
 
     #[test]

@@ -203,6 +203,21 @@ const CASES: &[Case] = &[
         &["`time.dt` = inf: must be a finite number"],
     ),
     edit(
+        "unknown stage solve",
+        "fig4_pd.toml",
+        &[("[initial]", "[numerics]\nstage_solve = \"qr\"\n\n[initial]")],
+        &["`numerics.stage_solve` = \"qr\": must be \"complex\""],
+    ),
+    edit(
+        "stage solve under Newmark",
+        "fig4_pd.toml",
+        &[
+            ("[initial]", "[numerics]\nstage_solve = \"real\"\n\n[initial]"),
+            ("integrator = \"radau\"", "integrator = \"newmark\""),
+        ],
+        &["`numerics.stage_solve` = \"real\": applies only with integrator = \"gauss\" or \"radau\", not \"newmark\""],
+    ),
+    edit(
         "TOML syntax error",
         "fig4_pd.toml",
         &[("EI = 0.045", "EI = = 0.045")],
