@@ -193,8 +193,18 @@ pub enum StageSolve {
     #[default]
     Complex,
     /// Both stages as one real system, interleaved per DOF at twice the half-bandwidth: the
-    /// reference the complex solve is checked against.
+    /// reference the complex solve is checked against, with less round-off on fine meshes.
     Real,
+}
+
+impl StageSolve {
+    /// `complex` or `real`, as the scenario key and the HDF5 attribute spell it.
+    pub fn word(&self) -> &'static str {
+        match self {
+            Self::Complex => "complex",
+            Self::Real => "real",
+        }
+    }
 }
 
 impl SimConfig {
@@ -446,6 +456,8 @@ pub struct RunInfo {
     pub law_signals: Vec<(&'static str, &'static str, &'static str)>,
     /// Ablations in effect.
     pub ablation: Ablation,
+    /// How a collocation scheme solved its stages (`None` for the Newmark family).
+    pub stage_solve: Option<StageSolve>,
 }
 
 /// How a run ended.
@@ -769,6 +781,11 @@ impl Simulation {
             certificate: self.controller.certificate(),
             law_signals: self.controller.signals(),
             ablation: self.cfg.ablation,
+            stage_solve: match (&self.lu, self.cfg.integrator.tableau()) {
+                (StepMatrix::Pairs(..), _) => Some(StageSolve::Complex),
+                (StepMatrix::Band(_), Some(_)) => Some(StageSolve::Real),
+                (StepMatrix::Band(_), None) => None,
+            },
         }
     }
 

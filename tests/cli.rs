@@ -998,3 +998,39 @@ fn default_build_links_hdf5_statically() {
         assert!(!libs.contains(lib), "the binary loads {lib}:\n{libs}");
     }
 }
+
+// A collocation run records how it solved its stages; `[numerics] stage_solve` picks the
+// real solve, and the Newmark family writes no such attribute.
+#[test]
+fn the_stage_solve_is_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let real = variant(
+        dir.path(),
+        "real.toml",
+        "fig4_pd.toml",
+        &[(
+            "[initial]",
+            "[numerics]\nstage_solve = \"real\"\n\n[initial]",
+        )],
+    );
+    let fig4 = scenario("fig4_pd.toml");
+    for (file, extra, want) in [
+        (fig4.as_str(), None, Some("complex")),
+        (real.as_str(), None, Some("real")),
+        (fig4.as_str(), Some("newmark"), None),
+    ] {
+        let mut args = vec![
+            "run", file, "--t-end", "0.01", "--out", "s.h5", "--force", "-q",
+        ];
+        if let Some(i) = extra {
+            args.extend(["--integrator", i]);
+        }
+        succeeded(&slewlab(dir.path(), &args));
+        let f = hdf5::File::open(dir.path().join("s.h5")).unwrap();
+        let has = f.attr_names().unwrap().contains(&"stage_solve".to_string());
+        match want {
+            Some(w) => assert_eq!(text_attr(&f, "stage_solve"), w, "{file}"),
+            None => assert!(!has, "{file} with {extra:?}"),
+        }
+    }
+}

@@ -225,6 +225,9 @@ impl Hdf5Writer {
         str_attr(&f, "law", &info.law)?;
         str_attr(&f, "equation", info.equation)?;
         str_attr(&f, "integrator", &info.integrator.describe())?;
+        if let Some(stages) = info.stage_solve {
+            str_attr(&f, "stage_solve", stages.word())?;
+        }
         str_attr(&f, "ablation", &info.ablation.describe())?;
         str_attr(&f, "certificate", &info.certificate.to_string())?;
         let certified = match info.certificate.verdict {
