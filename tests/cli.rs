@@ -752,8 +752,10 @@ fn no_progress_bar_when_output_is_not_a_terminal() {
             &scenario("fig4_pd.toml"),
             "--elements",
             "1024",
+            // 150,000 steps: 2-4 s, well past the bar's one-second delay (40 s of simulated
+            // time took under a second once the stage solve got faster).
             "--t-end",
-            "40",
+            "150",
             "--save-every",
             "100",
             "--out",
