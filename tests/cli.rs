@@ -843,12 +843,14 @@ fn resume_reproduces_the_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let sc = scenario("multiplier_force.toml");
+    // N = 512: the run takes about 1.5 s, so the interrupt half a second in lands mid-run
+    // (at N = 256 it took 0.74 s).
     let args = |out: &'static str| -> Vec<String> {
         [
             "run",
             &sc,
             "--elements",
-            "256",
+            "512",
             "--save-every",
             "3",
             "--out",
