@@ -263,14 +263,10 @@ impl CsymBordered {
     #[inline(always)]
     fn solve_kernel<A: NegMulAdd>(&mut self, pairs: &StagePairs, rhs: &mut [f64]) {
         type P = [f64; 2];
-        #[inline(always)]
-        fn nma2<A: NegMulAdd>(a: f64, b: P, c: P) -> P {
-            A::nma2(a, b, c)
-        }
         // c - l x, with xi = i x.
         #[inline(always)]
         fn cnma<A: NegMulAdd>(l: C64, x: P, xi: P, c: P) -> P {
-            nma2::<A>(l.im, xi, nma2::<A>(l.re, x, c))
+            A::nma2(l.im, xi, A::nma2(l.re, x, c))
         }
         #[inline(always)]
         fn times_i(x: P) -> P {
@@ -284,7 +280,7 @@ impl CsymBordered {
             [pairs.v[0].re, pairs.v[0].im],
             [pairs.v[1].re, pairs.v[1].im],
         );
-        let inward = |r: P| nma2::<A>(-r[1], v1, [r[0] * v0[0], r[0] * v0[1]]);
+        let inward = |r: P| A::nma2(-r[1], v1, [r[0] * v0[0], r[0] * v0[1]]);
         // Forward: z = L^{-1} r1 in place, and f^T z in two accumulators.
         let (mut win, mut wini) = ([[0.0; 2]; 3], [[0.0; 2]; 3]);
         let mut acc = [[0.0; 2]; 2];
@@ -295,7 +291,7 @@ impl CsymBordered {
             s = cnma::<A>(row[2], win[2], wini[2], s);
             r.copy_from_slice(&s);
             let si = times_i(s);
-            acc = [nma2::<A>(-fk.re, s, acc[0]), nma2::<A>(-fk.im, si, acc[1])];
+            acc = [A::nma2(-fk.re, s, acc[0]), A::nma2(-fk.im, si, acc[1])];
             win = [win[1], win[2], s];
             wini = [wini[1], wini[2], si];
         }
@@ -327,13 +323,13 @@ impl CsymBordered {
         for (((row, r), ek), ((b1, b2), b3)) in walk {
             let d = row[3];
             let z = [r[0], r[1]];
-            let y = nma2::<A>(-d.im, times_i(z), [d.re * z[0], d.re * z[1]]);
+            let y = A::nma2(-d.im, times_i(z), [d.re * z[0], d.re * z[1]]);
             let mut x = cnma::<A>(*ek, ex, exi, y);
             // win[k] = x_{i+3-k}: the farthest first, the newest last.
             x = cnma::<A>(b3[0], win[0], wini[0], x);
             x = cnma::<A>(b2[1], win[1], wini[1], x);
             x = cnma::<A>(b1[2], win[2], wini[2], x);
-            let o = nma2::<A>(x[1], u_im, [x[0] * u_re[0], x[0] * u_re[1]]);
+            let o = A::nma2(x[1], u_im, [x[0] * u_re[0], x[0] * u_re[1]]);
             r.copy_from_slice(&o);
             win = [win[1], win[2], x];
             wini = [wini[1], wini[2], times_i(x)];
