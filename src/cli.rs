@@ -299,7 +299,8 @@ pub struct RunOptions {
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
-    /// Fail on any step that increases the Lyapunov function by more than 1e-12 |M(0)|
+    /// Fail on any step that increases the Lyapunov function by more than its round-off
+    /// tolerance: 1e-12 times max(|M(0)|, the size M's rounding is proportional to)
     /// (reported, not enforced, under HHT, which does not keep the identity).
     #[arg(long = "strict-lyapunov")]
     pub strict_lyapunov: bool,
@@ -579,7 +580,7 @@ fn execute(
             s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end
         );
         println!(
-            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (1e-12 |M(0)|)",
+            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (round-off tolerance)",
             s.max_increase, s.violations, s.tolerance
         );
         if info.integrator.keeps_identity() {

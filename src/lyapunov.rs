@@ -12,9 +12,16 @@
 //! rate summed over its two Gauss points; Radau IIA, being algebraically stable, can only
 //! fall below it. So a step that increases `M` beyond round-off is a bug, not noise. The
 //! monitor records the largest increase, counts the steps whose increase exceeds
-//! `rel_tol * |M(0)|` (1e-12 by default), and records how far each step is from the
-//! identity. In strict mode an increase is an error, unless the integrator is HHT, whose
-//! numerical damping does not keep the identity.
+//! `rel_tol * max(|M(0)|, scale)` (`rel_tol` is 1e-12 by default), and records how far each
+//! step is from the identity. `scale` is what M's rounding error is proportional to: the
+//! larger of the sum of its terms' sizes (they cancel when a point force's potential is
+//! negative) and the sum, over the absolute coordinates of the law's potential (`theta`,
+//! `theta_dot`, the law states), of `|x_i|` times a bound on `|dV/dx_i|`. The second matters
+//! when a run starts next to its equilibrium: `M(0)` is then tiny while `theta` and a
+//! prefilter's state are O(1), so each step rounds `V` by about `eps |dV/dx| |x|`, far more
+//! than `eps M(0)`. For the benchmark scenarios the tolerance comes to 2-14 `|M(0)|`. In
+//! strict mode an increase is an error, unless the integrator is HHT, whose numerical
+//! damping does not keep the identity.
 
 /// What one step did to the monitored function.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,16 +64,14 @@ pub struct Monitor {
 }
 
 impl Monitor {
-    /// Starts monitoring at `m0`; `rel_tol` scales `|M(0)|` into the increase tolerance.
-    /// `strict` makes an increase an error.
+    /// Starts monitoring at `m0`; `rel_tol` scales `max(|M(0)|, scale)` into the increase
+    /// tolerance, where `scale` is what M's rounding error is proportional to (see the
+    /// module overview). `strict` makes an increase an error.
     pub fn new(kind: &'static str, m0: f64, scale: f64, rel_tol: f64, strict: bool) -> Self {
-        // A zero M(0) (a system at rest) would make any round-off a violation; fall back to
-        // the size of the function's terms.
-        let base = if m0.abs() > 0.0 {
-            m0.abs()
-        } else {
-            scale.abs().max(f64::MIN_POSITIVE)
-        };
+        // M's round-off is relative to its terms and to the O(1) coordinates they are
+        // computed from, not to M itself: a start at rest (M(0) = 0) or next to the
+        // equilibrium (M(0) tiny) would otherwise turn round-off into violations.
+        let base = m0.abs().max(scale.abs()).max(f64::MIN_POSITIVE);
         Self {
             kind,
             m0,

@@ -1209,9 +1209,41 @@ impl Simulation {
             potential,
             state_terms,
             m: a * h_hub + b * (ke + se + u) + potential,
-            // Size of the terms, for a tolerance when M(0) = 0.
+            // Size of the terms: M's round-off is relative to them, not to M.
             scale: a * h_hub + b * (ke + se + u.abs()) + potential.abs(),
         }
+    }
+
+    /// How far rounding the potential's absolute coordinates (`theta`, `theta_dot`, the law
+    /// states) can move it, in units of their relative rounding: `sum_i |x_i| g_i`, with
+    /// `g_i` bounding `|dV/dx_i|` over the run. For a positive semidefinite quadratic `V`,
+    /// Cauchy-Schwarz in the `V`-norm gives `|dV/dx_i| <= sqrt(2 V_ii V)`, and a certified law
+    /// keeps `V <= M <= M(0)`. Near an equilibrium the coordinates stay where they start, so
+    /// their size at `t = 0` is the one that counts. Central differences are exact for a
+    /// quadratic up to round-off, which the step `1e-3 max(|x_i|, 1)` keeps small.
+    fn potential_rounding(&self, en: &Energies) -> f64 {
+        let st = &self.st;
+        let t = st.step as f64 * self.cfg.dt;
+        let m_ref = en.m.abs().max(en.scale);
+        let mut x = Vec::with_capacity(2 + st.xi.len());
+        x.extend_from_slice(&[st.theta, st.theta_dot]);
+        x.extend_from_slice(&st.xi);
+        let v = |x: &[f64]| self.controller.potential(t, x[0], x[1], &x[2..]);
+        let v0 = v(&x);
+        let mut sum = 0.0;
+        for i in 0..x.len() {
+            let xi = x[i];
+            let h = 1e-3 * xi.abs().max(1.0);
+            x[i] = xi + h;
+            let vp = v(&x);
+            x[i] = xi - h;
+            let vm = v(&x);
+            x[i] = xi;
+            let slope = ((vp - vm) / (2.0 * h)).abs();
+            let curvature = ((vp - 2.0 * v0 + vm) / (h * h)).abs();
+            sum += xi.abs() * slope.max((2.0 * curvature * m_ref).sqrt());
+        }
+        sum
     }
 
     fn snapshot(&self, en: &Energies, change: f64, predicted: f64) -> Snapshot<'_> {
@@ -1356,7 +1388,7 @@ impl Simulation {
                 let r = c.get("monitor")?;
                 (r[0], r[1])
             }
-            None => (en0.m, en0.scale),
+            None => (en0.m, en0.scale.max(self.potential_rounding(&en0))),
         };
         let strict = self.cfg.strict_lyapunov
             && self.cfg.integrator.keeps_decrease()

@@ -32,7 +32,6 @@ fn check(
         cfg,
         1,
     );
-    let scale = s.m0.abs();
     if certified {
         prop_assert_eq!(
             s.violations,
@@ -46,10 +45,13 @@ fn check(
         &rec.signal("lyapunov/dM")[1..],
         &rec.signal("lyapunov/dM_predicted")[1..],
     );
+    // The monitor's tolerance: 1e-12 |M(0)|, or more when r starts next to theta (see
+    // tests/state_space_laws.rs, the near-equilibrium test).
     prop_assert!(
-        worst <= 1e-12 * scale,
-        "identity residual {:e} vs M0 {:e}",
+        worst <= s.tolerance,
+        "identity residual {:e} vs tolerance {:e} (M0 {:e})",
         worst,
+        s.tolerance,
         s.m0
     );
     Ok(())

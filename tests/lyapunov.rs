@@ -25,10 +25,12 @@ proptest! {
         cfg.integrator = [Integrator::average_acceleration(), Integrator::GaussLegendre2, Integrator::RadauIIA2][scheme];
         let (s, rec) = run(p, n, law, InitialState { theta, theta_dot: 0.0 }, cfg, 1);
         prop_assert_eq!(s.violations, 0, "max increase {:e}, M0 {:e}", s.max_increase, s.m0);
-        prop_assert!(s.max_increase <= 1e-12 * s.m0.abs());
+        // The monitor's tolerance: 1e-12 |M(0)|, or 1e-12 times the size of M's terms when
+        // they cancel (the point force's potential is negative).
+        let tol = s.tolerance;
+        prop_assert!(s.max_increase <= tol);
         let dm = rec.signal("lyapunov/dM");
         let pred = rec.signal("lyapunov/dM_predicted");
-        let tol = 1e-12 * s.m0.abs();
         if scheme < 2 {
             let worst = max_diff(&dm[1..], &pred[1..]);
             prop_assert!(worst <= tol, "identity residual {worst:e}");

@@ -183,6 +183,47 @@ fn full_order_observer_error_follows_eq_26() {
     assert!(worst < 1e-6, "worst deviation {worst:e}");
 }
 
+#[test]
+fn a_start_next_to_the_command_is_monitored_to_its_round_off() {
+    // Command 1e-5 rad away from a start at rest: M(0) = Q (1e-5)^2 / 2 ~ 1e-11, while
+    // theta and the prefilter state are ~1 rad, so every step rounds V by about
+    // eps Q 1e-5 ~ 1e-21, a hundred times 1e-12 M(0). A tolerance scaled by M(0) alone
+    // (1.9e-23 here) sat 56 times below the identity's residual (1.1e-21), so any step
+    // whose dissipation fell below the round-off counted as a violation.
+    let law = StateSpaceLaw::new(StateSpaceSpec {
+        prefilter: Some(CommandPrefilter::second_order(0.7, 2.0, 1e-5, THETA0)),
+        ..base()
+    });
+    let mut cfg = SimConfig::new(1e-4, 0.2);
+    cfg.strict_lyapunov = true;
+    let (s, rec) = run(
+        PlantParams::benchmark(),
+        2,
+        Box::new(law),
+        InitialState {
+            theta: THETA0,
+            theta_dot: 0.0,
+        },
+        cfg,
+        1,
+    );
+    assert_eq!(s.violations, 0, "max increase {:e}", s.max_increase);
+    let worst = max_diff(
+        &rec.signal("lyapunov/dM")[1..],
+        &rec.signal("lyapunov/dM_predicted")[1..],
+    );
+    assert!(worst <= s.tolerance, "{worst:e} vs {:e}", s.tolerance);
+    // Still fine enough to see a relative change of 1e-5 in M: the scale is about
+    // sqrt(2 Q M(0)) |theta| per coordinate, 3e5 M(0) in all here (tolerance 2.8e-7 M(0),
+    // 5000 times the residual).
+    assert!(
+        s.tolerance < 1e-5 * s.m0,
+        "tolerance {:e} vs M0 {:e}",
+        s.tolerance,
+        s.m0
+    );
+}
+
 fn check(law: StateSpaceLaw, n: usize, dt: f64, gauss: bool) -> Result<(), TestCaseError> {
     prop_assert!(law.certifies_decrease(), "{}", law.certificate());
     let integrator = if gauss {
@@ -202,10 +243,14 @@ fn check(law: StateSpaceLaw, n: usize, dt: f64, gauss: bool) -> Result<(), TestC
         &rec.signal("lyapunov/dM")[1..],
         &rec.signal("lyapunov/dM_predicted")[1..],
     );
+    // The monitor's tolerance, 1e-12 max(|M(0)|, scale): about 4500 eps times what M's
+    // rounding is proportional to, which next to the equilibrium is not M(0) (see the
+    // near-equilibrium test).
     prop_assert!(
-        worst <= 1e-12 * s.m0.abs(),
-        "identity residual {:e} vs M0 {:e}",
+        worst <= s.tolerance,
+        "identity residual {:e} vs tolerance {:e} (M0 {:e})",
         worst,
+        s.tolerance,
         s.m0
     );
     Ok(())
