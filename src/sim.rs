@@ -44,6 +44,7 @@ use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::collocation::Tableau;
 use slewlab_solvers::csym::{CsymBordered, CsymBuilder, StagePairs, C64};
 use slewlab_solvers::newmark::NewmarkParams;
+use slewlab_solvers::wide::wide;
 use slewlab_solvers::SolverError;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -891,16 +892,21 @@ impl Simulation {
         let (th_p, rate_p) = nm.predict(dt, st.theta, st.theta_dot, st.theta_ddot);
         // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at N = 4096
         // the indexed loops took a fifth of the step's instructions). qd_n is kept for the
-        // midpoint on the way.
-        for (((q, qd), &qdd), qd_n) in st.q[FIRST_FREE..]
-            .iter_mut()
-            .zip(&mut st.qd[FIRST_FREE..])
-            .zip(&st.qdd[FIRST_FREE..])
-            .zip(&mut self.qd_prev[FIRST_FREE..])
-        {
-            *qd_n = *qd;
-            (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
-        }
+        // midpoint on the way. `wide`: four to a vector where the CPU has AVX2.
+        wide(
+            #[inline(always)]
+            || {
+                for (((q, qd), &qdd), qd_n) in st.q[FIRST_FREE..]
+                    .iter_mut()
+                    .zip(&mut st.qd[FIRST_FREE..])
+                    .zip(&st.qdd[FIRST_FREE..])
+                    .zip(&mut self.qd_prev[FIRST_FREE..])
+                {
+                    *qd_n = *qd;
+                    (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
+                }
+            },
+        );
         for (x, xd) in st.xi.iter_mut().zip(&st.xid) {
             *x += hs * xd;
         }
@@ -952,16 +958,21 @@ impl Simulation {
         self.lu.solve_in_place(&mut self.rhs);
 
         // Correctors.
-        for (((qdd, q), qd), &a) in st.qdd[FIRST_FREE..]
-            .iter_mut()
-            .zip(&mut st.q[FIRST_FREE..])
-            .zip(&mut st.qd[FIRST_FREE..])
-            .zip(&self.rhs[..nf])
-        {
-            *qdd = a;
-            *q += cu * a;
-            *qd += cv * a;
-        }
+        wide(
+            #[inline(always)]
+            || {
+                for (((qdd, q), qd), &a) in st.qdd[FIRST_FREE..]
+                    .iter_mut()
+                    .zip(&mut st.q[FIRST_FREE..])
+                    .zip(&mut st.qd[FIRST_FREE..])
+                    .zip(&self.rhs[..nf])
+                {
+                    *qdd = a;
+                    *q += cu * a;
+                    *qd += cv * a;
+                }
+            },
+        );
         st.theta_ddot = self.rhs[nf];
         st.theta = th_p + cu * st.theta_ddot;
         st.theta_dot = rate_p + cv * st.theta_ddot;
@@ -991,9 +1002,14 @@ impl Simulation {
         self.root_prev = ri;
 
         // The trapezoidal identity: dM = dt * rate at the midpoint of the step.
-        for (m, b) in self.qd_prev.iter_mut().zip(&st.qd) {
-            *m = 0.5 * (*m + b);
-        }
+        wide(
+            #[inline(always)]
+            || {
+                for (m, b) in self.qd_prev.iter_mut().zip(&st.qd) {
+                    *m = 0.5 * (*m + b);
+                }
+            },
+        );
         for (m, b) in self.xi_prev.iter_mut().zip(&st.xi) {
             *m = 0.5 * (*m + b);
         }

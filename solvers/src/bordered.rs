@@ -160,43 +160,53 @@ impl BorderedBand {
         // t = r2 - F y
         let t = &mut self.tmp;
         t.copy_from_slice(r2);
-        if self.f_parity {
-            let [even, odd] = crate::reduce::dot_even_odd(&self.f[0], r1);
-            t[self.f_rows[0]] -= even;
-            t[self.f_rows[1]] -= odd;
-        } else {
-            for (fr, &i) in self.f.iter().zip(&self.f_rows) {
-                t[i] -= crate::reduce::dot(fr, r1);
-            }
-        }
+        // The border's products stream over the band's unknowns: four to a vector where
+        // the CPU has AVX2 (`wide`), with the same rounding.
+        crate::wide::wide(
+            #[inline(always)]
+            || {
+                if self.f_parity {
+                    let [even, odd] = crate::reduce::dot_even_odd(&self.f[0], r1);
+                    t[self.f_rows[0]] -= even;
+                    t[self.f_rows[1]] -= odd;
+                } else {
+                    for (fr, &i) in self.f.iter().zip(&self.f_rows) {
+                        t[i] -= crate::reduce::dot(fr, r1);
+                    }
+                }
+            },
+        );
         for (i, x) in r2.iter_mut().enumerate() {
             *x = (0..m).map(|j| self.s_inv[i * m + j] * t[j]).sum();
         }
         // y - W x2, in one pass for the common counts of nonzero columns.
         let x = |k: usize| r2[self.e_cols[k]];
-        match self.w.as_slice() {
-            [] => {}
-            [w0] => {
-                let x0 = x(0);
-                for (y, a) in r1.iter_mut().zip(w0) {
-                    *y -= a * x0;
-                }
-            }
-            [w0, w1] => {
-                let (x0, x1) = (x(0), x(1));
-                for ((y, a), b) in r1.iter_mut().zip(w0).zip(w1) {
-                    *y -= a * x0 + b * x1;
-                }
-            }
-            cols => {
-                for (k, wc) in cols.iter().enumerate() {
-                    let xk = x(k);
-                    for (y, a) in r1.iter_mut().zip(wc) {
-                        *y -= a * xk;
+        crate::wide::wide(
+            #[inline(always)]
+            || match self.w.as_slice() {
+                [] => {}
+                [w0] => {
+                    let x0 = x(0);
+                    for (y, a) in r1.iter_mut().zip(w0) {
+                        *y -= a * x0;
                     }
                 }
-            }
-        }
+                [w0, w1] => {
+                    let (x0, x1) = (x(0), x(1));
+                    for ((y, a), b) in r1.iter_mut().zip(w0).zip(w1) {
+                        *y -= a * x0 + b * x1;
+                    }
+                }
+                cols => {
+                    for (k, wc) in cols.iter().enumerate() {
+                        let xk = x(k);
+                        for (y, a) in r1.iter_mut().zip(wc) {
+                            *y -= a * xk;
+                        }
+                    }
+                }
+            },
+        );
     }
 }
 

@@ -6,6 +6,9 @@
 //! mass), which gives frequency errors of O(h^4) and nodally exact static deflections
 //! under point loads.
 
+#[cfg(target_arch = "x86_64")]
+mod x4;
+
 /// A mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements, uniform or
 /// graded towards `x0`.
 #[derive(Debug, Clone, PartialEq)]
@@ -187,6 +190,16 @@ pub fn bending_energy(mesh: &Mesh, ei: f64, q: &[f64]) -> f64 {
 /// The bending energies of two nodal vectors, `[E(x), E(y)]`, in one pass over the elements
 /// (the two sums of [`bending_energy`] side by side).
 pub fn bending_energy_two(mesh: &Mesh, ei: f64, x: &[f64], y: &[f64]) -> [f64; 2] {
+    #[cfg(target_arch = "x86_64")]
+    if x4::available() {
+        // SAFETY: the CPU has AVX2 and FMA, as just checked.
+        return unsafe { x4::bending_energy_two(mesh, ei, x, y) };
+    }
+    bending_energy_two_portable(mesh, ei, x, y)
+}
+
+// [`bending_energy_two`] one element at a time, on any CPU.
+fn bending_energy_two_portable(mesh: &Mesh, ei: f64, x: &[f64], y: &[f64]) -> [f64; 2] {
     let mut nodes = x.chunks_exact(2).zip(y.chunks_exact(2));
     let Some((x0, y0)) = nodes.next() else {
         return [0.0; 2];
@@ -420,6 +433,16 @@ pub fn end_pass(
 /// `1/2 v^T M v` with the consistent element masses (no lumped masses), and `w . v`, in one
 /// pass over the elements.
 pub fn kinetic_and_dot(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f64]) -> (f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if x4::available() {
+        // SAFETY: the CPU has AVX2 and FMA, as just checked.
+        return unsafe { x4::kinetic_and_dot(mesh, rho_a, v, w) };
+    }
+    kinetic_and_dot_portable(mesh, rho_a, v, w)
+}
+
+// [`kinetic_and_dot`] one element at a time, on any CPU.
+fn kinetic_and_dot_portable(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f64]) -> (f64, f64) {
     let mut nodes = v.chunks_exact(2).zip(w.chunks_exact(2));
     let Some((v0, w0)) = nodes.next() else {
         return (0.0, 0.0);
@@ -477,7 +500,8 @@ pub fn bending_force_add(
 
 /// `out[j - 2] = scale (K (q + c qd))_j` for the DOFs `j >= 2` of all but the first node,
 /// which is clamped: the forces go straight into a step's right-hand side, with no zeroed
-/// buffer and no copy. The same sums as [`bending_force_add`], to the bit.
+/// buffer and no copy. The same sums as [`bending_force_add`], to the bit, also in the
+/// four-lane copy used where the CPU has AVX2.
 pub fn bending_force_set_free(
     mesh: &Mesh,
     ei: f64,
@@ -487,6 +511,11 @@ pub fn bending_force_set_free(
     qd: &[f64],
     out: &mut [f64],
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if x4::available() {
+        // SAFETY: the CPU has AVX2 and FMA, as just checked.
+        return unsafe { x4::bending_force_set_free(mesh, ei, scale, q, c, qd, out) };
+    }
     bending_forces::<true, true>(mesh, ei, scale, q, c, qd, out);
 }
 

@@ -28,6 +28,7 @@
 //! - [`lti`]: small LTI systems: stability, minimality, frequency response, Lyapunov and
 //!   Sylvester equations, and the positive-real (KYP) lemma of Eqs. 11-13.
 //! - [`theorem1`]: the paper's Theorem 1, N(A) ⊂ N(B) by SVD ranks, and the Appendix's C.
+//! - [`wide`]: streaming loops run through a copy compiled for AVX2 where the CPU has it.
 //!
 //! Errors are structured ([`SolverError`]) so callers can match on them.
 
@@ -48,6 +49,7 @@ pub mod profile;
 pub mod reduce;
 pub mod sparse;
 pub mod theorem1;
+pub mod wide;
 
 /// Errors of the numerical layer. Each variant says what failed and with which numbers.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

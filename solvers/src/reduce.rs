@@ -16,6 +16,7 @@ const DOT_LANES: usize = 8;
 const TERM_LANES: usize = 4;
 
 /// `sum_i a_i b_i` over the common length.
+#[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -37,6 +38,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `[sum_{i even} a_i b_i, sum_{i odd} a_i b_i]`, with the accumulators of [`dot`]: two dot
 /// products whose terms interleave cost the passes of one.
+#[inline]
 pub fn dot_even_odd(a: &[f64], b: &[f64]) -> [f64; 2] {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);

@@ -1,0 +1,326 @@
+//! The element loops of the Newmark step four elements at a time, with AVX2 and FMA.
+//!
+//! The portable loops in [`super`] carry each element's near node over from the element
+//! before, so they run one element at a time: an element's two end nodes are too few
+//! numbers to fill a vector, and callgrind counted 27-37 instructions an element. Here four
+//! consecutive elements `e0..e0 + 3` share the lanes of a 256-bit vector:
+//!
+//! - the DOFs of nodes `e0..e0 + 3`, two loads of `(w, w', w, w')`, deinterleave by
+//!   `unpacklo`/`unpackhi` into the near ends' `w` and `w'` in the lane order
+//!   `(e0, e0 + 2, e0 + 1, e0 + 3)`;
+//! - the same two loads one node on give the far ends in the same order, and the element
+//!   lengths are permuted to match;
+//! - sums run in the lanes and are added once at the end. Forces are scattered back by the
+//!   inverse interleave, which the lane order makes a plain `unpacklo`/`unpackhi`.
+//!
+//! Elements past the last full block go through the portable code. The energy sums are the
+//! portable ones reassociated, so they differ from them in the last bits (tested below).
+//! The forces are the same products and sums per node, rounded alike (the one fused
+//! multiply-add, `(w'_a + w'_b) - 2 chord`, has an exact product), so they are the
+//! portable forces to the bit: a run's step does not depend on the CPU.
+//!
+//! Everything here is `unsafe` because it needs AVX2 and FMA: callers check
+//! [`available`] first.
+
+use super::Mesh;
+use std::arch::x86_64::*;
+
+/// Whether the CPU has AVX2 and FMA (checked once, then cached by `std`).
+#[inline]
+pub(super) fn available() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+// The lengths of elements `4 b..4 b + 3` in the lane order `(0, 2, 1, 3)`.
+#[inline(always)]
+unsafe fn lane_order(x: *const f64) -> __m256d {
+    _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_loadu_pd(x))
+}
+
+// Near and far ends `(w, w')` of elements `4 b..4 b + 3` from the DOFs at `v`, which point
+// at node `4 b`: `(w_near, w'_near, w_far, w'_far)`.
+#[inline(always)]
+unsafe fn ends(v: *const f64) -> [__m256d; 4] {
+    let (a, b) = (_mm256_loadu_pd(v), _mm256_loadu_pd(v.add(4)));
+    let (a1, b1) = (_mm256_loadu_pd(v.add(2)), _mm256_loadu_pd(v.add(6)));
+    [
+        _mm256_unpacklo_pd(a, b),
+        _mm256_unpackhi_pd(a, b),
+        _mm256_unpacklo_pd(a1, b1),
+        _mm256_unpackhi_pd(a1, b1),
+    ]
+}
+
+#[inline(always)]
+fn splat(x: f64) -> __m256d {
+    // SAFETY: only reached from the AVX2 functions below, which the CPU has been checked for.
+    unsafe { _mm256_set1_pd(x) }
+}
+
+#[inline(always)]
+unsafe fn damped4(q: *const f64, v: *const f64, c: __m256d) -> __m256d {
+    // Not fused: `damped_node` rounds the product and the sum apart.
+    _mm256_add_pd(_mm256_loadu_pd(q), _mm256_mul_pd(c, _mm256_loadu_pd(v)))
+}
+
+#[inline(always)]
+unsafe fn sum4(x: __m256d) -> f64 {
+    let s = _mm_add_pd(_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
+    _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
+}
+
+// `curvature_mu` in four lanes: `m = (w'_b - w'_a)/h`, `u = 3 (w'_a + w'_b - 2 chord)/h`.
+#[inline(always)]
+unsafe fn curvature_mu(ih: __m256d, e: &[__m256d; 4]) -> (__m256d, __m256d) {
+    let [wa, sa, wb, sb] = *e;
+    let chord = _mm256_mul_pd(_mm256_sub_pd(wb, wa), ih);
+    let m = _mm256_mul_pd(_mm256_sub_pd(sb, sa), ih);
+    let two = _mm256_set1_pd(2.0);
+    let u = _mm256_mul_pd(
+        _mm256_fnmadd_pd(two, chord, _mm256_add_pd(sa, sb)),
+        _mm256_mul_pd(_mm256_set1_pd(3.0), ih),
+    );
+    (m, u)
+}
+
+/// [`super::kinetic_and_dot`].
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`available`]).
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn kinetic_and_dot(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f64]) -> (f64, f64) {
+    let ne = mesh.lengths.len();
+    assert!(v.len() == 2 * (ne + 1) && w.len() == v.len());
+    let blocks = ne / 4;
+    let (vp, wp, hp) = (v.as_ptr(), w.as_ptr(), mesh.lengths.as_ptr());
+    let (mut t, mut d) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let c = |x: f64| splat(x);
+    for b in 0..blocks {
+        let o = 8 * b;
+        // SAFETY: node 4 b + 4 <= ne exists, so every load stays inside `v`, `w` (length
+        // 2 (ne + 1)) and the lengths.
+        let [wa, sa, wb, sb] = ends(vp.add(o));
+        let h = lane_order(hp.add(4 * b));
+        // `mass_form`: the symmetric and antisymmetric parts of the element's DOFs.
+        let s0 = _mm256_add_pd(wa, wb);
+        let s1 = _mm256_mul_pd(h, _mm256_sub_pd(sa, sb));
+        let a0 = _mm256_sub_pd(wa, wb);
+        let a1 = _mm256_mul_pd(h, _mm256_add_pd(sa, sb));
+        let sym = _mm256_fmadd_pd(
+            s0,
+            _mm256_fmadd_pd(c(30.0), s0, _mm256_mul_pd(c(10.0), s1)),
+            _mm256_mul_pd(s1, s1),
+        );
+        let anti = _mm256_fmadd_pd(
+            a0,
+            _mm256_fmadd_pd(c(102.0), a0, _mm256_mul_pd(c(18.0), a1)),
+            _mm256_mul_pd(a1, a1),
+        );
+        t = _mm256_fmadd_pd(h, _mm256_fmadd_pd(c(7.0), sym, anti), t);
+        d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o)), _mm256_loadu_pd(vp.add(o)), d);
+        d = _mm256_fmadd_pd(
+            _mm256_loadu_pd(wp.add(o + 4)),
+            _mm256_loadu_pd(vp.add(o + 4)),
+            d,
+        );
+    }
+    let mut t = sum4(t);
+    let mut dot = sum4(d);
+    for e in 4 * blocks..ne {
+        let h = mesh.lengths[e];
+        t += h * super::mass_form(h, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
+    }
+    for i in 8 * blocks..v.len() {
+        dot += w[i] * v[i];
+    }
+    (rho_a / 1680.0 * t, dot)
+}
+
+/// [`super::bending_energy_two`].
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`available`]).
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn bending_energy_two(mesh: &Mesh, ei: f64, x: &[f64], y: &[f64]) -> [f64; 2] {
+    let ne = mesh.lengths.len();
+    assert!(x.len() == 2 * (ne + 1) && y.len() == x.len());
+    let blocks = ne / 4;
+    let (hp, ihp) = (mesh.lengths.as_ptr(), mesh.inv_lengths.as_ptr());
+    let mut s = [_mm256_setzero_pd(); 4];
+    for b in 0..blocks {
+        let o = 8 * b;
+        // SAFETY: as in `kinetic_and_dot`.
+        let (h, ih) = (lane_order(hp.add(4 * b)), lane_order(ihp.add(4 * b)));
+        for (k, v) in [x, y].into_iter().enumerate() {
+            let (m, u) = curvature_mu(ih, &ends(v.as_ptr().add(o)));
+            s[2 * k] = _mm256_fmadd_pd(_mm256_mul_pd(h, m), m, s[2 * k]);
+            s[2 * k + 1] = _mm256_fmadd_pd(_mm256_mul_pd(h, u), u, s[2 * k + 1]);
+        }
+    }
+    let mut sums = [[sum4(s[0]), sum4(s[1])], [sum4(s[2]), sum4(s[3])]];
+    for e in 4 * blocks..ne {
+        let (h, ih) = (mesh.lengths[e], mesh.inv_lengths[e]);
+        for (k, v) in [x, y].into_iter().enumerate() {
+            let (m, u) =
+                super::curvature_mu(ih, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
+            super::add_energy(&mut sums[k], h, m, u);
+        }
+    }
+    sums.map(|s| super::energy_of(ei, s))
+}
+
+/// [`super::bending_force_set_free`].
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`available`]).
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn bending_force_set_free(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    out: &mut [f64],
+) {
+    let ne = mesh.lengths.len();
+    assert!(q.len() == 2 * (ne + 1) && qd.len() == q.len() && out.len() == q.len() - 2);
+    let se = scale * ei;
+    let blocks = ne / 4;
+    let (qp, vp, ihp, op) = (
+        q.as_ptr(),
+        qd.as_ptr(),
+        mesh.inv_lengths.as_ptr(),
+        out.as_mut_ptr(),
+    );
+    let cv = _mm256_set1_pd(c);
+    // The far ends of the block before, moved to lane 0 (see below).
+    let mut carry = [_mm256_setzero_pd(); 2];
+    for b in 0..blocks {
+        let o = 8 * b;
+        // `q + c qd` at the DOFs of nodes (4 b, 4 b + 1), (4 b + 2, 4 b + 3) and the same
+        // one node on. SAFETY: as in `kinetic_and_dot`.
+        let (a, bb) = (
+            damped4(qp.add(o), vp.add(o), cv),
+            damped4(qp.add(o + 4), vp.add(o + 4), cv),
+        );
+        let (a1, b1) = (
+            damped4(qp.add(o + 2), vp.add(o + 2), cv),
+            damped4(qp.add(o + 6), vp.add(o + 6), cv),
+        );
+        let e = [
+            _mm256_unpacklo_pd(a, bb),
+            _mm256_unpackhi_pd(a, bb),
+            _mm256_unpacklo_pd(a1, b1),
+            _mm256_unpackhi_pd(a1, b1),
+        ];
+        let ih = lane_order(ihp.add(4 * b));
+        let (m, u) = curvature_mu(ih, &e);
+        // `element_force_mu`: `[shear, se (u - m), -shear, se (m + u)]`.
+        let shear = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(2.0 * se), ih), u);
+        let sev = _mm256_set1_pd(se);
+        let near = [shear, _mm256_mul_pd(sev, _mm256_sub_pd(u, m))];
+        let far = [
+            _mm256_sub_pd(_mm256_setzero_pd(), shear),
+            _mm256_mul_pd(sev, _mm256_add_pd(m, u)),
+        ];
+        // Node 4 b + j takes the far end of element 4 b + j - 1. In the lane order
+        // (0, 2, 1, 3) that is lanes (prev 3, 2, 0, 1); lane 0 of the permuted vector holds
+        // element 4 b + 3, the next block's carry.
+        let mut node = [_mm256_setzero_pd(); 2];
+        for k in 0..2 {
+            let r = _mm256_permute4x64_pd::<0b01_00_10_11>(far[k]);
+            node[k] = _mm256_add_pd(near[k], _mm256_blend_pd::<0b0001>(r, carry[k]));
+            carry[k] = r;
+        }
+        // Nodes (4 b, 4 b + 1) and (4 b + 2, 4 b + 3) as (w, w', w, w'); node n's rows
+        // are `out[2 (n - 1)..]`, and node 0's, clamped, are dropped.
+        let lo = _mm256_unpacklo_pd(node[0], node[1]);
+        let hi = _mm256_unpackhi_pd(node[0], node[1]);
+        if b == 0 {
+            _mm_storeu_pd(op, _mm256_extractf128_pd::<1>(lo));
+        } else {
+            _mm256_storeu_pd(op.add(o - 2), lo);
+        }
+        _mm256_storeu_pd(op.add(o + 2), hi);
+    }
+    // The rest as the portable loop does it, from the last block's carry.
+    let mut carry = [
+        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[0])),
+        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[1])),
+    ];
+    let start = 4 * blocks;
+    let mut pd = super::damped_node(
+        &q[2 * start..2 * start + 2],
+        &qd[2 * start..2 * start + 2],
+        c,
+    );
+    for e in start..ne {
+        let cd = super::damped_node(&q[2 * e + 2..2 * e + 4], &qd[2 * e + 2..2 * e + 4], c);
+        let ih = mesh.inv_lengths[e];
+        let (m, u) = super::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let f = super::element_force_mu(se, 2.0 * se * ih, m, u);
+        if e > 0 {
+            out[2 * e - 2] = f[0] + carry[0];
+            out[2 * e - 1] = f[1] + carry[1];
+        }
+        carry = [f[2], f[3]];
+        pd = cd;
+    }
+    out[2 * ne - 2] = carry[0];
+    out[2 * ne - 1] = carry[1];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Every block count and tail length up to 41 elements, on graded meshes, against the
+    // portable loops. The sums are reassociated and FMA-contracted, so they agree to a few
+    // eps per element of their terms' size, not to the bit.
+    #[test]
+    fn four_lane_loops_match_the_portable_ones() {
+        if !available() {
+            eprintln!("no AVX2 and FMA here: nothing to compare");
+            return;
+        }
+        for ne in 1..=41 {
+            let mesh = Mesh::graded(0.1, 1.0, ne, 0.3);
+            let n = mesh.dofs();
+            let f = |a: f64, b: f64| -> Vec<f64> {
+                (0..n)
+                    .map(|i| (a * i as f64 + b).sin() * (1.0 + 0.5 * (b * i as f64).cos()))
+                    .collect()
+            };
+            let (q, v, w) = (f(0.7, 0.2), f(1.3, 0.5), f(0.9, 1.1));
+            let tol = 1e-14 * ne as f64;
+
+            // SAFETY: the CPU has AVX2 and FMA, as checked above.
+            let (t, d) = unsafe { kinetic_and_dot(&mesh, 0.2, &v, &w) };
+            let (t0, d0) = super::super::kinetic_and_dot_portable(&mesh, 0.2, &v, &w);
+            assert!((t - t0).abs() <= tol * t0, "{ne}: kinetic {t} vs {t0}");
+            let dot_size: f64 = v.iter().zip(&w).map(|(a, b)| (a * b).abs()).sum();
+            assert!((d - d0).abs() <= tol * dot_size, "{ne}: dot {d} vs {d0}");
+
+            // SAFETY: as above.
+            let e = unsafe { bending_energy_two(&mesh, 0.045, &q, &v) };
+            let e0 = super::super::bending_energy_two_portable(&mesh, 0.045, &q, &v);
+            for k in 0..2 {
+                assert!(
+                    (e[k] - e0[k]).abs() <= tol * e0[k],
+                    "{ne}: energy {k}: {} vs {}",
+                    e[k],
+                    e0[k]
+                );
+            }
+
+            let mut got = vec![f64::NAN; n - 2];
+            // SAFETY: as above.
+            unsafe { bending_force_set_free(&mesh, 0.045, -1.5, &q, 0.02, &v, &mut got) };
+            let mut want = vec![0.0; n];
+            super::super::bending_force_add(&mesh, 0.045, -1.5, &q, 0.02, &v, &mut want);
+            assert_eq!(got, want[2..], "{ne}: forces");
+        }
+    }
+}
