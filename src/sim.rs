@@ -957,22 +957,28 @@ impl Simulation {
         );
         self.lu.solve_in_place(&mut self.rhs);
 
-        // Correctors.
+        // Correctors, and the midpoint velocity that the trapezoidal identity needs
+        // (dM = dt * rate at the midpoint of the step) in the same pass.
         wide(
             #[inline(always)]
             || {
-                for (((qdd, q), qd), &a) in st.qdd[FIRST_FREE..]
+                for ((((qdd, q), qd), qd_m), &a) in st.qdd[FIRST_FREE..]
                     .iter_mut()
                     .zip(&mut st.q[FIRST_FREE..])
                     .zip(&mut st.qd[FIRST_FREE..])
+                    .zip(&mut self.qd_prev[FIRST_FREE..])
                     .zip(&self.rhs[..nf])
                 {
                     *qdd = a;
                     *q += cu * a;
                     *qd += cv * a;
+                    *qd_m = 0.5 * (*qd_m + *qd);
                 }
             },
         );
+        for (m, b) in self.qd_prev[..FIRST_FREE].iter_mut().zip(&st.qd) {
+            *m = 0.5 * (*m + b);
+        }
         st.theta_ddot = self.rhs[nf];
         st.theta = th_p + cu * st.theta_ddot;
         st.theta_dot = rate_p + cv * st.theta_ddot;
@@ -1002,14 +1008,6 @@ impl Simulation {
         self.root_prev = ri;
 
         // The trapezoidal identity: dM = dt * rate at the midpoint of the step.
-        wide(
-            #[inline(always)]
-            || {
-                for (m, b) in self.qd_prev.iter_mut().zip(&st.qd) {
-                    *m = 0.5 * (*m + b);
-                }
-            },
-        );
         for (m, b) in self.xi_prev.iter_mut().zip(&st.xi) {
             *m = 0.5 * (*m + b);
         }

@@ -42,6 +42,9 @@ pub struct BorderedBand {
     lu: Vec<f64>,
     /// The block size `p` when the factors have the block-tridiagonal profile.
     blocks: Option<usize>,
+    /// The twisted factorization that replaces `lu` for bands of 2 x 2 blocks
+    /// ([`crate::twisted`]): its two chains take half the sweeps' time.
+    twisted: Option<crate::twisted::Twisted>,
     /// The border columns `j` where `E` is not zero, and `W = B^{-1} E` there, one
     /// column each. Most border unknowns (the torque, the law's states) do not enter the
     /// beam's rows at all: their columns of `W` would be zeros to store and multiply.
@@ -80,32 +83,68 @@ impl BorderedBand {
         kd: usize,
         entries: &[(usize, usize, f64)],
     ) -> Result<Self, SolverError> {
-        BorderedBuilder::with_triplets(n, m, kd, entries).factor_with(false)
+        BorderedBuilder::with_triplets(n, m, kd, entries).factor_with(Kernels::Band)
+    }
+
+    /// [`BorderedBand::from_triplets`] with the profile kernels wherever the profile allows,
+    /// never the twisted ones.
+    #[cfg(test)]
+    pub(crate) fn from_triplets_in_profile(
+        n: usize,
+        m: usize,
+        kd: usize,
+        entries: &[(usize, usize, f64)],
+    ) -> Result<Self, SolverError> {
+        BorderedBuilder::with_triplets(n, m, kd, entries).factor_with(Kernels::Profile)
     }
 
     /// The block size of the factors' block-tridiagonal profile, when the band has one and
-    /// the sweeps use it (see [`crate::profile`]).
+    /// the sweeps use it (see [`crate::profile`]): 2 also for the twisted factorization.
     pub fn block_size(&self) -> Option<usize> {
-        self.blocks
+        if self.twisted.is_some() {
+            Some(2)
+        } else {
+            self.blocks
+        }
     }
 
-    fn factor_parts(parts: BorderedBuilder, profile: bool) -> Result<Self, SolverError> {
+    /// Whether the band is solved by the twisted factorization of [`crate::twisted`].
+    pub fn is_twisted(&self) -> bool {
+        self.twisted.is_some()
+    }
+
+    fn factor_parts(parts: BorderedBuilder, kernels: Kernels) -> Result<Self, SolverError> {
         let BorderedBuilder { b, border } = parts;
         let Border {
             n, m, kd, e, f, g, ..
         } = border;
-        let mut lu = band_lu(n, kd, b)?;
-        let blocks = if profile {
-            crate::profile::block_size(n, kd, &lu)
+        let twisted = if kernels == Kernels::Best && blocks_of_two(n, kd, &b) {
+            Some(crate::twisted::Twisted::factor(n, |i, j| {
+                b[band_index(n, kd, i, j)]
+            })?)
         } else {
             None
         };
-        if let Some(p) = blocks {
-            crate::profile::compact(n, kd, p, &mut lu);
-        }
+        let (lu, blocks) = if twisted.is_some() {
+            (Vec::new(), None)
+        } else {
+            let mut lu = band_lu(n, kd, b)?;
+            let blocks = if kernels == Kernels::Band {
+                None
+            } else {
+                crate::profile::block_size(n, kd, &lu)
+            };
+            if let Some(p) = blocks {
+                crate::profile::compact(n, kd, p, &mut lu);
+            }
+            (lu, blocks)
+        };
         let (e_cols, mut w) = Border::nonzero(e);
         for col in &mut w {
-            sweeps(n, kd, blocks, &lu, col);
+            match &twisted {
+                Some(t) => t.solve(col),
+                None => sweeps(n, kd, blocks, &lu, col),
+            }
         }
         let (mut f_rows, mut f) = Border::nonzero(f);
         // S = G - F W
@@ -136,6 +175,7 @@ impl BorderedBand {
             kd,
             lu,
             blocks,
+            twisted,
             e_cols,
             w,
             f_rows,
@@ -156,7 +196,10 @@ impl BorderedBand {
         let (n, m) = (self.n, self.m);
         assert_eq!(rhs.len(), n + m);
         let (r1, r2) = rhs.split_at_mut(n);
-        sweeps(n, self.kd, self.blocks, &self.lu, r1);
+        match &self.twisted {
+            Some(t) => t.solve(r1),
+            None => sweeps(n, self.kd, self.blocks, &self.lu, r1),
+        }
         // t = r2 - F y
         let t = &mut self.tmp;
         t.copy_from_slice(r2);
@@ -245,16 +288,40 @@ impl BorderedBuilder {
 
     /// Factors what was added.
     pub fn factor(self) -> Result<BorderedBand, SolverError> {
-        self.factor_with(true)
+        self.factor_with(Kernels::Best)
     }
 
-    // `profile`: whether the factors may be packed into a block-tridiagonal profile.
-    fn factor_with(mut self, profile: bool) -> Result<BorderedBand, SolverError> {
+    fn factor_with(mut self, kernels: Kernels) -> Result<BorderedBand, SolverError> {
         if let Some(e) = self.border.error.take() {
             return Err(e);
         }
-        BorderedBand::factor_parts(self, profile)
+        BorderedBand::factor_parts(self, kernels)
     }
+}
+
+/// Which sweeps a factorization may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kernels {
+    /// The band layout's (the reference the others are tested against).
+    Band,
+    /// The block-tridiagonal profile's where the band has one.
+    #[cfg_attr(not(test), allow(dead_code))]
+    Profile,
+    /// The twisted factorization for bands of 2 x 2 blocks, else as `Profile`.
+    Best,
+}
+
+// Whether the band (half-bandwidth 3, in the layout of `band_index`) is block tridiagonal in
+// 2 x 2 blocks, with enough blocks for a twisted factorization: within half-bandwidth 3,
+// only rows 2 g + 1 and 2 g + 4 can reach two blocks apart.
+fn blocks_of_two(n: usize, kd: usize, b: &[f64]) -> bool {
+    kd == 3
+        && n.is_multiple_of(2)
+        && n >= 6
+        && (0..n / 2 - 2).all(|g| {
+            b[band_index(n, kd, 2 * g + 1, 2 * g + 4)] == 0.0
+                && b[band_index(n, kd, 2 * g + 4, 2 * g + 1)] == 0.0
+        })
 }
 
 /// The border of a bordered system under assembly, for any scalar: the columns of `E` and
@@ -466,6 +533,18 @@ pub(crate) trait NegMulAdd {
     fn nma2(a: f64, b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
         [Self::nma(a, b[0], c[0]), Self::nma(a, b[1], c[1])]
     }
+
+    /// `c - a b` lane by lane, for the two chains of [`crate::twisted`].
+    #[inline(always)]
+    fn nma_pp(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+        [Self::nma(a[0], b[0], c[0]), Self::nma(a[1], b[1], c[1])]
+    }
+
+    /// `a b` lane by lane.
+    #[inline(always)]
+    fn mul_pp(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        [a[0] * b[0], a[1] * b[1]]
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -503,6 +582,23 @@ impl NegMulAdd for Separate {
         let r = unsafe { _mm_sub_pd(packed::to(c), _mm_mul_pd(packed::splat(a), packed::to(b))) };
         packed::from(r)
     }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn nma_pp(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+        use std::arch::x86_64::{_mm_mul_pd, _mm_sub_pd};
+        // SAFETY: SSE2 is part of x86-64.
+        let r = unsafe { _mm_sub_pd(packed::to(c), _mm_mul_pd(packed::to(a), packed::to(b))) };
+        packed::from(r)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn mul_pp(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        use std::arch::x86_64::_mm_mul_pd;
+        // SAFETY: SSE2 is part of x86-64.
+        packed::from(unsafe { _mm_mul_pd(packed::to(a), packed::to(b)) })
+    }
 }
 
 pub(crate) struct Fused;
@@ -521,6 +617,23 @@ impl NegMulAdd for Fused {
         // SAFETY: callers run on a CPU with FMA (see above).
         let r = unsafe { _mm_fnmadd_pd(packed::splat(a), packed::to(b), packed::to(c)) };
         packed::from(r)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn nma_pp(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+        use std::arch::x86_64::_mm_fnmadd_pd;
+        // SAFETY: as above.
+        let r = unsafe { _mm_fnmadd_pd(packed::to(a), packed::to(b), packed::to(c)) };
+        packed::from(r)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn mul_pp(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        use std::arch::x86_64::_mm_mul_pd;
+        // SAFETY: SSE2 is part of x86-64.
+        packed::from(unsafe { _mm_mul_pd(packed::to(a), packed::to(b)) })
     }
 }
 
@@ -688,6 +801,40 @@ mod tests {
             BorderedBand::from_triplets(n, m, kd, &e).unwrap().solve_in_place(&mut b);
             for i in 0..n + m {
                 prop_assert!((a[i] - b[i]).abs() < 1e-10 * (1.0 + a[i].abs()), "{i}: {} vs {}", a[i], b[i]);
+            }
+        }
+    }
+
+    proptest! {
+        // Bands of 2 x 2 blocks, as the Newmark steps' (unsymmetric here), with a border:
+        // the twisted factorization against faer's LU.
+        #[test]
+        fn twisted_agrees_with_sparse_lu(seed in proptest::collection::vec(-1.0f64..1.0, 200), g in 3usize..30, m in 0usize..4) {
+            let n = 2 * g;
+            let mut e = Vec::new();
+            let mut s = seed.iter().cycle();
+            for i in 0..n {
+                e.push((i, i, 8.0 + s.next().unwrap()));
+                for j in i + 1..n.min(2 * (i / 2) + 4) {
+                    e.push((i, j, 0.5 * s.next().unwrap()));
+                    e.push((j, i, 0.5 * s.next().unwrap()));
+                }
+                for k in 0..m {
+                    e.push((i, n + k, *s.next().unwrap()));
+                    e.push((n + k, i, *s.next().unwrap()));
+                }
+            }
+            for k in 0..m {
+                e.push((n + k, n + k, 5.0 + s.next().unwrap()));
+            }
+            let rhs: Vec<f64> = (0..n + m).map(|i| (i as f64 * 0.7).cos()).collect();
+            let (mut a, mut b) = (rhs.clone(), rhs);
+            SparseLu::from_triplets(n + m, &e).unwrap().solve_in_place(&mut a);
+            let mut band = BorderedBand::from_triplets(n, m, 3, &e).unwrap();
+            prop_assert!(band.is_twisted());
+            band.solve_in_place(&mut b);
+            for i in 0..n + m {
+                prop_assert!((a[i] - b[i]).abs() < 1e-12 * (1.0 + a[i].abs()), "{i}: {} vs {}", a[i], b[i]);
             }
         }
     }

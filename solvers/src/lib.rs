@@ -49,6 +49,7 @@ pub mod profile;
 pub mod reduce;
 pub mod sparse;
 pub mod theorem1;
+pub(crate) mod twisted;
 pub mod wide;
 
 /// Errors of the numerical layer. Each variant says what failed and with which numbers.

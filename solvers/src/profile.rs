@@ -250,7 +250,7 @@ mod tests {
         ] {
             let kd = 2 * p - 1;
             let t = block_tridiagonal(n, p);
-            let band = BorderedBand::from_triplets(n, 0, kd, &t).unwrap();
+            let band = BorderedBand::from_triplets_in_profile(n, 0, kd, &t).unwrap();
             assert_eq!(band.block_size(), Some(p), "p {p}, n {n}");
             let mut plain = BorderedBand::from_triplets_in_band_layout(n, 0, kd, &t).unwrap();
             assert_eq!(plain.block_size(), None);

@@ -1,0 +1,321 @@
+//! Block-tridiagonal solves from both ends at once: a twisted factorization.
+//!
+//! The sweeps of a banded LU are serial chains: each unknown waits for the one before, so
+//! a solve takes a multiply-add's latency per row and sweep whatever the CPU's width. The
+//! Newmark step matrix `M + gamma dt C + beta dt^2 K` of a Hermite beam is block
+//! tridiagonal in 2 x 2 blocks (a node's deflection and slope), and such a matrix can be
+//! eliminated from the top and from the bottom at the same time, meeting at a twist block
+//! `k` (van der Vorst 1987, "Large tridiagonal and block tridiagonal linear systems on vector
+//! and parallel computers"):
+//!
+//! ```text
+//! top,    g < k:  T_g = A_g - P_g U_{g-1},  P_g = L_g T_{g-1}^{-1}
+//! bottom, g > k:  Q_g = A_g - R_g L_{g+1},  R_g = U_g Q_{g+1}^{-1}
+//! twist:          Z   = A_k - P_k U_{k-1} - R_k L_{k+1}
+//! ```
+//!
+//! with `A_g`, `L_g = B[g, g-1]` and `U_g = B[g, g+1]` the diagonal, lower and upper blocks.
+//! A solve runs two independent chains, `y_g = b_g - P_g y_{g-1}` down from the top and
+//! `z_g = b_g - R_g z_{g+1}` up from the bottom, then `x_k = Z^{-1}(b_k - P_k y_{k-1} - R_k
+//! z_{k+1})`, then `x_g = T_g^{-1} y_g - H_g x_{g+1}` (`H_g = T_g^{-1} U_g`) and
+//! `x_g = Q_g^{-1} z_g - J_g x_{g-1}` (`J_g = Q_g^{-1} L_g`) outwards again. The two chains
+//! share the two lanes of one SSE2 register, top in lane 0 and bottom in lane 1: the same
+//! instructions do twice the rows, and each chain's latency hides the other's.
+//!
+//! The arithmetic is the block LU's, in another order; no pivoting, like the band LU it
+//! replaces, and a block whose determinant is tiny against its entries is reported.
+
+use crate::bordered::{Fused, NegMulAdd, Separate};
+use crate::SolverError;
+
+type Block = [f64; 4];
+
+fn mul(a: &Block, b: &Block) -> Block {
+    [
+        a[0] * b[0] + a[1] * b[2],
+        a[0] * b[1] + a[1] * b[3],
+        a[2] * b[0] + a[3] * b[2],
+        a[2] * b[1] + a[3] * b[3],
+    ]
+}
+
+fn sub(a: &Block, b: &Block) -> Block {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+}
+
+fn inverse(a: &Block, n: usize, g: usize) -> Result<Block, SolverError> {
+    let det = a[0] * a[3] - a[1] * a[2];
+    let size = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(det.abs() > 1e-14 * size * size) || !det.is_finite() {
+        return Err(SolverError::Factorization {
+            n,
+            reason: format!(
+                "block {g} of the twisted factorization is singular (determinant {det:e})"
+            ),
+        });
+    }
+    let r = 1.0 / det;
+    Ok([a[3] * r, -a[1] * r, -a[2] * r, a[0] * r])
+}
+
+/// A twisted factorization of a block-tridiagonal matrix of 2 x 2 blocks.
+#[derive(Debug, Clone)]
+pub(crate) struct Twisted {
+    /// Number of blocks `G` (the matrix has `2 G` rows); the twist block is `k = G / 2`.
+    g: usize,
+    /// Forward factors of the packed steps `j = 0..G - 1 - k` (top block `j`, bottom block
+    /// `G - 1 - j`): the entries of `P_j`, then of `T_j^{-1}` with its second column
+    /// negated, each entry as a (top, bottom) pair; 16 numbers a step.
+    fw: Vec<f64>,
+    /// Backward factors of the same steps: `H_j` and `J_{G-1-j}`, as pairs; 8 numbers.
+    bw: Vec<f64>,
+    /// When `G` is even the top has one block more, `k - 1`, solved alone: `P`, `T^{-1}`
+    /// and `H` of it.
+    extra: Option<[Block; 3]>,
+    /// `P_k`, `R_k` and `Z^{-1}`.
+    twist: [Block; 3],
+}
+
+impl Twisted {
+    /// Factors the matrix whose entry `(i, j)` is `at(i, j)`, for `|i/2 - j/2| <= 1`.
+    pub(crate) fn factor(n: usize, at: impl Fn(usize, usize) -> f64) -> Result<Self, SolverError> {
+        assert!(
+            n.is_multiple_of(2) && n >= 6,
+            "the twisted solve needs 3 or more 2 x 2 blocks"
+        );
+        let g_n = n / 2;
+        let block = |g: usize, h: usize| -> Block {
+            [
+                at(2 * g, 2 * h),
+                at(2 * g, 2 * h + 1),
+                at(2 * g + 1, 2 * h),
+                at(2 * g + 1, 2 * h + 1),
+            ]
+        };
+        let (a, l, u) = (
+            |g| block(g, g),
+            |g: usize| block(g, g - 1),
+            |g: usize| block(g, g + 1),
+        );
+        let k = g_n / 2;
+        // Top: P_g, T_g^{-1}, H_g for g < k.
+        let mut top = Vec::with_capacity(k);
+        let mut t_inv_prev: Option<Block> = None;
+        for g in 0..k {
+            let p = match t_inv_prev {
+                Some(ti) => mul(&l(g), &ti),
+                None => [0.0; 4],
+            };
+            let t = if g == 0 {
+                a(0)
+            } else {
+                sub(&a(g), &mul(&p, &u(g - 1)))
+            };
+            let ti = inverse(&t, n, g)?;
+            top.push([p, ti, mul(&ti, &u(g))]);
+            t_inv_prev = Some(ti);
+        }
+        // Bottom: R_g, Q_g^{-1}, J_g for g > k, from the last block up.
+        let mut bottom = Vec::with_capacity(g_n - 1 - k);
+        let mut q_inv_next: Option<Block> = None;
+        for g in (k + 1..g_n).rev() {
+            let r = match q_inv_next {
+                Some(qi) => mul(&u(g), &qi),
+                None => [0.0; 4],
+            };
+            let q = if g == g_n - 1 {
+                a(g)
+            } else {
+                sub(&a(g), &mul(&r, &l(g + 1)))
+            };
+            let qi = inverse(&q, n, g)?;
+            bottom.push([r, qi, mul(&qi, &l(g))]);
+            q_inv_next = Some(qi);
+        }
+        let pk = mul(&l(k), &t_inv_prev.expect("k >= 1"));
+        let rk = mul(&u(k), &q_inv_next.expect("k <= G - 2"));
+        let z = sub(&sub(&a(k), &mul(&pk, &u(k - 1))), &mul(&rk, &l(k + 1)));
+        let twist = [pk, rk, inverse(&z, n, k)?];
+        let steps = bottom.len();
+        let extra = (top.len() > steps).then(|| top[steps]);
+        let neg2 = |b: &Block| [b[0], -b[1], b[2], -b[3]];
+        let mut fw = Vec::with_capacity(16 * steps);
+        let mut bw = Vec::with_capacity(8 * steps);
+        for (t, b) in top.iter().zip(&bottom) {
+            let (tti, bqi) = (neg2(&t[1]), neg2(&b[1]));
+            for e in 0..4 {
+                fw.extend_from_slice(&[t[0][e], b[0][e]]);
+            }
+            for e in 0..4 {
+                fw.extend_from_slice(&[tti[e], bqi[e]]);
+            }
+            for e in 0..4 {
+                bw.extend_from_slice(&[t[2][e], b[2][e]]);
+            }
+        }
+        Ok(Self {
+            g: g_n,
+            fw,
+            bw,
+            extra,
+            twist,
+        })
+    }
+
+    /// Overwrites `b` (length `2 G`) with the solution.
+    pub(crate) fn solve(&self, b: &mut [f64]) {
+        assert_eq!(b.len(), 2 * self.g);
+        // A copy compiled with FMA where the CPU has it, as for the band sweeps.
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "fma")]
+            unsafe fn with_fma(f: &Twisted, b: &mut [f64]) {
+                kernel::<Fused>(f, b)
+            }
+            if std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has FMA, as just checked.
+                return unsafe { with_fma(self, b) };
+            }
+        }
+        #[cfg(target_arch = "aarch64")]
+        return kernel::<Fused>(self, b);
+        #[allow(unreachable_code)]
+        kernel::<Separate>(self, b)
+    }
+}
+
+#[inline(always)]
+fn kernel<A: NegMulAdd>(f: &Twisted, b: &mut [f64]) {
+    let steps = f.bw.len() / 8;
+    // The top's blocks 0..steps, the middle (the extra block, if any, and the twist), and
+    // the bottom's last `steps` blocks, walked from the end: no index to check in the loops.
+    let (top, rest) = b.split_at_mut(2 * steps);
+    let (mid, bottom) = rest.split_at_mut(rest.len() - 2 * steps);
+    let pair = |s: &[f64], e: usize| [s[2 * e], s[2 * e + 1]];
+    // Chains in (top, bottom) lanes: y_{g-1} and z_{g+1}, by component.
+    let (mut y0, mut y1) = ([0.0; 2], [0.0; 2]);
+    let fw = f.fw.chunks_exact(16);
+    for ((bt, bb), fw) in top
+        .chunks_exact_mut(2)
+        .zip(bottom.rchunks_exact_mut(2))
+        .zip(fw)
+    {
+        let fw: &[f64; 16] = fw.try_into().expect("16 factors a step");
+        let (b0, b1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
+        let s0 = A::nma_pp(pair(fw, 1), y1, A::nma_pp(pair(fw, 0), y0, b0));
+        let s1 = A::nma_pp(pair(fw, 3), y1, A::nma_pp(pair(fw, 2), y0, b1));
+        // T^{-1} s, its second column stored negated: a product and a multiply-add.
+        let c0 = A::nma_pp(pair(fw, 5), s1, A::mul_pp(pair(fw, 4), s0));
+        let c1 = A::nma_pp(pair(fw, 7), s1, A::mul_pp(pair(fw, 6), s0));
+        (bt[0], bt[1], bb[0], bb[1]) = (c0[0], c1[0], c0[1], c1[1]);
+        (y0, y1) = (s0, s1);
+    }
+    // The top's lane alone from here, then the twist.
+    let (mut yt, zb) = ([y0[0], y1[0]], [y0[1], y1[1]]);
+    let c = if let Some([p, ti, _]) = &f.extra {
+        let s = [
+            A::nma(p[1], yt[1], A::nma(p[0], yt[0], mid[0])),
+            A::nma(p[3], yt[1], A::nma(p[2], yt[0], mid[1])),
+        ];
+        mid[0] = ti[0] * s[0] + ti[1] * s[1];
+        mid[1] = ti[2] * s[0] + ti[3] * s[1];
+        yt = s;
+        2
+    } else {
+        0
+    };
+    let [pk, rk, zi] = &f.twist;
+    let r = [
+        A::nma(
+            rk[1],
+            zb[1],
+            A::nma(
+                rk[0],
+                zb[0],
+                A::nma(pk[1], yt[1], A::nma(pk[0], yt[0], mid[c])),
+            ),
+        ),
+        A::nma(
+            rk[3],
+            zb[1],
+            A::nma(
+                rk[2],
+                zb[0],
+                A::nma(pk[3], yt[1], A::nma(pk[2], yt[0], mid[c + 1])),
+            ),
+        ),
+    ];
+    let xk = [zi[0] * r[0] + zi[1] * r[1], zi[2] * r[0] + zi[3] * r[1]];
+    (mid[c], mid[c + 1]) = (xk[0], xk[1]);
+    // Outwards: x_{g+1} in the top lane, x_{g-1} in the bottom one.
+    let mut xt = xk;
+    if let Some([_, _, h]) = &f.extra {
+        let x = [
+            A::nma(h[1], xt[1], A::nma(h[0], xt[0], mid[0])),
+            A::nma(h[3], xt[1], A::nma(h[2], xt[0], mid[1])),
+        ];
+        (mid[0], mid[1]) = (x[0], x[1]);
+        xt = x;
+    }
+    let (mut x0, mut x1) = ([xt[0], xk[0]], [xt[1], xk[1]]);
+    let bw = f.bw.chunks_exact(8).rev();
+    let outwards = top
+        .chunks_exact_mut(2)
+        .rev()
+        .zip(bottom.rchunks_exact_mut(2).rev());
+    for ((bt, bb), bw) in outwards.zip(bw) {
+        let bw: &[f64; 8] = bw.try_into().expect("8 factors a step");
+        let (c0, c1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
+        let n0 = A::nma_pp(pair(bw, 1), x1, A::nma_pp(pair(bw, 0), x0, c0));
+        let n1 = A::nma_pp(pair(bw, 3), x1, A::nma_pp(pair(bw, 2), x0, c1));
+        (bt[0], bt[1], bb[0], bb[1]) = (n0[0], n1[0], n0[1], n1[1]);
+        (x0, x1) = (n0, n1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+        // Random unsymmetric, diagonally dominant block-tridiagonal matrices of 3 to 40
+        // blocks, even and odd counts, against nalgebra's dense LU.
+        #[test]
+        fn twisted_solve_matches_dense_lu(g in 3usize..40, seed in 0u64..1000) {
+            let n = 2 * g;
+            let v = |i: usize, j: usize| {
+                let x = ((i * 7919 + j * 104729) as u64 ^ seed.wrapping_mul(2654435761)) % 1000;
+                x as f64 / 1000.0 - 0.5
+            };
+            let at = |i: usize, j: usize| {
+                if (i / 2).abs_diff(j / 2) > 1 {
+                    0.0
+                } else if i == j {
+                    8.0 + v(i, j)
+                } else {
+                    v(i, j)
+                }
+            };
+            let f = Twisted::factor(n, at).unwrap();
+            let dense = DMatrix::from_fn(n, n, at);
+            let rhs = DVector::from_fn(n, |i, _| (0.3 * i as f64 + seed as f64).sin());
+            let want = dense.lu().solve(&rhs).unwrap();
+            let mut got: Vec<f64> = rhs.iter().copied().collect();
+            f.solve(&mut got);
+            let size = want.amax();
+            for i in 0..n {
+                prop_assert!((got[i] - want[i]).abs() <= 1e-13 * size, "{i}: {} vs {}", got[i], want[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_singular_block_is_reported() {
+        let e = Twisted::factor(8, |i, j| if i == j && i != 4 { 1.0 } else { 0.0 }).unwrap_err();
+        assert!(e.to_string().contains("singular"), "{e}");
+    }
+}
