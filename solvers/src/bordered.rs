@@ -44,7 +44,10 @@ pub struct BorderedBand {
     blocks: Option<usize>,
     /// The twisted factorization that replaces `lu` for bands of 2 x 2 blocks
     /// ([`crate::twisted`]): its two chains take half the sweeps' time.
-    twisted: Option<crate::twisted::Twisted>,
+    twisted: Option<Box<crate::twisted::Twisted>>,
+    /// The border folded into the twisted sweeps, when it couples through one column of
+    /// `E` and one row of `F`.
+    folded: Option<crate::twisted::FoldedBorder>,
     /// The border columns `j` where `E` is not zero, and `W = B^{-1} E` there, one
     /// column each. Most border unknowns (the torque, the law's states) do not enter the
     /// beam's rows at all: their columns of `W` would be zeros to store and multiply.
@@ -119,12 +122,25 @@ impl BorderedBand {
             n, m, kd, e, f, g, ..
         } = border;
         let twisted = if kernels == Kernels::Best && blocks_of_two(n, kd, &b) {
-            Some(crate::twisted::Twisted::factor(n, |i, j| {
+            Some(Box::new(crate::twisted::Twisted::factor(n, |i, j| {
                 b[band_index(n, kd, i, j)]
-            })?)
+            })?))
         } else {
             None
         };
+        let (e_cols, mut w) = Border::nonzero(e);
+        let (mut f_rows, mut f) = Border::nonzero(f);
+        // One coupling column and one coupling row, as in the Newmark steps, fold into the
+        // twisted sweeps; that needs the factorization of the transpose too, for F B^{-1}.
+        let transposed = match &twisted {
+            Some(_) if e_cols.len() == 1 && f_rows.len() == 1 => {
+                Some(crate::twisted::Twisted::factor(n, |i, j| {
+                    b[band_index(n, kd, j, i)]
+                })?)
+            }
+            _ => None,
+        };
+        let e_col = transposed.as_ref().map(|_| w[0].clone());
         let (lu, blocks) = if twisted.is_some() {
             (Vec::new(), None)
         } else {
@@ -139,14 +155,16 @@ impl BorderedBand {
             }
             (lu, blocks)
         };
-        let (e_cols, mut w) = Border::nonzero(e);
         for col in &mut w {
             match &twisted {
                 Some(t) => t.solve(col),
                 None => sweeps(n, kd, blocks, &lu, col),
             }
         }
-        let (mut f_rows, mut f) = Border::nonzero(f);
+        let folded = match (&twisted, &transposed, &e_col) {
+            (Some(t), Some(tt), Some(e)) => Some(t.border(tt, e, &f[0])),
+            _ => None,
+        };
         // S = G - F W
         let mut s = g;
         for (fr, &i) in f.iter().zip(&f_rows) {
@@ -155,6 +173,10 @@ impl BorderedBand {
             }
         }
         let f_parity = merge_by_parity(&mut f_rows, &mut f);
+        if folded.is_some() {
+            // The folded sweeps carry W and F's row as e_hat and phi.
+            (w, f) = (vec![Vec::new()], vec![Vec::new()]);
+        }
         let s_inv = s.try_inverse().ok_or(SolverError::Factorization {
             n: n + m,
             reason: "the Schur complement of the border is singular".into(),
@@ -176,6 +198,7 @@ impl BorderedBand {
             lu,
             blocks,
             twisted,
+            folded,
             e_cols,
             w,
             f_rows,
@@ -196,6 +219,19 @@ impl BorderedBand {
         let (n, m) = (self.n, self.m);
         assert_eq!(rhs.len(), n + m);
         let (r1, r2) = rhs.split_at_mut(n);
+        if let (Some(tw), Some(fb)) = (&self.twisted, &self.folded) {
+            let (fi, ej, s_inv, t) = (self.f_rows[0], self.e_cols[0], &self.s_inv, &mut self.tmp);
+            tw.solve_bordered(r1, fb, |f_y| {
+                // x2 = S^{-1} (r2 - F y), and the coupling unknown back to the sweep.
+                t.copy_from_slice(r2);
+                t[fi] -= f_y;
+                for (i, x) in r2.iter_mut().enumerate() {
+                    *x = (0..m).map(|j| s_inv[i * m + j] * t[j]).sum();
+                }
+                r2[ej]
+            });
+            return;
+        }
         match &self.twisted {
             Some(t) => t.solve(r1),
             None => sweeps(n, self.kd, self.blocks, &self.lu, r1),
@@ -807,9 +843,12 @@ mod tests {
 
     proptest! {
         // Bands of 2 x 2 blocks, as the Newmark steps' (unsymmetric here), with a border:
-        // the twisted factorization against faer's LU.
+        // the twisted factorization against faer's LU. `hub`: only the first border unknown
+        // couples to the band, as the Newmark steps' hub does, and the border is folded into
+        // the sweeps.
         #[test]
-        fn twisted_agrees_with_sparse_lu(seed in proptest::collection::vec(-1.0f64..1.0, 200), g in 3usize..30, m in 0usize..4) {
+        fn twisted_agrees_with_sparse_lu(seed in proptest::collection::vec(-1.0f64..1.0, 200), g in 3usize..30, m in 0usize..4,
+                                         hub in any::<bool>()) {
             let n = 2 * g;
             let mut e = Vec::new();
             let mut s = seed.iter().cycle();
@@ -819,19 +858,22 @@ mod tests {
                     e.push((i, j, 0.5 * s.next().unwrap()));
                     e.push((j, i, 0.5 * s.next().unwrap()));
                 }
-                for k in 0..m {
+                for k in 0..if hub { m.min(1) } else { m } {
                     e.push((i, n + k, *s.next().unwrap()));
                     e.push((n + k, i, *s.next().unwrap()));
                 }
             }
             for k in 0..m {
-                e.push((n + k, n + k, 5.0 + s.next().unwrap()));
+                for l in 0..m {
+                    e.push((n + k, n + l, if k == l { 5.0 } else { 0.0 } + s.next().unwrap()));
+                }
             }
             let rhs: Vec<f64> = (0..n + m).map(|i| (i as f64 * 0.7).cos()).collect();
             let (mut a, mut b) = (rhs.clone(), rhs);
             SparseLu::from_triplets(n + m, &e).unwrap().solve_in_place(&mut a);
             let mut band = BorderedBand::from_triplets(n, m, 3, &e).unwrap();
             prop_assert!(band.is_twisted());
+            prop_assert_eq!(band.folded.is_some(), m == 1 || (hub && m > 0));
             band.solve_in_place(&mut b);
             for i in 0..n + m {
                 prop_assert!((a[i] - b[i]).abs() < 1e-12 * (1.0 + a[i].abs()), "{i}: {} vs {}", a[i], b[i]);

@@ -164,112 +164,262 @@ impl Twisted {
 
     /// Overwrites `b` (length `2 G`) with the solution.
     pub(crate) fn solve(&self, b: &mut [f64]) {
+        self.solve_with(b, None, |_| 0.0);
+    }
+
+    /// The border of a bordered system with one coupling column `E` and one coupling row
+    /// `F` (the Newmark steps' hub), folded into the sweeps (see [`Twisted::solve_bordered`]).
+    /// `transposed` is the factorization of `B^T`, for `phi = B^{-T} F^T`.
+    pub(crate) fn border(&self, transposed: &Twisted, e: &[f64], f: &[f64]) -> FoldedBorder {
+        let mut phi = f.to_vec();
+        transposed.solve(&mut phi);
+        let mut e_hat = e.to_vec();
+        self.phase(&mut e_hat, Phase::Forward);
+        FoldedBorder { phi, e_hat }
+    }
+
+    /// Solves `B x1 = r1 - E x2`, where `x2 = border(F B^{-1} r1)` is the border's unknown
+    /// that `E` multiplies: `F B^{-1} r1 = phi . r1` is summed as the forward phase reads
+    /// `r1`, and `- x2 E` enters the backward phase as `- x2 e_hat`, `e_hat` being `E`
+    /// through the forward phase. Each sweep then reads and writes `r1` once, with no pass
+    /// of the border's own.
+    pub(crate) fn solve_bordered(
+        &self,
+        r1: &mut [f64],
+        fb: &FoldedBorder,
+        border: impl FnOnce(f64) -> f64,
+    ) {
+        self.solve_with(r1, Some(fb), border);
+    }
+
+    fn solve_with(
+        &self,
+        b: &mut [f64],
+        fb: Option<&FoldedBorder>,
+        border: impl FnOnce(f64) -> f64,
+    ) {
         assert_eq!(b.len(), 2 * self.g);
         // A copy compiled with FMA where the CPU has it, as for the band sweeps.
         #[cfg(target_arch = "x86_64")]
         {
             #[target_feature(enable = "fma")]
-            unsafe fn with_fma(f: &Twisted, b: &mut [f64]) {
-                kernel::<Fused>(f, b)
+            unsafe fn with_fma(
+                f: &Twisted,
+                b: &mut [f64],
+                fb: Option<&FoldedBorder>,
+                border: impl FnOnce(f64) -> f64,
+            ) {
+                both::<Fused>(f, b, fb, border)
             }
             if std::arch::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU has FMA, as just checked.
-                return unsafe { with_fma(self, b) };
+                return unsafe { with_fma(self, b, fb, border) };
             }
         }
         #[cfg(target_arch = "aarch64")]
-        return kernel::<Fused>(self, b);
+        return both::<Fused>(self, b, fb, border);
         #[allow(unreachable_code)]
-        kernel::<Separate>(self, b)
+        both::<Separate>(self, b, fb, border)
+    }
+
+    fn phase(&self, b: &mut [f64], phase: Phase<'_>) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            #[target_feature(enable = "fma")]
+            unsafe fn with_fma(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
+                run::<Fused>(f, b, phase)
+            }
+            // SAFETY: the CPU has FMA, as just checked.
+            return unsafe { with_fma(self, b, phase) };
+        }
+        #[cfg(target_arch = "aarch64")]
+        return run::<Fused>(self, b, phase);
+        #[allow(unreachable_code)]
+        run::<Separate>(self, b, phase)
     }
 }
 
+/// [`Twisted::border`]'s vectors.
+#[derive(Debug, Clone)]
+pub(crate) struct FoldedBorder {
+    phi: Vec<f64>,
+    e_hat: Vec<f64>,
+}
+
+#[derive(Clone, Copy)]
+enum Phase<'a> {
+    Forward,
+    ForwardDot(&'a [f64]),
+    Backward,
+    BackwardCorrected(f64, &'a [f64]),
+}
+
 #[inline(always)]
-fn kernel<A: NegMulAdd>(f: &Twisted, b: &mut [f64]) {
-    let steps = f.bw.len() / 8;
-    // The top's blocks 0..steps, the middle (the extra block, if any, and the twist), and
-    // the bottom's last `steps` blocks, walked from the end: no index to check in the loops.
+fn both<A: NegMulAdd>(
+    f: &Twisted,
+    b: &mut [f64],
+    fb: Option<&FoldedBorder>,
+    border: impl FnOnce(f64) -> f64,
+) {
+    match fb {
+        None => {
+            run::<A>(f, b, Phase::Forward);
+            run::<A>(f, b, Phase::Backward);
+        }
+        Some(fb) => {
+            let dot = run::<A>(f, b, Phase::ForwardDot(&fb.phi));
+            let x2 = border(dot);
+            run::<A>(f, b, Phase::BackwardCorrected(x2, &fb.e_hat));
+        }
+    }
+}
+
+// The three parts of `b`: the top's blocks 0..steps, the middle (the extra block, if any,
+// and the twist), and the bottom's last `steps` blocks, walked from the end, so that the
+// loops have no index to check.
+#[inline(always)]
+fn parts(b: &[f64], steps: usize) -> (&[f64], &[f64], &[f64]) {
+    let (top, rest) = b.split_at(2 * steps);
+    let (mid, bottom) = rest.split_at(rest.len() - 2 * steps);
+    (top, mid, bottom)
+}
+
+#[inline(always)]
+fn parts_mut(b: &mut [f64], steps: usize) -> (&mut [f64], &mut [f64], &mut [f64]) {
     let (top, rest) = b.split_at_mut(2 * steps);
     let (mid, bottom) = rest.split_at_mut(rest.len() - 2 * steps);
+    (top, mid, bottom)
+}
+
+// One phase of the solve. Forward: `b` becomes the forward phase's vector (`T^{-1} y`,
+// `Q^{-1} z`, and `x_k` at the twist), and with `ForwardDot(phi)` the result is `phi . b` of
+// the `b` it read. Backward: from that vector, the solution, with `BackwardCorrected(x2,
+// e_hat)` of the vector minus `x2 e_hat`.
+#[inline(always)]
+fn run<A: NegMulAdd>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
+    let steps = f.bw.len() / 8;
     let pair = |s: &[f64], e: usize| [s[2 * e], s[2 * e + 1]];
-    // Chains in (top, bottom) lanes: y_{g-1} and z_{g+1}, by component.
-    let (mut y0, mut y1) = ([0.0; 2], [0.0; 2]);
-    let fw = f.fw.chunks_exact(16);
-    for ((bt, bb), fw) in top
-        .chunks_exact_mut(2)
-        .zip(bottom.rchunks_exact_mut(2))
-        .zip(fw)
-    {
-        let fw: &[f64; 16] = fw.try_into().expect("16 factors a step");
-        let (b0, b1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
-        let s0 = A::nma_pp(pair(fw, 1), y1, A::nma_pp(pair(fw, 0), y0, b0));
-        let s1 = A::nma_pp(pair(fw, 3), y1, A::nma_pp(pair(fw, 2), y0, b1));
-        // T^{-1} s, its second column stored negated: a product and a multiply-add.
-        let c0 = A::nma_pp(pair(fw, 5), s1, A::mul_pp(pair(fw, 4), s0));
-        let c1 = A::nma_pp(pair(fw, 7), s1, A::mul_pp(pair(fw, 6), s0));
-        (bt[0], bt[1], bb[0], bb[1]) = (c0[0], c1[0], c0[1], c1[1]);
-        (y0, y1) = (s0, s1);
-    }
-    // The top's lane alone from here, then the twist.
-    let (mut yt, zb) = ([y0[0], y1[0]], [y0[1], y1[1]]);
-    let c = if let Some([p, ti, _]) = &f.extra {
-        let s = [
-            A::nma(p[1], yt[1], A::nma(p[0], yt[0], mid[0])),
-            A::nma(p[3], yt[1], A::nma(p[2], yt[0], mid[1])),
-        ];
-        mid[0] = ti[0] * s[0] + ti[1] * s[1];
-        mid[1] = ti[2] * s[0] + ti[3] * s[1];
-        yt = s;
-        2
-    } else {
-        0
-    };
-    let [pk, rk, zi] = &f.twist;
-    let r = [
-        A::nma(
-            rk[1],
-            zb[1],
-            A::nma(
-                rk[0],
-                zb[0],
-                A::nma(pk[1], yt[1], A::nma(pk[0], yt[0], mid[c])),
-            ),
-        ),
-        A::nma(
-            rk[3],
-            zb[1],
-            A::nma(
-                rk[2],
-                zb[0],
-                A::nma(pk[3], yt[1], A::nma(pk[2], yt[0], mid[c + 1])),
-            ),
-        ),
-    ];
-    let xk = [zi[0] * r[0] + zi[1] * r[1], zi[2] * r[0] + zi[3] * r[1]];
-    (mid[c], mid[c + 1]) = (xk[0], xk[1]);
-    // Outwards: x_{g+1} in the top lane, x_{g-1} in the bottom one.
-    let mut xt = xk;
-    if let Some([_, _, h]) = &f.extra {
-        let x = [
-            A::nma(h[1], xt[1], A::nma(h[0], xt[0], mid[0])),
-            A::nma(h[3], xt[1], A::nma(h[2], xt[0], mid[1])),
-        ];
-        (mid[0], mid[1]) = (x[0], x[1]);
-        xt = x;
-    }
-    let (mut x0, mut x1) = ([xt[0], xk[0]], [xt[1], xk[1]]);
-    let bw = f.bw.chunks_exact(8).rev();
-    let outwards = top
-        .chunks_exact_mut(2)
-        .rev()
-        .zip(bottom.rchunks_exact_mut(2).rev());
-    for ((bt, bb), bw) in outwards.zip(bw) {
-        let bw: &[f64; 8] = bw.try_into().expect("8 factors a step");
-        let (c0, c1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
-        let n0 = A::nma_pp(pair(bw, 1), x1, A::nma_pp(pair(bw, 0), x0, c0));
-        let n1 = A::nma_pp(pair(bw, 3), x1, A::nma_pp(pair(bw, 2), x0, c1));
-        (bt[0], bt[1], bb[0], bb[1]) = (n0[0], n1[0], n0[1], n1[1]);
-        (x0, x1) = (n0, n1);
+    let (top, mid, bottom) = parts_mut(b, steps);
+    match phase {
+        Phase::Forward | Phase::ForwardDot(_) => {
+            let zero = [0.0; 2];
+            // phi . b, negated, in (top, bottom) lanes and in the middle.
+            let (mut acc, mut acc_mid) = (zero, 0.0);
+            let (pt, pm, pb) = match phase {
+                Phase::ForwardDot(phi) => parts(phi, steps),
+                _ => (&[][..], &[][..], &[][..]),
+            };
+            let dot = !pt.is_empty();
+            // Chains in (top, bottom) lanes: y_{g-1} and z_{g+1}, by component.
+            let (mut y0, mut y1) = (zero, zero);
+            let fw = f.fw.chunks_exact(16);
+            let rows = top.chunks_exact_mut(2).zip(bottom.rchunks_exact_mut(2));
+            for (i, ((bt, bb), fw)) in rows.zip(fw).enumerate() {
+                let fw: &[f64; 16] = fw.try_into().expect("16 factors a step");
+                let (b0, b1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
+                if dot {
+                    let d = pb.len() - 2 * i - 2;
+                    acc = A::nma_pp([pt[2 * i], pb[d]], b0, acc);
+                    acc = A::nma_pp([pt[2 * i + 1], pb[d + 1]], b1, acc);
+                }
+                let s0 = A::nma_pp(pair(fw, 1), y1, A::nma_pp(pair(fw, 0), y0, b0));
+                let s1 = A::nma_pp(pair(fw, 3), y1, A::nma_pp(pair(fw, 2), y0, b1));
+                // T^{-1} s, its second column stored negated: a product and a multiply-add.
+                let c0 = A::nma_pp(pair(fw, 5), s1, A::mul_pp(pair(fw, 4), s0));
+                let c1 = A::nma_pp(pair(fw, 7), s1, A::mul_pp(pair(fw, 6), s0));
+                (bt[0], bt[1], bb[0], bb[1]) = (c0[0], c1[0], c0[1], c1[1]);
+                (y0, y1) = (s0, s1);
+            }
+            if dot {
+                for (p, v) in pm.iter().zip(mid.iter()) {
+                    acc_mid = A::nma(*p, *v, acc_mid);
+                }
+            }
+            // The top's lane alone from here, then the twist.
+            let (mut yt, zb) = ([y0[0], y1[0]], [y0[1], y1[1]]);
+            let c = if let Some([p, ti, _]) = &f.extra {
+                let s = [
+                    A::nma(p[1], yt[1], A::nma(p[0], yt[0], mid[0])),
+                    A::nma(p[3], yt[1], A::nma(p[2], yt[0], mid[1])),
+                ];
+                mid[0] = ti[0] * s[0] + ti[1] * s[1];
+                mid[1] = ti[2] * s[0] + ti[3] * s[1];
+                yt = s;
+                2
+            } else {
+                0
+            };
+            let [pk, rk, zi] = &f.twist;
+            let r = [
+                A::nma(
+                    rk[1],
+                    zb[1],
+                    A::nma(
+                        rk[0],
+                        zb[0],
+                        A::nma(pk[1], yt[1], A::nma(pk[0], yt[0], mid[c])),
+                    ),
+                ),
+                A::nma(
+                    rk[3],
+                    zb[1],
+                    A::nma(
+                        rk[2],
+                        zb[0],
+                        A::nma(pk[3], yt[1], A::nma(pk[2], yt[0], mid[c + 1])),
+                    ),
+                ),
+            ];
+            (mid[c], mid[c + 1]) = (zi[0] * r[0] + zi[1] * r[1], zi[2] * r[0] + zi[3] * r[1]);
+            -(acc[0] + acc[1] + acc_mid)
+        }
+        Phase::Backward | Phase::BackwardCorrected(..) => {
+            let (x2, et, em, eb) = match phase {
+                Phase::BackwardCorrected(x2, e) => {
+                    let (t, m, b) = parts(e, steps);
+                    (x2, t, m, b)
+                }
+                _ => (0.0, &[][..], &[][..], &[][..]),
+            };
+            let fix = !et.is_empty() || !em.is_empty();
+            if fix {
+                for (v, e) in mid.iter_mut().zip(em) {
+                    *v = A::nma(x2, *e, *v);
+                }
+            }
+            let c = if f.extra.is_some() { 2 } else { 0 };
+            let xk = [mid[c], mid[c + 1]];
+            // Outwards: x_{g+1} in the top lane, x_{g-1} in the bottom one.
+            let mut xt = xk;
+            if let Some([_, _, h]) = &f.extra {
+                let x = [
+                    A::nma(h[1], xt[1], A::nma(h[0], xt[0], mid[0])),
+                    A::nma(h[3], xt[1], A::nma(h[2], xt[0], mid[1])),
+                ];
+                (mid[0], mid[1]) = (x[0], x[1]);
+                xt = x;
+            }
+            let (mut x0, mut x1) = ([xt[0], xk[0]], [xt[1], xk[1]]);
+            let bw = f.bw.chunks_exact(8).rev();
+            let rows = top
+                .chunks_exact_mut(2)
+                .rev()
+                .zip(bottom.rchunks_exact_mut(2).rev());
+            for (i, ((bt, bb), bw)) in rows.zip(bw).enumerate() {
+                let bw: &[f64; 8] = bw.try_into().expect("8 factors a step");
+                let (mut c0, mut c1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
+                if fix {
+                    let (t, d) = (2 * (steps - 1 - i), 2 * i);
+                    c0 = A::nma2(x2, [et[t], eb[d]], c0);
+                    c1 = A::nma2(x2, [et[t + 1], eb[d + 1]], c1);
+                }
+                let n0 = A::nma_pp(pair(bw, 1), x1, A::nma_pp(pair(bw, 0), x0, c0));
+                let n1 = A::nma_pp(pair(bw, 3), x1, A::nma_pp(pair(bw, 2), x0, c1));
+                (bt[0], bt[1], bb[0], bb[1]) = (n0[0], n1[0], n0[1], n1[1]);
+                (x0, x1) = (n0, n1);
+            }
+            0.0
+        }
     }
 }
 
