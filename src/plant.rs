@@ -394,6 +394,31 @@ impl Plant {
         }
     }
 
+    /// The Newmark predictor of the beam DOFs, then [`Plant::internal_force_set_free`] at
+    /// the predicted state, in one pass where the CPU allows
+    /// ([`hermite::predict_and_force_set_free`]); the same numbers as the two passes.
+    /// `qd_n` gets the old velocities.
+    #[allow(clippy::too_many_arguments)]
+    pub fn predict_and_internal_force_set_free(
+        &self,
+        scale: f64,
+        pred: [f64; 3],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &[f64],
+        qd_n: &mut [f64],
+        out_free: &mut [f64],
+    ) {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        let force = [self.params.ei, scale, self.damp_stiff()];
+        hermite::predict_and_force_set_free(&self.mesh, force, pred, q, qd, qdd, qd_n, out_free);
+        for &(i, f) in &self.load {
+            if i >= FIRST_FREE {
+                out_free[i - FIRST_FREE] -= scale * f;
+            }
+        }
+    }
+
     /// Adds `scale * (C_mass V - F)`: the part of [`Plant::internal_force_add`] that does not
     /// depend on the positions, shared by both collocation stages.
     pub fn drag_and_load_add(&self, scale: f64, theta_dot: f64, qd: &[f64], out: &mut [f64]) {

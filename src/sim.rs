@@ -890,34 +890,43 @@ impl Simulation {
 
         // Predictors; q, qd and xi hold them until the corrector.
         let (th_p, rate_p) = nm.predict(dt, st.theta, st.theta_dot, st.theta_ddot);
-        // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at N = 4096
-        // the indexed loops took a fifth of the step's instructions). qd_n is kept for the
-        // midpoint on the way. `wide`: four to a vector where the CPU has AVX2.
-        wide(
-            #[inline(always)]
-            || {
-                for (((q, qd), &qdd), qd_n) in st.q[FIRST_FREE..]
-                    .iter_mut()
-                    .zip(&mut st.qd[FIRST_FREE..])
-                    .zip(&st.qdd[FIRST_FREE..])
-                    .zip(&mut self.qd_prev[FIRST_FREE..])
-                {
-                    *qd_n = *qd;
-                    (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
-                }
-            },
-        );
-        for (x, xd) in st.xi.iter_mut().zip(&st.xid) {
-            *x += hs * xd;
-        }
-
-        // Without HHT's history or drag the forces go straight into the right-hand side.
+        // Without HHT's history or drag the forces go straight into the right-hand side, in
+        // the predictor's own pass over the DOFs.
         let direct = alpha == 0.0 && p.damp_mass() == 0.0;
         if direct {
-            p.internal_force_set_free(-s, &st.q, &st.qd, &mut self.rhs[..nf]);
+            p.predict_and_internal_force_set_free(
+                -s,
+                nm.predictor_coefficients(dt),
+                &mut st.q,
+                &mut st.qd,
+                &st.qdd,
+                &mut self.qd_prev,
+                &mut self.rhs[..nf],
+            );
         } else {
+            // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at
+            // N = 4096 the indexed loops took a fifth of the step's instructions). qd_n is
+            // kept for the midpoint on the way. `wide`: four to a vector where the CPU has
+            // AVX2.
+            wide(
+                #[inline(always)]
+                || {
+                    for (((q, qd), &qdd), qd_n) in st.q[FIRST_FREE..]
+                        .iter_mut()
+                        .zip(&mut st.qd[FIRST_FREE..])
+                        .zip(&st.qdd[FIRST_FREE..])
+                        .zip(&mut self.qd_prev[FIRST_FREE..])
+                    {
+                        *qd_n = *qd;
+                        (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
+                    }
+                },
+            );
             self.fint.iter_mut().for_each(|v| *v = 0.0);
             p.internal_force_add(-s, rate_p, &st.q, &st.qd, &mut self.fint);
+        }
+        for (x, xd) in st.xi.iter_mut().zip(&st.xid) {
+            *x += hs * xd;
         }
         let mut moment = -s * p.internal_moment(rate_p, &st.qd);
         if alpha != 0.0 {

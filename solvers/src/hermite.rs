@@ -519,6 +519,41 @@ pub fn bending_force_set_free(
     bending_forces::<true, true>(mesh, ei, scale, q, c, qd, out);
 }
 
+/// The Newmark predictor of the free DOFs followed by [`bending_force_set_free`] at the
+/// predicted state, in one pass where the CPU has AVX2: `qd_n` gets the old velocities and
+/// `q`, `qd` the predictions `(q + dt qd) + k2 qdd` and `qd + k3 qdd`
+/// (`pred = [dt, k2, k3]`, as [`crate::newmark::NewmarkParams::predict`] forms and rounds
+/// them), and `out` the forces, `force = [ei, scale, c]`. The same numbers to the bit as the
+/// two passes, which the portable code runs.
+#[allow(clippy::too_many_arguments)]
+pub fn predict_and_force_set_free(
+    mesh: &Mesh,
+    force: [f64; 3],
+    pred: [f64; 3],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &[f64],
+    qd_n: &mut [f64],
+    out: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if x4::available() {
+        // SAFETY: the CPU has AVX2 and FMA, as just checked.
+        return unsafe { x4::predict_and_force_set_free(mesh, force, pred, q, qd, qdd, qd_n, out) };
+    }
+    for (((u, v), &a), old) in q
+        .iter_mut()
+        .zip(qd.iter_mut())
+        .zip(qdd)
+        .zip(qd_n.iter_mut())
+    {
+        *old = *v;
+        (*u, *v) = (*u + pred[0] * *v + pred[1] * a, *v + pred[2] * a);
+    }
+    let [ei, scale, c] = force;
+    bending_forces::<true, true>(mesh, ei, scale, q, c, qd, out);
+}
+
 // `SET`: write the nodes' forces instead of adding them. `FREE`: `out` starts at the second
 // node, and the first node's rows are dropped.
 #[inline(always)]

@@ -81,6 +81,12 @@ impl NewmarkParams {
         (self.gamma * dt, self.beta * dt * dt)
     }
 
+    /// `[dt, dt^2 (1/2 - beta), dt (1 - gamma)]`, rounded as [`NewmarkParams::predict`]
+    /// forms them: `predict(dt, u, v, a)` is `((u + c0 v) + c1 a, v + c2 a)` to the bit.
+    pub fn predictor_coefficients(&self, dt: f64) -> [f64; 3] {
+        [dt, dt * dt * (0.5 - self.beta), dt * (1.0 - self.gamma)]
+    }
+
     /// Predictors `u~ = u + dt v + dt^2 (1/2 - beta) a` and `v~ = v + dt (1 - gamma) a`.
     #[inline]
     pub fn predict(&self, dt: f64, u: f64, v: f64, a: f64) -> (f64, f64) {

@@ -57,6 +57,47 @@ fn splat(x: f64) -> __m256d {
     unsafe { _mm256_set1_pd(x) }
 }
 
+// `NewmarkParams::predict`'s coefficients: `u~ = (u + dt v) + k2 a`, `v~ = v + k3 a`, and the
+// damping `c` of the force's `u~ + c v~`.
+struct Predict {
+    dt: __m256d,
+    k2: __m256d,
+    k3: __m256d,
+    c: __m256d,
+}
+
+impl Predict {
+    // The 4 DOFs from `o`, rounded as `NewmarkParams::predict` rounds them (no fused
+    // multiply-add); stored, with the old velocities into `old`, when that is given.
+    // Returns the damped `u~ + c v~`.
+    #[inline(always)]
+    unsafe fn run(
+        &self,
+        o: usize,
+        q: *mut f64,
+        v: *mut f64,
+        a: *const f64,
+        old: Option<*mut f64>,
+    ) -> __m256d {
+        let (u0, v0, a0) = (
+            _mm256_loadu_pd(q.add(o)),
+            _mm256_loadu_pd(v.add(o)),
+            _mm256_loadu_pd(a.add(o)),
+        );
+        let u1 = _mm256_add_pd(
+            _mm256_add_pd(u0, _mm256_mul_pd(self.dt, v0)),
+            _mm256_mul_pd(self.k2, a0),
+        );
+        let v1 = _mm256_add_pd(v0, _mm256_mul_pd(self.k3, a0));
+        if let Some(old) = old {
+            _mm256_storeu_pd(old.add(o), v0);
+            _mm256_storeu_pd(q.add(o), u1);
+            _mm256_storeu_pd(v.add(o), v1);
+        }
+        _mm256_add_pd(u1, _mm256_mul_pd(self.c, v1))
+    }
+}
+
 #[inline(always)]
 unsafe fn damped4(q: *const f64, v: *const f64, c: __m256d) -> __m256d {
     // Not fused: `damped_node` rounds the product and the sum apart.
@@ -272,6 +313,116 @@ pub(super) unsafe fn bending_force_set_free(
     out[2 * ne - 1] = carry[1];
 }
 
+/// [`super::predict_and_force_set_free`].
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`available`]).
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn predict_and_force_set_free(
+    mesh: &Mesh,
+    force: [f64; 3],
+    pred: [f64; 3],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &[f64],
+    qd_n: &mut [f64],
+    out: &mut [f64],
+) {
+    let ne = mesh.lengths.len();
+    let n = 2 * (ne + 1);
+    assert!(q.len() == n && qd.len() == n && qdd.len() == n && qd_n.len() == n);
+    assert!(out.len() == n - 2);
+    let [ei, scale, c] = force;
+    let se = scale * ei;
+    let blocks = ne / 4;
+    let (qp, vp, ap, np) = (
+        q.as_mut_ptr(),
+        qd.as_mut_ptr(),
+        qdd.as_ptr(),
+        qd_n.as_mut_ptr(),
+    );
+    let (ihp, op) = (mesh.inv_lengths.as_ptr(), out.as_mut_ptr());
+    let k = Predict {
+        dt: splat(pred[0]),
+        k2: splat(pred[1]),
+        k3: splat(pred[2]),
+        c: splat(c),
+    };
+    let mut carry = [_mm256_setzero_pd(); 2];
+    for b in 0..blocks {
+        let o = 8 * b;
+        // Nodes 4 b..4 b + 3 predicted and stored; node 4 b + 4, the far end of the last
+        // element, only predicted (the next block stores it), in the window of nodes
+        // (4 b + 3, 4 b + 4), read before node 4 b + 3 is overwritten. SAFETY: node
+        // 4 b + 4 <= ne exists, so every access stays inside the vectors.
+        let w = k.run(o + 6, qp, vp, ap, None);
+        let a = k.run(o, qp, vp, ap, Some(np));
+        let bb = k.run(o + 4, qp, vp, ap, Some(np));
+        let a1 = _mm256_permute2f128_pd::<0x21>(a, bb);
+        let e = [
+            _mm256_unpacklo_pd(a, bb),
+            _mm256_unpackhi_pd(a, bb),
+            _mm256_unpacklo_pd(a1, w),
+            _mm256_unpackhi_pd(a1, w),
+        ];
+        let ih = lane_order(ihp.add(4 * b));
+        let (m, u) = curvature_mu(ih, &e);
+        let shear = _mm256_mul_pd(_mm256_mul_pd(splat(2.0 * se), ih), u);
+        let sev = splat(se);
+        let near = [shear, _mm256_mul_pd(sev, _mm256_sub_pd(u, m))];
+        let far = [
+            _mm256_sub_pd(_mm256_setzero_pd(), shear),
+            _mm256_mul_pd(sev, _mm256_add_pd(m, u)),
+        ];
+        let mut node = [_mm256_setzero_pd(); 2];
+        for k in 0..2 {
+            let r = _mm256_permute4x64_pd::<0b01_00_10_11>(far[k]);
+            node[k] = _mm256_add_pd(near[k], _mm256_blend_pd::<0b0001>(r, carry[k]));
+            carry[k] = r;
+        }
+        let lo = _mm256_unpacklo_pd(node[0], node[1]);
+        let hi = _mm256_unpackhi_pd(node[0], node[1]);
+        if b == 0 {
+            _mm_storeu_pd(op, _mm256_extractf128_pd::<1>(lo));
+        } else {
+            _mm256_storeu_pd(op.add(o - 2), lo);
+        }
+        _mm256_storeu_pd(op.add(o + 2), hi);
+    }
+    // The rest as the portable code does it: predict, then the forces from the carry.
+    let start = 4 * blocks;
+    for i in 2 * start..n {
+        qd_n[i] = qd[i];
+        let (u, v, a) = (q[i], qd[i], qdd[i]);
+        q[i] = u + pred[0] * v + pred[1] * a;
+        qd[i] = v + pred[2] * a;
+    }
+    let mut carry = [
+        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[0])),
+        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[1])),
+    ];
+    let mut pd = super::damped_node(
+        &q[2 * start..2 * start + 2],
+        &qd[2 * start..2 * start + 2],
+        c,
+    );
+    for e in start..ne {
+        let cd = super::damped_node(&q[2 * e + 2..2 * e + 4], &qd[2 * e + 2..2 * e + 4], c);
+        let ih = mesh.inv_lengths[e];
+        let (m, u) = super::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let f = super::element_force_mu(se, 2.0 * se * ih, m, u);
+        if e > 0 {
+            out[2 * e - 2] = f[0] + carry[0];
+            out[2 * e - 1] = f[1] + carry[1];
+        }
+        carry = [f[2], f[3]];
+        pd = cd;
+    }
+    out[2 * ne - 2] = carry[0];
+    out[2 * ne - 1] = carry[1];
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -314,6 +465,35 @@ mod tests {
                     e0[k]
                 );
             }
+
+            // The fused predictor and forces against the two portable passes, to the bit.
+            let pred = [1e-3, 0.25e-6, 0.5e-3];
+            let (mut q1, mut v1, mut old1) = (q.clone(), v.clone(), vec![0.0; n]);
+            let mut f1 = vec![f64::NAN; n - 2];
+            // SAFETY: as above.
+            unsafe {
+                predict_and_force_set_free(
+                    &mesh,
+                    [0.045, -1.5, 0.02],
+                    pred,
+                    &mut q1,
+                    &mut v1,
+                    &w,
+                    &mut old1,
+                    &mut f1,
+                )
+            };
+            let (mut q2, mut v2) = (q.clone(), v.clone());
+            for ((u, x), &a) in q2.iter_mut().zip(v2.iter_mut()).zip(&w) {
+                (*u, *x) = (*u + pred[0] * *x + pred[1] * a, *x + pred[2] * a);
+            }
+            let mut f2 = vec![f64::NAN; n - 2];
+            super::super::bending_forces::<true, true>(&mesh, 0.045, -1.5, &q2, 0.02, &v2, &mut f2);
+            assert_eq!(
+                (&q1, &v1, &old1, &f1),
+                (&q2, &v2, &v, &f2),
+                "{ne}: fused predictor"
+            );
 
             let mut got = vec![f64::NAN; n - 2];
             // SAFETY: as above.
