@@ -324,6 +324,35 @@ impl Plant {
         (end, 2.0 * self.damp_stiff() * e_mid)
     }
 
+    /// The Newmark corrector of the beam DOFs and [`Plant::newmark_end`] in one pass where
+    /// the CPU allows ([`hermite::correct_and_energies`]), the same numbers as the separate
+    /// passes: `qdd`, `q`, `qd` corrected by the free DOFs' accelerations `acc` with
+    /// `corr = [beta dt^2, gamma dt]`, and `qd_mid`, which holds the old velocities, turned
+    /// into the midpoint's. `theta_dot` is the end state's.
+    #[allow(clippy::too_many_arguments)]
+    pub fn newmark_correct_and_end(
+        &self,
+        corr: [f64; 2],
+        acc: &[f64],
+        theta_dot: f64,
+        qdd: &mut [f64],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qd_mid: &mut [f64],
+    ) -> (EndOfStep, f64) {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        let (ei, rho_a) = (self.params.ei, self.params.rho_a);
+        let ([strain, e_mid], t, mr_qd) = hermite::correct_and_energies(
+            &self.mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, &self.m_r,
+        );
+        let end = EndOfStep {
+            strain,
+            kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
+            mr_qd,
+        };
+        (end, 2.0 * self.damp_stiff() * e_mid)
+    }
+
     // `Plant::kinetic` from the element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`: the
     // lumped tip mass and inertia, which the element masses leave out, are added here.
     fn kinetic_from(&self, theta_dot: f64, qd: &[f64], elements: f64, mr_qd: f64) -> f64 {
@@ -641,6 +670,36 @@ mod tests {
         close(nm.strain, e.strain, "Newmark strain");
         assert_eq!((nm.kinetic, nm.mr_qd), (e.kinetic, e.mr_qd));
         close(d_mid, diss[0], "Newmark dissipation");
+        // The fused corrector and end: from the state before a correction by `a0`, the
+        // corrected state and `newmark_end` of it, to the bit.
+        let (cu, cv) = (2.5e-7, 5e-4);
+        let (mut qdd1, mut q1, mut qd1) = (vec![0.0; n], q.clone(), qd.clone());
+        let mut mid1 = v1.clone();
+        let acc = &a0[FIRST_FREE..];
+        let (end1, d1) = plant.newmark_correct_and_end(
+            [cu, cv],
+            acc,
+            theta_dot,
+            &mut qdd1,
+            &mut q1,
+            &mut qd1,
+            &mut mid1,
+        );
+        let (mut q2, mut qd2, mut mid2) = (q.clone(), qd.clone(), v1.clone());
+        for j in FIRST_FREE..n {
+            q2[j] += cu * a0[j];
+            qd2[j] += cv * a0[j];
+        }
+        for j in 0..n {
+            mid2[j] = 0.5 * (mid2[j] + qd2[j]);
+        }
+        let (end2, d2) = plant.newmark_end(theta_dot, &q2, &qd2, &mid2);
+        assert_eq!((&q1, &qd1, &mid1), (&q2, &qd2, &mid2));
+        assert_eq!(&qdd1[FIRST_FREE..], acc);
+        assert_eq!(
+            (end1.strain, end1.kinetic, end1.mr_qd, d1),
+            (end2.strain, end2.kinetic, end2.mr_qd, d2)
+        );
     }
 
     #[test]

@@ -966,28 +966,6 @@ impl Simulation {
         );
         self.lu.solve_in_place(&mut self.rhs);
 
-        // Correctors, and the midpoint velocity that the trapezoidal identity needs
-        // (dM = dt * rate at the midpoint of the step) in the same pass.
-        wide(
-            #[inline(always)]
-            || {
-                for ((((qdd, q), qd), qd_m), &a) in st.qdd[FIRST_FREE..]
-                    .iter_mut()
-                    .zip(&mut st.q[FIRST_FREE..])
-                    .zip(&mut st.qd[FIRST_FREE..])
-                    .zip(&mut self.qd_prev[FIRST_FREE..])
-                    .zip(&self.rhs[..nf])
-                {
-                    *qdd = a;
-                    *q += cu * a;
-                    *qd += cv * a;
-                    *qd_m = 0.5 * (*qd_m + *qd);
-                }
-            },
-        );
-        for (m, b) in self.qd_prev[..FIRST_FREE].iter_mut().zip(&st.qd) {
-            *m = 0.5 * (*m + b);
-        }
         st.theta_ddot = self.rhs[nf];
         st.theta = th_p + cu * st.theta_ddot;
         st.theta_dot = rate_p + cv * st.theta_ddot;
@@ -996,6 +974,42 @@ impl Simulation {
             st.xid[k] = self.rhs[nf + 2 + k];
             st.xi[k] += hs * st.xid[k];
         }
+        // Correctors, and the midpoint velocity that the trapezoidal identity needs
+        // (dM = dt * rate at the midpoint of the step). Without drag the end state's
+        // energies come from the same pass.
+        let end = if p.damp_mass() == 0.0 {
+            Some(p.newmark_correct_and_end(
+                [cu, cv],
+                &self.rhs[..nf],
+                st.theta_dot,
+                &mut st.qdd,
+                &mut st.q,
+                &mut st.qd,
+                &mut self.qd_prev,
+            ))
+        } else {
+            wide(
+                #[inline(always)]
+                || {
+                    for ((((qdd, q), qd), qd_m), &a) in st.qdd[FIRST_FREE..]
+                        .iter_mut()
+                        .zip(&mut st.q[FIRST_FREE..])
+                        .zip(&mut st.qd[FIRST_FREE..])
+                        .zip(&mut self.qd_prev[FIRST_FREE..])
+                        .zip(&self.rhs[..nf])
+                    {
+                        *qdd = a;
+                        *q += cu * a;
+                        *qd += cv * a;
+                        *qd_m = 0.5 * (*qd_m + *qd);
+                    }
+                },
+            );
+            for (m, b) in self.qd_prev[..FIRST_FREE].iter_mut().zip(&st.qd) {
+                *m = 0.5 * (*m + b);
+            }
+            None
+        };
         st.step += 1;
 
         // Consistent reaction recovery from the root rows of the same (HHT-weighted) equations.
@@ -1030,13 +1044,13 @@ impl Simulation {
             xi: &self.xi_prev,
         };
         let (_, b) = self.controller.weights();
-        let dissipation = if p.damp_mass() == 0.0 {
-            // With the end state's energies, for the monitor, from the same passes.
-            let (e, d) = p.newmark_end(st.theta_dot, &st.q, &st.qd, &self.qd_prev);
-            self.end_of_step = Some((st.step, e));
-            d
-        } else {
-            p.dissipation(rate_mid, &self.qd_prev)
+        let dissipation = match end {
+            // With the end state's energies, for the monitor, from the corrector's pass.
+            Some((e, d)) => {
+                self.end_of_step = Some((st.step, e));
+                d
+            }
+            None => p.dissipation(rate_mid, &self.qd_prev),
         };
         dt * (self.controller.rate(&mid) - b * dissipation)
     }

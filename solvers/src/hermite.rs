@@ -554,6 +554,52 @@ pub fn predict_and_force_set_free(
     bending_forces::<true, true>(mesh, ei, scale, q, c, qd, out);
 }
 
+/// The Newmark corrector of the free DOFs followed by the energies of [`bending_energy_two`]
+/// `(q, qd_mid)` and [`kinetic_and_dot`] `(qd, w)`, in one pass where the CPU has AVX2: for
+/// DOF `i >= 2`, `qdd = a`, `q += cu a`, `qd += cv a` with `a = acc[i - 2]` and
+/// `corr = [cu, cv]`; for every DOF, `qd_mid = (qd_mid + qd) / 2`, where `qd_mid` held the
+/// old velocities. The same numbers to the bit as the separate passes, which the portable
+/// code runs.
+#[allow(clippy::too_many_arguments)]
+pub fn correct_and_energies(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    corr: [f64; 2],
+    acc: &[f64],
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qd_mid: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if x4::available() {
+        // SAFETY: the CPU has AVX2 and FMA, as just checked.
+        return unsafe {
+            x4::correct_and_energies(mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, w)
+        };
+    }
+    for ((((a, u), v), m), &x) in qdd[2..]
+        .iter_mut()
+        .zip(&mut q[2..])
+        .zip(&mut qd[2..])
+        .zip(&mut qd_mid[2..])
+        .zip(acc)
+    {
+        *a = x;
+        *u += corr[0] * x;
+        *v += corr[1] * x;
+        *m = 0.5 * (*m + *v);
+    }
+    for (m, v) in qd_mid[..2].iter_mut().zip(&qd[..2]) {
+        *m = 0.5 * (*m + v);
+    }
+    let e = bending_energy_two_portable(mesh, ei, q, qd_mid);
+    let (t, d) = kinetic_and_dot_portable(mesh, rho_a, qd, w);
+    (e, t, d)
+}
+
 // `SET`: write the nodes' forces instead of adding them. `FREE`: `out` starts at the second
 // node, and the first node's rows are dropped.
 #[inline(always)]

@@ -101,6 +101,31 @@ impl NewmarkParams {
 mod tests {
     use super::*;
 
+    // The coefficient form that the fused predictor pass uses is `predict` to the bit.
+    #[test]
+    fn predictor_coefficients_round_as_predict() {
+        for p in [
+            NewmarkParams::average_acceleration(),
+            NewmarkParams::hht(-0.1).unwrap(),
+        ] {
+            for (k, dt) in [1e-3, 3.7e-4, 0.02].into_iter().enumerate() {
+                let c = p.predictor_coefficients(dt);
+                for i in 0..100 {
+                    let x = i as f64 + k as f64;
+                    let (u, v, a) = (
+                        (0.3 * x).sin(),
+                        (1.1 * x).cos() * 7.0,
+                        (0.7 * x).sin() * 1e3,
+                    );
+                    assert_eq!(
+                        p.predict(dt, u, v, a),
+                        (u + c[0] * v + c[1] * a, v + c[2] * a)
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn hht_range_is_enforced() {
         assert!(NewmarkParams::hht(-0.1).is_ok());

@@ -423,6 +423,204 @@ pub(super) unsafe fn predict_and_force_set_free(
     out[2 * ne - 1] = carry[1];
 }
 
+// The Newmark corrector's coefficients, `u += cu a`, `v += cv a`, and the midpoint
+// velocity `m = (v_n + v) / 2`, rounded as the portable loop rounds them.
+struct Correct {
+    cu: __m256d,
+    cv: __m256d,
+}
+
+impl Correct {
+    // The 4 DOFs from `o`, with accelerations `a`; stored when `store`. Returns the corrected
+    // `(u, v, m)`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn run(
+        &self,
+        o: usize,
+        a: __m256d,
+        q: *mut f64,
+        v: *mut f64,
+        m: *mut f64,
+        qdd: *mut f64,
+        store: bool,
+    ) -> [__m256d; 3] {
+        let u1 = _mm256_add_pd(_mm256_loadu_pd(q.add(o)), _mm256_mul_pd(self.cu, a));
+        let v1 = _mm256_add_pd(_mm256_loadu_pd(v.add(o)), _mm256_mul_pd(self.cv, a));
+        let m1 = _mm256_mul_pd(splat(0.5), _mm256_add_pd(_mm256_loadu_pd(m.add(o)), v1));
+        if store {
+            _mm256_storeu_pd(qdd.add(o), a);
+            _mm256_storeu_pd(q.add(o), u1);
+            _mm256_storeu_pd(v.add(o), v1);
+            _mm256_storeu_pd(m.add(o), m1);
+        }
+        [u1, v1, m1]
+    }
+}
+
+// `(w, w', w, w')` pairs of 4 elements' ends from the DOF windows of nodes (4 b, 4 b + 1),
+// (4 b + 2, 4 b + 3) and (4 b + 3, 4 b + 4): as `ends` loads them.
+#[inline(always)]
+unsafe fn ends_of(a: __m256d, b: __m256d, w: __m256d) -> [__m256d; 4] {
+    let a1 = _mm256_permute2f128_pd::<0x21>(a, b);
+    [
+        _mm256_unpacklo_pd(a, b),
+        _mm256_unpackhi_pd(a, b),
+        _mm256_unpacklo_pd(a1, w),
+        _mm256_unpackhi_pd(a1, w),
+    ]
+}
+
+/// [`super::correct_and_energies`].
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`available`]).
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn correct_and_energies(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    corr: [f64; 2],
+    acc: &[f64],
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qd_mid: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
+    let ne = mesh.lengths.len();
+    let n = 2 * (ne + 1);
+    assert!(q.len() == n && qd.len() == n && qdd.len() == n && qd_mid.len() == n);
+    assert!(w.len() == n && acc.len() == n - 2);
+    let blocks = ne / 4;
+    let (qp, vp, mp, ap) = (
+        q.as_mut_ptr(),
+        qd.as_mut_ptr(),
+        qd_mid.as_mut_ptr(),
+        qdd.as_mut_ptr(),
+    );
+    let (hp, ihp, wp, accp) = (
+        mesh.lengths.as_ptr(),
+        mesh.inv_lengths.as_ptr(),
+        w.as_ptr(),
+        acc.as_ptr(),
+    );
+    let k = Correct {
+        cu: splat(corr[0]),
+        cv: splat(corr[1]),
+    };
+    // The sums of `bending_energy_two` (q, then the midpoint velocity) and of
+    // `kinetic_and_dot`, lane for lane as they form them.
+    let mut s = [_mm256_setzero_pd(); 4];
+    let (mut t, mut d) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let c = |x: f64| splat(x);
+    // DOF i's acceleration is acc[i - 2]; the clamped first node's are zero, as its `q`,
+    // `qd` and `qdd` are: its rows are not unknowns.
+    // SAFETY (all accesses below): `o + 4 <= n` wherever DOFs o..o + 4 are touched.
+    let acc4 = |o: usize| -> __m256d {
+        if o == 0 {
+            _mm256_insertf128_pd::<1>(_mm256_setzero_pd(), _mm_loadu_pd(accp))
+        } else {
+            _mm256_loadu_pd(accp.add(o - 2))
+        }
+    };
+    // Nodes (4 b, 4 b + 1) are corrected one block ahead, as the far end of the block
+    // before, so each block corrects 2 windows, not 3. Only when the last block's far node
+    // is the last node (ne a multiple of 4) is there no window ahead: that block forms its
+    // far node in a window of nodes (4 b + 3, 4 b + 4) that it does not store.
+    let exact = blocks > 0 && 4 * blocks == ne;
+    let mut cur = if blocks > 0 {
+        k.run(0, acc4(0), qp, vp, mp, ap, true)
+    } else {
+        [_mm256_setzero_pd(); 3]
+    };
+    for b in 0..blocks {
+        let o = 8 * b;
+        let window = if exact && b == blocks - 1 {
+            // Before node 4 b + 3 is stored.
+            Some(k.run(o + 6, acc4(o + 6), qp, vp, mp, ap, false))
+        } else {
+            None
+        };
+        let hi = k.run(o + 4, acc4(o + 4), qp, vp, mp, ap, true);
+        let (w, next) = match window {
+            Some(w) => (w, cur),
+            None => {
+                let next = k.run(o + 8, acc4(o + 8), qp, vp, mp, ap, true);
+                let w = [0, 1, 2].map(|j| _mm256_permute2f128_pd::<0x21>(hi[j], next[j]));
+                (w, next)
+            }
+        };
+        let ([lu, lv, lm], [hu, hv, hm], [wu, wv, wm]) = (cur, hi, w);
+        let (h, ih) = (lane_order(hp.add(4 * b)), lane_order(ihp.add(4 * b)));
+        for (j, e) in [ends_of(lu, hu, wu), ends_of(lm, hm, wm)]
+            .iter()
+            .enumerate()
+        {
+            let (m, u) = curvature_mu(ih, e);
+            s[2 * j] = _mm256_fmadd_pd(_mm256_mul_pd(h, m), m, s[2 * j]);
+            s[2 * j + 1] = _mm256_fmadd_pd(_mm256_mul_pd(h, u), u, s[2 * j + 1]);
+        }
+        let [wa, sa, wb, sb] = ends_of(lv, hv, wv);
+        let s0 = _mm256_add_pd(wa, wb);
+        let s1 = _mm256_mul_pd(h, _mm256_sub_pd(sa, sb));
+        let a0 = _mm256_sub_pd(wa, wb);
+        let a1 = _mm256_mul_pd(h, _mm256_add_pd(sa, sb));
+        let sym = _mm256_fmadd_pd(
+            s0,
+            _mm256_fmadd_pd(c(30.0), s0, _mm256_mul_pd(c(10.0), s1)),
+            _mm256_mul_pd(s1, s1),
+        );
+        let anti = _mm256_fmadd_pd(
+            a0,
+            _mm256_fmadd_pd(c(102.0), a0, _mm256_mul_pd(c(18.0), a1)),
+            _mm256_mul_pd(a1, a1),
+        );
+        t = _mm256_fmadd_pd(h, _mm256_fmadd_pd(c(7.0), sym, anti), t);
+        d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o)), lv, d);
+        d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o + 4)), hv, d);
+        cur = next;
+    }
+    // The rest: the portable corrector after what the blocks stored, then the tails of the
+    // two sums.
+    let done = if blocks == 0 {
+        0
+    } else if exact {
+        8 * blocks
+    } else {
+        8 * blocks + 4
+    };
+    for i in done..n {
+        if i >= 2 {
+            let a = acc[i - 2];
+            qdd[i] = a;
+            q[i] += corr[0] * a;
+            qd[i] += corr[1] * a;
+        }
+        qd_mid[i] = 0.5 * (qd_mid[i] + qd[i]);
+    }
+    let mut sums = [[sum4(s[0]), sum4(s[1])], [sum4(s[2]), sum4(s[3])]];
+    let (mut kin, mut dot) = (sum4(t), sum4(d));
+    for e in 4 * blocks..ne {
+        let (h, ih) = (mesh.lengths[e], mesh.inv_lengths[e]);
+        for (j, v) in [&*q, &*qd_mid].into_iter().enumerate() {
+            let (m, u) =
+                super::curvature_mu(ih, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
+            super::add_energy(&mut sums[j], h, m, u);
+        }
+        kin += h * super::mass_form(h, &[qd[2 * e], qd[2 * e + 1], qd[2 * e + 2], qd[2 * e + 3]]);
+    }
+    for i in 8 * blocks..n {
+        dot += w[i] * qd[i];
+    }
+    (
+        sums.map(|s| super::energy_of(ei, s)),
+        rho_a / 1680.0 * kin,
+        dot,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -494,6 +692,56 @@ mod tests {
                 (&q2, &v2, &v, &f2),
                 "{ne}: fused predictor"
             );
+
+            // The fused corrector and energies against the corrector loop and the energy
+            // functions above, to the bit.
+            let zero_root = |mut x: Vec<f64>| {
+                x[0] = 0.0;
+                x[1] = 0.0;
+                x
+            };
+            let (q0, v0, m0) = (zero_root(q.clone()), zero_root(v.clone()), f(0.4, 0.3));
+            let acc = f(0.6, 0.8)[2..].to_vec();
+            let (mut a1, mut q1, mut v1, mut mid1) =
+                (vec![0.0; n], q0.clone(), v0.clone(), m0.clone());
+            // SAFETY: as above.
+            let (e1, k1, d1) = unsafe {
+                correct_and_energies(
+                    &mesh,
+                    0.045,
+                    0.2,
+                    [2.5e-7, 5e-4],
+                    &acc,
+                    &mut a1,
+                    &mut q1,
+                    &mut v1,
+                    &mut mid1,
+                    &w,
+                )
+            };
+            let (mut a2, mut q2, mut v2, mut mid2) = (vec![0.0; n], q0, v0, m0);
+            for i in 2..n {
+                let a = acc[i - 2];
+                a2[i] = a;
+                q2[i] += 2.5e-7 * a;
+                v2[i] += 5e-4 * a;
+            }
+            for (m, x) in mid2.iter_mut().zip(&v2) {
+                *m = 0.5 * (*m + x);
+            }
+            assert_eq!(
+                (&a1, &q1, &v1, &mid1),
+                (&a2, &q2, &v2, &mid2),
+                "{ne}: fused corrector"
+            );
+            // SAFETY: as above.
+            let (e2, (k2, d2)) = unsafe {
+                (
+                    bending_energy_two(&mesh, 0.045, &q2, &mid2),
+                    kinetic_and_dot(&mesh, 0.2, &v2, &w),
+                )
+            };
+            assert_eq!((e1, k1, d1), (e2, k2, d2), "{ne}: fused energies");
 
             let mut got = vec![f64::NAN; n - 2];
             // SAFETY: as above.
