@@ -19,6 +19,10 @@
 //! compiled with FMA is chosen at run time where the CPU has it.
 //! When the band is block tridiagonal, as the step matrices are, its factors are packed
 //! into that profile and the sweeps skip the band's structural zeros ([`crate::profile`]).
+//! When its blocks are 2 x 2, as Newmark's are (a node's deflection and slope), a twisted
+//! factorization replaces the LU (`crate::twisted`): it eliminates from both ends at once,
+//! so two independent chains share each instruction, and a border that couples through one
+//! column of `E` and one row of `F` (the hub) is folded into its two sweeps.
 //!
 //! No pivoting is safe here because the band blocks of the step matrices are
 //! `M + c1 C + c2 K` (symmetric positive definite) or, for Gauss-Legendre stages, the

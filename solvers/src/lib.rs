@@ -4,12 +4,15 @@
 //! code needs whatever it models, and depends on nothing above it.
 //!
 //! - [`hermite`]: Euler-Bernoulli beam elements with Hermite-cubic shape functions,
-//!   consistent mass, and point-load vectors anywhere along an element.
+//!   consistent mass, and point-load vectors anywhere along an element; the element loops
+//!   of a Newmark step also run four elements to a vector where the CPU has AVX2.
 //! - [`arnoldi`]: a few largest eigenvalues of an operator (shift-invert on large pencils).
 //! - [`band`]: symmetric banded storage, assembly of element matrices into it, and
 //!   allocation-free matrix-vector products and quadratic forms.
 //! - [`bordered`]: the step solver: banded LU of the beam block plus a dense Schur
-//!   complement for the hub and controller unknowns, O(n) per solve.
+//!   complement for the hub and controller unknowns, O(n) per solve; for bands of 2 x 2
+//!   blocks (the Newmark steps) a twisted factorization instead (`twisted`), whose two
+//!   chains run in the two lanes of one register.
 //! - [`sparse`]: a sparse LU built on faer, factored once and solved many times without
 //!   allocating (the symbolic and numeric factorizations are kept).
 //! - [`newmark`]: parameters of the Newmark family (average acceleration, HHT-alpha) with

@@ -124,6 +124,113 @@ unsafe fn curvature_mu(ih: __m256d, e: &[__m256d; 4]) -> (__m256d, __m256d) {
     (m, u)
 }
 
+// The forces of elements `4 b..4 b + 3` from their ends `e` (in the lane order
+// (0, 2, 1, 3)) and reciprocal lengths `ih`, stored into the free DOFs' rows at `out` (node
+// n's rows are `out[2 (n - 1)..]`; node 0's, clamped, are dropped). `carry` holds, in lane 0,
+// the far end of the block before, and gets this block's.
+#[inline(always)]
+unsafe fn force_block(
+    e: &[__m256d; 4],
+    ih: __m256d,
+    se: f64,
+    carry: &mut [__m256d; 2],
+    out: *mut f64,
+    b: usize,
+) {
+    let (m, u) = curvature_mu(ih, e);
+    // `element_force_mu`: `[shear, se (u - m), -shear, se (m + u)]`.
+    let shear = _mm256_mul_pd(_mm256_mul_pd(splat(2.0 * se), ih), u);
+    let sev = splat(se);
+    let near = [shear, _mm256_mul_pd(sev, _mm256_sub_pd(u, m))];
+    let far = [
+        _mm256_sub_pd(_mm256_setzero_pd(), shear),
+        _mm256_mul_pd(sev, _mm256_add_pd(m, u)),
+    ];
+    // Node 4 b + j takes the far end of element 4 b + j - 1. In the lane order (0, 2, 1, 3)
+    // that is lanes (prev 3, 2, 0, 1); lane 0 of the permuted vector holds element 4 b + 3,
+    // the next block's carry.
+    let mut node = [_mm256_setzero_pd(); 2];
+    for k in 0..2 {
+        let r = _mm256_permute4x64_pd::<0b01_00_10_11>(far[k]);
+        node[k] = _mm256_add_pd(near[k], _mm256_blend_pd::<0b0001>(r, carry[k]));
+        carry[k] = r;
+    }
+    // Nodes (4 b, 4 b + 1) and (4 b + 2, 4 b + 3) as (w, w', w, w').
+    let lo = _mm256_unpacklo_pd(node[0], node[1]);
+    let hi = _mm256_unpackhi_pd(node[0], node[1]);
+    let o = 8 * b;
+    if b == 0 {
+        _mm_storeu_pd(out, _mm256_extractf128_pd::<1>(lo));
+    } else {
+        _mm256_storeu_pd(out.add(o - 2), lo);
+    }
+    _mm256_storeu_pd(out.add(o + 2), hi);
+}
+
+// The forces of the elements from `start` on, as the portable loop forms them, from the
+// carry of the last block (the far end of element `start - 1`, in lane 0).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn force_tail(
+    mesh: &Mesh,
+    se: f64,
+    c: f64,
+    q: &[f64],
+    qd: &[f64],
+    out: &mut [f64],
+    start: usize,
+    carry: [__m256d; 2],
+) {
+    let ne = mesh.lengths.len();
+    let mut carry = carry.map(|x| _mm_cvtsd_f64(_mm256_castpd256_pd128(x)));
+    let node = |i: usize| super::damped_node(&q[2 * i..2 * i + 2], &qd[2 * i..2 * i + 2], c);
+    let mut pd = node(start);
+    for e in start..ne {
+        let cd = node(e + 1);
+        let ih = mesh.inv_lengths[e];
+        let (m, u) = super::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let f = super::element_force_mu(se, 2.0 * se * ih, m, u);
+        if e > 0 {
+            out[2 * e - 2] = f[0] + carry[0];
+            out[2 * e - 1] = f[1] + carry[1];
+        }
+        carry = [f[2], f[3]];
+        pd = cd;
+    }
+    out[2 * ne - 2] = carry[0];
+    out[2 * ne - 1] = carry[1];
+}
+
+// `mass_form` in four lanes: `7 (30 S0^2 + 10 S0 S1 + S1^2) + (102 A0^2 + 18 A0 A1 + A1^2)`
+// of the symmetric and antisymmetric parts of the elements' ends `e`.
+#[inline(always)]
+unsafe fn mass_form4(h: __m256d, e: &[__m256d; 4]) -> __m256d {
+    let [wa, sa, wb, sb] = *e;
+    let s0 = _mm256_add_pd(wa, wb);
+    let s1 = _mm256_mul_pd(h, _mm256_sub_pd(sa, sb));
+    let a0 = _mm256_sub_pd(wa, wb);
+    let a1 = _mm256_mul_pd(h, _mm256_add_pd(sa, sb));
+    let sym = _mm256_fmadd_pd(
+        s0,
+        _mm256_fmadd_pd(splat(30.0), s0, _mm256_mul_pd(splat(10.0), s1)),
+        _mm256_mul_pd(s1, s1),
+    );
+    let anti = _mm256_fmadd_pd(
+        a0,
+        _mm256_fmadd_pd(splat(102.0), a0, _mm256_mul_pd(splat(18.0), a1)),
+        _mm256_mul_pd(a1, a1),
+    );
+    _mm256_fmadd_pd(splat(7.0), sym, anti)
+}
+
+// `add_energy` in four lanes: `s[0] += h m^2`, `s[1] += h u^2` from the ends `e`.
+#[inline(always)]
+unsafe fn add_energy4(h: __m256d, ih: __m256d, e: &[__m256d; 4], s: &mut [__m256d]) {
+    let (m, u) = curvature_mu(ih, e);
+    s[0] = _mm256_fmadd_pd(_mm256_mul_pd(h, m), m, s[0]);
+    s[1] = _mm256_fmadd_pd(_mm256_mul_pd(h, u), u, s[1]);
+}
+
 /// [`super::kinetic_and_dot`].
 ///
 /// # Safety
@@ -135,29 +242,12 @@ pub(super) unsafe fn kinetic_and_dot(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f6
     let blocks = ne / 4;
     let (vp, wp, hp) = (v.as_ptr(), w.as_ptr(), mesh.lengths.as_ptr());
     let (mut t, mut d) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-    let c = |x: f64| splat(x);
     for b in 0..blocks {
         let o = 8 * b;
         // SAFETY: node 4 b + 4 <= ne exists, so every load stays inside `v`, `w` (length
         // 2 (ne + 1)) and the lengths.
-        let [wa, sa, wb, sb] = ends(vp.add(o));
         let h = lane_order(hp.add(4 * b));
-        // `mass_form`: the symmetric and antisymmetric parts of the element's DOFs.
-        let s0 = _mm256_add_pd(wa, wb);
-        let s1 = _mm256_mul_pd(h, _mm256_sub_pd(sa, sb));
-        let a0 = _mm256_sub_pd(wa, wb);
-        let a1 = _mm256_mul_pd(h, _mm256_add_pd(sa, sb));
-        let sym = _mm256_fmadd_pd(
-            s0,
-            _mm256_fmadd_pd(c(30.0), s0, _mm256_mul_pd(c(10.0), s1)),
-            _mm256_mul_pd(s1, s1),
-        );
-        let anti = _mm256_fmadd_pd(
-            a0,
-            _mm256_fmadd_pd(c(102.0), a0, _mm256_mul_pd(c(18.0), a1)),
-            _mm256_mul_pd(a1, a1),
-        );
-        t = _mm256_fmadd_pd(h, _mm256_fmadd_pd(c(7.0), sym, anti), t);
+        t = _mm256_fmadd_pd(h, mass_form4(h, &ends(vp.add(o))), t);
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o)), _mm256_loadu_pd(vp.add(o)), d);
         d = _mm256_fmadd_pd(
             _mm256_loadu_pd(wp.add(o + 4)),
@@ -193,9 +283,7 @@ pub(super) unsafe fn bending_energy_two(mesh: &Mesh, ei: f64, x: &[f64], y: &[f6
         // SAFETY: as in `kinetic_and_dot`.
         let (h, ih) = (lane_order(hp.add(4 * b)), lane_order(ihp.add(4 * b)));
         for (k, v) in [x, y].into_iter().enumerate() {
-            let (m, u) = curvature_mu(ih, &ends(v.as_ptr().add(o)));
-            s[2 * k] = _mm256_fmadd_pd(_mm256_mul_pd(h, m), m, s[2 * k]);
-            s[2 * k + 1] = _mm256_fmadd_pd(_mm256_mul_pd(h, u), u, s[2 * k + 1]);
+            add_energy4(h, ih, &ends(v.as_ptr().add(o)), &mut s[2 * k..2 * k + 2]);
         }
     }
     let mut sums = [[sum4(s[0]), sum4(s[1])], [sum4(s[2]), sum4(s[3])]];
@@ -256,61 +344,10 @@ pub(super) unsafe fn bending_force_set_free(
             _mm256_unpacklo_pd(a1, b1),
             _mm256_unpackhi_pd(a1, b1),
         ];
-        let ih = lane_order(ihp.add(4 * b));
-        let (m, u) = curvature_mu(ih, &e);
-        // `element_force_mu`: `[shear, se (u - m), -shear, se (m + u)]`.
-        let shear = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(2.0 * se), ih), u);
-        let sev = _mm256_set1_pd(se);
-        let near = [shear, _mm256_mul_pd(sev, _mm256_sub_pd(u, m))];
-        let far = [
-            _mm256_sub_pd(_mm256_setzero_pd(), shear),
-            _mm256_mul_pd(sev, _mm256_add_pd(m, u)),
-        ];
-        // Node 4 b + j takes the far end of element 4 b + j - 1. In the lane order
-        // (0, 2, 1, 3) that is lanes (prev 3, 2, 0, 1); lane 0 of the permuted vector holds
-        // element 4 b + 3, the next block's carry.
-        let mut node = [_mm256_setzero_pd(); 2];
-        for k in 0..2 {
-            let r = _mm256_permute4x64_pd::<0b01_00_10_11>(far[k]);
-            node[k] = _mm256_add_pd(near[k], _mm256_blend_pd::<0b0001>(r, carry[k]));
-            carry[k] = r;
-        }
-        // Nodes (4 b, 4 b + 1) and (4 b + 2, 4 b + 3) as (w, w', w, w'); node n's rows
-        // are `out[2 (n - 1)..]`, and node 0's, clamped, are dropped.
-        let lo = _mm256_unpacklo_pd(node[0], node[1]);
-        let hi = _mm256_unpackhi_pd(node[0], node[1]);
-        if b == 0 {
-            _mm_storeu_pd(op, _mm256_extractf128_pd::<1>(lo));
-        } else {
-            _mm256_storeu_pd(op.add(o - 2), lo);
-        }
-        _mm256_storeu_pd(op.add(o + 2), hi);
+        force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
     }
     // The rest as the portable loop does it, from the last block's carry.
-    let mut carry = [
-        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[0])),
-        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[1])),
-    ];
-    let start = 4 * blocks;
-    let mut pd = super::damped_node(
-        &q[2 * start..2 * start + 2],
-        &qd[2 * start..2 * start + 2],
-        c,
-    );
-    for e in start..ne {
-        let cd = super::damped_node(&q[2 * e + 2..2 * e + 4], &qd[2 * e + 2..2 * e + 4], c);
-        let ih = mesh.inv_lengths[e];
-        let (m, u) = super::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
-        let f = super::element_force_mu(se, 2.0 * se * ih, m, u);
-        if e > 0 {
-            out[2 * e - 2] = f[0] + carry[0];
-            out[2 * e - 1] = f[1] + carry[1];
-        }
-        carry = [f[2], f[3]];
-        pd = cd;
-    }
-    out[2 * ne - 2] = carry[0];
-    out[2 * ne - 1] = carry[1];
+    force_tail(mesh, se, c, q, qd, out, 4 * blocks, carry);
 }
 
 /// [`super::predict_and_force_set_free`].
@@ -366,29 +403,7 @@ pub(super) unsafe fn predict_and_force_set_free(
             _mm256_unpacklo_pd(a1, w),
             _mm256_unpackhi_pd(a1, w),
         ];
-        let ih = lane_order(ihp.add(4 * b));
-        let (m, u) = curvature_mu(ih, &e);
-        let shear = _mm256_mul_pd(_mm256_mul_pd(splat(2.0 * se), ih), u);
-        let sev = splat(se);
-        let near = [shear, _mm256_mul_pd(sev, _mm256_sub_pd(u, m))];
-        let far = [
-            _mm256_sub_pd(_mm256_setzero_pd(), shear),
-            _mm256_mul_pd(sev, _mm256_add_pd(m, u)),
-        ];
-        let mut node = [_mm256_setzero_pd(); 2];
-        for k in 0..2 {
-            let r = _mm256_permute4x64_pd::<0b01_00_10_11>(far[k]);
-            node[k] = _mm256_add_pd(near[k], _mm256_blend_pd::<0b0001>(r, carry[k]));
-            carry[k] = r;
-        }
-        let lo = _mm256_unpacklo_pd(node[0], node[1]);
-        let hi = _mm256_unpackhi_pd(node[0], node[1]);
-        if b == 0 {
-            _mm_storeu_pd(op, _mm256_extractf128_pd::<1>(lo));
-        } else {
-            _mm256_storeu_pd(op.add(o - 2), lo);
-        }
-        _mm256_storeu_pd(op.add(o + 2), hi);
+        force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
     }
     // The rest as the portable code does it: predict, then the forces from the carry.
     let start = 4 * blocks;
@@ -398,29 +413,7 @@ pub(super) unsafe fn predict_and_force_set_free(
         q[i] = u + pred[0] * v + pred[1] * a;
         qd[i] = v + pred[2] * a;
     }
-    let mut carry = [
-        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[0])),
-        _mm_cvtsd_f64(_mm256_castpd256_pd128(carry[1])),
-    ];
-    let mut pd = super::damped_node(
-        &q[2 * start..2 * start + 2],
-        &qd[2 * start..2 * start + 2],
-        c,
-    );
-    for e in start..ne {
-        let cd = super::damped_node(&q[2 * e + 2..2 * e + 4], &qd[2 * e + 2..2 * e + 4], c);
-        let ih = mesh.inv_lengths[e];
-        let (m, u) = super::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
-        let f = super::element_force_mu(se, 2.0 * se * ih, m, u);
-        if e > 0 {
-            out[2 * e - 2] = f[0] + carry[0];
-            out[2 * e - 1] = f[1] + carry[1];
-        }
-        carry = [f[2], f[3]];
-        pd = cd;
-    }
-    out[2 * ne - 2] = carry[0];
-    out[2 * ne - 1] = carry[1];
+    force_tail(mesh, se, c, q, qd, out, start, carry);
 }
 
 // The Newmark corrector's coefficients, `u += cu a`, `v += cv a`, and the midpoint
@@ -514,7 +507,6 @@ pub(super) unsafe fn correct_and_energies(
     // `kinetic_and_dot`, lane for lane as they form them.
     let mut s = [_mm256_setzero_pd(); 4];
     let (mut t, mut d) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-    let c = |x: f64| splat(x);
     // DOF i's acceleration is acc[i - 2]; the clamped first node's are zero, as its `q`,
     // `qd` and `qdd` are: its rows are not unknowns.
     // SAFETY (all accesses below): `o + 4 <= n` wherever DOFs o..o + 4 are touched.
@@ -558,26 +550,9 @@ pub(super) unsafe fn correct_and_energies(
             .iter()
             .enumerate()
         {
-            let (m, u) = curvature_mu(ih, e);
-            s[2 * j] = _mm256_fmadd_pd(_mm256_mul_pd(h, m), m, s[2 * j]);
-            s[2 * j + 1] = _mm256_fmadd_pd(_mm256_mul_pd(h, u), u, s[2 * j + 1]);
+            add_energy4(h, ih, e, &mut s[2 * j..2 * j + 2]);
         }
-        let [wa, sa, wb, sb] = ends_of(lv, hv, wv);
-        let s0 = _mm256_add_pd(wa, wb);
-        let s1 = _mm256_mul_pd(h, _mm256_sub_pd(sa, sb));
-        let a0 = _mm256_sub_pd(wa, wb);
-        let a1 = _mm256_mul_pd(h, _mm256_add_pd(sa, sb));
-        let sym = _mm256_fmadd_pd(
-            s0,
-            _mm256_fmadd_pd(c(30.0), s0, _mm256_mul_pd(c(10.0), s1)),
-            _mm256_mul_pd(s1, s1),
-        );
-        let anti = _mm256_fmadd_pd(
-            a0,
-            _mm256_fmadd_pd(c(102.0), a0, _mm256_mul_pd(c(18.0), a1)),
-            _mm256_mul_pd(a1, a1),
-        );
-        t = _mm256_fmadd_pd(h, _mm256_fmadd_pd(c(7.0), sym, anti), t);
+        t = _mm256_fmadd_pd(h, mass_form4(h, &ends_of(lv, hv, wv)), t);
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o)), lv, d);
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o + 4)), hv, d);
         cur = next;
