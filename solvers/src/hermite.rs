@@ -541,6 +541,21 @@ pub fn predict_and_force_set_free(
         // SAFETY: the CPU has AVX2 and FMA, as just checked.
         return unsafe { x4::predict_and_force_set_free(mesh, force, pred, q, qd, qdd, qd_n, out) };
     }
+    predict_and_force_set_free_portable(mesh, force, pred, q, qd, qdd, qd_n, out)
+}
+
+// [`predict_and_force_set_free`] as two passes, on any CPU.
+#[allow(clippy::too_many_arguments)]
+fn predict_and_force_set_free_portable(
+    mesh: &Mesh,
+    force: [f64; 3],
+    pred: [f64; 3],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &[f64],
+    qd_n: &mut [f64],
+    out: &mut [f64],
+) {
     for (((u, v), &a), old) in q
         .iter_mut()
         .zip(qd.iter_mut())
@@ -580,6 +595,23 @@ pub fn correct_and_energies(
             x4::correct_and_energies(mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, w)
         };
     }
+    correct_and_energies_portable(mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, w)
+}
+
+// [`correct_and_energies`] as separate passes, on any CPU.
+#[allow(clippy::too_many_arguments)]
+fn correct_and_energies_portable(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    corr: [f64; 2],
+    acc: &[f64],
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qd_mid: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
     for ((((a, u), v), m), &x) in qdd[2..]
         .iter_mut()
         .zip(&mut q[2..])

@@ -667,6 +667,24 @@ mod tests {
                 (&q2, &v2, &v, &f2),
                 "{ne}: fused predictor"
             );
+            // The portable fused pass, which CPUs without AVX2 run, to the bit.
+            let (mut q3, mut v3, mut old3) = (q.clone(), v.clone(), vec![0.0; n]);
+            let mut f3 = vec![f64::NAN; n - 2];
+            super::super::predict_and_force_set_free_portable(
+                &mesh,
+                [0.045, -1.5, 0.02],
+                pred,
+                &mut q3,
+                &mut v3,
+                &w,
+                &mut old3,
+                &mut f3,
+            );
+            assert_eq!(
+                (&q3, &v3, &old3, &f3),
+                (&q1, &v1, &old1, &f1),
+                "{ne}: portable predictor"
+            );
 
             // The fused corrector and energies against the corrector loop and the energy
             // functions above, to the bit.
@@ -717,6 +735,36 @@ mod tests {
                 )
             };
             assert_eq!((e1, k1, d1), (e2, k2, d2), "{ne}: fused energies");
+            // The portable one: the same states to the bit, the energies to the sums'
+            // reassociation.
+            let (mut a3, mut q3, mut v3) =
+                (vec![0.0; n], zero_root(q.clone()), zero_root(v.clone()));
+            let mut mid3 = f(0.4, 0.3);
+            let (e3, k3, d3) = super::super::correct_and_energies_portable(
+                &mesh,
+                0.045,
+                0.2,
+                [2.5e-7, 5e-4],
+                &acc,
+                &mut a3,
+                &mut q3,
+                &mut v3,
+                &mut mid3,
+                &w,
+            );
+            assert_eq!(
+                (&a3, &q3, &v3, &mid3),
+                (&a1, &q1, &v1, &mid1),
+                "{ne}: portable corrector"
+            );
+            for (x, y) in [(e3[0], e1[0]), (e3[1], e1[1]), (k3, k1)] {
+                assert!((x - y).abs() <= tol * y, "{ne}: portable energy {x} vs {y}");
+            }
+            let dot_size3: f64 = v3.iter().zip(&w).map(|(a, b)| (a * b).abs()).sum();
+            assert!(
+                (d3 - d1).abs() <= tol * dot_size3,
+                "{ne}: portable dot {d3} vs {d1}"
+            );
 
             let mut got = vec![f64::NAN; n - 2];
             // SAFETY: as above.
