@@ -463,6 +463,66 @@ mod tests {
         }
     }
 
+    // The portable kernel (what CPUs without FMA run; this one runs the FMA copy in the
+    // proptest above), with and without a folded border, against the dense LU.
+    #[test]
+    fn portable_kernel_matches_dense_lu() {
+        for g in [3usize, 4, 7, 20] {
+            let n = 2 * g;
+            let at = |i: usize, j: usize| {
+                if (i / 2).abs_diff(j / 2) > 1 {
+                    0.0
+                } else if i == j {
+                    6.0 + (i % 3) as f64
+                } else {
+                    0.3 * ((i * 5 + j * 3) as f64).sin()
+                }
+            };
+            let f = Twisted::factor(n, at).unwrap();
+            let dense = DMatrix::from_fn(n, n, at);
+            let rhs = DVector::from_fn(n, |i, _| (0.7 * i as f64).cos());
+            let want = dense.clone().lu().solve(&rhs).unwrap();
+            let mut got: Vec<f64> = rhs.iter().copied().collect();
+            both::<Separate>(&f, &mut got, None, |_| 0.0);
+            for i in 0..n {
+                assert!((got[i] - want[i]).abs() <= 1e-13 * want.amax(), "{g}: {i}");
+            }
+            // A border: [B e; f^T 4] [x; y] = [rhs; 1], through the folded sweeps.
+            let e: Vec<f64> = (0..n).map(|i| 0.1 * (i as f64).sin()).collect();
+            let fr: Vec<f64> = (0..n).map(|i| 0.2 * (i as f64).cos()).collect();
+            let mut full = DMatrix::zeros(n + 1, n + 1);
+            full.view_mut((0, 0), (n, n)).copy_from(&dense);
+            for i in 0..n {
+                full[(i, n)] = e[i];
+                full[(n, i)] = fr[i];
+            }
+            full[(n, n)] = 4.0;
+            let mut rhs1 = rhs.as_slice().to_vec();
+            rhs1.push(1.0);
+            let want = full.lu().solve(&DVector::from_vec(rhs1)).unwrap();
+            let tt = Twisted::factor(n, |i, j| at(j, i)).unwrap();
+            let fb = f.border(&tt, &e, &fr);
+            // The Schur complement 4 - f^T B^{-1} e, from phi = B^{-T} f.
+            let schur = 4.0 - fb.phi.iter().zip(&e).map(|(p, x)| p * x).sum::<f64>();
+            let mut got: Vec<f64> = rhs.iter().copied().collect();
+            let mut y = 0.0;
+            both::<Separate>(&f, &mut got, Some(&fb), |f_y| {
+                y = (1.0 - f_y) / schur;
+                y
+            });
+            for i in 0..n {
+                assert!(
+                    (got[i] - want[i]).abs() <= 1e-13 * want.amax(),
+                    "{g}: bordered {i}"
+                );
+            }
+            assert!(
+                (y - want[n]).abs() <= 1e-13 * want.amax(),
+                "{g}: border unknown"
+            );
+        }
+    }
+
     #[test]
     fn a_singular_block_is_reported() {
         let e = Twisted::factor(8, |i, j| if i == j && i != 4 { 1.0 } else { 0.0 }).unwrap_err();
