@@ -573,8 +573,9 @@ fn predict_and_force_set_free_portable(
 /// `(q, qd_mid)` and [`kinetic_and_dot`] `(qd, w)`, in one pass where the CPU has AVX2: for
 /// DOF `i >= 2`, `qdd = a`, `q += cu a`, `qd += cv a` with `a = acc[i - 2]` and
 /// `corr = [cu, cv]`; for every DOF, `qd_mid = (qd_mid + qd) / 2`, where `qd_mid` held the
-/// old velocities. The same numbers to the bit as the separate passes, which the portable
-/// code runs.
+/// old velocities. The states are those of the portable code's separate passes to the bit;
+/// the energies are the sums of the four-lane `bending_energy_two` and `kinetic_and_dot` to
+/// the bit, which differ from the portable sums in the last bits.
 #[allow(clippy::too_many_arguments)]
 pub fn correct_and_energies(
     mesh: &Mesh,
