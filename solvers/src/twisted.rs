@@ -98,61 +98,62 @@ impl Twisted {
             |g: usize| block(g, g + 1),
         );
         let k = g_n / 2;
-        // Top: P_g, T_g^{-1}, H_g for g < k.
-        let mut top = Vec::with_capacity(k);
-        let mut t_inv_prev: Option<Block> = None;
-        for g in 0..k {
-            let p = match t_inv_prev {
-                Some(ti) => mul(&l(g), &ti),
-                None => [0.0; 4],
-            };
-            let t = if g == 0 {
-                a(0)
-            } else {
-                sub(&a(g), &mul(&p, &u(g - 1)))
+        // Top block g < k from T_{g-1}^{-1}: P_g, T_g^{-1}, H_g.
+        let top = |g: usize, t_inv_prev: Option<Block>| -> Result<[Block; 3], SolverError> {
+            let (p, t) = match t_inv_prev {
+                Some(ti) => {
+                    let p = mul(&l(g), &ti);
+                    (p, sub(&a(g), &mul(&p, &u(g - 1))))
+                }
+                None => ([0.0; 4], a(g)),
             };
             let ti = inverse(&t, n, g)?;
-            top.push([p, ti, mul(&ti, &u(g))]);
-            t_inv_prev = Some(ti);
-        }
-        // Bottom: R_g, Q_g^{-1}, J_g for g > k, from the last block up.
-        let mut bottom = Vec::with_capacity(g_n - 1 - k);
-        let mut q_inv_next: Option<Block> = None;
-        for g in (k + 1..g_n).rev() {
-            let r = match q_inv_next {
-                Some(qi) => mul(&u(g), &qi),
-                None => [0.0; 4],
-            };
-            let q = if g == g_n - 1 {
-                a(g)
-            } else {
-                sub(&a(g), &mul(&r, &l(g + 1)))
+            Ok([p, ti, mul(&ti, &u(g))])
+        };
+        // Bottom block g > k from Q_{g+1}^{-1}: R_g, Q_g^{-1}, J_g.
+        let bottom = |g: usize, q_inv_next: Option<Block>| -> Result<[Block; 3], SolverError> {
+            let (r, q) = match q_inv_next {
+                Some(qi) => {
+                    let r = mul(&u(g), &qi);
+                    (r, sub(&a(g), &mul(&r, &l(g + 1))))
+                }
+                None => ([0.0; 4], a(g)),
             };
             let qi = inverse(&q, n, g)?;
-            bottom.push([r, qi, mul(&qi, &l(g))]);
-            q_inv_next = Some(qi);
-        }
-        let pk = mul(&l(k), &t_inv_prev.expect("k >= 1"));
-        let rk = mul(&u(k), &q_inv_next.expect("k <= G - 2"));
-        let z = sub(&sub(&a(k), &mul(&pk, &u(k - 1))), &mul(&rk, &l(k + 1)));
-        let twist = [pk, rk, inverse(&z, n, k)?];
-        let steps = bottom.len();
-        let extra = (top.len() > steps).then(|| top[steps]);
+            Ok([r, qi, mul(&qi, &l(g))])
+        };
+        // Both ends a step at a time, packed as the solve reads them: step j is top block j
+        // and bottom block G - 1 - j.
+        let steps = g_n - 1 - k;
         let neg2 = |b: &Block| [b[0], -b[1], b[2], -b[3]];
         let mut fw = Vec::with_capacity(16 * steps);
         let mut bw = Vec::with_capacity(8 * steps);
-        for (t, b) in top.iter().zip(&bottom) {
+        let (mut t_inv, mut q_inv) = (None, None);
+        for j in 0..steps {
+            let (t, b) = (top(j, t_inv)?, bottom(g_n - 1 - j, q_inv)?);
             let (tti, bqi) = (neg2(&t[1]), neg2(&b[1]));
-            for e in 0..4 {
-                fw.extend_from_slice(&[t[0][e], b[0][e]]);
-            }
-            for e in 0..4 {
-                fw.extend_from_slice(&[tti[e], bqi[e]]);
+            for (x, y) in [(&t[0], &b[0]), (&tti, &bqi)] {
+                for e in 0..4 {
+                    fw.extend_from_slice(&[x[e], y[e]]);
+                }
             }
             for e in 0..4 {
                 bw.extend_from_slice(&[t[2][e], b[2][e]]);
             }
+            (t_inv, q_inv) = (Some(t[1]), Some(b[1]));
         }
+        // With G even the top has block k - 1 more.
+        let extra = if k > steps {
+            let t = top(steps, t_inv)?;
+            t_inv = Some(t[1]);
+            Some(t)
+        } else {
+            None
+        };
+        let pk = mul(&l(k), &t_inv.expect("k >= 1"));
+        let rk = mul(&u(k), &q_inv.expect("k <= G - 2"));
+        let z = sub(&sub(&a(k), &mul(&pk, &u(k - 1))), &mul(&rk, &l(k + 1)));
+        let twist = [pk, rk, inverse(&z, n, k)?];
         Ok(Self {
             g: g_n,
             fw,

@@ -9,6 +9,13 @@
 //! and a sum into one multiply-add unless asked, so both copies round alike and give the
 //! same results to the bit.
 
+/// Whether the CPU has AVX2 and FMA (checked once, then cached by `std`).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
 /// Runs `f`, compiled with AVX2 and FMA if the CPU has them (see the module overview).
 #[inline(always)]
 pub fn wide<R>(f: impl FnOnce() -> R) -> R {
@@ -18,8 +25,7 @@ pub fn wide<R>(f: impl FnOnce() -> R) -> R {
         unsafe fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
             f()
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA, as just checked.
             return unsafe { with_avx2(f) };
         }

@@ -25,10 +25,10 @@
 use super::Mesh;
 use std::arch::x86_64::*;
 
-/// Whether the CPU has AVX2 and FMA (checked once, then cached by `std`).
+/// Whether the CPU has AVX2 and FMA.
 #[inline]
 pub(super) fn available() -> bool {
-    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    crate::wide::avx2_fma()
 }
 
 // The lengths of elements `4 b..4 b + 3` in the lane order `(0, 2, 1, 3)`.
@@ -387,27 +387,46 @@ pub(super) unsafe fn predict_and_force_set_free(
         c: splat(c),
     };
     let mut carry = [_mm256_setzero_pd(); 2];
+    // Nodes (4 b, 4 b + 1) are predicted one block ahead, as the far end of the block
+    // before, as in `correct_and_energies`; a last block whose far node is the last node
+    // forms it in a window of nodes (4 b + 3, 4 b + 4) that it does not store.
+    // SAFETY (all accesses): node 4 b + 4 <= ne exists, and node 4 b + 5 where it is read.
+    let exact = blocks > 0 && 4 * blocks == ne;
+    let mut cur = if blocks > 0 {
+        k.run(0, qp, vp, ap, Some(np))
+    } else {
+        _mm256_setzero_pd()
+    };
     for b in 0..blocks {
         let o = 8 * b;
-        // Nodes 4 b..4 b + 3 predicted and stored; node 4 b + 4, the far end of the last
-        // element, only predicted (the next block stores it), in the window of nodes
-        // (4 b + 3, 4 b + 4), read before node 4 b + 3 is overwritten. SAFETY: node
-        // 4 b + 4 <= ne exists, so every access stays inside the vectors.
-        let w = k.run(o + 6, qp, vp, ap, None);
-        let a = k.run(o, qp, vp, ap, Some(np));
+        let window = (exact && b == blocks - 1).then(|| k.run(o + 6, qp, vp, ap, None));
         let bb = k.run(o + 4, qp, vp, ap, Some(np));
-        let a1 = _mm256_permute2f128_pd::<0x21>(a, bb);
+        let (w, next) = match window {
+            Some(w) => (w, cur),
+            None => {
+                let next = k.run(o + 8, qp, vp, ap, Some(np));
+                (_mm256_permute2f128_pd::<0x21>(bb, next), next)
+            }
+        };
+        let a1 = _mm256_permute2f128_pd::<0x21>(cur, bb);
         let e = [
-            _mm256_unpacklo_pd(a, bb),
-            _mm256_unpackhi_pd(a, bb),
+            _mm256_unpacklo_pd(cur, bb),
+            _mm256_unpackhi_pd(cur, bb),
             _mm256_unpacklo_pd(a1, w),
             _mm256_unpackhi_pd(a1, w),
         ];
         force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
+        cur = next;
     }
-    // The rest as the portable code does it: predict, then the forces from the carry.
+    // The rest as the portable code does it: predict what the blocks did not store, then
+    // the forces from the carry.
     let start = 4 * blocks;
-    for i in 2 * start..n {
+    let done = match (blocks, exact) {
+        (0, _) => 0,
+        (_, true) => 2 * start,
+        (_, false) => 2 * start + 4,
+    };
+    for i in done..n {
         qd_n[i] = qd[i];
         let (u, v, a) = (q[i], qd[i], qdd[i]);
         q[i] = u + pred[0] * v + pred[1] * a;
