@@ -324,26 +324,27 @@ impl Plant {
         (end, 2.0 * self.damp_stiff() * e_mid)
     }
 
-    /// The Newmark corrector of the beam DOFs and [`Plant::newmark_end`] in one pass where
-    /// the CPU allows ([`hermite::correct_and_energies`]), the same numbers as the separate
-    /// passes: `qdd`, `q`, `qd` corrected by the free DOFs' accelerations `acc` with
-    /// `corr = [beta dt^2, gamma dt]`, and `qd_mid`, which holds the old velocities, turned
-    /// into the midpoint's. `theta_dot` is the end state's.
+    /// The Newmark predictor and corrector of the beam DOFs and [`Plant::newmark_end`] in one
+    /// pass where the CPU allows ([`hermite::correct_and_energies`]), the same states as the
+    /// separate passes: `qdd`, `q`, `qd` hold the step's start, and become its end, predicted
+    /// with `pred` (see [`Plant::predict_and_internal_force_set_free`]) and corrected by the
+    /// free DOFs' accelerations `acc` with `corr = [beta dt^2, gamma dt]`; the dissipation is
+    /// at the midpoint velocity. `theta_dot` is the end state's.
     #[allow(clippy::too_many_arguments)]
     pub fn newmark_correct_and_end(
         &self,
+        pred: [f64; 3],
         corr: [f64; 2],
         acc: &[f64],
         theta_dot: f64,
         qdd: &mut [f64],
         q: &mut [f64],
         qd: &mut [f64],
-        qd_mid: &mut [f64],
     ) -> (EndOfStep, f64) {
         debug_assert_eq!(self.damp_mass(), 0.0);
         let (ei, rho_a) = (self.params.ei, self.params.rho_a);
         let ([strain, e_mid], t, mr_qd) = hermite::correct_and_energies(
-            &self.mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, &self.m_r,
+            &self.mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, &self.m_r,
         );
         let end = EndOfStep {
             strain,
@@ -423,24 +424,24 @@ impl Plant {
         }
     }
 
-    /// The Newmark predictor of the beam DOFs, then [`Plant::internal_force_set_free`] at
-    /// the predicted state, in one pass where the CPU allows
-    /// ([`hermite::predict_and_force_set_free`]); the same numbers as the two passes.
-    /// `qd_n` gets the old velocities.
-    #[allow(clippy::too_many_arguments)]
+    /// [`Plant::internal_force_set_free`] at the Newmark predictions of the beam DOFs, from
+    /// the step's start `(q, qd, qdd)` with `pred = [dt, k2, k3]`
+    /// ([`NewmarkParams::predictor_coefficients`](slewlab_solvers::newmark::NewmarkParams::predictor_coefficients)),
+    /// in one pass where the CPU allows ([`hermite::predict_and_force_set_free`]); the same
+    /// numbers as the two passes. The predictions are not stored:
+    /// [`Plant::newmark_correct_and_end`] forms them again.
     pub fn predict_and_internal_force_set_free(
         &self,
         scale: f64,
         pred: [f64; 3],
-        q: &mut [f64],
-        qd: &mut [f64],
+        q: &[f64],
+        qd: &[f64],
         qdd: &[f64],
-        qd_n: &mut [f64],
         out_free: &mut [f64],
     ) {
         debug_assert_eq!(self.damp_mass(), 0.0);
         let force = [self.params.ei, scale, self.damp_stiff()];
-        hermite::predict_and_force_set_free(&self.mesh, force, pred, q, qd, qdd, qd_n, out_free);
+        hermite::predict_and_force_set_free(&self.mesh, force, pred, q, qd, qdd, out_free);
         for &(i, f) in &self.load {
             if i >= FIRST_FREE {
                 out_free[i - FIRST_FREE] -= scale * f;
@@ -595,6 +596,7 @@ pub use slewlab_solvers::reduce::dot;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use slewlab_solvers::newmark::NewmarkParams;
 
     #[test]
     fn rotary_inertia_is_exact() {
@@ -670,31 +672,31 @@ mod tests {
         close(nm.strain, e.strain, "Newmark strain");
         assert_eq!((nm.kinetic, nm.mr_qd), (e.kinetic, e.mr_qd));
         close(d_mid, diss[0], "Newmark dissipation");
-        // The fused corrector and end: from the state before a correction by `a0`, the
-        // corrected state and `newmark_end` of it, to the bit.
-        let (cu, cv) = (2.5e-7, 5e-4);
-        let (mut qdd1, mut q1, mut qd1) = (vec![0.0; n], q.clone(), qd.clone());
-        let mut mid1 = v1.clone();
+        // The fused predictor, corrector and end: from the step's start `(q, qd, a1)` and
+        // the accelerations `a0`, the end state and `newmark_end` of it, to the bit.
+        let nm = NewmarkParams::average_acceleration();
+        let dt = 1e-3;
+        let (pred, (cv, cu)) = (nm.predictor_coefficients(dt), nm.corrector(dt));
+        let (mut qdd1, mut q1, mut qd1) = (a1.clone(), q.clone(), qd.clone());
         let acc = &a0[FIRST_FREE..];
         let (end1, d1) = plant.newmark_correct_and_end(
+            pred,
             [cu, cv],
             acc,
             theta_dot,
             &mut qdd1,
             &mut q1,
             &mut qd1,
-            &mut mid1,
         );
-        let (mut q2, mut qd2, mut mid2) = (q.clone(), qd.clone(), v1.clone());
+        let (mut q2, mut qd2) = (q.clone(), qd.clone());
         for j in FIRST_FREE..n {
+            (q2[j], qd2[j]) = nm.predict(dt, q[j], qd[j], a1[j]);
             q2[j] += cu * a0[j];
             qd2[j] += cv * a0[j];
         }
-        for j in 0..n {
-            mid2[j] = 0.5 * (mid2[j] + qd2[j]);
-        }
+        let mid2: Vec<f64> = qd.iter().zip(&qd2).map(|(a, b)| 0.5 * (a + b)).collect();
         let (end2, d2) = plant.newmark_end(theta_dot, &q2, &qd2, &mid2);
-        assert_eq!((&q1, &qd1, &mid1), (&q2, &qd2, &mid2));
+        assert_eq!((&q1, &qd1), (&q2, &qd2));
         assert_eq!(&qdd1[FIRST_FREE..], acc);
         assert_eq!(
             (end1.strain, end1.kinetic, end1.mr_qd, d1),

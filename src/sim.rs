@@ -583,6 +583,8 @@ pub struct Simulation {
     fint_prev: Vec<f64>,
     moment_prev: f64,
     root_prev: [f64; 2],
+    /// Scratch of the beam's size: a Newmark step's stored predictions of `q` (`qd_prev`
+    /// holds those of `qd`) when it is not direct; the collocation schemes' dissipation.
     qbuf: Vec<f64>,
     /// Both collocation stages interleaved, `2 j + i` (DOF j, stage i), clamped DOFs zero.
     pair: Vec<f64>,
@@ -874,6 +876,15 @@ impl Simulation {
         }
     }
 
+    /// Whether a Newmark step writes the forces straight into its right-hand side, from
+    /// predictions it does not store: without HHT's history, drag or the shape-derivative
+    /// ablation, which read the predicted state.
+    fn newmark_direct(&self, nm: NewmarkParams) -> bool {
+        nm.alpha == 0.0
+            && self.plant.damp_mass() == 0.0
+            && self.cfg.ablation.root_forces != RootForces::ShapeDerivatives
+    }
+
     fn step_newmark(&mut self, nm: NewmarkParams) -> f64 {
         let p = &self.plant;
         let dt = self.cfg.dt;
@@ -882,53 +893,54 @@ impl Simulation {
         let s = 1.0 + alpha;
         let hs = 0.5 * dt;
         let nf = p.free_dofs();
+        let direct = self.newmark_direct(nm);
         let st = &mut self.st;
-        self.qd_prev[..FIRST_FREE].copy_from_slice(&st.qd[..FIRST_FREE]);
         self.xi_prev.copy_from_slice(&st.xi);
         let (th0, rate0, tau0) = (st.theta, st.theta_dot, st.tau);
         let troot0 = p.hub_torque_on_beam(st.s0, st.m0);
 
-        // Predictors; q, qd and xi hold them until the corrector.
+        // The beam's state stays the step's start until the corrector; xi holds its
+        // predictor.
         let (th_p, rate_p) = nm.predict(dt, st.theta, st.theta_dot, st.theta_ddot);
-        // Without HHT's history or drag the forces go straight into the right-hand side, in
-        // the predictor's own pass over the DOFs.
-        let direct = alpha == 0.0 && p.damp_mass() == 0.0;
+        let pred = nm.predictor_coefficients(dt);
+        // Without HHT's history, drag or the shape-derivative ablation, the forces go
+        // straight into the right-hand side, from the predictions formed in the same pass
+        // and not stored: the corrector forms them again. With them, the predictions are
+        // stored, in `qbuf` and `qd_prev`.
         if direct {
             p.predict_and_internal_force_set_free(
                 -s,
-                nm.predictor_coefficients(dt),
-                &mut st.q,
-                &mut st.qd,
+                pred,
+                &st.q,
+                &st.qd,
                 &st.qdd,
-                &mut self.qd_prev,
                 &mut self.rhs[..nf],
             );
         } else {
             // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at
-            // N = 4096 the indexed loops took a fifth of the step's instructions). qd_n is
-            // kept for the midpoint on the way. `wide`: four to a vector where the CPU has
-            // AVX2.
+            // N = 4096 the indexed loops took a fifth of the step's instructions). `wide`:
+            // four to a vector where the CPU has AVX2.
             wide(
                 #[inline(always)]
                 || {
-                    for (((q, qd), &qdd), qd_n) in st.q[FIRST_FREE..]
-                        .iter_mut()
-                        .zip(&mut st.qd[FIRST_FREE..])
-                        .zip(&st.qdd[FIRST_FREE..])
-                        .zip(&mut self.qd_prev[FIRST_FREE..])
+                    for ((((q, qd), &qdd), u), v) in
+                        st.q.iter()
+                            .zip(&st.qd)
+                            .zip(&st.qdd)
+                            .zip(&mut self.qbuf)
+                            .zip(&mut self.qd_prev)
                     {
-                        *qd_n = *qd;
-                        (*q, *qd) = nm.predict(dt, *q, *qd, qdd);
+                        (*u, *v) = nm.predict(dt, *q, *qd, qdd);
                     }
                 },
             );
             self.fint.iter_mut().for_each(|v| *v = 0.0);
-            p.internal_force_add(-s, rate_p, &st.q, &st.qd, &mut self.fint);
+            p.internal_force_add(-s, rate_p, &self.qbuf, &self.qd_prev, &mut self.fint);
         }
         for (x, xd) in st.xi.iter_mut().zip(&st.xid) {
             *x += hs * xd;
         }
-        let mut moment = -s * p.internal_moment(rate_p, &st.qd);
+        let mut moment = -s * p.internal_moment(rate_p, &self.qd_prev);
         if alpha != 0.0 {
             for (f, fp) in self.fint.iter_mut().zip(&self.fint_prev) {
                 *f += alpha * fp;
@@ -945,7 +957,7 @@ impl Simulation {
             Ablation {
                 root_forces: RootForces::ShapeDerivatives,
                 ..
-            } => derivative_torque(p, &st.q, &st.qd),
+            } => derivative_torque(p, &self.qbuf, &self.qd_prev),
             _ => 0.0,
         };
         if !direct {
@@ -976,37 +988,46 @@ impl Simulation {
         }
         // Correctors, and the midpoint velocity that the trapezoidal identity needs
         // (dM = dt * rate at the midpoint of the step). Without drag the end state's
-        // energies come from the same pass.
+        // energies come from the same pass, which forms the predictions again from the
+        // step's start, to the bit those of the pass before the solve.
         let end = if p.damp_mass() == 0.0 {
             Some(p.newmark_correct_and_end(
+                pred,
                 [cu, cv],
                 &self.rhs[..nf],
                 st.theta_dot,
                 &mut st.qdd,
                 &mut st.q,
                 &mut st.qd,
-                &mut self.qd_prev,
             ))
         } else {
+            // From the stored predictions; `qd_prev` becomes the midpoint velocity.
             wide(
                 #[inline(always)]
                 || {
-                    for ((((qdd, q), qd), qd_m), &a) in st.qdd[FIRST_FREE..]
+                    for (((((qdd, q), qd), v), &u), &a) in st.qdd[FIRST_FREE..]
                         .iter_mut()
                         .zip(&mut st.q[FIRST_FREE..])
                         .zip(&mut st.qd[FIRST_FREE..])
                         .zip(&mut self.qd_prev[FIRST_FREE..])
+                        .zip(&self.qbuf[FIRST_FREE..])
                         .zip(&self.rhs[..nf])
                     {
-                        *qdd = a;
-                        *q += cu * a;
-                        *qd += cv * a;
-                        *qd_m = 0.5 * (*qd_m + *qd);
+                        let qd1 = *v + cv * a;
+                        *v = 0.5 * (*qd + qd1);
+                        (*qdd, *q, *qd) = (a, u + cu * a, qd1);
                     }
                 },
             );
-            for (m, b) in self.qd_prev[..FIRST_FREE].iter_mut().zip(&st.qd) {
-                *m = 0.5 * (*m + b);
+            // The clamped DOFs take their predictions, uncorrected.
+            for ((m, qd), (q, &u)) in self.qd_prev[..FIRST_FREE]
+                .iter_mut()
+                .zip(&mut st.qd[..FIRST_FREE])
+                .zip(st.q[..FIRST_FREE].iter_mut().zip(&self.qbuf))
+            {
+                let qd1 = *m;
+                *m = 0.5 * (*qd + qd1);
+                (*qd, *q) = (qd1, u);
             }
             None
         };

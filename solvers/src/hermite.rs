@@ -520,117 +520,152 @@ pub fn bending_force_set_free(
 }
 
 /// The Newmark predictor of the free DOFs followed by [`bending_force_set_free`] at the
-/// predicted state, in one pass where the CPU has AVX2: `qd_n` gets the old velocities and
-/// `q`, `qd` the predictions `(q + dt qd) + k2 qdd` and `qd + k3 qdd`
+/// predicted state, in one pass where the CPU has AVX2: `out` gets the forces
+/// (`force = [ei, scale, c]`) at the predictions `(q + dt qd) + k2 qdd` and `qd + k3 qdd`
 /// (`pred = [dt, k2, k3]`, as [`crate::newmark::NewmarkParams::predict`] forms and rounds
-/// them), and `out` the forces, `force = [ei, scale, c]`. The same numbers to the bit as the
-/// two passes, which the portable code runs.
-#[allow(clippy::too_many_arguments)]
+/// them). The predictions are not stored: [`correct_and_energies`] forms them again from the
+/// same state, to the bit, which costs a few operations a DOF where storing them and reading
+/// them back cost four vectors' traffic. The forces are those of the two passes to the bit.
 pub fn predict_and_force_set_free(
     mesh: &Mesh,
     force: [f64; 3],
     pred: [f64; 3],
-    q: &mut [f64],
-    qd: &mut [f64],
+    q: &[f64],
+    qd: &[f64],
     qdd: &[f64],
-    qd_n: &mut [f64],
     out: &mut [f64],
 ) {
     #[cfg(target_arch = "x86_64")]
     if x4::available() {
         // SAFETY: the CPU has AVX2 and FMA, as just checked.
-        return unsafe { x4::predict_and_force_set_free(mesh, force, pred, q, qd, qdd, qd_n, out) };
+        return unsafe { x4::predict_and_force_set_free(mesh, force, pred, q, qd, qdd, out) };
     }
-    predict_and_force_set_free_portable(mesh, force, pred, q, qd, qdd, qd_n, out)
+    predict_and_force_set_free_portable(mesh, force, pred, q, qd, qdd, out)
 }
 
-// [`predict_and_force_set_free`] as two passes, on any CPU.
-#[allow(clippy::too_many_arguments)]
+// [`predict_and_force_set_free`] one element at a time, on any CPU.
 fn predict_and_force_set_free_portable(
     mesh: &Mesh,
     force: [f64; 3],
     pred: [f64; 3],
-    q: &mut [f64],
-    qd: &mut [f64],
+    q: &[f64],
+    qd: &[f64],
     qdd: &[f64],
-    qd_n: &mut [f64],
     out: &mut [f64],
 ) {
-    for (((u, v), &a), old) in q
-        .iter_mut()
-        .zip(qd.iter_mut())
-        .zip(qdd)
-        .zip(qd_n.iter_mut())
-    {
-        *old = *v;
-        (*u, *v) = (*u + pred[0] * *v + pred[1] * a, *v + pred[2] * a);
-    }
     let [ei, scale, c] = force;
-    bending_forces::<true, true>(mesh, ei, scale, q, c, qd, out);
+    let nodes = q
+        .chunks_exact(2)
+        .zip(qd.chunks_exact(2))
+        .zip(qdd.chunks_exact(2))
+        .map(|((u, v), a)| {
+            let p = predict_node(pred, u, v, a);
+            damped_node(&p[0], &p[1], c)
+        });
+    bending_forces_of::<true, true>(mesh, scale * ei, nodes, out);
 }
 
-/// The Newmark corrector of the free DOFs followed by the energies of [`bending_energy_two`]
-/// `(q, qd_mid)` and [`kinetic_and_dot`] `(qd, w)`, in one pass where the CPU has AVX2: for
-/// DOF `i >= 2`, `qdd = a`, `q += cu a`, `qd += cv a` with `a = acc[i - 2]` and
-/// `corr = [cu, cv]`; for every DOF, `qd_mid = (qd_mid + qd) / 2`, where `qd_mid` held the
-/// old velocities. The states are those of the portable code's separate passes to the bit;
-/// the energies are the sums of the four-lane `bending_energy_two` and `kinetic_and_dot` to
-/// the bit, which differ from the portable sums in the last bits.
+// The Newmark predictions `[u~, v~]` of one node's 2 DOFs, rounded as
+// `NewmarkParams::predict` rounds them (see `predict_and_force_set_free`).
+#[inline(always)]
+fn predict_node(pred: [f64; 3], u: &[f64], v: &[f64], a: &[f64]) -> [[f64; 2]; 2] {
+    let p = |k: usize| {
+        (
+            u[k] + pred[0] * v[k] + pred[1] * a[k],
+            v[k] + pred[2] * a[k],
+        )
+    };
+    let (p0, p1) = (p(0), p(1));
+    [[p0.0, p1.0], [p0.1, p1.1]]
+}
+
+/// The end of a Newmark step after its solve, in one pass where the CPU has AVX2: from the
+/// step's start `(q, qd, qdd)`, the predictions of [`predict_and_force_set_free`] formed again
+/// and corrected, `q = q~ + cu a`, `qd = qd~ + cv a`, `qdd = a` with `a = acc[i - 2]` for DOF
+/// `i >= 2` (the clamped first node's accelerations are zero, as its states are), and the
+/// energies of the end state: [`bending_energy_two`] of `(q, qd_mid)` and [`kinetic_and_dot`]
+/// of `(qd, w)`, where `qd_mid = (qd_n + qd) / 2` is the midpoint velocity. The midpoint is
+/// formed in registers, never stored. The states are those of the portable code to the bit;
+/// the energies are the four-lane sums, which differ from the portable ones in the last bits.
 #[allow(clippy::too_many_arguments)]
 pub fn correct_and_energies(
     mesh: &Mesh,
     ei: f64,
     rho_a: f64,
+    pred: [f64; 3],
     corr: [f64; 2],
     acc: &[f64],
     qdd: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
-    qd_mid: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
     #[cfg(target_arch = "x86_64")]
     if x4::available() {
         // SAFETY: the CPU has AVX2 and FMA, as just checked.
         return unsafe {
-            x4::correct_and_energies(mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, w)
+            x4::correct_and_energies(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w)
         };
     }
-    correct_and_energies_portable(mesh, ei, rho_a, corr, acc, qdd, q, qd, qd_mid, w)
+    correct_and_energies_portable(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w)
 }
 
-// [`correct_and_energies`] as separate passes, on any CPU.
+// [`correct_and_energies`] one element at a time, on any CPU: the sums of
+// `bending_energy_two_portable` and `kinetic_and_dot_portable`, in their order.
 #[allow(clippy::too_many_arguments)]
 fn correct_and_energies_portable(
     mesh: &Mesh,
     ei: f64,
     rho_a: f64,
+    pred: [f64; 3],
     corr: [f64; 2],
     acc: &[f64],
     qdd: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
-    qd_mid: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
-    for ((((a, u), v), m), &x) in qdd[2..]
-        .iter_mut()
-        .zip(&mut q[2..])
-        .zip(&mut qd[2..])
-        .zip(&mut qd_mid[2..])
-        .zip(acc)
-    {
-        *a = x;
-        *u += corr[0] * x;
-        *v += corr[1] * x;
-        *m = 0.5 * (*m + *v);
+    let accs = std::iter::once(&[0.0; 2][..]).chain(acc.chunks_exact(2));
+    let nodes = q
+        .chunks_exact_mut(2)
+        .zip(qd.chunks_exact_mut(2))
+        .zip(qdd.chunks_exact_mut(2))
+        .zip(accs)
+        .zip(w.chunks_exact(2));
+    let mut s = [[0.0; 2]; 2];
+    let (mut t, mut dot) = (0.0, [0.0; 2]);
+    // (q, qd, qd_mid) of the node before.
+    let mut prev: Option<[[f64; 2]; 3]> = None;
+    let mut lengths = mesh.lengths.iter().zip(&mesh.inv_lengths);
+    for ((((u, v), a), x), wn) in nodes {
+        let [up, vp] = predict_node(pred, u, v, a);
+        let mut cur = [[0.0; 2]; 3];
+        for k in 0..2 {
+            let (u1, v1) = (up[k] + corr[0] * x[k], vp[k] + corr[1] * x[k]);
+            cur[2][k] = 0.5 * (v[k] + v1);
+            (u[k], v[k], a[k]) = (u1, v1, x[k]);
+            (cur[0][k], cur[1][k]) = (u1, v1);
+        }
+        dot[0] += wn[0] * cur[1][0];
+        dot[1] += wn[1] * cur[1][1];
+        if let Some([pu, pv, pm]) = prev {
+            let (&h, &ih) = lengths
+                .next()
+                .expect("an element for each node after the first");
+            let ends = |p: [f64; 2], c: [f64; 2]| [p[0], p[1], c[0], c[1]];
+            let (m, uu) = curvature_mu(ih, &ends(pu, cur[0]));
+            add_energy(&mut s[0], h, m, uu);
+            let (m, uu) = curvature_mu(ih, &ends(pm, cur[2]));
+            add_energy(&mut s[1], h, m, uu);
+            t += h * mass_form(h, &ends(pv, cur[1]));
+        }
+        prev = Some(cur);
     }
-    for (m, v) in qd_mid[..2].iter_mut().zip(&qd[..2]) {
-        *m = 0.5 * (*m + v);
-    }
-    let e = bending_energy_two_portable(mesh, ei, q, qd_mid);
-    let (t, d) = kinetic_and_dot_portable(mesh, rho_a, qd, w);
-    (e, t, d)
+    (
+        s.map(|s| energy_of(ei, s)),
+        rho_a / 1680.0 * t,
+        dot[0] + dot[1],
+    )
 }
 
 // `SET`: write the nodes' forces instead of adding them. `FREE`: `out` starts at the second
@@ -645,33 +680,43 @@ fn bending_forces<const SET: bool, const FREE: bool>(
     qd: &[f64],
     out: &mut [f64],
 ) {
-    let se = scale * ei;
+    let nodes = q
+        .chunks_exact(2)
+        .zip(qd.chunks_exact(2))
+        .map(|(q, v)| damped_node(q, v, c));
+    bending_forces_of::<SET, FREE>(mesh, scale * ei, nodes, out);
+}
+
+// `bending_forces` of the damped nodes `nodes` (`q + c qd`, node by node), `se = scale EI`.
+#[inline(always)]
+fn bending_forces_of<const SET: bool, const FREE: bool>(
+    mesh: &Mesh,
+    se: f64,
+    mut nodes: impl Iterator<Item = [f64; 2]>,
+    out: &mut [f64],
+) {
     // Each node gets the far end of element e - 1 and the near end of element e. Carrying
     // the far end in registers, instead of adding it into `out` and reading it back for
     // the next element, keeps a store-to-load round trip per element off the loop's chain.
     // The loop runs over nodes, each loaded once, with no per-element slicing.
-    let mut nodes = q.chunks_exact(2).zip(qd.chunks_exact(2));
     let mut ihs = mesh.inv_lengths.iter();
-    let Some((q0, v0)) = nodes.next() else {
+    let Some(mut pd) = nodes.next() else {
         return;
     };
-    let mut pd = damped_node(q0, v0, c);
     let mut carry = [0.0; 2];
     if FREE {
         // The first element's far end starts the carry; its near end would be the first
         // node's rows.
-        let (Some((qn, vn)), Some(&ih)) = (nodes.next(), ihs.next()) else {
+        let (Some(cd), Some(&ih)) = (nodes.next(), ihs.next()) else {
             return;
         };
-        let cd = damped_node(qn, vn, c);
         let (m, u) = curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
         let f = element_force_mu(se, 2.0 * se * ih, m, u);
         carry = [f[2], f[3]];
         pd = cd;
     }
     let mut outs = out.chunks_exact_mut(2);
-    for (((qn, vn), &ih), o) in nodes.zip(ihs).zip(&mut outs) {
-        let cd = damped_node(qn, vn, c);
+    for ((cd, &ih), o) in nodes.zip(ihs).zip(&mut outs) {
         let (m, u) = curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
         let f = element_force_mu(se, 2.0 * se * ih, m, u);
         if SET {

@@ -68,17 +68,15 @@ struct Predict {
 
 impl Predict {
     // The 4 DOFs from `o`, rounded as `NewmarkParams::predict` rounds them (no fused
-    // multiply-add); stored, with the old velocities into `old`, when that is given.
-    // Returns the damped `u~ + c v~`.
+    // multiply-add): `[u~, v~]`.
     #[inline(always)]
-    unsafe fn run(
+    unsafe fn predict(
         &self,
         o: usize,
-        q: *mut f64,
-        v: *mut f64,
+        q: *const f64,
+        v: *const f64,
         a: *const f64,
-        old: Option<*mut f64>,
-    ) -> __m256d {
+    ) -> [__m256d; 2] {
         let (u0, v0, a0) = (
             _mm256_loadu_pd(q.add(o)),
             _mm256_loadu_pd(v.add(o)),
@@ -88,12 +86,13 @@ impl Predict {
             _mm256_add_pd(u0, _mm256_mul_pd(self.dt, v0)),
             _mm256_mul_pd(self.k2, a0),
         );
-        let v1 = _mm256_add_pd(v0, _mm256_mul_pd(self.k3, a0));
-        if let Some(old) = old {
-            _mm256_storeu_pd(old.add(o), v0);
-            _mm256_storeu_pd(q.add(o), u1);
-            _mm256_storeu_pd(v.add(o), v1);
-        }
+        [u1, _mm256_add_pd(v0, _mm256_mul_pd(self.k3, a0))]
+    }
+
+    // The damped `u~ + c v~` of the 4 DOFs from `o`.
+    #[inline(always)]
+    unsafe fn damped(&self, o: usize, q: *const f64, v: *const f64, a: *const f64) -> __m256d {
+        let [u1, v1] = self.predict(o, q, v, a);
         _mm256_add_pd(u1, _mm256_mul_pd(self.c, v1))
     }
 }
@@ -169,21 +168,18 @@ unsafe fn force_block(
 
 // The forces of the elements from `start` on, as the portable loop forms them, from the
 // carry of the last block (the far end of element `start - 1`, in lane 0).
-#[allow(clippy::too_many_arguments)]
+// `node(i)` is node i's damped displacement.
 #[inline(always)]
 unsafe fn force_tail(
     mesh: &Mesh,
     se: f64,
-    c: f64,
-    q: &[f64],
-    qd: &[f64],
+    node: impl Fn(usize) -> [f64; 2],
     out: &mut [f64],
     start: usize,
     carry: [__m256d; 2],
 ) {
     let ne = mesh.lengths.len();
     let mut carry = carry.map(|x| _mm_cvtsd_f64(_mm256_castpd256_pd128(x)));
-    let node = |i: usize| super::damped_node(&q[2 * i..2 * i + 2], &qd[2 * i..2 * i + 2], c);
     let mut pd = node(start);
     for e in start..ne {
         let cd = node(e + 1);
@@ -347,7 +343,8 @@ pub(super) unsafe fn bending_force_set_free(
         force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
     }
     // The rest as the portable loop does it, from the last block's carry.
-    force_tail(mesh, se, c, q, qd, out, 4 * blocks, carry);
+    let node = |i: usize| super::damped_node(&q[2 * i..2 * i + 2], &qd[2 * i..2 * i + 2], c);
+    force_tail(mesh, se, node, out, 4 * blocks, carry);
 }
 
 /// [`super::predict_and_force_set_free`].
@@ -355,30 +352,22 @@ pub(super) unsafe fn bending_force_set_free(
 /// # Safety
 /// The CPU must have AVX2 and FMA ([`available`]).
 #[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn predict_and_force_set_free(
     mesh: &Mesh,
     force: [f64; 3],
     pred: [f64; 3],
-    q: &mut [f64],
-    qd: &mut [f64],
+    q: &[f64],
+    qd: &[f64],
     qdd: &[f64],
-    qd_n: &mut [f64],
     out: &mut [f64],
 ) {
     let ne = mesh.lengths.len();
     let n = 2 * (ne + 1);
-    assert!(q.len() == n && qd.len() == n && qdd.len() == n && qd_n.len() == n);
-    assert!(out.len() == n - 2);
+    assert!(q.len() == n && qd.len() == n && qdd.len() == n && out.len() == n - 2);
     let [ei, scale, c] = force;
     let se = scale * ei;
     let blocks = ne / 4;
-    let (qp, vp, ap, np) = (
-        q.as_mut_ptr(),
-        qd.as_mut_ptr(),
-        qdd.as_ptr(),
-        qd_n.as_mut_ptr(),
-    );
+    let (qp, vp, ap) = (q.as_ptr(), qd.as_ptr(), qdd.as_ptr());
     let (ihp, op) = (mesh.inv_lengths.as_ptr(), out.as_mut_ptr());
     let k = Predict {
         dt: splat(pred[0]),
@@ -389,24 +378,22 @@ pub(super) unsafe fn predict_and_force_set_free(
     let mut carry = [_mm256_setzero_pd(); 2];
     // Nodes (4 b, 4 b + 1) are predicted one block ahead, as the far end of the block
     // before, as in `correct_and_energies`; a last block whose far node is the last node
-    // forms it in a window of nodes (4 b + 3, 4 b + 4) that it does not store.
+    // forms it in a window of nodes (4 b + 3, 4 b + 4).
     // SAFETY (all accesses): node 4 b + 4 <= ne exists, and node 4 b + 5 where it is read.
     let exact = blocks > 0 && 4 * blocks == ne;
     let mut cur = if blocks > 0 {
-        k.run(0, qp, vp, ap, Some(np))
+        k.damped(0, qp, vp, ap)
     } else {
         _mm256_setzero_pd()
     };
     for b in 0..blocks {
         let o = 8 * b;
-        let window = (exact && b == blocks - 1).then(|| k.run(o + 6, qp, vp, ap, None));
-        let bb = k.run(o + 4, qp, vp, ap, Some(np));
-        let (w, next) = match window {
-            Some(w) => (w, cur),
-            None => {
-                let next = k.run(o + 8, qp, vp, ap, Some(np));
-                (_mm256_permute2f128_pd::<0x21>(bb, next), next)
-            }
+        let bb = k.damped(o + 4, qp, vp, ap);
+        let (w, next) = if exact && b == blocks - 1 {
+            (k.damped(o + 6, qp, vp, ap), cur)
+        } else {
+            let next = k.damped(o + 8, qp, vp, ap);
+            (_mm256_permute2f128_pd::<0x21>(bb, next), next)
         };
         let a1 = _mm256_permute2f128_pd::<0x21>(cur, bb);
         let e = [
@@ -418,26 +405,20 @@ pub(super) unsafe fn predict_and_force_set_free(
         force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
         cur = next;
     }
-    // The rest as the portable code does it: predict what the blocks did not store, then
-    // the forces from the carry.
-    let start = 4 * blocks;
-    let done = match (blocks, exact) {
-        (0, _) => 0,
-        (_, true) => 2 * start,
-        (_, false) => 2 * start + 4,
+    // The rest as the portable code does it, from the carry.
+    let node = |i: usize| {
+        let r = 2 * i..2 * i + 2;
+        let [u, v] = super::predict_node(pred, &q[r.clone()], &qd[r.clone()], &qdd[r]);
+        super::damped_node(&u, &v, c)
     };
-    for i in done..n {
-        qd_n[i] = qd[i];
-        let (u, v, a) = (q[i], qd[i], qdd[i]);
-        q[i] = u + pred[0] * v + pred[1] * a;
-        qd[i] = v + pred[2] * a;
-    }
-    force_tail(mesh, se, c, q, qd, out, start, carry);
+    force_tail(mesh, se, node, out, 4 * blocks, carry);
 }
 
-// The Newmark corrector's coefficients, `u += cu a`, `v += cv a`, and the midpoint
-// velocity `m = (v_n + v) / 2`, rounded as the portable loop rounds them.
+// The Newmark corrector: from the step's start, the predictions of `Predict` formed again,
+// then `u = u~ + cu a`, `v = v~ + cv a` and the midpoint velocity `m = (v_n + v) / 2`,
+// rounded as the portable loop rounds them.
 struct Correct {
+    pred: Predict,
     cu: __m256d,
     cv: __m256d,
 }
@@ -446,25 +427,24 @@ impl Correct {
     // The 4 DOFs from `o`, with accelerations `a`; stored when `store`. Returns the corrected
     // `(u, v, m)`.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     unsafe fn run(
         &self,
         o: usize,
         a: __m256d,
         q: *mut f64,
         v: *mut f64,
-        m: *mut f64,
         qdd: *mut f64,
         store: bool,
     ) -> [__m256d; 3] {
-        let u1 = _mm256_add_pd(_mm256_loadu_pd(q.add(o)), _mm256_mul_pd(self.cu, a));
-        let v1 = _mm256_add_pd(_mm256_loadu_pd(v.add(o)), _mm256_mul_pd(self.cv, a));
-        let m1 = _mm256_mul_pd(splat(0.5), _mm256_add_pd(_mm256_loadu_pd(m.add(o)), v1));
+        let v0 = _mm256_loadu_pd(v.add(o));
+        let [up, vp] = self.pred.predict(o, q, v, qdd);
+        let u1 = _mm256_add_pd(up, _mm256_mul_pd(self.cu, a));
+        let v1 = _mm256_add_pd(vp, _mm256_mul_pd(self.cv, a));
+        let m1 = _mm256_mul_pd(splat(0.5), _mm256_add_pd(v0, v1));
         if store {
             _mm256_storeu_pd(qdd.add(o), a);
             _mm256_storeu_pd(q.add(o), u1);
             _mm256_storeu_pd(v.add(o), v1);
-            _mm256_storeu_pd(m.add(o), m1);
         }
         [u1, v1, m1]
     }
@@ -493,25 +473,20 @@ pub(super) unsafe fn correct_and_energies(
     mesh: &Mesh,
     ei: f64,
     rho_a: f64,
+    pred: [f64; 3],
     corr: [f64; 2],
     acc: &[f64],
     qdd: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
-    qd_mid: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
     let ne = mesh.lengths.len();
     let n = 2 * (ne + 1);
-    assert!(q.len() == n && qd.len() == n && qdd.len() == n && qd_mid.len() == n);
+    assert!(q.len() == n && qd.len() == n && qdd.len() == n);
     assert!(w.len() == n && acc.len() == n - 2);
     let blocks = ne / 4;
-    let (qp, vp, mp, ap) = (
-        q.as_mut_ptr(),
-        qd.as_mut_ptr(),
-        qd_mid.as_mut_ptr(),
-        qdd.as_mut_ptr(),
-    );
+    let (qp, vp, ap) = (q.as_mut_ptr(), qd.as_mut_ptr(), qdd.as_mut_ptr());
     let (hp, ihp, wp, accp) = (
         mesh.lengths.as_ptr(),
         mesh.inv_lengths.as_ptr(),
@@ -519,6 +494,12 @@ pub(super) unsafe fn correct_and_energies(
         acc.as_ptr(),
     );
     let k = Correct {
+        pred: Predict {
+            dt: splat(pred[0]),
+            k2: splat(pred[1]),
+            k3: splat(pred[2]),
+            c: _mm256_setzero_pd(),
+        },
         cu: splat(corr[0]),
         cv: splat(corr[1]),
     };
@@ -542,7 +523,7 @@ pub(super) unsafe fn correct_and_energies(
     // far node in a window of nodes (4 b + 3, 4 b + 4) that it does not store.
     let exact = blocks > 0 && 4 * blocks == ne;
     let mut cur = if blocks > 0 {
-        k.run(0, acc4(0), qp, vp, mp, ap, true)
+        k.run(0, acc4(0), qp, vp, ap, true)
     } else {
         [_mm256_setzero_pd(); 3]
     };
@@ -550,15 +531,15 @@ pub(super) unsafe fn correct_and_energies(
         let o = 8 * b;
         let window = if exact && b == blocks - 1 {
             // Before node 4 b + 3 is stored.
-            Some(k.run(o + 6, acc4(o + 6), qp, vp, mp, ap, false))
+            Some(k.run(o + 6, acc4(o + 6), qp, vp, ap, false))
         } else {
             None
         };
-        let hi = k.run(o + 4, acc4(o + 4), qp, vp, mp, ap, true);
+        let hi = k.run(o + 4, acc4(o + 4), qp, vp, ap, true);
         let (w, next) = match window {
             Some(w) => (w, cur),
             None => {
-                let next = k.run(o + 8, acc4(o + 8), qp, vp, mp, ap, true);
+                let next = k.run(o + 8, acc4(o + 8), qp, vp, ap, true);
                 let w = [0, 1, 2].map(|j| _mm256_permute2f128_pd::<0x21>(hi[j], next[j]));
                 (w, next)
             }
@@ -577,30 +558,34 @@ pub(super) unsafe fn correct_and_energies(
         cur = next;
     }
     // The rest: the portable corrector after what the blocks stored, then the tails of the
-    // two sums.
+    // two sums. `mid` holds the midpoint velocities of DOFs 8 blocks.. (at most 4 nodes).
+    let base = 8 * blocks;
+    let mut mid = [0.0; 8];
     let done = if blocks == 0 {
         0
     } else if exact {
-        8 * blocks
+        base
     } else {
-        8 * blocks + 4
+        _mm256_storeu_pd(mid.as_mut_ptr(), cur[2]);
+        base + 4
     };
     for i in done..n {
-        if i >= 2 {
-            let a = acc[i - 2];
-            qdd[i] = a;
-            q[i] += corr[0] * a;
-            qd[i] += corr[1] * a;
-        }
-        qd_mid[i] = 0.5 * (qd_mid[i] + qd[i]);
+        let a = if i >= 2 { acc[i - 2] } else { 0.0 };
+        let (u, v) = (
+            q[i] + pred[0] * qd[i] + pred[1] * qdd[i],
+            qd[i] + pred[2] * qdd[i],
+        );
+        let (u1, v1) = (u + corr[0] * a, v + corr[1] * a);
+        mid[i - base] = 0.5 * (qd[i] + v1);
+        (q[i], qd[i], qdd[i]) = (u1, v1, a);
     }
     let mut sums = [[sum4(s[0]), sum4(s[1])], [sum4(s[2]), sum4(s[3])]];
     let (mut kin, mut dot) = (sum4(t), sum4(d));
     for e in 4 * blocks..ne {
         let (h, ih) = (mesh.lengths[e], mesh.inv_lengths[e]);
-        for (j, v) in [&*q, &*qd_mid].into_iter().enumerate() {
-            let (m, u) =
-                super::curvature_mu(ih, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
+        let m = 2 * e - base;
+        for (j, v) in [&q[2 * e..], &mid[m..]].into_iter().enumerate() {
+            let (m, u) = super::curvature_mu(ih, &[v[0], v[1], v[2], v[3]]);
             super::add_energy(&mut sums[j], h, m, u);
         }
         kin += h * super::mass_form(h, &[qd[2 * e], qd[2 * e + 1], qd[2 * e + 2], qd[2 * e + 3]]);
@@ -658,94 +643,72 @@ mod tests {
                 );
             }
 
-            // The fused predictor and forces against the two portable passes, to the bit.
+            // The fused predictor and forces against the predictions stored and the
+            // portable force pass, to the bit.
             let pred = [1e-3, 0.25e-6, 0.5e-3];
-            let (mut q1, mut v1, mut old1) = (q.clone(), v.clone(), vec![0.0; n]);
             let mut f1 = vec![f64::NAN; n - 2];
             // SAFETY: as above.
             unsafe {
-                predict_and_force_set_free(
-                    &mesh,
-                    [0.045, -1.5, 0.02],
-                    pred,
-                    &mut q1,
-                    &mut v1,
-                    &w,
-                    &mut old1,
-                    &mut f1,
-                )
+                predict_and_force_set_free(&mesh, [0.045, -1.5, 0.02], pred, &q, &v, &w, &mut f1)
             };
-            let (mut q2, mut v2) = (q.clone(), v.clone());
-            for ((u, x), &a) in q2.iter_mut().zip(v2.iter_mut()).zip(&w) {
-                (*u, *x) = (*u + pred[0] * *x + pred[1] * a, *x + pred[2] * a);
-            }
+            let predict = |q: &[f64], v: &[f64], a: &[f64]| -> (Vec<f64>, Vec<f64>) {
+                (0..n)
+                    .map(|i| {
+                        (
+                            q[i] + pred[0] * v[i] + pred[1] * a[i],
+                            v[i] + pred[2] * a[i],
+                        )
+                    })
+                    .unzip()
+            };
+            let (q2, v2) = predict(&q, &v, &w);
             let mut f2 = vec![f64::NAN; n - 2];
             super::super::bending_forces::<true, true>(&mesh, 0.045, -1.5, &q2, 0.02, &v2, &mut f2);
-            assert_eq!(
-                (&q1, &v1, &old1, &f1),
-                (&q2, &v2, &v, &f2),
-                "{ne}: fused predictor"
-            );
+            assert_eq!(f1, f2, "{ne}: fused predictor");
             // The portable fused pass, which CPUs without AVX2 run, to the bit.
-            let (mut q3, mut v3, mut old3) = (q.clone(), v.clone(), vec![0.0; n]);
             let mut f3 = vec![f64::NAN; n - 2];
             super::super::predict_and_force_set_free_portable(
                 &mesh,
                 [0.045, -1.5, 0.02],
                 pred,
-                &mut q3,
-                &mut v3,
+                &q,
+                &v,
                 &w,
-                &mut old3,
                 &mut f3,
             );
-            assert_eq!(
-                (&q3, &v3, &old3, &f3),
-                (&q1, &v1, &old1, &f1),
-                "{ne}: portable predictor"
-            );
+            assert_eq!(f3, f1, "{ne}: portable predictor");
 
-            // The fused corrector and energies against the corrector loop and the energy
-            // functions above, to the bit.
+            // The fused corrector and energies against the predictor, the corrector loop
+            // and the energy functions above, to the bit.
             let zero_root = |mut x: Vec<f64>| {
                 x[0] = 0.0;
                 x[1] = 0.0;
                 x
             };
-            let (q0, v0, m0) = (zero_root(q.clone()), zero_root(v.clone()), f(0.4, 0.3));
+            let (q0, v0, a0) = (
+                zero_root(q.clone()),
+                zero_root(v.clone()),
+                zero_root(f(0.4, 0.3)),
+            );
             let acc = f(0.6, 0.8)[2..].to_vec();
-            let (mut a1, mut q1, mut v1, mut mid1) =
-                (vec![0.0; n], q0.clone(), v0.clone(), m0.clone());
+            let corr = [2.5e-7, 5e-4];
+            let (mut a1, mut q1, mut v1) = (a0.clone(), q0.clone(), v0.clone());
             // SAFETY: as above.
             let (e1, k1, d1) = unsafe {
                 correct_and_energies(
-                    &mesh,
-                    0.045,
-                    0.2,
-                    [2.5e-7, 5e-4],
-                    &acc,
-                    &mut a1,
-                    &mut q1,
-                    &mut v1,
-                    &mut mid1,
-                    &w,
+                    &mesh, 0.045, 0.2, pred, corr, &acc, &mut a1, &mut q1, &mut v1, &w,
                 )
             };
-            let (mut a2, mut q2, mut v2, mut mid2) = (vec![0.0; n], q0, v0, m0);
+            let (mut q2, mut v2) = predict(&q0, &v0, &a0);
+            let mut a2 = vec![0.0; n];
             for i in 2..n {
                 let a = acc[i - 2];
                 a2[i] = a;
-                q2[i] += 2.5e-7 * a;
-                v2[i] += 5e-4 * a;
+                q2[i] += corr[0] * a;
+                v2[i] += corr[1] * a;
             }
-            for (m, x) in mid2.iter_mut().zip(&v2) {
-                *m = 0.5 * (*m + x);
-            }
-            assert_eq!(
-                (&a1, &q1, &v1, &mid1),
-                (&a2, &q2, &v2, &mid2),
-                "{ne}: fused corrector"
-            );
+            let mid2: Vec<f64> = v0.iter().zip(&v2).map(|(a, b)| 0.5 * (a + b)).collect();
+            assert_eq!((&a1, &q1, &v1), (&a2, &q2, &v2), "{ne}: fused corrector");
             // SAFETY: as above.
             let (e2, (k2, d2)) = unsafe {
                 (
@@ -756,26 +719,11 @@ mod tests {
             assert_eq!((e1, k1, d1), (e2, k2, d2), "{ne}: fused energies");
             // The portable one: the same states to the bit, the energies to the sums'
             // reassociation.
-            let (mut a3, mut q3, mut v3) =
-                (vec![0.0; n], zero_root(q.clone()), zero_root(v.clone()));
-            let mut mid3 = f(0.4, 0.3);
+            let (mut a3, mut q3, mut v3) = (a0.clone(), q0.clone(), v0.clone());
             let (e3, k3, d3) = super::super::correct_and_energies_portable(
-                &mesh,
-                0.045,
-                0.2,
-                [2.5e-7, 5e-4],
-                &acc,
-                &mut a3,
-                &mut q3,
-                &mut v3,
-                &mut mid3,
-                &w,
+                &mesh, 0.045, 0.2, pred, corr, &acc, &mut a3, &mut q3, &mut v3, &w,
             );
-            assert_eq!(
-                (&a3, &q3, &v3, &mid3),
-                (&a1, &q1, &v1, &mid1),
-                "{ne}: portable corrector"
-            );
+            assert_eq!((&a3, &q3, &v3), (&a1, &q1, &v1), "{ne}: portable corrector");
             for (x, y) in [(e3[0], e1[0]), (e3[1], e1[1]), (k3, k1)] {
                 assert!((x - y).abs() <= tol * y, "{ne}: portable energy {x} vs {y}");
             }
@@ -784,6 +732,10 @@ mod tests {
                 (d3 - d1).abs() <= tol * dot_size3,
                 "{ne}: portable dot {d3} vs {d1}"
             );
+            // The portable energies are the separate portable passes' to the bit.
+            let e4 = super::super::bending_energy_two_portable(&mesh, 0.045, &q2, &mid2);
+            let (k4, d4) = super::super::kinetic_and_dot_portable(&mesh, 0.2, &v2, &w);
+            assert_eq!((e3, k3, d3), (e4, k4, d4), "{ne}: portable energies");
 
             let mut got = vec![f64::NAN; n - 2];
             // SAFETY: as above.
