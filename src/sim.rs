@@ -593,6 +593,8 @@ pub struct Simulation {
     pair_for: Option<u64>,
     /// The energies of the state at a step, from the same pass.
     end_of_step: Option<(u64, EndOfStep)>,
+    /// A Newmark step that is not direct: the predictions of `qd`, then the midpoint
+    /// velocity.
     qd_prev: Vec<f64>,
     xi_prev: Vec<f64>,
     xi_buf: Vec<f64>,
