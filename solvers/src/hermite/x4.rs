@@ -324,23 +324,21 @@ pub(super) unsafe fn bending_force_set_free(
     let mut carry = [_mm256_setzero_pd(); 2];
     for b in 0..blocks {
         let o = 8 * b;
-        // `q + c qd` at the DOFs of nodes (4 b, 4 b + 1), (4 b + 2, 4 b + 3) and the same
-        // one node on. SAFETY: as in `kinetic_and_dot`.
+        // `q + c qd` at the DOFs of nodes (4 b, 4 b + 1), (4 b + 2, 4 b + 3) and
+        // (4 b + 3, 4 b + 4). SAFETY: as in `kinetic_and_dot`.
         let (a, bb) = (
             damped4(qp.add(o), vp.add(o), cv),
             damped4(qp.add(o + 4), vp.add(o + 4), cv),
         );
-        let (a1, b1) = (
-            damped4(qp.add(o + 2), vp.add(o + 2), cv),
-            damped4(qp.add(o + 6), vp.add(o + 6), cv),
+        let w = damped4(qp.add(o + 6), vp.add(o + 6), cv);
+        force_block(
+            &ends_of(a, bb, w),
+            lane_order(ihp.add(4 * b)),
+            se,
+            &mut carry,
+            op,
+            b,
         );
-        let e = [
-            _mm256_unpacklo_pd(a, bb),
-            _mm256_unpackhi_pd(a, bb),
-            _mm256_unpacklo_pd(a1, b1),
-            _mm256_unpackhi_pd(a1, b1),
-        ];
-        force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
     }
     // The rest as the portable loop does it, from the last block's carry.
     let node = |i: usize| super::damped_node(&q[2 * i..2 * i + 2], &qd[2 * i..2 * i + 2], c);
@@ -395,14 +393,14 @@ pub(super) unsafe fn predict_and_force_set_free(
             let next = k.damped(o + 8, qp, vp, ap);
             (_mm256_permute2f128_pd::<0x21>(bb, next), next)
         };
-        let a1 = _mm256_permute2f128_pd::<0x21>(cur, bb);
-        let e = [
-            _mm256_unpacklo_pd(cur, bb),
-            _mm256_unpackhi_pd(cur, bb),
-            _mm256_unpacklo_pd(a1, w),
-            _mm256_unpackhi_pd(a1, w),
-        ];
-        force_block(&e, lane_order(ihp.add(4 * b)), se, &mut carry, op, b);
+        force_block(
+            &ends_of(cur, bb, w),
+            lane_order(ihp.add(4 * b)),
+            se,
+            &mut carry,
+            op,
+            b,
+        );
         cur = next;
     }
     // The rest as the portable code does it, from the carry.
