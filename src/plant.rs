@@ -343,15 +343,57 @@ impl Plant {
     ) -> (EndOfStep, f64) {
         debug_assert_eq!(self.damp_mass(), 0.0);
         let (ei, rho_a) = (self.params.ei, self.params.rho_a);
-        let ([strain, e_mid], t, mr_qd) = hermite::correct_and_energies(
+        let sums = hermite::correct_and_energies(
             &self.mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, &self.m_r,
         );
+        self.end_from(theta_dot, qd, sums)
+    }
+
+    /// [`Plant::newmark_correct_and_end`], and in the same pass the next step's
+    /// [`Plant::predict_and_internal_force_set_free`] with `scale` at the end state
+    /// ([`hermite::correct_energies_and_forces`]): `acc_free` holds the accelerations on
+    /// entry and those forces on return, the numbers the next step would form itself.
+    #[allow(clippy::too_many_arguments)]
+    pub fn newmark_correct_end_and_forces(
+        &self,
+        scale: f64,
+        pred: [f64; 3],
+        corr: [f64; 2],
+        acc_free: &mut [f64],
+        theta_dot: f64,
+        qdd: &mut [f64],
+        q: &mut [f64],
+        qd: &mut [f64],
+    ) -> (EndOfStep, f64) {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        let (ei, rho_a) = (self.params.ei, self.params.rho_a);
+        let force = [ei, scale, self.damp_stiff()];
+        let sums = hermite::correct_energies_and_forces(
+            &self.mesh, ei, rho_a, pred, corr, force, acc_free, qdd, q, qd, &self.m_r,
+        );
+        self.load_sub_free(scale, acc_free);
+        self.end_from(theta_dot, qd, sums)
+    }
+
+    // The end state's energies from the corrector's sums `([strain, e_mid], t, (M r)^T qd)`,
+    // and the Kelvin-Voigt dissipation at the midpoint velocity.
+    fn end_from(&self, theta_dot: f64, qd: &[f64], sums: ([f64; 2], f64, f64)) -> (EndOfStep, f64) {
+        let ([strain, e_mid], t, mr_qd) = sums;
         let end = EndOfStep {
             strain,
             kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
             mr_qd,
         };
         (end, 2.0 * self.damp_stiff() * e_mid)
+    }
+
+    // The point loads' part of the free DOFs' forces, `- scale F`.
+    fn load_sub_free(&self, scale: f64, out_free: &mut [f64]) {
+        for &(i, f) in &self.load {
+            if i >= FIRST_FREE {
+                out_free[i - FIRST_FREE] -= scale * f;
+            }
+        }
     }
 
     // `Plant::kinetic` from the element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`: the
@@ -442,11 +484,7 @@ impl Plant {
         debug_assert_eq!(self.damp_mass(), 0.0);
         let force = [self.params.ei, scale, self.damp_stiff()];
         hermite::predict_and_force_set_free(&self.mesh, force, pred, q, qd, qdd, out_free);
-        for &(i, f) in &self.load {
-            if i >= FIRST_FREE {
-                out_free[i - FIRST_FREE] -= scale * f;
-            }
-        }
+        self.load_sub_free(scale, out_free);
     }
 
     /// Adds `scale * (C_mass V - F)`: the part of [`Plant::internal_force_add`] that does not

@@ -591,6 +591,9 @@ pub struct Simulation {
     /// The step whose stage forces `pair` already holds, from the end pass of the step
     /// before; `None` when it must compute them.
     pair_for: Option<u64>,
+    /// The step whose beam forces the free rows of `rhs` already hold, from the corrector's
+    /// pass of a direct Newmark step before; `None` when it must form them.
+    forces_for: Option<u64>,
     /// The energies of the state at a step, from the same pass.
     end_of_step: Option<(u64, EndOfStep)>,
     /// A Newmark step that is not direct: the predictions of `qd`, then the midpoint
@@ -730,6 +733,7 @@ impl Simulation {
             qbuf: vec![0.0; n],
             pair: vec![0.0; 2 * n],
             pair_for: None,
+            forces_for: None,
             end_of_step: None,
             qd_prev: vec![0.0; n],
             xi_prev: vec![0.0; ns],
@@ -797,6 +801,7 @@ impl Simulation {
     // The same equations with dt -> 0, at the current state: M a = F - C v - K u with the
     // law and its loop. Gives consistent accelerations, torque, law rates and root forces.
     fn solve_instantaneous(&mut self) {
+        self.forces_for = None;
         let p = &self.plant;
         let t = self.st.step as f64 * self.cfg.dt;
         let st = &self.st;
@@ -908,16 +913,18 @@ impl Simulation {
         // Without HHT's history, drag or the shape-derivative ablation, the forces go
         // straight into the right-hand side, from the predictions formed in the same pass
         // and not stored: the corrector forms them again. With them, the predictions are
-        // stored, in `qbuf` and `qd_prev`.
+        // stored, in `qbuf` and `qd_prev`. The step before, if direct, formed them already.
         if direct {
-            p.predict_and_internal_force_set_free(
-                -s,
-                pred,
-                &st.q,
-                &st.qd,
-                &st.qdd,
-                &mut self.rhs[..nf],
-            );
+            if self.forces_for != Some(st.step) {
+                p.predict_and_internal_force_set_free(
+                    -s,
+                    pred,
+                    &st.q,
+                    &st.qd,
+                    &st.qdd,
+                    &mut self.rhs[..nf],
+                );
+            }
         } else {
             // Zipped slices, not indices: no bounds checks, and the loop vectorizes (at
             // N = 4096 the indexed loops took a fifth of the step's instructions). `wide`:
@@ -991,8 +998,23 @@ impl Simulation {
         // Correctors, and the midpoint velocity that the trapezoidal identity needs
         // (dM = dt * rate at the midpoint of the step). Without drag the end state's
         // energies come from the same pass, which forms the predictions again from the
-        // step's start, to the bit those of the pass before the solve.
-        let end = if p.damp_mass() == 0.0 {
+        // step's start, to the bit those of the pass before the solve; a direct step's
+        // pass also forms the next step's forces, in the accelerations' place.
+        self.forces_for = None;
+        let end = if direct {
+            let end = p.newmark_correct_end_and_forces(
+                -s,
+                pred,
+                [cu, cv],
+                &mut self.rhs[..nf],
+                st.theta_dot,
+                &mut st.qdd,
+                &mut st.q,
+                &mut st.qd,
+            );
+            self.forces_for = Some(st.step + 1);
+            Some(end)
+        } else if p.damp_mass() == 0.0 {
             Some(p.newmark_correct_and_end(
                 pred,
                 [cu, cv],
@@ -1407,6 +1429,7 @@ impl Simulation {
             (h[0], h[1], h[2], h[3], h[4], h[5]);
         st.step = c.step;
         self.pair_for = None;
+        self.forces_for = None;
         self.end_of_step = None;
         self.fint_prev.copy_from_slice(sized("fint_prev", n)?);
         let hist = sized("history", 3)?;

@@ -610,6 +610,57 @@ pub fn correct_and_energies(
     correct_and_energies_portable(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w)
 }
 
+/// [`correct_and_energies`] followed by the next step's [`predict_and_force_set_free`] at the
+/// corrected state, in one pass where the CPU has AVX2: `acc` holds the accelerations on
+/// entry and the next step's forces (`force = [ei, scale, c]`) on return. The end state is
+/// read once for both, where the two passes read it twice; the forces are those of
+/// [`predict_and_force_set_free`] from the stored state, to the bit, so that a step whose
+/// forces came from here and one that formed them itself (the first, or one resumed from
+/// a checkpoint) agree exactly.
+#[allow(clippy::too_many_arguments)]
+pub fn correct_energies_and_forces(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    pred: [f64; 3],
+    corr: [f64; 2],
+    force: [f64; 3],
+    acc: &mut [f64],
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if x4::available() {
+        // SAFETY: the CPU has AVX2 and FMA, as just checked.
+        return unsafe {
+            x4::correct_energies_and_forces(mesh, ei, rho_a, pred, corr, force, acc, qdd, q, qd, w)
+        };
+    }
+    correct_energies_and_forces_portable(mesh, ei, rho_a, pred, corr, force, acc, qdd, q, qd, w)
+}
+
+// [`correct_energies_and_forces`] on any CPU: the two portable passes.
+#[allow(clippy::too_many_arguments)]
+fn correct_energies_and_forces_portable(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    pred: [f64; 3],
+    corr: [f64; 2],
+    force: [f64; 3],
+    acc: &mut [f64],
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
+    let end = correct_and_energies_portable(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w);
+    predict_and_force_set_free_portable(mesh, force, pred, q, qd, qdd, acc);
+    end
+}
+
 // [`correct_and_energies`] one element at a time, on any CPU: the sums of
 // `bending_energy_two_portable` and `kinetic_and_dot_portable`, in their order.
 #[allow(clippy::too_many_arguments)]

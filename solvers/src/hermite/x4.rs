@@ -77,11 +77,16 @@ impl Predict {
         v: *const f64,
         a: *const f64,
     ) -> [__m256d; 2] {
-        let (u0, v0, a0) = (
+        self.predict_of(
             _mm256_loadu_pd(q.add(o)),
             _mm256_loadu_pd(v.add(o)),
             _mm256_loadu_pd(a.add(o)),
-        );
+        )
+    }
+
+    // [`Predict::predict`] of a state in registers.
+    #[inline(always)]
+    unsafe fn predict_of(&self, u0: __m256d, v0: __m256d, a0: __m256d) -> [__m256d; 2] {
         let u1 = _mm256_add_pd(
             _mm256_add_pd(u0, _mm256_mul_pd(self.dt, v0)),
             _mm256_mul_pd(self.k2, a0),
@@ -93,6 +98,13 @@ impl Predict {
     #[inline(always)]
     unsafe fn damped(&self, o: usize, q: *const f64, v: *const f64, a: *const f64) -> __m256d {
         let [u1, v1] = self.predict(o, q, v, a);
+        _mm256_add_pd(u1, _mm256_mul_pd(self.c, v1))
+    }
+
+    // [`Predict::damped`] of a state in registers.
+    #[inline(always)]
+    unsafe fn damped_of(&self, u0: __m256d, v0: __m256d, a0: __m256d) -> __m256d {
+        let [u1, v1] = self.predict_of(u0, v0, a0);
         _mm256_add_pd(u1, _mm256_mul_pd(self.c, v1))
     }
 }
@@ -479,18 +491,74 @@ pub(super) unsafe fn correct_and_energies(
     qd: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
+    assert!(acc.len() + 2 == q.len());
+    // SAFETY: without the forces nothing is written through the pointer.
+    let accp = acc.as_ptr() as *mut f64;
+    corrector::<false>(mesh, ei, rho_a, pred, corr, [0.0; 3], accp, qdd, q, qd, w)
+}
+
+/// [`super::correct_energies_and_forces`].
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`available`]).
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn correct_energies_and_forces(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    pred: [f64; 3],
+    corr: [f64; 2],
+    force: [f64; 3],
+    acc: &mut [f64],
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
+    assert!(acc.len() + 2 == q.len());
+    corrector::<true>(
+        mesh,
+        ei,
+        rho_a,
+        pred,
+        corr,
+        force,
+        acc.as_mut_ptr(),
+        qdd,
+        q,
+        qd,
+        w,
+    )
+}
+
+// The corrector and energies, and with `FORCES` the next step's predictor and forces
+// (`force = [ei, scale, c]`, as in `predict_and_force_set_free`) over the accelerations
+// `acc` (length `n - 2`), which they overwrite. A block writes the forces of DOFs it has
+// read the accelerations of, so the one vector serves both.
+// Not `inline(always)`: its closures take the target features of the function they are
+// written in, and without them every intrinsic in them is a call.
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn corrector<const FORCES: bool>(
+    mesh: &Mesh,
+    ei: f64,
+    rho_a: f64,
+    pred: [f64; 3],
+    corr: [f64; 2],
+    force: [f64; 3],
+    accp: *mut f64,
+    qdd: &mut [f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    w: &[f64],
+) -> ([f64; 2], f64, f64) {
     let ne = mesh.lengths.len();
     let n = 2 * (ne + 1);
-    assert!(q.len() == n && qd.len() == n && qdd.len() == n);
-    assert!(w.len() == n && acc.len() == n - 2);
+    assert!(q.len() == n && qd.len() == n && qdd.len() == n && w.len() == n);
     let blocks = ne / 4;
     let (qp, vp, ap) = (q.as_mut_ptr(), qd.as_mut_ptr(), qdd.as_mut_ptr());
-    let (hp, ihp, wp, accp) = (
-        mesh.lengths.as_ptr(),
-        mesh.inv_lengths.as_ptr(),
-        w.as_ptr(),
-        acc.as_ptr(),
-    );
+    let (hp, ihp, wp) = (mesh.lengths.as_ptr(), mesh.inv_lengths.as_ptr(), w.as_ptr());
     let k = Correct {
         pred: Predict {
             dt: splat(pred[0]),
@@ -501,6 +569,13 @@ pub(super) unsafe fn correct_and_energies(
         cu: splat(corr[0]),
         cv: splat(corr[1]),
     };
+    // The next step's predictor, with the damping of its forces.
+    let next_pred = Predict {
+        c: splat(force[2]),
+        ..k.pred
+    };
+    let se = force[0] * force[1];
+    let mut carry = [_mm256_setzero_pd(); 2];
     // The sums of `bending_energy_two` (q, then the midpoint velocity) and of
     // `kinetic_and_dot`, lane for lane as they form them.
     let mut s = [_mm256_setzero_pd(); 4];
@@ -515,34 +590,46 @@ pub(super) unsafe fn correct_and_energies(
             _mm256_loadu_pd(accp.add(o - 2))
         }
     };
+    // A window of 4 DOFs corrected: `(u, v, m)` and, with `FORCES`, the next step's damped
+    // prediction of `(u, v, a)`, the values the next force pass would load.
+    let window = |o: usize, store: bool| -> [__m256d; 4] {
+        let a = acc4(o);
+        let [u, v, m] = k.run(o, a, qp, vp, ap, store);
+        let dn = if FORCES {
+            next_pred.damped_of(u, v, a)
+        } else {
+            _mm256_setzero_pd()
+        };
+        [u, v, m, dn]
+    };
     // Nodes (4 b, 4 b + 1) are corrected one block ahead, as the far end of the block
     // before, so each block corrects 2 windows, not 3. Only when the last block's far node
     // is the last node (ne a multiple of 4) is there no window ahead: that block forms its
     // far node in a window of nodes (4 b + 3, 4 b + 4) that it does not store.
     let exact = blocks > 0 && 4 * blocks == ne;
     let mut cur = if blocks > 0 {
-        k.run(0, acc4(0), qp, vp, ap, true)
+        window(0, true)
     } else {
-        [_mm256_setzero_pd(); 3]
+        [_mm256_setzero_pd(); 4]
     };
     for b in 0..blocks {
         let o = 8 * b;
-        let window = if exact && b == blocks - 1 {
+        let last = if exact && b == blocks - 1 {
             // Before node 4 b + 3 is stored.
-            Some(k.run(o + 6, acc4(o + 6), qp, vp, ap, false))
+            Some(window(o + 6, false))
         } else {
             None
         };
-        let hi = k.run(o + 4, acc4(o + 4), qp, vp, ap, true);
-        let (w, next) = match window {
+        let hi = window(o + 4, true);
+        let (w, next) = match last {
             Some(w) => (w, cur),
             None => {
-                let next = k.run(o + 8, acc4(o + 8), qp, vp, ap, true);
-                let w = [0, 1, 2].map(|j| _mm256_permute2f128_pd::<0x21>(hi[j], next[j]));
+                let next = window(o + 8, true);
+                let w = [0, 1, 2, 3].map(|j| _mm256_permute2f128_pd::<0x21>(hi[j], next[j]));
                 (w, next)
             }
         };
-        let ([lu, lv, lm], [hu, hv, hm], [wu, wv, wm]) = (cur, hi, w);
+        let ([lu, lv, lm, ld], [hu, hv, hm, hd], [wu, wv, wm, wd]) = (cur, hi, w);
         let (h, ih) = (lane_order(hp.add(4 * b)), lane_order(ihp.add(4 * b)));
         for (j, e) in [ends_of(lu, hu, wu), ends_of(lm, hm, wm)]
             .iter()
@@ -553,6 +640,10 @@ pub(super) unsafe fn correct_and_energies(
         t = _mm256_fmadd_pd(h, mass_form4(h, &ends_of(lv, hv, wv)), t);
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o)), lv, d);
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o + 4)), hv, d);
+        if FORCES {
+            // DOFs o..o + 8, whose accelerations this block and the one before have read.
+            force_block(&ends_of(ld, hd, wd), ih, se, &mut carry, accp, b);
+        }
         cur = next;
     }
     // The rest: the portable corrector after what the blocks stored, then the tails of the
@@ -568,7 +659,7 @@ pub(super) unsafe fn correct_and_energies(
         base + 4
     };
     for i in done..n {
-        let a = if i >= 2 { acc[i - 2] } else { 0.0 };
+        let a = if i >= 2 { *accp.add(i - 2) } else { 0.0 };
         let (u, v) = (
             q[i] + pred[0] * qd[i] + pred[1] * qdd[i],
             qd[i] + pred[2] * qdd[i],
@@ -576,6 +667,18 @@ pub(super) unsafe fn correct_and_energies(
         let (u1, v1) = (u + corr[0] * a, v + corr[1] * a);
         mid[i - base] = 0.5 * (qd[i] + v1);
         (q[i], qd[i], qdd[i]) = (u1, v1, a);
+    }
+    if FORCES {
+        // Every acceleration has been read. SAFETY: `accp` is the caller's `&mut` of
+        // length `n - 2`, not touched through another path from here.
+        let out = std::slice::from_raw_parts_mut(accp, n - 2);
+        let (q, qd, qdd) = (&*q, &*qd, &*qdd);
+        let node = |i: usize| {
+            let r = 2 * i..2 * i + 2;
+            let [u, v] = super::predict_node(pred, &q[r.clone()], &qd[r.clone()], &qdd[r]);
+            super::damped_node(&u, &v, force[2])
+        };
+        force_tail(mesh, se, node, out, 4 * blocks, carry);
     }
     let mut sums = [[sum4(s[0]), sum4(s[1])], [sum4(s[2]), sum4(s[3])]];
     let (mut kin, mut dot) = (sum4(t), sum4(d));
@@ -734,6 +837,40 @@ mod tests {
             let e4 = super::super::bending_energy_two_portable(&mesh, 0.045, &q2, &mid2);
             let (k4, d4) = super::super::kinetic_and_dot_portable(&mesh, 0.2, &v2, &w);
             assert_eq!((e3, k3, d3), (e4, k4, d4), "{ne}: portable energies");
+
+            // The corrector with the next step's forces in the accelerations' place: the
+            // corrector's states and energies, and the forces of the force pass from the
+            // stored end state, to the bit; the portable pass likewise.
+            let force = [0.045, -1.5, 0.02];
+            let mut want = vec![f64::NAN; n - 2];
+            // SAFETY: as above.
+            unsafe { predict_and_force_set_free(&mesh, force, pred, &q1, &v1, &a1, &mut want) };
+            let (mut a5, mut q5, mut v5, mut f5) =
+                (a0.clone(), q0.clone(), v0.clone(), acc.clone());
+            // SAFETY: as above.
+            let end5 = unsafe {
+                correct_energies_and_forces(
+                    &mesh, 0.045, 0.2, pred, corr, force, &mut f5, &mut a5, &mut q5, &mut v5, &w,
+                )
+            };
+            assert_eq!(
+                (&a5, &q5, &v5),
+                (&a1, &q1, &v1),
+                "{ne}: corrector with forces"
+            );
+            assert_eq!(end5, (e1, k1, d1), "{ne}: energies with forces");
+            assert_eq!(f5, want, "{ne}: next forces");
+            let (mut a6, mut q6, mut v6, mut f6) =
+                (a0.clone(), q0.clone(), v0.clone(), acc.clone());
+            let end6 = super::super::correct_energies_and_forces_portable(
+                &mesh, 0.045, 0.2, pred, corr, force, &mut f6, &mut a6, &mut q6, &mut v6, &w,
+            );
+            assert_eq!(
+                (&a6, &q6, &v6, &f6),
+                (&a1, &q1, &v1, &want),
+                "{ne}: portable with forces"
+            );
+            assert_eq!(end6, (e3, k3, d3), "{ne}: portable energies with forces");
 
             let mut got = vec![f64::NAN; n - 2];
             // SAFETY: as above.

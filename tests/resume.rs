@@ -1,0 +1,97 @@
+//! A run resumed from a checkpoint repeats the uninterrupted run to the bit, for every
+//! integrator. Each scheme hands work from one step to the next (Radau IIA's end pass forms
+//! the next step's stage forces, a direct Newmark step's corrector the next step's beam
+//! forces), and a resumed step forms that work itself: this checks that both give the same
+//! numbers, and that nothing carried over is stale after a restore.
+
+mod common;
+use common::*;
+use slewlab::control::ConstantGain;
+use slewlab::plant::{Plant, PlantParams};
+use slewlab::record::Recorder;
+use slewlab::sim::{
+    Checkpoint, InitialState, Integrator, Observer, ObserverError, RunInfo, RunSummary, SimConfig,
+    Simulation, Snapshot,
+};
+use slewlab::solvers::newmark::NewmarkParams;
+
+// Keeps the checkpoint written at step `at`.
+struct Grab {
+    at: u64,
+    got: Option<Checkpoint>,
+}
+
+impl Observer for Grab {
+    fn observe_init(&mut self, _: &RunInfo, _: &Snapshot) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    fn observe_step(&mut self, _: &Snapshot) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    fn observe_final(&mut self, _: &RunSummary) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    fn observe_checkpoint(&mut self, c: &Checkpoint) -> Result<(), ObserverError> {
+        if c.step == self.at {
+            self.got = Some(c.clone());
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_resumed_run_repeats_the_uninterrupted_one() {
+    let schemes = [
+        ("average acceleration", Integrator::average_acceleration()),
+        (
+            "HHT",
+            Integrator::Newmark(NewmarkParams::hht(-0.1).unwrap()),
+        ),
+        ("Gauss-Legendre", Integrator::GaussLegendre2),
+        ("Radau IIA", Integrator::RadauIIA2),
+    ];
+    // 18 elements: four four-element blocks and a tail of two, both paths of the passes.
+    let n = 18;
+    let sim = |integrator: Integrator| {
+        let mut cfg = SimConfig::new(1e-3, 0.6);
+        cfg.integrator = integrator;
+        cfg.checkpoint_every = 250;
+        let init = InitialState {
+            theta: THETA0,
+            theta_dot: 0.0,
+        };
+        Simulation::new(
+            Plant::new(PlantParams::benchmark(), n),
+            Box::new(ConstantGain::paper()),
+            init,
+            cfg,
+        )
+        .expect("simulation set-up")
+    };
+    for (name, integrator) in schemes {
+        let mut full = Recorder::every(1).with_field();
+        let mut grab = Grab { at: 250, got: None };
+        sim(integrator).run(&mut [&mut full, &mut grab]).unwrap();
+        let checkpoint = grab.got.expect("a checkpoint at step 250");
+        let mut resumed = Recorder::every(1).with_field();
+        sim(integrator)
+            .resume(&mut [&mut resumed], &checkpoint)
+            .unwrap();
+        // The resumed record starts with the restored state, step 250. Its energies come
+        // from the separate passes, where the run's came from the corrector's, which sums
+        // in four lanes (the last bits differ; the file keeps the run's row): the signals
+        // are compared from the first resumed step, the states from the restored one.
+        assert_eq!(resumed.len(), full.len() - 250, "{name}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (k, (a, b)) in full.columns.iter().zip(&resumed.columns).enumerate() {
+            assert_eq!(bits(&a[251..]), bits(&b[1..]), "{name}: signal {k}");
+        }
+        for (i, (a, b)) in full.field[250..].iter().zip(&resumed.field).enumerate() {
+            assert_eq!(bits(&a.0), bits(&b.0), "{name}: q at step {}", 250 + i);
+            assert_eq!(bits(&a.1), bits(&b.1), "{name}: qd at step {}", 250 + i);
+        }
+        // Not a test that cannot fail: the beam moves between the checkpoint and the end.
+        let (q0, q1) = (&full.field[250].0, &full.field[full.len() - 1].0);
+        assert!(max_diff(q0, q1) > 1e-6 * max_abs(q1), "{name}");
+    }
+}
