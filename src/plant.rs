@@ -328,8 +328,8 @@ impl Plant {
     /// pass where the CPU allows ([`hermite::correct_and_energies`]), the same states as the
     /// separate passes: `qdd`, `q`, `qd` hold the step's start, and become its end, predicted
     /// with `pred` (see [`Plant::predict_and_internal_force_set_free`]) and corrected by the
-    /// free DOFs' accelerations `acc` with `corr = [beta dt^2, gamma dt]`; the dissipation is
-    /// at the midpoint velocity. `theta_dot` is the end state's.
+    /// accelerations `acc` (all DOFs, the clamped ones zero) with `corr = [beta dt^2, gamma
+    /// dt]`; the dissipation is at the midpoint velocity. `theta_dot` is the end state's.
     #[allow(clippy::too_many_arguments)]
     pub fn newmark_correct_and_end(
         &self,
@@ -351,17 +351,18 @@ impl Plant {
 
     /// [`Plant::newmark_correct_and_end`], and in the same pass the next step's
     /// [`Plant::predict_and_internal_force_set_free`] with `scale` at the end state
-    /// ([`hermite::correct_energies_and_forces`]): `acc_free` holds the accelerations on
-    /// entry and those forces on return, the numbers the next step would form itself.
+    /// ([`hermite::correct_energies_and_forces`]): `acc` is the end state's `qdd` already,
+    /// and `qdd_forces` holds the step's start `qdd` on entry and those forces in its free
+    /// DOFs (`FIRST_FREE..`) on return, the numbers the next step would form itself.
     #[allow(clippy::too_many_arguments)]
     pub fn newmark_correct_end_and_forces(
         &self,
         scale: f64,
         pred: [f64; 3],
         corr: [f64; 2],
-        acc_free: &mut [f64],
+        acc: &[f64],
         theta_dot: f64,
-        qdd: &mut [f64],
+        qdd_forces: &mut [f64],
         q: &mut [f64],
         qd: &mut [f64],
     ) -> (EndOfStep, f64) {
@@ -369,9 +370,9 @@ impl Plant {
         let (ei, rho_a) = (self.params.ei, self.params.rho_a);
         let force = [ei, scale, self.damp_stiff()];
         let sums = hermite::correct_energies_and_forces(
-            &self.mesh, ei, rho_a, pred, corr, force, acc_free, qdd, q, qd, &self.m_r,
+            &self.mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, &self.m_r,
         );
-        self.load_sub_free(scale, acc_free);
+        self.load_sub_free(scale, &mut qdd_forces[FIRST_FREE..]);
         self.end_from(theta_dot, qd, sums)
     }
 
@@ -716,11 +717,13 @@ mod tests {
         let dt = 1e-3;
         let (pred, (cv, cu)) = (nm.predictor_coefficients(dt), nm.corrector(dt));
         let (mut qdd1, mut q1, mut qd1) = (a1.clone(), q.clone(), qd.clone());
-        let acc = &a0[FIRST_FREE..];
+        // All DOFs' accelerations, the clamped ones zero.
+        let mut acc = a0.clone();
+        acc[..FIRST_FREE].fill(0.0);
         let (end1, d1) = plant.newmark_correct_and_end(
             pred,
             [cu, cv],
-            acc,
+            &acc,
             theta_dot,
             &mut qdd1,
             &mut q1,
@@ -735,7 +738,7 @@ mod tests {
         let mid2: Vec<f64> = qd.iter().zip(&qd2).map(|(a, b)| 0.5 * (a + b)).collect();
         let (end2, d2) = plant.newmark_end(theta_dot, &q2, &qd2, &mid2);
         assert_eq!((&q1, &qd1), (&q2, &qd2));
-        assert_eq!(&qdd1[FIRST_FREE..], acc);
+        assert_eq!(qdd1, acc);
         assert_eq!(
             (end1.strain, end1.kinetic, end1.mr_qd, d1),
             (end2.strain, end2.kinetic, end2.mr_qd, d2)

@@ -556,6 +556,8 @@ struct State {
     xid: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
+    /// The accelerations in `[..n]`; past them scratch, the border's unknowns of a solve:
+    /// the vector has `rhs`'s layout, so that a direct Newmark step can trade the two.
     qdd: Vec<f64>,
     s0: f64,
     m0: f64,
@@ -577,6 +579,9 @@ pub struct Simulation {
     /// Set from outside (a signal handler) to stop after the current step.
     stop: Option<Arc<AtomicBool>>,
     // Workspace, made once.
+    /// A step's right-hand side and then its solution, in the DOFs' layout: the clamped
+    /// DOFs `[..FIRST_FREE]`, always zero, then the free DOFs and the border's unknowns,
+    /// which the solver sees as `[FIRST_FREE..]`.
     rhs: Vec<f64>,
     rhs_stages: Vec<f64>,
     fint: Vec<f64>,
@@ -652,7 +657,7 @@ impl Simulation {
             xid: vec![0.0; ns],
             q: vec![0.0; n],
             qd: vec![0.0; n],
-            qdd: vec![0.0; n],
+            qdd: vec![0.0; FIRST_FREE + nsys],
             s0: 0.0,
             m0: 0.0,
         };
@@ -724,7 +729,7 @@ impl Simulation {
             lu0,
             factorizations: 2,
             st,
-            rhs: vec![0.0; nsys],
+            rhs: vec![0.0; FIRST_FREE + nsys],
             rhs_stages,
             fint: vec![0.0; n],
             fint_prev: vec![0.0; n],
@@ -812,10 +817,10 @@ impl Simulation {
             RootForces::Reaction => 0.0,
             RootForces::ShapeDerivatives => derivative_torque(p, &st.q, &st.qd),
         };
-        let nf = p.free_dofs();
-        self.rhs[..nf].copy_from_slice(&self.fint[FIRST_FREE..]);
+        let (n, nf) = (p.dofs(), p.free_dofs());
+        self.rhs[FIRST_FREE..n].copy_from_slice(&self.fint[FIRST_FREE..]);
         fill_border_rhs(
-            &mut self.rhs,
+            &mut self.rhs[FIRST_FREE..],
             nf,
             moment,
             &self.law,
@@ -827,12 +832,12 @@ impl Simulation {
             &mut self.e,
             known_t,
         );
-        self.lu0.solve_in_place(&mut self.rhs);
+        self.lu0.solve_in_place(&mut self.rhs[FIRST_FREE..]);
         let st = &mut self.st;
-        st.qdd[FIRST_FREE..].copy_from_slice(&self.rhs[..nf]);
-        st.theta_ddot = self.rhs[nf];
-        st.tau = self.rhs[nf + 1];
-        st.xid.copy_from_slice(&self.rhs[nf + 2..]);
+        st.qdd[FIRST_FREE..n].copy_from_slice(&self.rhs[FIRST_FREE..n]);
+        st.theta_ddot = self.rhs[n];
+        st.tau = self.rhs[n + 1];
+        st.xid.copy_from_slice(&self.rhs[n + 2..]);
         self.root_prev = self.recover_root_forces();
     }
 
@@ -842,7 +847,7 @@ impl Simulation {
         let st = &mut self.st;
         let ((s0, m0), ri) = self.plant.root_reaction(
             st.theta_ddot,
-            &st.qdd,
+            &st.qdd[..st.q.len()],
             st.theta_dot,
             &st.q,
             &st.qd,
@@ -899,7 +904,7 @@ impl Simulation {
         let alpha = nm.alpha;
         let s = 1.0 + alpha;
         let hs = 0.5 * dt;
-        let nf = p.free_dofs();
+        let (n, nf) = (p.dofs(), p.free_dofs());
         let direct = self.newmark_direct(nm);
         let st = &mut self.st;
         self.xi_prev.copy_from_slice(&st.xi);
@@ -921,8 +926,8 @@ impl Simulation {
                     pred,
                     &st.q,
                     &st.qd,
-                    &st.qdd,
-                    &mut self.rhs[..nf],
+                    &st.qdd[..n],
+                    &mut self.rhs[FIRST_FREE..n],
                 );
             }
         } else {
@@ -935,7 +940,7 @@ impl Simulation {
                     for ((((q, qd), &qdd), u), v) in
                         st.q.iter()
                             .zip(&st.qd)
-                            .zip(&st.qdd)
+                            .zip(&st.qdd[..n])
                             .zip(&mut self.qbuf)
                             .zip(&mut self.qd_prev)
                     {
@@ -970,10 +975,10 @@ impl Simulation {
             _ => 0.0,
         };
         if !direct {
-            self.rhs[..nf].copy_from_slice(&self.fint[FIRST_FREE..]);
+            self.rhs[FIRST_FREE..n].copy_from_slice(&self.fint[FIRST_FREE..]);
         }
         fill_border_rhs(
-            &mut self.rhs,
+            &mut self.rhs[FIRST_FREE..],
             nf,
             moment,
             &self.law,
@@ -985,30 +990,32 @@ impl Simulation {
             &mut self.e,
             known_t,
         );
-        self.lu.solve_in_place(&mut self.rhs);
+        self.lu.solve_in_place(&mut self.rhs[FIRST_FREE..]);
 
-        st.theta_ddot = self.rhs[nf];
+        st.theta_ddot = self.rhs[n];
         st.theta = th_p + cu * st.theta_ddot;
         st.theta_dot = rate_p + cv * st.theta_ddot;
-        st.tau = self.rhs[nf + 1];
+        st.tau = self.rhs[n + 1];
         for k in 0..st.xid.len() {
-            st.xid[k] = self.rhs[nf + 2 + k];
+            st.xid[k] = self.rhs[n + 2 + k];
             st.xi[k] += hs * st.xid[k];
         }
         // Correctors, and the midpoint velocity that the trapezoidal identity needs
         // (dM = dt * rate at the midpoint of the step). Without drag the end state's
         // energies come from the same pass, which forms the predictions again from the
-        // step's start, to the bit those of the pass before the solve; a direct step's
-        // pass also forms the next step's forces, in the accelerations' place.
+        // step's start, to the bit those of the pass before the solve. A direct step's
+        // solution becomes `qdd` as it is, the two vectors trading places, and its pass
+        // writes the next step's forces over the old `qdd` once it has read it.
         self.forces_for = None;
         let end = if direct {
+            std::mem::swap(&mut st.qdd, &mut self.rhs);
             let end = p.newmark_correct_end_and_forces(
                 -s,
                 pred,
                 [cu, cv],
-                &mut self.rhs[..nf],
+                &st.qdd[..n],
                 st.theta_dot,
-                &mut st.qdd,
+                &mut self.rhs[..n],
                 &mut st.q,
                 &mut st.qd,
             );
@@ -1018,9 +1025,9 @@ impl Simulation {
             Some(p.newmark_correct_and_end(
                 pred,
                 [cu, cv],
-                &self.rhs[..nf],
+                &self.rhs[..n],
                 st.theta_dot,
-                &mut st.qdd,
+                &mut st.qdd[..n],
                 &mut st.q,
                 &mut st.qd,
             ))
@@ -1029,13 +1036,13 @@ impl Simulation {
             wide(
                 #[inline(always)]
                 || {
-                    for (((((qdd, q), qd), v), &u), &a) in st.qdd[FIRST_FREE..]
+                    for (((((qdd, q), qd), v), &u), &a) in st.qdd[FIRST_FREE..n]
                         .iter_mut()
                         .zip(&mut st.q[FIRST_FREE..])
                         .zip(&mut st.qd[FIRST_FREE..])
                         .zip(&mut self.qd_prev[FIRST_FREE..])
                         .zip(&self.qbuf[FIRST_FREE..])
-                        .zip(&self.rhs[..nf])
+                        .zip(&self.rhs[FIRST_FREE..n])
                     {
                         let qd1 = *v + cv * a;
                         *v = 0.5 * (*qd + qd1);
@@ -1060,7 +1067,7 @@ impl Simulation {
         // Consistent reaction recovery from the root rows of the same (HHT-weighted) equations.
         let ((s0, m0), ri) = p.root_reaction(
             st.theta_ddot,
-            &st.qdd,
+            &st.qdd[..n],
             st.theta_dot,
             &st.q,
             &st.qd,
@@ -1223,7 +1230,7 @@ impl Simulation {
             // The end state is stage 2, whose accelerations, torque and law rates already
             // satisfy the equations at t_{n+1}: no further solve.
             let rs = &self.rhs_stages;
-            for (qdd, a) in st.qdd[FIRST_FREE..]
+            for (qdd, a) in st.qdd[FIRST_FREE..st.q.len()]
                 .iter_mut()
                 .zip(rs[..border].chunks_exact(2))
             {
@@ -1384,7 +1391,7 @@ impl Simulation {
             values: vec![
                 v("q", &st.q),
                 v("qd", &st.qd),
-                v("qdd", &st.qdd),
+                v("qdd", &st.qdd[..st.q.len()]),
                 v("xi", &st.xi),
                 v("xid", &st.xid),
                 v(
@@ -1420,7 +1427,7 @@ impl Simulation {
         let (n, ns) = (self.st.q.len(), self.st.xi.len());
         self.st.q.copy_from_slice(sized("q", n)?);
         self.st.qd.copy_from_slice(sized("qd", n)?);
-        self.st.qdd.copy_from_slice(sized("qdd", n)?);
+        self.st.qdd[..n].copy_from_slice(sized("qdd", n)?);
         self.st.xi.copy_from_slice(sized("xi", ns)?);
         self.st.xid.copy_from_slice(sized("xid", ns)?);
         let h = sized("hub", 6)?;

@@ -581,8 +581,8 @@ fn predict_node(pred: [f64; 3], u: &[f64], v: &[f64], a: &[f64]) -> [[f64; 2]; 2
 
 /// The end of a Newmark step after its solve, in one pass where the CPU has AVX2: from the
 /// step's start `(q, qd, qdd)`, the predictions of [`predict_and_force_set_free`] formed again
-/// and corrected, `q = q~ + cu a`, `qd = qd~ + cv a`, `qdd = a` with `a = acc[i - 2]` for DOF
-/// `i >= 2` (the clamped first node's accelerations are zero, as its states are), and the
+/// and corrected, `q = q~ + cu a`, `qd = qd~ + cv a`, `qdd = a` with `a = acc[i]` (all DOFs:
+/// the clamped first node's accelerations are zero, as its states are), and the
 /// energies of the end state: [`bending_energy_two`] of `(q, qd_mid)` and [`kinetic_and_dot`]
 /// of `(qd, w)`, where `qd_mid = (qd_n + qd) / 2` is the midpoint velocity. The midpoint is
 /// formed in registers, never stored. The states are those of the portable code to the bit;
@@ -611,12 +611,14 @@ pub fn correct_and_energies(
 }
 
 /// [`correct_and_energies`] followed by the next step's [`predict_and_force_set_free`] at the
-/// corrected state, in one pass where the CPU has AVX2: `acc` holds the accelerations on
-/// entry and the next step's forces (`force = [ei, scale, c]`) on return. The end state is
-/// read once for both, where the two passes read it twice; the forces are those of
-/// [`predict_and_force_set_free`] from the stored state, to the bit, so that a step whose
-/// forces came from here and one that formed them itself (the first, or one resumed from
-/// a checkpoint) agree exactly.
+/// corrected state, in one pass where the CPU has AVX2. `acc` is the end state's `qdd`
+/// already (a buffer that trades places with `qdd`, so the accelerations are not copied),
+/// and `qdd_forces` holds the step's start `qdd` on entry and, in its free DOFs `2..`, the
+/// next step's forces (`force = [ei, scale, c]`) on return. The end state is read once for
+/// both, where the two passes read it twice; the forces are those of
+/// [`predict_and_force_set_free`] from the stored end state, to the bit, so that a step
+/// whose forces came from here and one that formed them itself (the first, or one resumed
+/// from a checkpoint) agree exactly.
 #[allow(clippy::too_many_arguments)]
 pub fn correct_energies_and_forces(
     mesh: &Mesh,
@@ -625,8 +627,8 @@ pub fn correct_energies_and_forces(
     pred: [f64; 3],
     corr: [f64; 2],
     force: [f64; 3],
-    acc: &mut [f64],
-    qdd: &mut [f64],
+    acc: &[f64],
+    qdd_forces: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
     w: &[f64],
@@ -635,10 +637,14 @@ pub fn correct_energies_and_forces(
     if x4::available() {
         // SAFETY: the CPU has AVX2 and FMA, as just checked.
         return unsafe {
-            x4::correct_energies_and_forces(mesh, ei, rho_a, pred, corr, force, acc, qdd, q, qd, w)
+            x4::correct_energies_and_forces(
+                mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, w,
+            )
         };
     }
-    correct_energies_and_forces_portable(mesh, ei, rho_a, pred, corr, force, acc, qdd, q, qd, w)
+    correct_energies_and_forces_portable(
+        mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, w,
+    )
 }
 
 // [`correct_energies_and_forces`] on any CPU: the two portable passes.
@@ -650,14 +656,14 @@ fn correct_energies_and_forces_portable(
     pred: [f64; 3],
     corr: [f64; 2],
     force: [f64; 3],
-    acc: &mut [f64],
-    qdd: &mut [f64],
+    acc: &[f64],
+    qdd_forces: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
-    let end = correct_and_energies_portable(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w);
-    predict_and_force_set_free_portable(mesh, force, pred, q, qd, qdd, acc);
+    let end = correct_and_energies_portable(mesh, ei, rho_a, pred, corr, acc, qdd_forces, q, qd, w);
+    predict_and_force_set_free_portable(mesh, force, pred, q, qd, acc, &mut qdd_forces[2..]);
     end
 }
 
@@ -676,7 +682,7 @@ fn correct_and_energies_portable(
     qd: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
-    let accs = std::iter::once(&[0.0; 2][..]).chain(acc.chunks_exact(2));
+    let accs = acc.chunks_exact(2);
     let nodes = q
         .chunks_exact_mut(2)
         .zip(qd.chunks_exact_mut(2))

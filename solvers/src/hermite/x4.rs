@@ -434,9 +434,10 @@ struct Correct {
 }
 
 impl Correct {
-    // The 4 DOFs from `o`, with accelerations `a`; stored when `store`. Returns the corrected
-    // `(u, v, m)`.
+    // The 4 DOFs from `o`, with accelerations `a`; stored when `store`, `a` into `qdd` too
+    // when `store_a`. Returns the corrected `(u, v, m)`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     unsafe fn run(
         &self,
         o: usize,
@@ -445,6 +446,7 @@ impl Correct {
         v: *mut f64,
         qdd: *mut f64,
         store: bool,
+        store_a: bool,
     ) -> [__m256d; 3] {
         let v0 = _mm256_loadu_pd(v.add(o));
         let [up, vp] = self.pred.predict(o, q, v, qdd);
@@ -452,7 +454,9 @@ impl Correct {
         let v1 = _mm256_add_pd(vp, _mm256_mul_pd(self.cv, a));
         let m1 = _mm256_mul_pd(splat(0.5), _mm256_add_pd(v0, v1));
         if store {
-            _mm256_storeu_pd(qdd.add(o), a);
+            if store_a {
+                _mm256_storeu_pd(qdd.add(o), a);
+            }
             _mm256_storeu_pd(q.add(o), u1);
             _mm256_storeu_pd(v.add(o), v1);
         }
@@ -491,10 +495,7 @@ pub(super) unsafe fn correct_and_energies(
     qd: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
-    assert!(acc.len() + 2 == q.len());
-    // SAFETY: without the forces nothing is written through the pointer.
-    let accp = acc.as_ptr() as *mut f64;
-    corrector::<false>(mesh, ei, rho_a, pred, corr, [0.0; 3], accp, qdd, q, qd, w)
+    corrector::<false>(mesh, ei, rho_a, pred, corr, [0.0; 3], acc, qdd, q, qd, w)
 }
 
 /// [`super::correct_energies_and_forces`].
@@ -510,32 +511,23 @@ pub(super) unsafe fn correct_energies_and_forces(
     pred: [f64; 3],
     corr: [f64; 2],
     force: [f64; 3],
-    acc: &mut [f64],
-    qdd: &mut [f64],
+    acc: &[f64],
+    qdd_forces: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
     w: &[f64],
 ) -> ([f64; 2], f64, f64) {
-    assert!(acc.len() + 2 == q.len());
     corrector::<true>(
-        mesh,
-        ei,
-        rho_a,
-        pred,
-        corr,
-        force,
-        acc.as_mut_ptr(),
-        qdd,
-        q,
-        qd,
-        w,
+        mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, w,
     )
 }
 
-// The corrector and energies, and with `FORCES` the next step's predictor and forces
-// (`force = [ei, scale, c]`, as in `predict_and_force_set_free`) over the accelerations
-// `acc` (length `n - 2`), which they overwrite. A block writes the forces of DOFs it has
-// read the accelerations of, so the one vector serves both.
+// The corrector and energies from the step's start `(q, qd, qdd)` and the accelerations
+// `acc` (all DOFs, the clamped ones zero). Without `FORCES`, `acc` is stored into `qdd`.
+// With `FORCES`, `acc` is the end state's `qdd` already, and `qdd`'s free DOFs get the next
+// step's forces instead (`force = [ei, scale, c]`, as in `predict_and_force_set_free`): a
+// block writes the forces of DOFs whose `qdd` it and the block before have read, so the
+// one vector serves both, and the accelerations are neither copied nor written.
 // Not `inline(always)`: its closures take the target features of the function they are
 // written in, and without them every intrinsic in them is a call.
 #[target_feature(enable = "avx2,fma")]
@@ -547,7 +539,7 @@ unsafe fn corrector<const FORCES: bool>(
     pred: [f64; 3],
     corr: [f64; 2],
     force: [f64; 3],
-    accp: *mut f64,
+    acc: &[f64],
     qdd: &mut [f64],
     q: &mut [f64],
     qd: &mut [f64],
@@ -556,6 +548,8 @@ unsafe fn corrector<const FORCES: bool>(
     let ne = mesh.lengths.len();
     let n = 2 * (ne + 1);
     assert!(q.len() == n && qd.len() == n && qdd.len() == n && w.len() == n);
+    assert!(acc.len() == n);
+    let accp = acc.as_ptr();
     let blocks = ne / 4;
     let (qp, vp, ap) = (q.as_mut_ptr(), qd.as_mut_ptr(), qdd.as_mut_ptr());
     let (hp, ihp, wp) = (mesh.lengths.as_ptr(), mesh.inv_lengths.as_ptr(), w.as_ptr());
@@ -580,21 +574,13 @@ unsafe fn corrector<const FORCES: bool>(
     // `kinetic_and_dot`, lane for lane as they form them.
     let mut s = [_mm256_setzero_pd(); 4];
     let (mut t, mut d) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-    // DOF i's acceleration is acc[i - 2]; the clamped first node's are zero, as its `q`,
-    // `qd` and `qdd` are: its rows are not unknowns.
     // SAFETY (all accesses below): `o + 4 <= n` wherever DOFs o..o + 4 are touched.
-    let acc4 = |o: usize| -> __m256d {
-        if o == 0 {
-            _mm256_insertf128_pd::<1>(_mm256_setzero_pd(), _mm_loadu_pd(accp))
-        } else {
-            _mm256_loadu_pd(accp.add(o - 2))
-        }
-    };
+    let acc4 = |o: usize| -> __m256d { _mm256_loadu_pd(accp.add(o)) };
     // A window of 4 DOFs corrected: `(u, v, m)` and, with `FORCES`, the next step's damped
     // prediction of `(u, v, a)`, the values the next force pass would load.
     let window = |o: usize, store: bool| -> [__m256d; 4] {
         let a = acc4(o);
-        let [u, v, m] = k.run(o, a, qp, vp, ap, store);
+        let [u, v, m] = k.run(o, a, qp, vp, ap, store, !FORCES);
         let dn = if FORCES {
             next_pred.damped_of(u, v, a)
         } else {
@@ -641,8 +627,8 @@ unsafe fn corrector<const FORCES: bool>(
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o)), lv, d);
         d = _mm256_fmadd_pd(_mm256_loadu_pd(wp.add(o + 4)), hv, d);
         if FORCES {
-            // DOFs o..o + 8, whose accelerations this block and the one before have read.
-            force_block(&ends_of(ld, hd, wd), ih, se, &mut carry, accp, b);
+            // DOFs o..o + 8, whose `qdd` this block and the one before have read.
+            force_block(&ends_of(ld, hd, wd), ih, se, &mut carry, ap.add(2), b);
         }
         cur = next;
     }
@@ -659,26 +645,27 @@ unsafe fn corrector<const FORCES: bool>(
         base + 4
     };
     for i in done..n {
-        let a = if i >= 2 { *accp.add(i - 2) } else { 0.0 };
+        let a = acc[i];
         let (u, v) = (
             q[i] + pred[0] * qd[i] + pred[1] * qdd[i],
             qd[i] + pred[2] * qdd[i],
         );
         let (u1, v1) = (u + corr[0] * a, v + corr[1] * a);
         mid[i - base] = 0.5 * (qd[i] + v1);
-        (q[i], qd[i], qdd[i]) = (u1, v1, a);
+        (q[i], qd[i]) = (u1, v1);
+        if !FORCES {
+            qdd[i] = a;
+        }
     }
     if FORCES {
-        // Every acceleration has been read. SAFETY: `accp` is the caller's `&mut` of
-        // length `n - 2`, not touched through another path from here.
-        let out = std::slice::from_raw_parts_mut(accp, n - 2);
-        let (q, qd, qdd) = (&*q, &*qd, &*qdd);
+        // Every `qdd` has been read: the rest of the forces, from the end state.
+        let (q, qd) = (&*q, &*qd);
         let node = |i: usize| {
             let r = 2 * i..2 * i + 2;
-            let [u, v] = super::predict_node(pred, &q[r.clone()], &qd[r.clone()], &qdd[r]);
+            let [u, v] = super::predict_node(pred, &q[r.clone()], &qd[r.clone()], &acc[r]);
             super::damped_node(&u, &v, force[2])
         };
-        force_tail(mesh, se, node, out, 4 * blocks, carry);
+        force_tail(mesh, se, node, &mut qdd[2..], 4 * blocks, carry);
     }
     let mut sums = [[sum4(s[0]), sum4(s[1])], [sum4(s[2]), sum4(s[3])]];
     let (mut kin, mut dot) = (sum4(t), sum4(d));
@@ -791,7 +778,8 @@ mod tests {
                 zero_root(v.clone()),
                 zero_root(f(0.4, 0.3)),
             );
-            let acc = f(0.6, 0.8)[2..].to_vec();
+            // All DOFs' accelerations, the clamped first node's zero.
+            let acc = zero_root(f(0.6, 0.8));
             let corr = [2.5e-7, 5e-4];
             let (mut a1, mut q1, mut v1) = (a0.clone(), q0.clone(), v0.clone());
             // SAFETY: as above.
@@ -803,7 +791,7 @@ mod tests {
             let (mut q2, mut v2) = predict(&q0, &v0, &a0);
             let mut a2 = vec![0.0; n];
             for i in 2..n {
-                let a = acc[i - 2];
+                let a = acc[i];
                 a2[i] = a;
                 q2[i] += corr[0] * a;
                 v2[i] += corr[1] * a;
@@ -838,39 +826,34 @@ mod tests {
             let (k4, d4) = super::super::kinetic_and_dot_portable(&mesh, 0.2, &v2, &w);
             assert_eq!((e3, k3, d3), (e4, k4, d4), "{ne}: portable energies");
 
-            // The corrector with the next step's forces in the accelerations' place: the
-            // corrector's states and energies, and the forces of the force pass from the
-            // stored end state, to the bit; the portable pass likewise.
+            // The corrector with the next step's forces over the old `qdd`, from `acc` as
+            // the new one: the corrector's states and energies, and the forces of the force
+            // pass from the stored end state, to the bit; the portable pass likewise.
             let force = [0.045, -1.5, 0.02];
             let mut want = vec![f64::NAN; n - 2];
             // SAFETY: as above.
             unsafe { predict_and_force_set_free(&mesh, force, pred, &q1, &v1, &a1, &mut want) };
-            let (mut a5, mut q5, mut v5, mut f5) =
-                (a0.clone(), q0.clone(), v0.clone(), acc.clone());
-            // SAFETY: as above.
-            let end5 = unsafe {
-                correct_energies_and_forces(
-                    &mesh, 0.045, 0.2, pred, corr, force, &mut f5, &mut a5, &mut q5, &mut v5, &w,
-                )
-            };
-            assert_eq!(
-                (&a5, &q5, &v5),
-                (&a1, &q1, &v1),
-                "{ne}: corrector with forces"
-            );
-            assert_eq!(end5, (e1, k1, d1), "{ne}: energies with forces");
-            assert_eq!(f5, want, "{ne}: next forces");
-            let (mut a6, mut q6, mut v6, mut f6) =
-                (a0.clone(), q0.clone(), v0.clone(), acc.clone());
-            let end6 = super::super::correct_energies_and_forces_portable(
-                &mesh, 0.045, 0.2, pred, corr, force, &mut f6, &mut a6, &mut q6, &mut v6, &w,
-            );
-            assert_eq!(
-                (&a6, &q6, &v6, &f6),
-                (&a1, &q1, &v1, &want),
-                "{ne}: portable with forces"
-            );
-            assert_eq!(end6, (e3, k3, d3), "{ne}: portable energies with forces");
+            for portable in [false, true] {
+                let (mut f5, mut q5, mut v5) = (a0.clone(), q0.clone(), v0.clone());
+                let end5 = if portable {
+                    super::super::correct_energies_and_forces_portable(
+                        &mesh, 0.045, 0.2, pred, corr, force, &acc, &mut f5, &mut q5, &mut v5, &w,
+                    )
+                } else {
+                    // SAFETY: as above.
+                    unsafe {
+                        correct_energies_and_forces(
+                            &mesh, 0.045, 0.2, pred, corr, force, &acc, &mut f5, &mut q5, &mut v5,
+                            &w,
+                        )
+                    }
+                };
+                let what = if portable { "portable" } else { "four-lane" };
+                assert_eq!((&q5, &v5), (&q1, &v1), "{ne}: {what} corrector with forces");
+                assert_eq!(f5[2..], want, "{ne}: {what} next forces");
+                let end = if portable { (e3, k3, d3) } else { (e1, k1, d1) };
+                assert_eq!(end5, end, "{ne}: {what} energies with forces");
+            }
 
             let mut got = vec![f64::NAN; n - 2];
             // SAFETY: as above.
