@@ -168,6 +168,8 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             "{}",
             serde_json::to_string_pretty(&j).expect("JSON of numbers")
         );
+    } else if exponent.is_nan() {
+        println!("scaling exponent of the step time in N: needs two or more sizes");
     } else {
         println!("scaling exponent of the step time in N: {exponent:.3}");
     }

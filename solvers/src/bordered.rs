@@ -135,16 +135,18 @@ impl BorderedBand {
         let (e_cols, mut w) = Border::nonzero(e);
         let (mut f_rows, mut f) = Border::nonzero(f);
         // One coupling column and one coupling row, as in the Newmark steps, fold into the
-        // twisted sweeps; that needs the factorization of the transpose too, for F B^{-1}.
+        // twisted sweeps; that needs the factorization of the transpose too, for F B^{-1},
+        // unless the band is symmetric.
+        let fold = twisted.is_some() && e_cols.len() == 1 && f_rows.len() == 1;
         let transposed = match &twisted {
-            Some(_) if e_cols.len() == 1 && f_rows.len() == 1 => {
+            Some(t) if fold && !t.is_symmetric() => {
                 Some(crate::twisted::Twisted::factor(n, |i, j| {
                     b[band_index(n, kd, j, i)]
                 })?)
             }
             _ => None,
         };
-        let e_col = transposed.as_ref().map(|_| w[0].clone());
+        let e_col = fold.then(|| w[0].clone());
         let (lu, blocks) = if twisted.is_some() {
             (Vec::new(), None)
         } else {
@@ -165,8 +167,8 @@ impl BorderedBand {
                 None => sweeps(n, kd, blocks, &lu, col),
             }
         }
-        let folded = match (&twisted, &transposed, &e_col) {
-            (Some(t), Some(tt), Some(e)) => Some(t.border(tt, e, &f[0])),
+        let folded = match (&twisted, &e_col) {
+            (Some(t), Some(e)) => Some(t.border(transposed.as_ref(), e, &f[0])),
             _ => None,
         };
         // S = G - F W

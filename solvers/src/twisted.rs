@@ -63,9 +63,13 @@ fn inverse(a: &Block, n: usize, g: usize) -> Result<Block, SolverError> {
 pub(crate) struct Twisted {
     /// Number of blocks `G` (the matrix has `2 G` rows); the twist block is `k = G / 2`.
     g: usize,
+    /// Whether the matrix is symmetric, entry for entry. Its `T^{-1}` and `Q^{-1}` are then
+    /// symmetric and stored by 3 entries, and it is its own transpose.
+    symmetric: bool,
     /// Forward factors of the packed steps `j = 0..G - 1 - k` (top block `j`, bottom block
     /// `G - 1 - j`): the entries of `P_j`, then of `T_j^{-1}` with its second column
-    /// negated, each entry as a (top, bottom) pair; 16 numbers a step.
+    /// negated (symmetric: `t00, -t01, t11`), each entry as a (top, bottom) pair; 16
+    /// numbers a step (symmetric: 14).
     fw: Vec<f64>,
     /// Backward factors of the same steps: `H_j` and `J_{G-1-j}`, as pairs; 8 numbers.
     bw: Vec<f64>,
@@ -92,6 +96,20 @@ impl Twisted {
                 at(2 * g + 1, 2 * h + 1),
             ]
         };
+        let symmetric = (0..n).all(|i| {
+            let g = i / 2;
+            (2 * g.saturating_sub(1)..(2 * g + 4).min(n)).all(|j| at(i, j) == at(j, i))
+        });
+        // A symmetric matrix's Schur complements are symmetric, but rounded apart: the mean
+        // of the two off-diagonal entries makes their inverses symmetric to the bit.
+        let sym = |t: Block| -> Block {
+            if symmetric {
+                let m = 0.5 * (t[1] + t[2]);
+                [t[0], m, m, t[3]]
+            } else {
+                t
+            }
+        };
         let (a, l, u) = (
             |g| block(g, g),
             |g: usize| block(g, g - 1),
@@ -107,7 +125,7 @@ impl Twisted {
                 }
                 None => ([0.0; 4], a(g)),
             };
-            let ti = inverse(&t, n, g)?;
+            let ti = inverse(&sym(t), n, g)?;
             Ok([p, ti, mul(&ti, &u(g))])
         };
         // Bottom block g > k from Q_{g+1}^{-1}: R_g, Q_g^{-1}, J_g.
@@ -119,23 +137,31 @@ impl Twisted {
                 }
                 None => ([0.0; 4], a(g)),
             };
-            let qi = inverse(&q, n, g)?;
+            let qi = inverse(&sym(q), n, g)?;
             Ok([r, qi, mul(&qi, &l(g))])
         };
         // Both ends a step at a time, packed as the solve reads them: step j is top block j
         // and bottom block G - 1 - j.
         let steps = g_n - 1 - k;
         let neg2 = |b: &Block| [b[0], -b[1], b[2], -b[3]];
-        let mut fw = Vec::with_capacity(16 * steps);
+        let per_step = if symmetric { 14 } else { 16 };
+        let mut fw = Vec::with_capacity(per_step * steps);
         let mut bw = Vec::with_capacity(8 * steps);
         let (mut t_inv, mut q_inv) = (None, None);
         for j in 0..steps {
             let (t, b) = (top(j, t_inv)?, bottom(g_n - 1 - j, q_inv)?);
-            let (tti, bqi) = (neg2(&t[1]), neg2(&b[1]));
-            for (x, y) in [(&t[0], &b[0]), (&tti, &bqi)] {
-                for e in 0..4 {
-                    fw.extend_from_slice(&[x[e], y[e]]);
-                }
+            for e in 0..4 {
+                fw.extend_from_slice(&[t[0][e], b[0][e]]);
+            }
+            // The inverses with their second column negated; symmetric, `t00, -t01, t11`.
+            let (tti, bqi, count) = if symmetric {
+                let half = |b: &Block| [b[0], -b[1], b[3], 0.0];
+                (half(&t[1]), half(&b[1]), 3)
+            } else {
+                (neg2(&t[1]), neg2(&b[1]), 4)
+            };
+            for e in 0..count {
+                fw.extend_from_slice(&[tti[e], bqi[e]]);
             }
             for e in 0..4 {
                 bw.extend_from_slice(&[t[2][e], b[2][e]]);
@@ -156,6 +182,7 @@ impl Twisted {
         let twist = [pk, rk, inverse(&z, n, k)?];
         Ok(Self {
             g: g_n,
+            symmetric,
             fw,
             bw,
             extra,
@@ -168,12 +195,23 @@ impl Twisted {
         self.solve_with(b, None, |_| 0.0);
     }
 
+    /// Whether the matrix is symmetric, so that it is its own transpose.
+    pub(crate) fn is_symmetric(&self) -> bool {
+        self.symmetric
+    }
+
     /// The border of a bordered system with one coupling column `E` and one coupling row
     /// `F` (the Newmark steps' hub), folded into the sweeps (see [`Twisted::solve_bordered`]).
-    /// `transposed` is the factorization of `B^T`, for `phi = B^{-T} F^T`.
-    pub(crate) fn border(&self, transposed: &Twisted, e: &[f64], f: &[f64]) -> FoldedBorder {
+    /// `transposed` is the factorization of `B^T`, for `phi = B^{-T} F^T`; `None` when the
+    /// matrix is symmetric.
+    pub(crate) fn border(
+        &self,
+        transposed: Option<&Twisted>,
+        e: &[f64],
+        f: &[f64],
+    ) -> FoldedBorder {
         let mut phi = f.to_vec();
-        transposed.solve(&mut phi);
+        transposed.unwrap_or(self).solve(&mut phi);
         let mut e_hat = e.to_vec();
         self.phase(&mut e_hat, Phase::Forward);
         FoldedBorder { phi, e_hat }
@@ -298,6 +336,16 @@ fn parts_mut(b: &mut [f64], steps: usize) -> (&mut [f64], &mut [f64], &mut [f64]
 // e_hat)` of the vector minus `x2 e_hat`.
 #[inline(always)]
 fn run<A: NegMulAdd>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
+    if f.symmetric {
+        run_in::<A, 14>(f, b, phase)
+    } else {
+        run_in::<A, 16>(f, b, phase)
+    }
+}
+
+// `run` with `W` forward factors a step: 14 for a symmetric matrix, else 16.
+#[inline(always)]
+fn run_in<A: NegMulAdd, const W: usize>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
     let steps = f.bw.len() / 8;
     let pair = |s: &[f64], e: usize| [s[2 * e], s[2 * e + 1]];
     let (top, mid, bottom) = parts_mut(b, steps);
@@ -313,10 +361,9 @@ fn run<A: NegMulAdd>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
             let dot = !pt.is_empty();
             // Chains in (top, bottom) lanes: y_{g-1} and z_{g+1}, by component.
             let (mut y0, mut y1) = (zero, zero);
-            let fw = f.fw.chunks_exact(16);
+            let fw = f.fw.as_chunks::<W>().0.iter();
             let rows = top.chunks_exact_mut(2).zip(bottom.rchunks_exact_mut(2));
             for (i, ((bt, bb), fw)) in rows.zip(fw).enumerate() {
-                let fw: &[f64; 16] = fw.try_into().expect("16 factors a step");
                 let (b0, b1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
                 if dot {
                     let d = pb.len() - 2 * i - 2;
@@ -326,8 +373,19 @@ fn run<A: NegMulAdd>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
                 let s0 = A::nma_pp(pair(fw, 1), y1, A::nma_pp(pair(fw, 0), y0, b0));
                 let s1 = A::nma_pp(pair(fw, 3), y1, A::nma_pp(pair(fw, 2), y0, b1));
                 // T^{-1} s, its second column stored negated: a product and a multiply-add.
-                let c0 = A::nma_pp(pair(fw, 5), s1, A::mul_pp(pair(fw, 4), s0));
-                let c1 = A::nma_pp(pair(fw, 7), s1, A::mul_pp(pair(fw, 6), s0));
+                let (c0, c1) = if W == 14 {
+                    // (t00 s0 + t01 s1, t01 s0 + t11 s1) from (t00, -t01, t11).
+                    let nb = pair(fw, 5);
+                    (
+                        A::nma_pp(nb, s1, A::mul_pp(pair(fw, 4), s0)),
+                        A::nma_pp(nb, s0, A::mul_pp(pair(fw, 6), s1)),
+                    )
+                } else {
+                    (
+                        A::nma_pp(pair(fw, 5), s1, A::mul_pp(pair(fw, 4), s0)),
+                        A::nma_pp(pair(fw, 7), s1, A::mul_pp(pair(fw, 6), s0)),
+                    )
+                };
                 (bt[0], bt[1], bb[0], bb[1]) = (c0[0], c1[0], c0[1], c1[1]);
                 (y0, y1) = (s0, s1);
             }
@@ -433,12 +491,14 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
-        // Random unsymmetric, diagonally dominant block-tridiagonal matrices of 3 to 40
-        // blocks, even and odd counts, against nalgebra's dense LU.
+        // Random diagonally dominant block-tridiagonal matrices of 3 to 40 blocks, even and
+        // odd counts, unsymmetric and symmetric (the symmetric layout), against nalgebra's
+        // dense LU.
         #[test]
-        fn twisted_solve_matches_dense_lu(g in 3usize..40, seed in 0u64..1000) {
+        fn twisted_solve_matches_dense_lu(g in 3usize..40, seed in 0u64..1000, symmetric: bool) {
             let n = 2 * g;
             let v = |i: usize, j: usize| {
+                let (i, j) = if symmetric { (i.min(j), i.max(j)) } else { (i, j) };
                 let x = ((i * 7919 + j * 104729) as u64 ^ seed.wrapping_mul(2654435761)) % 1000;
                 x as f64 / 1000.0 - 0.5
             };
@@ -452,6 +512,8 @@ mod tests {
                 }
             };
             let f = Twisted::factor(n, at).unwrap();
+            prop_assert_eq!(f.is_symmetric(), symmetric);
+            prop_assert_eq!(f.fw.len(), if symmetric { 14 } else { 16 } * (g - 1 - g / 2));
             let dense = DMatrix::from_fn(n, n, at);
             let rhs = DVector::from_fn(n, |i, _| (0.3 * i as f64 + seed as f64).sin());
             let want = dense.lu().solve(&rhs).unwrap();
@@ -468,18 +530,27 @@ mod tests {
     // proptest above), with and without a folded border, against the dense LU.
     #[test]
     fn portable_kernel_matches_dense_lu() {
-        for g in [3usize, 4, 7, 20] {
+        for (g, symmetric) in [3usize, 4, 7, 20]
+            .into_iter()
+            .flat_map(|g| [(g, false), (g, true)])
+        {
             let n = 2 * g;
             let at = |i: usize, j: usize| {
+                let (a, b) = if symmetric {
+                    (i.min(j), i.max(j))
+                } else {
+                    (i, j)
+                };
                 if (i / 2).abs_diff(j / 2) > 1 {
                     0.0
                 } else if i == j {
                     6.0 + (i % 3) as f64
                 } else {
-                    0.3 * ((i * 5 + j * 3) as f64).sin()
+                    0.3 * ((a * 5 + b * 3) as f64).sin()
                 }
             };
             let f = Twisted::factor(n, at).unwrap();
+            assert_eq!(f.is_symmetric(), symmetric);
             let dense = DMatrix::from_fn(n, n, at);
             let rhs = DVector::from_fn(n, |i, _| (0.7 * i as f64).cos());
             let want = dense.clone().lu().solve(&rhs).unwrap();
@@ -502,7 +573,7 @@ mod tests {
             rhs1.push(1.0);
             let want = full.lu().solve(&DVector::from_vec(rhs1)).unwrap();
             let tt = Twisted::factor(n, |i, j| at(j, i)).unwrap();
-            let fb = f.border(&tt, &e, &fr);
+            let fb = f.border((!symmetric).then_some(&tt), &e, &fr);
             // The Schur complement 4 - f^T B^{-1} e, from phi = B^{-T} f.
             let schur = 4.0 - fb.phi.iter().zip(&e).map(|(p, x)| p * x).sum::<f64>();
             let mut got: Vec<f64> = rhs.iter().copied().collect();
