@@ -266,15 +266,15 @@ impl Twisted {
         if std::arch::is_x86_feature_detected!("fma") {
             #[target_feature(enable = "fma")]
             unsafe fn with_fma(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
-                run::<Fused>(f, b, phase)
+                run_any::<Fused>(f, b, phase)
             }
             // SAFETY: the CPU has FMA, as just checked.
             return unsafe { with_fma(self, b, phase) };
         }
         #[cfg(target_arch = "aarch64")]
-        return run::<Fused>(self, b, phase);
+        return run_any::<Fused>(self, b, phase);
         #[allow(unreachable_code)]
-        run::<Separate>(self, b, phase)
+        run_any::<Separate>(self, b, phase)
     }
 }
 
@@ -300,16 +300,42 @@ fn both<A: NegMulAdd>(
     fb: Option<&FoldedBorder>,
     border: impl FnOnce(f64) -> f64,
 ) {
+    // The layout chosen once, outside the loops: each copy is then the one kernel it was.
+    if f.symmetric {
+        both_in::<A, 14>(f, b, fb, border)
+    } else {
+        both_in::<A, 16>(f, b, fb, border)
+    }
+}
+
+// `both` with `W` forward factors a step: 14 for a symmetric matrix, else 16.
+#[inline(always)]
+fn both_in<A: NegMulAdd, const W: usize>(
+    f: &Twisted,
+    b: &mut [f64],
+    fb: Option<&FoldedBorder>,
+    border: impl FnOnce(f64) -> f64,
+) {
     match fb {
         None => {
-            run::<A>(f, b, Phase::Forward);
-            run::<A>(f, b, Phase::Backward);
+            run::<A, W>(f, b, Phase::Forward);
+            run::<A, W>(f, b, Phase::Backward);
         }
         Some(fb) => {
-            let dot = run::<A>(f, b, Phase::ForwardDot(&fb.phi));
+            let dot = run::<A, W>(f, b, Phase::ForwardDot(&fb.phi));
             let x2 = border(dot);
-            run::<A>(f, b, Phase::BackwardCorrected(x2, &fb.e_hat));
+            run::<A, W>(f, b, Phase::BackwardCorrected(x2, &fb.e_hat));
         }
+    }
+}
+
+// One phase in the matrix's layout.
+#[inline(always)]
+fn run_any<A: NegMulAdd>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
+    if f.symmetric {
+        run::<A, 14>(f, b, phase)
+    } else {
+        run::<A, 16>(f, b, phase)
     }
 }
 
@@ -334,18 +360,9 @@ fn parts_mut(b: &mut [f64], steps: usize) -> (&mut [f64], &mut [f64], &mut [f64]
 // `Q^{-1} z`, and `x_k` at the twist), and with `ForwardDot(phi)` the result is `phi . b` of
 // the `b` it read. Backward: from that vector, the solution, with `BackwardCorrected(x2,
 // e_hat)` of the vector minus `x2 e_hat`.
+// `W` is the number of forward factors a step: 14 for a symmetric matrix, else 16.
 #[inline(always)]
-fn run<A: NegMulAdd>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
-    if f.symmetric {
-        run_in::<A, 14>(f, b, phase)
-    } else {
-        run_in::<A, 16>(f, b, phase)
-    }
-}
-
-// `run` with `W` forward factors a step: 14 for a symmetric matrix, else 16.
-#[inline(always)]
-fn run_in<A: NegMulAdd, const W: usize>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
+fn run<A: NegMulAdd, const W: usize>(f: &Twisted, b: &mut [f64], phase: Phase<'_>) -> f64 {
     let steps = f.bw.len() / 8;
     let pair = |s: &[f64], e: usize| [s[2 * e], s[2 * e + 1]];
     let (top, mid, bottom) = parts_mut(b, steps);
@@ -361,9 +378,10 @@ fn run_in<A: NegMulAdd, const W: usize>(f: &Twisted, b: &mut [f64], phase: Phase
             let dot = !pt.is_empty();
             // Chains in (top, bottom) lanes: y_{g-1} and z_{g+1}, by component.
             let (mut y0, mut y1) = (zero, zero);
-            let fw = f.fw.as_chunks::<W>().0.iter();
+            let fw = f.fw.chunks_exact(W);
             let rows = top.chunks_exact_mut(2).zip(bottom.rchunks_exact_mut(2));
             for (i, ((bt, bb), fw)) in rows.zip(fw).enumerate() {
+                let fw: &[f64; W] = fw.try_into().expect("W factors a step");
                 let (b0, b1) = ([bt[0], bb[0]], [bt[1], bb[1]]);
                 if dot {
                     let d = pb.len() - 2 * i - 2;
