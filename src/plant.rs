@@ -460,11 +460,7 @@ impl Plant {
             qd,
             out_free,
         );
-        for &(i, f) in &self.load {
-            if i >= FIRST_FREE {
-                out_free[i - FIRST_FREE] -= scale * f;
-            }
-        }
+        self.load_sub_free(scale, out_free);
     }
 
     /// [`Plant::internal_force_set_free`] at the Newmark predictions of the beam DOFs, from

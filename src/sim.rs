@@ -810,15 +810,20 @@ impl Simulation {
         let p = &self.plant;
         let t = self.st.step as f64 * self.cfg.dt;
         let st = &self.st;
-        self.fint.iter_mut().for_each(|v| *v = 0.0);
-        p.internal_force_add(-1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint);
+        let (n, nf) = (p.dofs(), p.free_dofs());
+        // Without drag, the forces go straight into the right-hand side (the same numbers).
+        if p.damp_mass() == 0.0 {
+            p.internal_force_set_free(-1.0, &st.q, &st.qd, &mut self.rhs[FIRST_FREE..n]);
+        } else {
+            self.fint.iter_mut().for_each(|v| *v = 0.0);
+            p.internal_force_add(-1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint);
+            self.rhs[FIRST_FREE..n].copy_from_slice(&self.fint[FIRST_FREE..]);
+        }
         let moment = -p.internal_moment(st.theta_dot, &st.qd);
         let known_t = match self.cfg.ablation.root_forces {
             RootForces::Reaction => 0.0,
             RootForces::ShapeDerivatives => derivative_torque(p, &st.q, &st.qd),
         };
-        let (n, nf) = (p.dofs(), p.free_dofs());
-        self.rhs[FIRST_FREE..n].copy_from_slice(&self.fint[FIRST_FREE..]);
         fill_border_rhs(
             &mut self.rhs[FIRST_FREE..],
             nf,
@@ -833,11 +838,12 @@ impl Simulation {
             known_t,
         );
         self.lu0.solve_in_place(&mut self.rhs[FIRST_FREE..]);
+        // The solution is `qdd` as it is: the two vectors trade places.
         let st = &mut self.st;
-        st.qdd[FIRST_FREE..n].copy_from_slice(&self.rhs[FIRST_FREE..n]);
-        st.theta_ddot = self.rhs[n];
-        st.tau = self.rhs[n + 1];
-        st.xid.copy_from_slice(&self.rhs[n + 2..]);
+        std::mem::swap(&mut st.qdd, &mut self.rhs);
+        st.theta_ddot = st.qdd[n];
+        st.tau = st.qdd[n + 1];
+        st.xid.copy_from_slice(&st.qdd[n + 2..]);
         self.root_prev = self.recover_root_forces();
     }
 
