@@ -23,6 +23,12 @@
 //! banded LU without pivoting of the beam block with a dense Schur complement for the border
 //! (hub, torque, law states), and each step then costs O(N) with no allocation.
 //!
+//! A Newmark step without HHT's history, drag or the shape-derivative ablation (a *direct*
+//! step) makes one pass over the beam besides the solve's two sweeps: after the solve,
+//! [`Plant::newmark_correct_end_and_forces`] corrects the state, sums the monitor's energies
+//! and writes the next step's beam forces. The right-hand side has the DOFs' layout, so the
+//! solution becomes `qdd` as it is, and the old `qdd` the next right-hand side.
+//!
 //! The two-stage collocation schemes (Gauss-Legendre, Radau IIA; see
 //! `slewlab_solvers::collocation`) solve the same equations at both stages at once. Their
 //! stages couple through the tableau `A` alone, and `A` has complex eigenvalues, so the
