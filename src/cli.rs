@@ -501,7 +501,15 @@ fn resume(a: &ResumeArgs) -> Result<(), CliError> {
     )?;
     let (mut writer, cp) = Hdf5Writer::reopen(&a.file, &source)?;
     writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
-    execute(sc, &record, writer, Some(&cp), a.quiet)
+    // A checkpoint the model refuses leaves the file where the reopening put it: say where.
+    execute(sc, &record, writer, Some(&cp), a.quiet).map_err(|e| match e {
+        CliError::Sim(SimError::Resume(m)) => CliError::Input(format!(
+            "cannot resume {}: {m}; the file is kept, unchanged but for its status, as {}",
+            a.file.display(),
+            partial.display()
+        )),
+        e => e,
+    })
 }
 
 /// Runs (or continues from `checkpoint`) with SIGINT/SIGTERM handling, a progress bar and the

@@ -1437,6 +1437,17 @@ impl Simulation {
             }
         };
         let (n, ns) = (self.st.q.len(), self.st.xi.len());
+        // The root is clamped: its DOFs are zero in every state a run writes, and the steps
+        // rely on it (the accelerations' buffer serves as the next right-hand side).
+        for name in ["q", "qd", "qdd"] {
+            let x = sized(name, n)?;
+            if let Some(i) = (0..FIRST_FREE).find(|&i| x[i] != 0.0) {
+                return Err(SimError::Resume(format!(
+                    "checkpoint `{name}` has {} at clamped DOF {i}; the root's DOFs must be 0",
+                    x[i]
+                )));
+            }
+        }
         self.st.q.copy_from_slice(sized("q", n)?);
         self.st.qd.copy_from_slice(sized("qd", n)?);
         self.st.qdd[..n].copy_from_slice(sized("qdd", n)?);

@@ -939,6 +939,7 @@ fn checkpoint_every_stores_the_state_and_resume_needs_one() {
     let xi: Vec<f64> = g.dataset("xi").unwrap().read_raw().unwrap();
     let z: Vec<f64> = f.dataset("controller/z").unwrap().read_raw().unwrap();
     assert_eq!(xi[0], z[1000], "the observer state at step 1000");
+    drop((g, f));
     let mut without = base.to_vec();
     without.extend(["--out", "plain.h5"]);
     assert!(slewlab(d, &without).status.success());
@@ -949,6 +950,25 @@ fn checkpoint_every_stores_the_state_and_resume_needs_one() {
     let r = slewlab(d, &["resume", "missing.h5"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("no such file"));
+    // A checkpoint that moves the clamped root is refused by name, as bad input, and the
+    // message says where the file is kept.
+    {
+        let f = hdf5::File::open_rw(d.join("cp.h5")).unwrap();
+        let ds = f.dataset("checkpoint/qdd").unwrap();
+        let mut x: Vec<f64> = ds.read_raw().unwrap();
+        x[0] = 0.5;
+        ds.write_raw(&x).unwrap();
+        let status: hdf5::types::VarLenUnicode = "interrupted".parse().unwrap();
+        f.attr("status").unwrap().write_scalar(&status).unwrap();
+    }
+    let r = slewlab(d, &["resume", "cp.h5"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("`qdd` has 0.5 at clamped DOF 0"), "{err}");
+    assert!(
+        err.contains("cp.h5.partial") && d.join("cp.h5.partial").exists(),
+        "{err}"
+    );
 }
 
 // A run that blows up stops in the step where it happens, says when and why, exits 1, and its

@@ -90,6 +90,18 @@ fn a_resumed_run_repeats_the_uninterrupted_one() {
             assert_eq!(bits(&a.0), bits(&b.0), "{name}: q at step {}", 250 + i);
             assert_eq!(bits(&a.1), bits(&b.1), "{name}: qd at step {}", 250 + i);
         }
+        // A checkpoint that moves the clamped root is refused by name, not run.
+        let mut bad = checkpoint.clone();
+        let qdd = bad.values.iter_mut().find(|(k, _)| k == "qdd").unwrap();
+        qdd.1[1] = 1e-3;
+        let err = sim(integrator)
+            .resume(&mut [&mut Recorder::every(1)], &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`qdd`") && err.contains("clamped DOF 1"),
+            "{name}: {err}"
+        );
         // Not a test that cannot fail: the beam moves between the checkpoint and the end.
         let (q0, q1) = (&full.field[250].0, &full.field[full.len() - 1].0);
         assert!(max_diff(q0, q1) > 1e-6 * max_abs(q1), "{name}");
