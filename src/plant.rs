@@ -266,6 +266,21 @@ impl Plant {
         out
     }
 
+    /// [`Plant::dissipation_pair`] without mass-proportional damping, from the free DOFs'
+    /// interleaved stage accelerations `acc_free` (the clamped ones zero), the same numbers
+    /// without the copy into the DOFs' layout.
+    pub fn dissipation_pair_free(
+        &self,
+        qd: &[f64],
+        acc_free: &[f64],
+        coef: [[f64; 2]; 2],
+    ) -> [f64; 2] {
+        debug_assert_eq!(self.damp_mass(), 0.0);
+        let strain =
+            hermite::bending_energy_pair_free(&self.mesh, self.params.ei, qd, acc_free, coef);
+        strain.map(|e| 2.0 * self.damp_stiff() * e)
+    }
+
     /// The end of a stiffly accurate two-stage step, in a pass over the elements and a short
     /// one for the kinetic energy (see [`hermite::end_pass`]), for the end state
     /// `(theta_dot, q, qd)`: its energies and the dissipation rates at both stages, `[D(qd + d), D(qd)]` with the stage-1 offset `d = coef_0 a_0 + coef_1 a_1` of
@@ -397,6 +412,18 @@ impl Plant {
         }
     }
 
+    /// The energies of a state `(theta_dot, q, qd)`, as the corrector's pass forms them: the
+    /// strain energy from curvatures, the kinetic energy and `(M r)^T qd` from the element
+    /// masses in one pass ([`hermite::kinetic_and_dot`]), not from the assembled band.
+    pub fn state_energies(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> EndOfStep {
+        let (t, mr_qd) = hermite::kinetic_and_dot(&self.mesh, self.params.rho_a, qd, &self.m_r);
+        EndOfStep {
+            strain: self.strain(q),
+            kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
+            mr_qd,
+        }
+    }
+
     // `Plant::kinetic` from the element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`: the
     // lumped tip mass and inertia, which the element masses leave out, are added here.
     fn kinetic_from(&self, theta_dot: f64, qd: &[f64], elements: f64, mr_qd: f64) -> f64 {
@@ -518,6 +545,28 @@ impl Plant {
             qd,
             shift,
             out2,
+        );
+    }
+
+    /// [`Plant::stiffness_force_pair_add`] written into the free DOFs' rows (`out_free[2 (j -
+    /// FIRST_FREE) + i]`), the same numbers, with no zeroed buffer and no copy.
+    pub fn stiffness_force_pair_set_free(
+        &self,
+        scale: f64,
+        q: &[f64],
+        qd: &[f64],
+        shift: [f64; 2],
+        out_free: &mut [f64],
+    ) {
+        hermite::bending_force_pair_set_free(
+            &self.mesh,
+            self.params.ei,
+            scale,
+            q,
+            self.damp_stiff(),
+            qd,
+            shift,
+            out_free,
         );
     }
 

@@ -1114,7 +1114,12 @@ impl Simulation {
                 self.end_of_step = Some((st.step, e));
                 d
             }
-            None => p.dissipation(rate_mid, &self.qd_prev),
+            None => {
+                // The monitor's energies and the angular momentum from one pass.
+                let e = p.state_energies(st.theta_dot, &st.q, &st.qd);
+                self.end_of_step = Some((st.step, e));
+                p.dissipation(rate_mid, &self.qd_prev)
+            }
         };
         dt * (self.controller.rate(&mid) - b * dissipation)
     }
@@ -1138,15 +1143,18 @@ impl Simulation {
         // Without drag, a stiffly accurate step ends with one pass that gives the energies,
         // both stage dissipations and the next step's stage forces.
         let end_pass = tab.is_stiffly_accurate() && p.damp_mass() == 0.0;
-        // Both stages' forces at the stage predictors q + h c_i qd, in one pass.
-        if self.pair_for != Some(st.step) {
-            self.pair.iter_mut().for_each(|v| *v = 0.0);
-            p.stiffness_force_pair_add(-1.0, &st.q, &st.qd, shift, &mut self.pair);
-        }
+        // Both stages' forces at the stage predictors q + h c_i qd, in one pass; Radau IIA's
+        // end pass of the step before formed them already.
+        let ready = self.pair_for == Some(st.step);
         self.pair_for = None;
         if p.damp_mass() == 0.0 {
-            // No drag: the stages share only the point load, at most 4 entries.
-            rs[..border].copy_from_slice(&self.pair[2 * FIRST_FREE..]);
+            // No drag: the forces go straight into the right-hand side, and the stages share
+            // only the point load, at most 4 entries.
+            if ready {
+                rs[..border].copy_from_slice(&self.pair[2 * FIRST_FREE..]);
+            } else {
+                p.stiffness_force_pair_set_free(-1.0, &st.q, &st.qd, shift, &mut rs[..border]);
+            }
             for &(i, f) in &p.load {
                 if i >= FIRST_FREE {
                     rs[2 * (i - FIRST_FREE)] += f;
@@ -1154,6 +1162,10 @@ impl Simulation {
                 }
             }
         } else {
+            if !ready {
+                self.pair.iter_mut().for_each(|v| *v = 0.0);
+                p.stiffness_force_pair_add(-1.0, &st.q, &st.qd, shift, &mut self.pair);
+            }
             self.fint.iter_mut().for_each(|v| *v = 0.0);
             p.drag_and_load_add(-1.0, st.theta_dot, &st.qd, &mut self.fint);
             for ((r, f2), f) in rs[..border]
@@ -1192,14 +1204,16 @@ impl Simulation {
         // beam's dissipation (from the stage velocities) once it is known.
         let (_, bw) = self.controller.weights();
         let rates = [0, 1].map(|i| st.theta_dot + h * (ga[i][0] * thdd[0] + ga[i][1] * thdd[1]));
+        let coef = [0, 1].map(|i| [h * ga[i][0], h * ga[i][1]]);
         let diss = if end_pass {
             None
+        } else if p.damp_mass() == 0.0 {
+            Some(p.dissipation_pair_free(&st.qd, &rs[..border], coef))
         } else {
             self.pair[2 * FIRST_FREE..].copy_from_slice(&rs[..border]);
             self.pair[..2 * FIRST_FREE]
                 .iter_mut()
                 .for_each(|v| *v = 0.0);
-            let coef = [0, 1].map(|i| [h * ga[i][0], h * ga[i][1]]);
             Some(p.dissipation_pair(rates, &st.qd, &self.pair, coef, &mut self.qbuf))
         };
         let mut predicted = 0.0;
@@ -1259,7 +1273,13 @@ impl Simulation {
             self.solve_instantaneous();
         }
         let diss = match diss {
-            Some(d) => d,
+            Some(d) => {
+                // The monitor's energies and the angular momentum from one pass.
+                let st = &self.st;
+                let e = self.plant.state_energies(st.theta_dot, &st.q, &st.qd);
+                self.end_of_step = Some((st.step, e));
+                d
+            }
             None => {
                 // Stage 2 is the end state; stage 1's velocity differs from it by
                 // h sum_j (a_1j - b_j) a_j.
@@ -1294,10 +1314,11 @@ impl Simulation {
         let st = &self.st;
         let (a, b) = self.controller.weights();
         let h_hub = p.h_hub(st.theta_dot);
-        let (ke, se) = match self.end_of_step {
-            Some((step, e)) if step == st.step => (e.kinetic, e.strain),
-            _ => (p.kinetic(st.theta_dot, &st.qd), p.strain(&st.q)),
+        let e = match self.end_of_step {
+            Some((step, e)) if step == st.step => e,
+            _ => p.state_energies(st.theta_dot, &st.q, &st.qd),
         };
+        let (ke, se) = (e.kinetic, e.strain);
         let u = p.load_potential(st.theta, &st.q);
         let t = st.step as f64 * self.cfg.dt;
         let potential = self.controller.potential(t, st.theta, st.theta_dot, &st.xi);

@@ -272,31 +272,92 @@ pub fn bending_force_pair_add(
     shift: [f64; 2],
     out: &mut [f64],
 ) {
+    bending_force_pair::<false>(mesh, ei, scale, q, c, qd, shift, out);
+}
+
+/// [`bending_force_pair_add`] written, not added, into the free DOFs' rows `out_free`
+/// (`out_free[2 (j - 1) + i]` at DOF j >= 2; the clamped first node's rows are dropped):
+/// the stage forces straight into a step's right-hand side, with no zeroed buffer and no
+/// copy, the same numbers.
+#[allow(clippy::too_many_arguments)]
+pub fn bending_force_pair_set_free(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    shift: [f64; 2],
+    out_free: &mut [f64],
+) {
+    bending_force_pair::<true>(mesh, ei, scale, q, c, qd, shift, out_free);
+}
+
+// `SET_FREE`: write into the free DOFs' rows instead of adding into all.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn bending_force_pair<const SET_FREE: bool>(
+    mesh: &Mesh,
+    ei: f64,
+    scale: f64,
+    q: &[f64],
+    c: f64,
+    qd: &[f64],
+    shift: [f64; 2],
+    out: &mut [f64],
+) {
     let se = scale * ei;
     // Node by node, as in `bending_force_add`; the far node's share of element e stays in
     // registers for element e + 1.
     let mut nodes = q.chunks_exact(2).zip(qd.chunks_exact(2));
-    let mut outs = out.chunks_exact_mut(4);
     let Some((q0, v0)) = nodes.next() else {
         return;
     };
     let (mut pq, mut pv) = ([q0[0], q0[1]], [v0[0], v0[1]]);
     let mut carry = [0.0; 4];
-    for (((qn, vn), &ih), o) in nodes.zip(&mesh.inv_lengths).zip(&mut outs) {
+    let mut ihs = mesh.inv_lengths.iter();
+    if SET_FREE {
+        // The first element's far end starts the carry; its near end would be the first
+        // node's rows.
+        let (Some((qn, vn)), Some(&ih)) = (nodes.next(), ihs.next()) else {
+            return;
+        };
         let (cq, cv) = ([qn[0], qn[1]], [vn[0], vn[1]]);
         let kq = curvature_mu(ih, &[pq[0], pq[1], cq[0], cq[1]]);
         let kv = curvature_mu(ih, &[pv[0], pv[1], cv[0], cv[1]]);
         let f = stage_forces(se, ih, kq, kv, c, shift);
-        o[0] += f[0][0] + carry[0];
-        o[1] += f[1][0] + carry[1];
-        o[2] += f[0][1] + carry[2];
-        o[3] += f[1][1] + carry[3];
+        carry = [f[0][2], f[1][2], f[0][3], f[1][3]];
+        (pq, pv) = (cq, cv);
+    }
+    let mut outs = out.chunks_exact_mut(4);
+    for (((qn, vn), &ih), o) in nodes.zip(ihs).zip(&mut outs) {
+        let (cq, cv) = ([qn[0], qn[1]], [vn[0], vn[1]]);
+        let kq = curvature_mu(ih, &[pq[0], pq[1], cq[0], cq[1]]);
+        let kv = curvature_mu(ih, &[pv[0], pv[1], cv[0], cv[1]]);
+        let f = stage_forces(se, ih, kq, kv, c, shift);
+        let sums = [
+            f[0][0] + carry[0],
+            f[1][0] + carry[1],
+            f[0][1] + carry[2],
+            f[1][1] + carry[3],
+        ];
+        for (o, x) in o.iter_mut().zip(sums) {
+            if SET_FREE {
+                *o = x;
+            } else {
+                *o += x;
+            }
+        }
         carry = [f[0][2], f[1][2], f[0][3], f[1][3]];
         (pq, pv) = (cq, cv);
     }
     if let Some(o) = outs.next() {
         for (o, c) in o.iter_mut().zip(carry) {
-            *o += c;
+            if SET_FREE {
+                *o = c;
+            } else {
+                *o += c;
+            }
         }
     }
 }
@@ -311,9 +372,33 @@ pub fn bending_energy_pair(
     a: &[f64],
     coef: [[f64; 2]; 2],
 ) -> [f64; 2] {
+    bending_energy_pair_of(mesh, ei, v.chunks_exact(2).zip(a.chunks_exact(4)), coef)
+}
+
+/// [`bending_energy_pair`] with the free DOFs' interleaved accelerations `a_free` (`4 (j - 1)
+/// + 2 d + i`: node j's DOF d at stage i), the clamped first node's being zero: the numbers
+/// of [`bending_energy_pair`] with those zeros in front, to the bit, without the copy.
+pub fn bending_energy_pair_free(
+    mesh: &Mesh,
+    ei: f64,
+    v: &[f64],
+    a_free: &[f64],
+    coef: [[f64; 2]; 2],
+) -> [f64; 2] {
+    let a = std::iter::once(&[0.0; 4][..]).chain(a_free.chunks_exact(4));
+    bending_energy_pair_of(mesh, ei, v.chunks_exact(2).zip(a), coef)
+}
+
+// `bending_energy_pair` over the nodes' `(v, a)`.
+#[inline(always)]
+fn bending_energy_pair_of<'a>(
+    mesh: &Mesh,
+    ei: f64,
+    mut nodes: impl Iterator<Item = (&'a [f64], &'a [f64])>,
+    coef: [[f64; 2]; 2],
+) -> [f64; 2] {
     // The stage velocities are formed once per node, and each element's near node is
     // carried over from the one before (as in `bending_energy`).
-    let mut nodes = v.chunks_exact(2).zip(a.chunks_exact(4));
     let Some((v0, a0)) = nodes.next() else {
         return [0.0; 2];
     };
@@ -849,6 +934,17 @@ mod tests {
         let a2: Vec<f64> = (0..n).flat_map(|j| [a0[j], a1[j]]).collect();
         let coef = [[0.3, -0.1], [0.7, 0.25]];
         let energies = bending_energy_pair(&mesh, ei, &qd, &a2, coef);
+        // The free DOFs' variants: the same numbers to the bit, the clamped first node's
+        // rows dropped from the forces and its accelerations zero for the energies.
+        let mut set = vec![f64::NAN; 2 * n - 4];
+        bending_force_pair_set_free(&mesh, ei, -1.0, &q, c, &qd, shift, &mut set);
+        assert_eq!(set, pair[4..]);
+        let mut a2_root0 = a2.clone();
+        a2_root0[..4].fill(0.0);
+        assert_eq!(
+            bending_energy_pair_free(&mesh, ei, &qd, &a2[4..], coef),
+            bending_energy_pair(&mesh, ei, &qd, &a2_root0, coef)
+        );
         for st in 0..2 {
             let qs: Vec<f64> = (0..n).map(|j| q[j] + shift[st] * qd[j]).collect();
             let mut single = vec![0.0; n];
