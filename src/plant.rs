@@ -751,6 +751,15 @@ mod tests {
             plant.dissipation(theta_dot, &qd),
             "stage-2 dissipation",
         );
+        // A state's energies from one element pass: those of the band and the dots.
+        let se = plant.state_energies(theta_dot, &q, &qd);
+        close(se.kinetic, plant.kinetic(theta_dot, &qd), "state kinetic");
+        assert_eq!(se.strain, plant.strain(&q));
+        close(
+            plant.angular_momentum_from(theta_dot, se.mr_qd),
+            plant.angular_momentum(theta_dot, &qd),
+            "state angular momentum",
+        );
         // Newmark's end: the same energies, and the dissipation at the midpoint velocity.
         let (nm, d_mid) = plant.newmark_end(theta_dot, &q, &qd, &v1);
         close(nm.strain, e.strain, "Newmark strain");
