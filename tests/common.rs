@@ -4,9 +4,24 @@
 use slewlab::control::{ConstantGain, Controller, OpenLoop, TorqueTable};
 use slewlab::plant::{Plant, PlantParams};
 use slewlab::record::Recorder;
-use slewlab::sim::{InitialState, RunSummary, SimConfig, Simulation};
+use slewlab::sim::{InitialState, Integrator, RunSummary, SimConfig, Simulation};
+use slewlab::solvers::newmark::NewmarkParams;
 
 pub const THETA0: f64 = -std::f64::consts::FRAC_PI_3;
+
+/// Every integrator, by name: average acceleration, HHT (alpha = -0.1), Gauss-Legendre and
+/// Radau IIA.
+pub fn integrators() -> [(&'static str, Integrator); 4] {
+    [
+        ("average acceleration", Integrator::average_acceleration()),
+        (
+            "HHT",
+            Integrator::Newmark(NewmarkParams::hht(-0.1).unwrap()),
+        ),
+        ("Gauss-Legendre", Integrator::GaussLegendre2),
+        ("Radau IIA", Integrator::RadauIIA2),
+    ]
+}
 
 /// Runs and records every `every`-th step.
 pub fn run(

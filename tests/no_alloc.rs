@@ -5,10 +5,11 @@
 //! force (each takes its own branches of the step). The test binary holds this one test, so
 //! no other test's allocations are counted, and the count is per thread besides.
 
+mod common;
+use common::integrators;
 use slewlab::control::ConstantGain;
 use slewlab::plant::{Plant, PlantParams, PointForce};
-use slewlab::sim::{InitialState, Integrator, SimConfig, Simulation};
-use slewlab::solvers::newmark::NewmarkParams;
+use slewlab::sim::{InitialState, SimConfig, Simulation};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -43,15 +44,7 @@ fn allocations() -> u64 {
 
 #[test]
 fn steps_allocate_nothing() {
-    let schemes = [
-        ("average acceleration", Integrator::average_acceleration()),
-        (
-            "HHT",
-            Integrator::Newmark(NewmarkParams::hht(-0.1).unwrap()),
-        ),
-        ("Gauss-Legendre", Integrator::GaussLegendre2),
-        ("Radau IIA", Integrator::RadauIIA2),
-    ];
+    let schemes = integrators();
     for (name, integrator) in schemes {
         for variant in ["plain", "drag, tip mass and point force"] {
             let mut params = PlantParams::benchmark();

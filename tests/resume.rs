@@ -13,7 +13,6 @@ use slewlab::sim::{
     Checkpoint, InitialState, Integrator, Observer, ObserverError, RunInfo, RunSummary, SimConfig,
     Simulation, Snapshot,
 };
-use slewlab::solvers::newmark::NewmarkParams;
 
 // Keeps the checkpoint written at step `at`.
 struct Grab {
@@ -41,15 +40,7 @@ impl Observer for Grab {
 
 #[test]
 fn a_resumed_run_repeats_the_uninterrupted_one() {
-    let schemes = [
-        ("average acceleration", Integrator::average_acceleration()),
-        (
-            "HHT",
-            Integrator::Newmark(NewmarkParams::hht(-0.1).unwrap()),
-        ),
-        ("Gauss-Legendre", Integrator::GaussLegendre2),
-        ("Radau IIA", Integrator::RadauIIA2),
-    ];
+    let schemes = integrators();
     // 18 elements: four four-element blocks and a tail of two, both paths of the passes.
     let n = 18;
     let sim = |integrator: Integrator| {
