@@ -8,7 +8,7 @@
 use crate::control::Verdict;
 use crate::io::{Hdf5Writer, OutputError, ReadError};
 use crate::scenario::{Overrides, Scenario, ScenarioError};
-use crate::sim::{SimError, Status};
+use crate::sim::{SimError, Simulation, Status};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -434,7 +434,7 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
         strict_lyapunov: o.strict_lyapunov,
         checkpoint_every: o.checkpoint_every,
     };
-    let sc = load(path, &record.overrides())?;
+    let mut sc = load(path, &record.overrides())?;
     let out = o
         .out
         .clone()
@@ -448,7 +448,8 @@ fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
     }
     let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
     writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
-    execute(sc, &record, writer, None, o.quiet)
+    let sim = simulation(&mut sc, &record)?;
+    execute(&sc, sim, writer, None, o.quiet)
 }
 
 /// `slewlab resume FILE.h5`: continues an interrupted (or crashed, `FILE.h5.partial`) run
@@ -493,37 +494,43 @@ fn resume(a: &ResumeArgs) -> Result<(), CliError> {
         (f.str_attr("", "scenario").unwrap_or_default(), record)
     };
     let stem = a.file.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
-    let sc = Scenario::parse(
+    let mut sc = Scenario::parse(
         &text,
         &source.display().to_string(),
         stem,
         &record.overrides(),
     )?;
+    // The checkpoint is checked against the model before the file is moved or changed.
+    let sim = simulation(&mut sc, &record)?;
+    let cp = Hdf5Writer::read_checkpoint(&source)?;
+    sim.check_checkpoint(&cp).map_err(|e| match e {
+        SimError::Resume(m) => CliError::Input(format!(
+            "cannot resume {}: {m}; the file is left as it was",
+            source.display()
+        )),
+        e => CliError::Sim(e),
+    })?;
     let (mut writer, cp) = Hdf5Writer::reopen(&a.file, &source)?;
     writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
-    // A checkpoint the model refuses leaves the file where the reopening put it: say where.
-    execute(sc, &record, writer, Some(&cp), a.quiet).map_err(|e| match e {
-        CliError::Sim(SimError::Resume(m)) => CliError::Input(format!(
-            "cannot resume {}: {m}; the file is kept, unchanged but for its status, as {}",
-            a.file.display(),
-            partial.display()
-        )),
-        e => e,
-    })
+    execute(&sc, sim, writer, Some(&cp), a.quiet)
+}
+
+/// The scenario's simulation with the run's own settings.
+fn simulation(sc: &mut Scenario, record: &RunRecord) -> Result<Simulation, CliError> {
+    sc.config.strict_lyapunov = record.strict_lyapunov;
+    sc.config.checkpoint_every = record.checkpoint_every;
+    Ok(sc.simulation()?)
 }
 
 /// Runs (or continues from `checkpoint`) with SIGINT/SIGTERM handling, a progress bar and the
 /// summary on stdout.
 fn execute(
-    mut sc: Scenario,
-    record: &RunRecord,
+    sc: &Scenario,
+    mut sim: Simulation,
     mut writer: Hdf5Writer,
     checkpoint: Option<&crate::sim::Checkpoint>,
     quiet: bool,
 ) -> Result<(), CliError> {
-    sc.config.strict_lyapunov = record.strict_lyapunov;
-    sc.config.checkpoint_every = record.checkpoint_every;
-    let mut sim = sc.simulation()?;
     // SIGINT and SIGTERM set a flag; the loop finishes its step, and the writer closes the
     // file with every saved step, a checkpoint and status `interrupted`.
     let stop = Arc::new(AtomicBool::new(false));

@@ -1445,23 +1445,36 @@ impl Simulation {
         }
     }
 
-    fn restore(&mut self, c: &Checkpoint) -> Result<(), SimError> {
-        let sized = |name: &str, n: usize| -> Result<&[f64], SimError> {
-            let x = c.get(name)?;
-            if x.len() == n {
-                Ok(x)
-            } else {
-                Err(SimError::Resume(format!(
-                    "checkpoint `{name}` has {} values, the model needs {n}",
-                    x.len()
-                )))
-            }
-        };
+    /// Checks that `c` fits this simulation: every vector there and of the model's size, and
+    /// the clamped root at rest. It changes nothing, so a resume can refuse a checkpoint
+    /// before it touches the file.
+    pub fn check_checkpoint(&self, c: &Checkpoint) -> Result<(), SimError> {
         let (n, ns) = (self.st.q.len(), self.st.xi.len());
+        let sizes = [
+            ("q", n),
+            ("qd", n),
+            ("qdd", n),
+            ("xi", ns),
+            ("xid", ns),
+            ("hub", 6),
+            ("fint_prev", n),
+            ("history", 3),
+            ("controller", self.controller.save_state().len()),
+            ("monitor", 8),
+        ];
+        for (name, len) in sizes {
+            let x = c.get(name)?;
+            if x.len() != len {
+                return Err(SimError::Resume(format!(
+                    "checkpoint `{name}` has {} values, the model needs {len}",
+                    x.len()
+                )));
+            }
+        }
         // The root is clamped: its DOFs are zero in every state a run writes, and the steps
         // rely on it (the accelerations' buffer serves as the next right-hand side).
         for name in ["q", "qd", "qdd"] {
-            let x = sized(name, n)?;
+            let x = c.get(name)?;
             if let Some(i) = (0..FIRST_FREE).find(|&i| x[i] != 0.0) {
                 return Err(SimError::Resume(format!(
                     "checkpoint `{name}` has {} at clamped DOF {i}; the root's DOFs must be 0",
@@ -1469,25 +1482,31 @@ impl Simulation {
                 )));
             }
         }
-        self.st.q.copy_from_slice(sized("q", n)?);
-        self.st.qd.copy_from_slice(sized("qd", n)?);
-        self.st.qdd[..n].copy_from_slice(sized("qdd", n)?);
-        self.st.xi.copy_from_slice(sized("xi", ns)?);
-        self.st.xid.copy_from_slice(sized("xid", ns)?);
-        let h = sized("hub", 6)?;
+        Ok(())
+    }
+
+    fn restore(&mut self, c: &Checkpoint) -> Result<(), SimError> {
+        // Every vector is there and of its size from here.
+        self.check_checkpoint(c)?;
+        let n = self.st.q.len();
         let st = &mut self.st;
+        st.q.copy_from_slice(c.get("q")?);
+        st.qd.copy_from_slice(c.get("qd")?);
+        st.qdd[..n].copy_from_slice(c.get("qdd")?);
+        st.xi.copy_from_slice(c.get("xi")?);
+        st.xid.copy_from_slice(c.get("xid")?);
+        let h = c.get("hub")?;
         (st.theta, st.theta_dot, st.theta_ddot, st.tau, st.s0, st.m0) =
             (h[0], h[1], h[2], h[3], h[4], h[5]);
         st.step = c.step;
         self.pair_for = None;
         self.forces_for = None;
         self.end_of_step = None;
-        self.fint_prev.copy_from_slice(sized("fint_prev", n)?);
-        let hist = sized("history", 3)?;
+        self.fint_prev.copy_from_slice(c.get("fint_prev")?);
+        let hist = c.get("history")?;
         self.moment_prev = hist[0];
         self.root_prev = [hist[1], hist[2]];
         self.controller.load_state(c.get("controller")?);
-        sized("monitor", 8)?;
         Ok(())
     }
 

@@ -818,6 +818,22 @@ fn sigint_leaves_a_valid_interrupted_file_with_every_saved_step() {
     assert!(theta.iter().all(|v| v.is_finite()));
 }
 
+// `open` once the file's lock is free. HDF5 locks the files it opens, and a `slewlab` that
+// another test spawns while this process holds a file inherits the descriptor and its lock,
+// until it ends.
+fn unlocked(open: impl Fn() -> hdf5::Result<hdf5::File>) -> hdf5::File {
+    for _ in 0..600 {
+        match open() {
+            Ok(f) => return f,
+            Err(e) if e.to_string().contains("lock") => {
+                std::thread::sleep(std::time::Duration::from_millis(50))
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    panic!("the file is still locked after 30 s")
+}
+
 // Every dataset of a run file outside `checkpoint/`, by path.
 fn datasets(f: &hdf5::File) -> Vec<(String, Vec<f64>)> {
     fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<f64>)>) {
@@ -950,10 +966,10 @@ fn checkpoint_every_stores_the_state_and_resume_needs_one() {
     let r = slewlab(d, &["resume", "missing.h5"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("no such file"));
-    // A checkpoint that moves the clamped root is refused by name, as bad input, and the
-    // message says where the file is kept.
+    // A checkpoint that moves the clamped root is refused by name, as bad input, before the
+    // file is moved or changed.
     {
-        let f = hdf5::File::open_rw(d.join("cp.h5")).unwrap();
+        let f = unlocked(|| hdf5::File::open_rw(d.join("cp.h5")));
         let ds = f.dataset("checkpoint/qdd").unwrap();
         let mut x: Vec<f64> = ds.read_raw().unwrap();
         x[0] = 0.5;
@@ -961,14 +977,19 @@ fn checkpoint_every_stores_the_state_and_resume_needs_one() {
         let status: hdf5::types::VarLenUnicode = "interrupted".parse().unwrap();
         f.attr("status").unwrap().write_scalar(&status).unwrap();
     }
-    let r = slewlab(d, &["resume", "cp.h5"]);
+    // Without locks, for the same reason: this process's handle may live on in a sibling's.
+    let r = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args(["resume", "cp.h5"])
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .current_dir(d)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert!(err.contains("`qdd` has 0.5 at clamped DOF 0"), "{err}");
-    assert!(
-        err.contains("cp.h5.partial") && d.join("cp.h5.partial").exists(),
-        "{err}"
-    );
+    assert!(!d.join("cp.h5.partial").exists(), "{err}");
+    let f = unlocked(|| hdf5::File::open(d.join("cp.h5")));
+    assert_eq!(text_attr(&f, "status"), "interrupted");
 }
 
 // A run that blows up stops in the step where it happens, says when and why, exits 1, and its

@@ -109,13 +109,8 @@ impl Hdf5Writer {
         }
         let file = hdf5::File::open_rw(&partial).map_err(|e| fail(hdf5_reason(&e)))?;
         let read = || -> hdf5::Result<(Checkpoint, u64, u64, String)> {
-            let g = file.group("checkpoint")?;
-            let step: u64 = g.attr("step")?.read_scalar()?;
-            let rows: u64 = g.attr("rows")?.read_scalar()?;
-            let mut values = Vec::new();
-            for name in g.member_names()? {
-                values.push((name.clone(), g.dataset(&name)?.read_raw::<f64>()?));
-            }
+            let cp = checkpoint_of(&file)?;
+            let rows: u64 = file.group("checkpoint")?.attr("rows")?.read_scalar()?;
             let every: u64 = file.attr("save_every")?.read_scalar()?;
             let text = file.attr("scenario")?.read_scalar::<VarLenUnicode>()?;
             set_str_attr(&file, "status", "running")?;
@@ -123,13 +118,23 @@ impl Hdf5Writer {
                 file.delete_attr("status_reason")?;
             }
             file.flush()?;
-            Ok((Checkpoint { step, values }, rows, every, text.to_string()))
+            Ok((cp, rows, every, text.to_string()))
         };
         let (cp, rows, every, text) = read().map_err(|e| fail(hdf5_reason(&e)))?;
         let mut w = Self::from_file(path, partial, file, &text, every);
         w.written = rows as usize;
         w.resumed = true;
         Ok((w, cp))
+    }
+
+    /// The checkpoint of the run file at `path`, read only: a resume checks it against the
+    /// model before [`Hdf5Writer::reopen`] moves the file.
+    pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, OutputError> {
+        let read = || checkpoint_of(&hdf5::File::open(path)?);
+        read().map_err(|e| OutputError::Write {
+            path: path.to_path_buf(),
+            reason: hdf5_reason(&e),
+        })
     }
 
     fn from_file(path: &Path, partial: PathBuf, file: hdf5::File, text: &str, every: u64) -> Self {
@@ -426,6 +431,17 @@ pub(crate) fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::R
         .shape(())
         .create(name)?
         .write_scalar(&v)
+}
+
+// The `checkpoint` group of a run file.
+fn checkpoint_of(file: &hdf5::File) -> hdf5::Result<Checkpoint> {
+    let g = file.group("checkpoint")?;
+    let step: u64 = g.attr("step")?.read_scalar()?;
+    let mut values = Vec::new();
+    for name in g.member_names()? {
+        values.push((name.clone(), g.dataset(&name)?.read_raw::<f64>()?));
+    }
+    Ok(Checkpoint { step, values })
 }
 
 fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
