@@ -689,7 +689,7 @@ pub fn correct_and_energies(
     if x4::available() {
         // SAFETY: the CPU has AVX2 and FMA, as just checked.
         return unsafe {
-            x4::correct_and_energies(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w)
+            x4::corrector::<false>(mesh, ei, rho_a, pred, corr, [0.0; 3], acc, qdd, q, qd, w)
         };
     }
     correct_and_energies_portable(mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, w)
@@ -722,7 +722,7 @@ pub fn correct_energies_and_forces(
     if x4::available() {
         // SAFETY: the CPU has AVX2 and FMA, as just checked.
         return unsafe {
-            x4::correct_energies_and_forces(
+            x4::corrector::<true>(
                 mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, w,
             )
         };

@@ -477,62 +477,22 @@ unsafe fn ends_of(a: __m256d, b: __m256d, w: __m256d) -> [__m256d; 4] {
     ]
 }
 
-/// [`super::correct_and_energies`].
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA ([`available`]).
-#[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn correct_and_energies(
-    mesh: &Mesh,
-    ei: f64,
-    rho_a: f64,
-    pred: [f64; 3],
-    corr: [f64; 2],
-    acc: &[f64],
-    qdd: &mut [f64],
-    q: &mut [f64],
-    qd: &mut [f64],
-    w: &[f64],
-) -> ([f64; 2], f64, f64) {
-    corrector::<false>(mesh, ei, rho_a, pred, corr, [0.0; 3], acc, qdd, q, qd, w)
-}
-
-/// [`super::correct_energies_and_forces`].
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA ([`available`]).
-#[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn correct_energies_and_forces(
-    mesh: &Mesh,
-    ei: f64,
-    rho_a: f64,
-    pred: [f64; 3],
-    corr: [f64; 2],
-    force: [f64; 3],
-    acc: &[f64],
-    qdd_forces: &mut [f64],
-    q: &mut [f64],
-    qd: &mut [f64],
-    w: &[f64],
-) -> ([f64; 2], f64, f64) {
-    corrector::<true>(
-        mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, w,
-    )
-}
-
 // The corrector and energies from the step's start `(q, qd, qdd)` and the accelerations
 // `acc` (all DOFs, the clamped ones zero). Without `FORCES`, `acc` is stored into `qdd`.
 // With `FORCES`, `acc` is the end state's `qdd` already, and `qdd`'s free DOFs get the next
 // step's forces instead (`force = [ei, scale, c]`, as in `predict_and_force_set_free`): a
 // block writes the forces of DOFs whose `qdd` it and the block before have read, so the
 // one vector serves both, and the accelerations are neither copied nor written.
+// [`super::correct_and_energies`] without `FORCES` (`force` unused), and
+// [`super::correct_energies_and_forces`] with it.
 // Not `inline(always)`: its closures take the target features of the function they are
 // written in, and without them every intrinsic in them is a call.
+//
+// # Safety
+// The CPU must have AVX2 and FMA ([`available`]).
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn corrector<const FORCES: bool>(
+pub(super) unsafe fn corrector<const FORCES: bool>(
     mesh: &Mesh,
     ei: f64,
     rho_a: f64,
@@ -784,8 +744,8 @@ mod tests {
             let (mut a1, mut q1, mut v1) = (a0.clone(), q0.clone(), v0.clone());
             // SAFETY: as above.
             let (e1, k1, d1) = unsafe {
-                correct_and_energies(
-                    &mesh, 0.045, 0.2, pred, corr, &acc, &mut a1, &mut q1, &mut v1, &w,
+                corrector::<false>(
+                    &mesh, 0.045, 0.2, pred, corr, [0.0; 3], &acc, &mut a1, &mut q1, &mut v1, &w,
                 )
             };
             let (mut q2, mut v2) = predict(&q0, &v0, &a0);
@@ -842,7 +802,7 @@ mod tests {
                 } else {
                     // SAFETY: as above.
                     unsafe {
-                        correct_energies_and_forces(
+                        corrector::<true>(
                             &mesh, 0.045, 0.2, pred, corr, force, &acc, &mut f5, &mut q5, &mut v5,
                             &w,
                         )
