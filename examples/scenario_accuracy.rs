@@ -6,7 +6,7 @@
 //! cargo run --release --example scenario_accuracy -- data/scenarios/fig5_filter.toml ...
 //! ```
 
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
 
 fn run(path: &str, ov: &Overrides) -> (Scenario, Recorder) {

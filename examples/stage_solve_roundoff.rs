@@ -9,7 +9,7 @@
 
 use slewlab::control::ConstantGain;
 use slewlab::plant::{Plant, PlantParams};
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::sim::{InitialState, Integrator, SimConfig, Simulation, StageSolve};
 use slewlab_solvers::hermite::Mesh;
 

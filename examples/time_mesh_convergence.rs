@@ -11,7 +11,7 @@
 
 use slewlab::control::ConstantGain;
 use slewlab::plant::{Plant, PlantParams, PointForce};
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::sim::*;
 
 const SIGNALS: [&str; 4] = [

@@ -6,7 +6,7 @@ use crate::io::TableFile;
 use crate::modal::{vehicle_modes_exact, ModalModel};
 use crate::modes::vehicle_modes;
 use crate::plot::{loglog, Series};
-use crate::record::Recorder;
+use crate::sim::record::Recorder;
 use crate::scenario::Overrides;
 use std::path::PathBuf;
 

@@ -15,7 +15,7 @@
 use crate::cli::{load, CliError, DecayArgs};
 use crate::io::TableFile;
 use crate::modes::{closed_loop_modes, closed_loop_poles, first_flexible, PoleMode};
-use crate::record::Recorder;
+use crate::sim::record::Recorder;
 use crate::scenario::Overrides;
 use std::path::PathBuf;
 

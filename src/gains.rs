@@ -6,7 +6,7 @@ use crate::cli::{load, CliError, GainArgs};
 use crate::control::Verdict;
 use crate::decay::log_slope;
 use crate::io::TableFile;
-use crate::record::Recorder;
+use crate::sim::record::Recorder;
 use crate::scenario::{Overrides, Scenario};
 use rayon::prelude::*;
 use std::path::PathBuf;

@@ -41,7 +41,7 @@ pub mod plant;
 pub mod plot;
 mod plot_cli;
 pub mod progress;
-pub mod record;
+
 pub mod reference;
 pub mod scenario;
 pub mod sim;

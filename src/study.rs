@@ -10,7 +10,7 @@
 //! reference's peak, so levels beyond the floor show their round-off.
 
 use crate::progress::Progress;
-use crate::record::Recorder;
+use crate::sim::record::Recorder;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::SimError;
 use rayon::prelude::*;

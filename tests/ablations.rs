@@ -3,7 +3,7 @@
 
 use slewlab::exact::{ExactModel, Problem};
 use slewlab::modes::{closed_loop_poles_with, LoopT};
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario, ScenarioError};
 use slewlab::sim::{RunSummary, Status};
 

@@ -7,7 +7,7 @@
 
 mod common;
 use common::*;
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
 
 fn run_scenario(file: &str, elements: usize, dt: f64, t_end: f64) -> Recorder {

@@ -3,7 +3,7 @@
 
 use slewlab::control::{ConstantGain, Controller, OpenLoop, TorqueTable};
 use slewlab::plant::{Plant, PlantParams};
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::sim::{InitialState, Integrator, RunSummary, SimConfig, Simulation};
 use slewlab::solvers::newmark::NewmarkParams;
 

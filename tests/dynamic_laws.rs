@@ -225,7 +225,7 @@ fn complex_stage_solve_equals_the_real_one() {
                 "{integrator:?} {path}: {d:e} of {scale:e}"
             );
         }
-        let states = |r: &slewlab::record::Recorder| r.states.concat();
+        let states = |r: &slewlab::sim::record::Recorder| r.states.concat();
         let (sc, sr) = (states(&c), states(&r));
         assert!(!sr.is_empty());
         assert!(

@@ -3,7 +3,7 @@
 use slewlab::control::Controller;
 use slewlab::modal::{vehicle_modes_exact, ModalModel};
 use slewlab::modes::vehicle_modes;
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
 
 fn scenario(edits: &[(&str, &str)]) -> Scenario {

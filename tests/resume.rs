@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use slewlab::control::ConstantGain;
 use slewlab::plant::{Plant, PlantParams};
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::sim::{
     Checkpoint, InitialState, Integrator, Observer, ObserverError, RunInfo, RunSummary, SimConfig,
     Simulation, Snapshot,

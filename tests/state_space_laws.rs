@@ -12,7 +12,7 @@ use slewlab::control::{
     PositiveRealFilter, Prefilter, StateSpaceLaw, StateSpaceSpec,
 };
 use slewlab::plant::PlantParams;
-use slewlab::record::Recorder;
+use slewlab::sim::record::Recorder;
 use slewlab::sim::{InitialState, Integrator, RunSummary, SimConfig};
 
 fn base() -> StateSpaceSpec {
