@@ -25,27 +25,15 @@
 // `!(x > 0.0)` are deliberate: they also catch NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
-mod bench_cli;
+pub mod analysis;
 pub mod cli;
-mod compare_cli;
 pub mod control;
-mod decay;
-pub mod exact;
-mod gains;
 pub mod io;
 pub mod lyapunov;
-pub mod modal;
-pub mod modes;
-mod modes_cli;
 pub mod plant;
 pub mod plot;
-mod plot_cli;
-pub mod progress;
-
 pub mod reference;
 pub mod scenario;
 pub mod sim;
-pub mod study;
-mod study_cli;
 
 pub use slewlab_solvers as solvers;

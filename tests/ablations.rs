@@ -1,8 +1,8 @@
 //! The ablations of issue 4 undo two design choices and show, in the Lyapunov monitor and
 //! against the exact roots, why they matter.
 
-use slewlab::exact::{ExactModel, Problem};
-use slewlab::modes::{closed_loop_poles_with, LoopT};
+use slewlab::analysis::exact::{ExactModel, Problem};
+use slewlab::analysis::modes::{closed_loop_poles_with, LoopT};
 use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario, ScenarioError};
 use slewlab::sim::{RunSummary, Status};

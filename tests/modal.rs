@@ -1,8 +1,8 @@
 //! The truncated exact-modes model (the paper's) against the converged FE model.
 
 use slewlab::control::Controller;
-use slewlab::modal::{vehicle_modes_exact, ModalModel};
-use slewlab::modes::vehicle_modes;
+use slewlab::analysis::modal::{vehicle_modes_exact, ModalModel};
+use slewlab::analysis::modes::vehicle_modes;
 use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
 

@@ -3,8 +3,8 @@
 
 use nalgebra::Complex;
 use slewlab::control::{ConstantGain, Controller};
-use slewlab::exact::{refine_hz, ExactModel, Problem};
-use slewlab::modes::{cantilever_hz, closed_loop_poles, vehicle_modes};
+use slewlab::analysis::exact::{refine_hz, ExactModel, Problem};
+use slewlab::analysis::modes::{cantilever_hz, closed_loop_poles, vehicle_modes};
 use slewlab::plant::{Plant, PlantParams};
 use slewlab::reference::cantilever_omega;
 use slewlab::scenario::{Overrides, Scenario};

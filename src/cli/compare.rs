@@ -1,10 +1,10 @@
 //! `slewlab compare-modal`: what the paper's truncated-modes model costs against the
 //! converged FE model.
 
-use crate::cli::{load, CliError, CompareArgs};
+use super::{load, CliError, CompareArgs};
 use crate::io::TableFile;
-use crate::modal::{vehicle_modes_exact, ModalModel};
-use crate::modes::vehicle_modes;
+use crate::analysis::modal::{vehicle_modes_exact, ModalModel};
+use crate::analysis::modes::vehicle_modes;
 use crate::plot::{loglog, Series};
 use crate::sim::record::Recorder;
 use crate::scenario::Overrides;

@@ -9,10 +9,9 @@
 //! reference, and the study says so. Errors are maxima over the saved times relative to the
 //! reference's peak, so levels beyond the floor show their round-off.
 
-use crate::progress::Progress;
-use crate::sim::record::Recorder;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
-use crate::sim::SimError;
+use crate::sim::record::Recorder;
+use crate::sim::{Observer, SimError};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -107,7 +106,8 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Runs the study. `values` are element counts (mesh) or time steps (dt), in refinement
-/// order; the scenario text is parsed once per level with that override.
+/// order; the scenario text is parsed once per level with that override. `watch` makes
+/// one more observer for each level's run (the CLI's progress bar).
 pub fn run_study(
     text: &str,
     source: &str,
@@ -115,7 +115,7 @@ pub fn run_study(
     kind: StudyKind,
     values: &[f64],
     base: &Overrides,
-    progress: &Progress,
+    watch: &(dyn Fn() -> Box<dyn Observer> + Sync),
 ) -> Result<Study, StudyError> {
     if values.len() < 2 {
         return Err(StudyError::Input(format!(
@@ -170,8 +170,8 @@ pub fn run_study(
             let start = Instant::now();
             let mut sim = sc.simulation()?;
             let mut rec = Recorder::every(k);
-            let mut ticker = progress.ticker();
-            let s = sim.run(&mut [&mut rec, &mut ticker])?;
+            let mut extra = watch();
+            let s = sim.run(&mut [&mut rec, extra.as_mut()])?;
             Ok((
                 rec,
                 LevelCost {

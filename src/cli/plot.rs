@@ -6,36 +6,36 @@
 //! Study, bench and modal-comparison files give their log-log charts. Everything is drawn
 //! from what the file holds, so a figure shows exactly what was written.
 
-use crate::cli::{CliError, FiguresArgs, PlotArgs};
+use super::{CliError, FiguresArgs, PlotArgs};
 use crate::io::{FileKind, H5File, Hdf5Writer};
 use crate::plot::{loglog, semilogy, time_panels, Panel, Series};
-use crate::progress::Progress;
+use super::progress::Progress;
 use crate::scenario::{Overrides, Scenario};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// The six scenarios of the paper's Figs. 4-9, embedded so that `figures` needs no files.
 pub const PAPER_FIGURES: [(&str, &str); 6] = [
-    ("fig4_pd", include_str!("../data/scenarios/fig4_pd.toml")),
+    ("fig4_pd", include_str!("../../data/scenarios/fig4_pd.toml")),
     (
         "fig5_filter",
-        include_str!("../data/scenarios/fig5_filter.toml"),
+        include_str!("../../data/scenarios/fig5_filter.toml"),
     ),
     (
         "fig6_observer",
-        include_str!("../data/scenarios/fig6_observer.toml"),
+        include_str!("../../data/scenarios/fig6_observer.toml"),
     ),
     (
         "fig7_prefilter",
-        include_str!("../data/scenarios/fig7_prefilter.toml"),
+        include_str!("../../data/scenarios/fig7_prefilter.toml"),
     ),
     (
         "fig8_pd_force",
-        include_str!("../data/scenarios/fig8_pd_force.toml"),
+        include_str!("../../data/scenarios/fig8_pd_force.toml"),
     ),
     (
         "fig9_integral_force",
-        include_str!("../data/scenarios/fig9_integral_force.toml"),
+        include_str!("../../data/scenarios/fig9_integral_force.toml"),
     ),
 ];
 

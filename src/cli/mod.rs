@@ -1,19 +1,32 @@
-//! The `slewlab` command line.
+//! The `slewlab` command line: the outermost layer, and the only one that knows clap,
+//! prints tables or maps errors to exit codes. This file holds the clap types, the errors
+//! and the dispatch; each subcommand has a file of its own:
+//! - [`run`]: the default run, `run` and `resume`;
+//! - [`modes`], [`compare`], [`study`] (`mesh`, `dt`, `decay`, `gains`), [`bench`]: the
+//!   analyses of [`crate::analysis`], formatted;
+//! - [`plot`]: `plot` and `figures`;
+//! - [`progress`]: the progress bar, an observer of the loop.
 //!
 //! Exit status: 0 on success, 2 for bad input (scenario, flags, an output path that
 //! cannot be written or exists without `--force`), 1 when a run diverges, breaks the
 //! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run, and 130 when
 //! SIGINT or SIGTERM stopped it (its file then reads `interrupted` and keeps every saved step).
 
-use crate::control::Verdict;
-use crate::io::{Hdf5Writer, OutputError, ReadError};
+mod bench;
+mod compare;
+mod modes;
+mod plot;
+pub mod progress;
+mod run;
+mod study;
+
+use crate::analysis::AnalysisError;
+use crate::io::{OutputError, ReadError};
 use crate::scenario::{Overrides, Scenario, ScenarioError};
-use crate::sim::{SimError, Simulation, Status};
+use crate::sim::SimError;
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -337,6 +350,17 @@ pub enum CliError {
     Interrupted(String),
 }
 
+impl From<AnalysisError> for CliError {
+    fn from(e: AnalysisError) -> Self {
+        match e {
+            AnalysisError::Input(m) => CliError::Input(m),
+            AnalysisError::Scenario(e) => CliError::Scenario(e),
+            AnalysisError::Sim(e) => CliError::Sim(e),
+            AnalysisError::Solver(e) => CliError::Run(e.to_string()),
+        }
+    }
+}
+
 impl CliError {
     /// The exit status: 2 for input errors, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
@@ -354,15 +378,15 @@ impl CliError {
 /// Runs the CLI with parsed arguments.
 pub fn main_with(cli: Cli) -> ExitCode {
     let result = match cli.command {
-        None => run_scenario(None, &cli.run),
-        Some(Command::Run { scenario, opts }) => run_scenario(Some(&scenario), &opts),
-        Some(Command::Modes(args)) => crate::modes_cli::run(&args),
-        Some(Command::Study { kind }) => crate::study_cli::run(&kind),
-        Some(Command::CompareModal(args)) => crate::compare_cli::run(&args),
-        Some(Command::Bench(args)) => crate::bench_cli::run(&args),
-        Some(Command::Plot(args)) => crate::plot_cli::run(&args),
-        Some(Command::Figures(args)) => crate::plot_cli::figures(&args),
-        Some(Command::Resume(args)) => resume(&args),
+        None => run::run_scenario(None, &cli.run),
+        Some(Command::Run { scenario, opts }) => run::run_scenario(Some(&scenario), &opts),
+        Some(Command::Modes(args)) => modes::run(&args),
+        Some(Command::Study { kind }) => study::run(&kind),
+        Some(Command::CompareModal(args)) => compare::run(&args),
+        Some(Command::Bench(args)) => bench::run(&args),
+        Some(Command::Plot(args)) => plot::run(&args),
+        Some(Command::Figures(args)) => plot::figures(&args),
+        Some(Command::Resume(args)) => run::resume(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -373,7 +397,9 @@ pub fn main_with(cli: Cli) -> ExitCode {
     }
 }
 
-pub(crate) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
+/// The scenario at `path` (the embedded fig4 without one), with the command line's
+/// overrides.
+fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
     let Some(path) = path else {
         return Ok(Scenario::default_fig4(ov)?);
     };
@@ -400,251 +426,3 @@ pub(crate) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliE
     )?)
 }
 
-/// The options a run was started with, kept in its file (`run_options`) so that `resume`
-/// rebuilds the same model and run.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct RunRecord {
-    elements: Option<i64>,
-    dt: Option<f64>,
-    t_end: Option<f64>,
-    integrator: Option<String>,
-    save_every: u64,
-    strict_lyapunov: bool,
-    checkpoint_every: u64,
-}
-
-impl RunRecord {
-    fn overrides(&self) -> Overrides {
-        Overrides {
-            elements: self.elements,
-            dt: self.dt,
-            t_end: self.t_end,
-            integrator: self.integrator.clone(),
-        }
-    }
-}
-
-fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
-    let record = RunRecord {
-        elements: o.elements,
-        dt: o.dt,
-        t_end: o.t_end,
-        integrator: o.integrator.clone(),
-        save_every: o.save_every,
-        strict_lyapunov: o.strict_lyapunov,
-        checkpoint_every: o.checkpoint_every,
-    };
-    let mut sc = load(path, &record.overrides())?;
-    let out = o
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("slewlab-{}.h5", sc.name)));
-    // Refuse a clobber or an unwritable path before any work is done.
-    let cert = sc.law.controller().certificate();
-    if cert.verdict == Verdict::Fails && !o.allow_uncertified {
-        return Err(CliError::Input(format!(
-            "the law fails its stability condition: {cert}; pass --allow-uncertified to run it anyway"
-        )));
-    }
-    let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
-    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
-    let sim = simulation(&mut sc, &record)?;
-    execute(&sc, sim, writer, None, o.quiet)
-}
-
-/// `slewlab resume FILE.h5`: continues an interrupted (or crashed, `FILE.h5.partial`) run
-/// from its checkpoint to t_end, in the same file.
-fn resume(a: &ResumeArgs) -> Result<(), CliError> {
-    let mut partial = a.file.as_os_str().to_owned();
-    partial.push(".partial");
-    let partial = PathBuf::from(partial);
-    let source = if a.file.exists() {
-        a.file.clone()
-    } else if partial.exists() {
-        partial.clone()
-    } else {
-        return Err(CliError::Input(format!(
-            "cannot resume {}: no such file (nor {})",
-            a.file.display(),
-            partial.display()
-        )));
-    };
-    let (text, record) = {
-        let f = crate::io::H5File::open(&source)?;
-        let status = f.str_attr("", "status").unwrap_or_default();
-        if status == "complete" {
-            return Err(CliError::Input(format!(
-                "{} is complete (status complete): nothing to resume",
-                source.display()
-            )));
-        }
-        if !f.has("checkpoint") {
-            return Err(CliError::Input(format!(
-                "{} (status {status}) has no checkpoint: only runs stopped by a signal, or run with --checkpoint-every K, can be resumed",
-                source.display()
-            )));
-        }
-        let json = f.str_attr("", "run_options").unwrap_or_default();
-        let record: RunRecord = serde_json::from_str(&json).map_err(|e| {
-            CliError::Input(format!(
-                "{}: attribute run_options = {json:?} cannot be read: {e}",
-                source.display()
-            ))
-        })?;
-        (f.str_attr("", "scenario").unwrap_or_default(), record)
-    };
-    let stem = a.file.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
-    let mut sc = Scenario::parse(
-        &text,
-        &source.display().to_string(),
-        stem,
-        &record.overrides(),
-    )?;
-    // The checkpoint is checked against the model before the file is moved or changed.
-    let sim = simulation(&mut sc, &record)?;
-    let cp = Hdf5Writer::read_checkpoint(&source)?;
-    sim.check_checkpoint(&cp).map_err(|e| match e {
-        SimError::Resume(m) => CliError::Input(format!(
-            "cannot resume {}: {m}; the file is left as it was",
-            source.display()
-        )),
-        e => CliError::Sim(e),
-    })?;
-    let (mut writer, cp) = Hdf5Writer::reopen(&a.file, &source)?;
-    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
-    execute(&sc, sim, writer, Some(&cp), a.quiet)
-}
-
-/// The scenario's simulation with the run's own settings.
-fn simulation(sc: &mut Scenario, record: &RunRecord) -> Result<Simulation, CliError> {
-    sc.config.strict_lyapunov = record.strict_lyapunov;
-    sc.config.checkpoint_every = record.checkpoint_every;
-    Ok(sc.simulation()?)
-}
-
-/// Runs (or continues from `checkpoint`) with SIGINT/SIGTERM handling, a progress bar and the
-/// summary on stdout.
-fn execute(
-    sc: &Scenario,
-    mut sim: Simulation,
-    mut writer: Hdf5Writer,
-    checkpoint: Option<&crate::sim::Checkpoint>,
-    quiet: bool,
-) -> Result<(), CliError> {
-    // SIGINT and SIGTERM set a flag; the loop finishes its step, and the writer closes the
-    // file with every saved step, a checkpoint and status `interrupted`.
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop))
-            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
-    }
-    sim.stop_when(stop);
-    let info = sim.info();
-    if !quiet {
-        println!(
-            "slewlab {}: {}, {}",
-            env!("CARGO_PKG_VERSION"),
-            sc.name,
-            info.law
-        );
-        println!(
-            "  mesh {} elements{} ({} DOFs), dt = {} s, {} steps, {}",
-            info.elements,
-            if sc.grading < 1.0 {
-                format!(" graded to the root (grading {})", sc.grading)
-            } else {
-                String::new()
-            },
-            info.dofs,
-            info.dt,
-            info.steps,
-            info.integrator.describe()
-        );
-        if let Some(c) = checkpoint {
-            println!(
-                "  resumed            from step {} (t = {:.6} s)",
-                c.step,
-                c.step as f64 * info.dt
-            );
-        }
-        println!("  certificate        {}", info.certificate);
-        if info.ablation.any() {
-            println!(
-                "  ABLATION           {}: the monitor's identity no longer holds by design",
-                info.ablation.describe()
-            );
-        }
-    }
-    let done = checkpoint.map_or(0, |c| c.step);
-    let progress = crate::progress::Progress::new(info.steps.saturating_sub(done), &sc.name, quiet);
-    let mut ticker = progress.ticker();
-    let s = match checkpoint {
-        Some(c) => sim.resume(&mut [&mut writer, &mut ticker], c),
-        None => sim.run(&mut [&mut writer, &mut ticker]),
-    };
-    progress.finish();
-    let s = s?;
-    if !quiet {
-        println!(
-            "  final theta        {:+.9e} rad at t = {} s",
-            s.final_theta, s.final_time
-        );
-        println!("  peak |tau|         {:.6e} N m", s.peak_tau);
-        println!(
-            "  {}(0), {}(end)     {:.9e} J, {:.9e} J",
-            s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end
-        );
-        println!(
-            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (round-off tolerance)",
-            s.max_increase, s.violations, s.tolerance
-        );
-        if info.integrator.keeps_identity() {
-            println!(
-                "  identity residual  {:.2e} |M(0)| (largest |dM - dt rate|)",
-                s.max_identity_residual
-            );
-        } else {
-            println!(
-                "  numerical damping  {:.2e} |M(0)| (largest |dM - dt rate|; this scheme does not keep the identity)",
-                s.max_identity_residual
-            );
-        }
-        if s.law_updates > 0 {
-            println!(
-                "  law updates        {} (the monitor rebased after each)",
-                s.law_updates
-            );
-        }
-        let taken = s.steps - done;
-        println!(
-            "  steps              {}{} in {:.3} s wall ({:.0} steps/s), {} factorizations",
-            s.steps,
-            if done > 0 {
-                format!(" ({taken} after the resume)")
-            } else {
-                String::new()
-            },
-            s.wall_seconds,
-            taken as f64 / s.wall_seconds.max(1e-9),
-            s.factorizations
-        );
-        println!(
-            "  wrote {} (status {})",
-            writer.path().display(),
-            s.status.word()
-        );
-    }
-    match s.status {
-        Status::Complete => Ok(()),
-        Status::Diverged { step, time, reason } => Err(CliError::Run(format!(
-            "run diverged at step {step}, t = {time:.6} s: {reason}; {} keeps the steps saved so far",
-            writer.path().display()
-        ))),
-        Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),
-        Status::Interrupted { step, time } => Err(CliError::Interrupted(format!(
-            "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step, with status interrupted; continue it with `slewlab resume {}`",
-            writer.path().display(),
-            writer.path().display()
-        ))),
-    }
-}

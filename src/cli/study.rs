@@ -1,11 +1,14 @@
-//! `slewlab study mesh|dt`: the table, the HDF5 file and the PNG of a convergence study.
+//! `slewlab study mesh|dt|decay|gains`: the tables, HDF5 files and PNGs of the studies
+//! in [`crate::analysis`].
 
-use crate::cli::{load, CliError, StudyArgs, StudyCommand};
+use super::progress::Progress;
+use super::{load, CliError, DecayArgs, GainArgs, StudyArgs, StudyCommand};
+use crate::analysis::decay::decay;
+use crate::analysis::gains::{sweep, variants};
+use crate::analysis::study::{run_study, StudyError, StudyKind, STUDY_SIGNALS};
 use crate::io::TableFile;
 use crate::plot::{loglog, Series};
-use crate::progress::Progress;
 use crate::scenario::Overrides;
-use crate::study::{run_study, StudyError, StudyKind, STUDY_SIGNALS};
 use std::path::PathBuf;
 
 fn list(key: &str, text: &str) -> Result<Vec<f64>, CliError> {
@@ -25,8 +28,8 @@ pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
     let (kind, a) = match cmd {
         StudyCommand::Mesh(a) => (StudyKind::Mesh, a),
         StudyCommand::Dt(a) => (StudyKind::Dt, a),
-        StudyCommand::Decay(a) => return crate::decay::run(a),
-        StudyCommand::Gains(a) => return crate::gains::run(a),
+        StudyCommand::Decay(a) => return run_decay(a),
+        StudyCommand::Gains(a) => return run_gains(a),
     };
     run_kind(kind, a)
 }
@@ -95,7 +98,8 @@ fn run_kind(kind: StudyKind, a: &StudyArgs) -> Result<(), CliError> {
             .sum(),
     };
     let progress = Progress::new(total, &format!("study {}", kind.name()), a.quiet);
-    let study = run_study(&sc.text, &source, &sc.name, kind, &values, &base, &progress);
+    let watch = || Box::new(progress.ticker()) as Box<dyn crate::sim::Observer>;
+    let study = run_study(&sc.text, &source, &sc.name, kind, &values, &base, &watch);
     progress.finish();
     let study = study.map_err(|e| match e {
         StudyError::Input(m) => CliError::Input(m),
@@ -198,4 +202,157 @@ fn single(key: &str, v: &[f64]) -> Result<f64, CliError> {
             "`{key}` = {v:?}: this study takes a single value here"
         ))),
     }
+}
+
+/// `study decay`: one row a scenario, printed as each is done.
+fn run_decay(a: &DecayArgs) -> Result<(), CliError> {
+    let ov = Overrides {
+        elements: a.elements,
+        t_end: a.t_end,
+        ..Default::default()
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("slewlab-study-decay.h5"));
+    let table = TableFile::create(&out, a.force)?;
+    println!(
+        "{:<24} {:>6} {:>12} {:>12} {:>8} {:>24} {:>10} {:>10} {:>24}",
+        "scenario",
+        "M",
+        "fitted rate",
+        "2|Re s|",
+        "ratio",
+        "slowest pole",
+        "delta open",
+        "delta CL",
+        "first flexible pole (CL)"
+    );
+    let mut names = Vec::new();
+    let (mut fitted, mut predicted, mut d_open, mut d_closed) = (vec![], vec![], vec![], vec![]);
+    for path in &a.scenarios {
+        let sc = load(Some(path), &ov)?;
+        let d = decay(&sc)?;
+        let slow = d.slowest;
+        println!(
+            "{:<24} {:>6} {:>12.5e} {:>12.5e} {:>8.4} {:>24} {:>10.5} {:>10.5} {:>24}",
+            sc.name,
+            d.kind,
+            d.fitted_rate,
+            d.predicted_rate,
+            d.fitted_rate / d.predicted_rate,
+            format!("{:+.5} {:+.5}i", slow.re, slow.im),
+            d.decrement_open,
+            d.decrement_closed,
+            d.first_flexible
+                .map_or("-".to_string(), |s| format!("{:+.4} {:+.4}i", s.re, s.im))
+        );
+        names.push(sc.name.clone());
+        fitted.push(d.fitted_rate);
+        predicted.push(d.predicted_rate);
+        d_open.push(d.decrement_open);
+        d_closed.push(d.decrement_closed);
+    }
+    table.attr("/", "software", "slewlab")?;
+    table.attr("/", "scenarios", &names.join(", "))?;
+    table.dataset(
+        "decay/fitted_rate",
+        &fitted,
+        "1/s",
+        "-slope of ln M over the second half of each run",
+    )?;
+    table.dataset(
+        "decay/predicted_rate",
+        &predicted,
+        "1/s",
+        "2 |Re s| of the slowest FE closed-loop pole",
+    )?;
+    table.dataset(
+        "decrement/open_loop",
+        &d_open,
+        "1",
+        "log decrement of the first flexible mode, hub free",
+    )?;
+    table.dataset(
+        "decrement/closed_loop",
+        &d_closed,
+        "1",
+        "log decrement of the first flexible mode in closed loop",
+    )?;
+    let p = table.finish()?;
+    println!(
+        "M ~ exp(-r t) fitted over the second half of each run; a law with an equilibrium offset or integral action need not drain M to zero."
+    );
+    println!("wrote {}", p.display());
+    Ok(())
+}
+
+/// `study gains`: the sweep's table and HDF5 file.
+fn run_gains(a: &GainArgs) -> Result<(), CliError> {
+    let values: Vec<f64> = a
+        .values
+        .split(',')
+        .map(|v| {
+            v.trim().parse::<f64>().map_err(|_| {
+                CliError::Input(format!(
+                    "`--values` = {}: `{}` is not a number",
+                    a.values,
+                    v.trim()
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let ov = Overrides {
+        elements: a.elements,
+        t_end: a.t_end,
+        ..Default::default()
+    };
+    let base = load(Some(&a.scenario), &ov)?;
+    let source = a.scenario.display().to_string();
+    let variants = variants(&base, &source, &a.key, &values, &ov)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("slewlab-study-gains-{}.h5", base.name)));
+    let table = TableFile::create(&out, a.force)?;
+    let runs = sweep(&variants);
+    println!(
+        "gain sweep of law.{} in {} to t = {} s (variants run in parallel)",
+        a.key, base.name, base.config.t_end
+    );
+    println!(
+        "{:>12} {:>30} {:>16} {:>12} {:>12} {:>12}",
+        a.key, "certificate", "final theta", "peak tau", "M(end)/M(0)", "decay rate"
+    );
+    let mut cols = vec![Vec::new(); 4];
+    for (v, r) in values.iter().zip(runs) {
+        let r = r?;
+        let (cert, th, tau, ratio, rate) = (
+            r.certificate,
+            r.final_theta,
+            r.peak_tau,
+            r.lyapunov_ratio,
+            r.decay_rate,
+        );
+        println!("{v:>12} {cert:>30} {th:>16.6e} {tau:>12.5e} {ratio:>12.4e} {rate:>12.5e}");
+        for (c, x) in cols.iter_mut().zip([th, tau, ratio, rate]) {
+            c.push(x);
+        }
+    }
+    table.attr("/", "software", "slewlab")?;
+    table.attr("/", "scenario", &base.text)?;
+    table.attr("/", "key", &format!("law.{}", a.key))?;
+    table.dataset("values", &values, "law units", "the swept values")?;
+    table.dataset("final_theta", &cols[0], "rad", "theta at t_end")?;
+    table.dataset("peak_tau", &cols[1], "N m", "max |tau|")?;
+    table.dataset("lyapunov_ratio", &cols[2], "1", "M(t_end) / M(0)")?;
+    table.dataset(
+        "decay_rate",
+        &cols[3],
+        "1/s",
+        "-slope of ln M over the second half",
+    )?;
+    let p = table.finish()?;
+    println!("wrote {}", p.display());
+    Ok(())
 }

@@ -472,3 +472,77 @@ pub fn pencil_triplets_factored(
     }
     (a, e, dim, dim - r)
 }
+
+/// A scenario's FE spectrum (`slewlab modes`), optionally with the exact roots of the
+/// continuum model next to it.
+#[derive(Debug, Clone)]
+pub struct Spectrum {
+    /// Vehicle (free hub, undamped) modes, rigid rotation excluded.
+    pub modes: Vec<Mode>,
+    /// Cantilever (clamped hub, undamped) frequencies (Hz).
+    pub cantilever_hz: Vec<f64>,
+    /// Closed-loop poles, sorted by `|s|` (1/s), with the scenario's root forces.
+    pub poles: Vec<Complex<f64>>,
+    /// With `exact`: the first `count` of each refined to the exact roots (`None` where
+    /// the refinement did not converge). Empty otherwise.
+    pub exact_open_hz: Vec<Option<f64>>,
+    pub exact_cantilever_hz: Vec<Option<f64>>,
+    pub exact_poles: Vec<Option<Complex<f64>>>,
+}
+
+/// The FE spectrum of `sc`, and with `exact` its first `count` values refined to the exact
+/// roots: undamped for the frequencies, with the scenario's damping for the poles.
+pub fn spectrum(
+    sc: &crate::scenario::Scenario,
+    count: usize,
+    exact: bool,
+) -> Result<Spectrum, SolverError> {
+    use super::exact::{refine_hz, ExactModel, Problem};
+    use crate::sim::RootForces;
+    let plant = sc.plant();
+    let modes = vehicle_modes(&plant)?;
+    let cant = cantilever_hz(&plant)?;
+    let law = sc.law.controller().law();
+    let loop_t = match sc.config.ablation.root_forces {
+        RootForces::Reaction => LoopT::Reaction,
+        RootForces::ShapeDerivatives => {
+            LoopT::ShapeDerivatives(plant.derivative_torque_coefficients(), plant.damp_stiff())
+        }
+    };
+    let poles = closed_loop_poles_with(&plant, &law, loop_t)?;
+    let mut undamped = sc.plant.clone();
+    undamped.eta = 0.0;
+    undamped.rayleigh_alpha = 0.0;
+    undamped.rayleigh_beta = 0.0;
+    let (exact_open_hz, exact_cantilever_hz, exact_poles) = if exact {
+        let free = ExactModel::new(&undamped, Problem::FreeHub);
+        let clamped = ExactModel::new(&undamped, Problem::Clamped);
+        let closed = ExactModel::new(&sc.plant, Problem::ClosedLoop(law.clone()));
+        (
+            modes
+                .iter()
+                .take(count)
+                .map(|m| refine_hz(&free, m.hz))
+                .collect(),
+            cant.iter()
+                .take(count)
+                .map(|&f| refine_hz(&clamped, f))
+                .collect(),
+            poles
+                .iter()
+                .take(count)
+                .map(|&s| closed.refine(s).map(|(r, _)| r))
+                .collect(),
+        )
+    } else {
+        (vec![], vec![], vec![])
+    };
+    Ok(Spectrum {
+        modes,
+        cantilever_hz: cant,
+        poles,
+        exact_open_hz,
+        exact_cantilever_hz,
+        exact_poles,
+    })
+}

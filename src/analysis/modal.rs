@@ -3,7 +3,7 @@
 //! the converged FE model (`slewlab compare-modal`).
 //!
 //! Mode `i` has the hub rotation `Theta_i`, the absolute deflection `Y_i(x)` (from the null
-//! vector of [`crate::exact`]'s characteristic matrix at `s = j w_i`), the modal mass
+//! vector of [`super::exact`]'s characteristic matrix at `s = j w_i`), the modal mass
 //! `M_i = I_r Theta_i^2 + int rhoA Y_i^2 + m Y_i(L)^2 + J Y_i'(L)^2` and stiffness
 //! `w_i^2 M_i`; mode 0 is the rigid rotation. With Kelvin-Voigt damping, which is
 //! stiffness-proportional and so stays modal, the coordinates `eta` obey
@@ -20,7 +20,7 @@
 //! discretization error beyond that of the inputs.
 
 use crate::control::{Controller, LinearLaw};
-use crate::exact::{krylov, ExactModel, Problem};
+use super::exact::{krylov, ExactModel, Problem};
 use crate::plant::PlantParams;
 use nalgebra::{Complex, DMatrix, DVector};
 

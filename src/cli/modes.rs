@@ -1,11 +1,11 @@
 //! `slewlab modes`: the FE model's frequencies and poles, and with `--exact` the exact
-//! roots of the continuum model next to them.
+//! roots of the continuum model next to them ([`crate::analysis::modes::spectrum`]), as a
+//! table or JSON.
 
-use crate::cli::{load, CliError, ModesArgs};
-use crate::exact::{refine_hz, ExactModel, Problem};
-use crate::modes::{cantilever_hz, closed_loop_poles_with, vehicle_modes, LoopT};
+use super::{load, CliError, ModesArgs};
+use crate::analysis::modes::spectrum;
 use crate::scenario::Overrides;
-use crate::sim::{AlgebraicLoop, RootForces};
+use crate::sim::AlgebraicLoop;
 use nalgebra::Complex;
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -19,48 +19,11 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     };
     let sc = load(Some(&args.scenario), &ov)?;
     let plant = sc.plant();
-    let fail = |e: slewlab_solvers::SolverError| CliError::Run(e.to_string());
     let count = args.count as usize;
-    let modes = vehicle_modes(&plant).map_err(fail)?;
-    let cant = cantilever_hz(&plant).map_err(fail)?;
-    let law = sc.law.controller().law();
+    let sp = spectrum(&sc, count, args.exact).map_err(|e| CliError::Run(e.to_string()))?;
+    let (modes, cant, poles) = (&sp.modes, &sp.cantilever_hz, &sp.poles);
+    let (ex_open, ex_cant, ex_poles) = (&sp.exact_open_hz, &sp.exact_cantilever_hz, &sp.exact_poles);
     let ab = sc.config.ablation;
-    let loop_t = match ab.root_forces {
-        RootForces::Reaction => LoopT::Reaction,
-        RootForces::ShapeDerivatives => {
-            LoopT::ShapeDerivatives(plant.derivative_torque_coefficients(), plant.damp_stiff())
-        }
-    };
-    let poles = closed_loop_poles_with(&plant, &law, loop_t).map_err(fail)?;
-
-    // Exact values: undamped for the frequencies, the scenario's damping for the poles.
-    let mut undamped = sc.plant.clone();
-    undamped.eta = 0.0;
-    undamped.rayleigh_alpha = 0.0;
-    undamped.rayleigh_beta = 0.0;
-    let (ex_open, ex_cant, ex_poles) = if args.exact {
-        let free = ExactModel::new(&undamped, Problem::FreeHub);
-        let clamped = ExactModel::new(&undamped, Problem::Clamped);
-        let closed = ExactModel::new(&sc.plant, Problem::ClosedLoop(law.clone()));
-        (
-            modes
-                .iter()
-                .take(count)
-                .map(|m| refine_hz(&free, m.hz))
-                .collect(),
-            cant.iter()
-                .take(count)
-                .map(|&f| refine_hz(&clamped, f))
-                .collect(),
-            poles
-                .iter()
-                .take(count)
-                .map(|&s| closed.refine(s).map(|(r, _)| r))
-                .collect(),
-        )
-    } else {
-        (vec![], vec![], vec![])
-    };
 
     if args.json {
         let pair = |s: &Complex<f64>| vec![s.re, s.im];

@@ -1,0 +1,102 @@
+//! Gain sweeps: one law parameter over a list of values, the variants run in parallel
+//! (rayon) (`slewlab study gains`). Each variant is the scenario file with `[law].KEY`
+//! replaced, parsed and validated like any scenario, so a bad value gets the usual error
+//! with its key.
+
+use super::decay::fitted_rate;
+use super::AnalysisError;
+use crate::control::Verdict;
+use crate::scenario::{Overrides, Scenario};
+use crate::sim::record::Recorder;
+use rayon::prelude::*;
+
+/// The scenario text with `[law].key` (dotted for a law table, e.g. `filter.D`) set to `v`.
+pub fn with_gain(text: &str, key: &str, v: f64) -> Result<String, AnalysisError> {
+    let input = AnalysisError::Input;
+    let mut doc: toml::Value = toml::from_str(text)
+        .map_err(|e| input(format!("the scenario is not valid TOML: {e}")))?;
+    let mut node = doc
+        .get_mut("law")
+        .ok_or_else(|| input("the scenario has no [law] table".into()))?;
+    let parts: Vec<&str> = key.split('.').collect();
+    for p in &parts[..parts.len() - 1] {
+        node = node.get_mut(*p).ok_or_else(|| {
+            input(format!(
+                "`--key` = {key}: the scenario has no [law.{p}] table"
+            ))
+        })?;
+    }
+    let table = node
+        .as_table_mut()
+        .ok_or_else(|| input(format!("`--key` = {key}: not a key of a table")))?;
+    let last = parts[parts.len() - 1];
+    if !table.contains_key(last) {
+        return Err(input(format!(
+            "`--key` = {key}: the scenario's law has no key `{last}` to sweep"
+        )));
+    }
+    table.insert(last.to_string(), toml::Value::Float(v));
+    toml::to_string(&doc).map_err(|e| input(e.to_string()))
+}
+
+/// The variants of `base` with `[law].key` set to each of `values`, each parsed and
+/// validated; `source` names the file in their errors.
+pub fn variants(
+    base: &Scenario,
+    source: &str,
+    key: &str,
+    values: &[f64],
+    ov: &Overrides,
+) -> Result<Vec<Scenario>, AnalysisError> {
+    values
+        .iter()
+        .map(|&v| {
+            let text = with_gain(&base.text, key, v)?;
+            Ok(Scenario::parse(
+                &text,
+                &format!("{source} with law.{key} = {v}"),
+                &base.name,
+                ov,
+            )?)
+        })
+        .collect()
+}
+
+/// One variant's outcome.
+#[derive(Debug, Clone)]
+pub struct GainRun {
+    /// The stability condition and its verdict (`holds`, `FAILS`, `not certified`).
+    pub certificate: String,
+    pub final_theta: f64,
+    pub peak_tau: f64,
+    /// `M(t_end) / M(0)`.
+    pub lyapunov_ratio: f64,
+    /// `-d ln M / dt` over the second half of the run (1/s).
+    pub decay_rate: f64,
+}
+
+/// Runs every variant, in parallel; one result per variant, in order. Variants whose
+/// stability condition fails still run: the sweep reports their certificates.
+pub fn sweep(variants: &[Scenario]) -> Vec<Result<GainRun, AnalysisError>> {
+    variants
+        .par_iter()
+        .map(|sc| {
+            let cert = sc.law.controller().certificate();
+            let mut sim = sc.simulation()?;
+            let mut rec = Recorder::every(10);
+            let s = sim.run(&mut [&mut rec])?;
+            let verdict = match cert.verdict {
+                Verdict::Holds => "holds",
+                Verdict::Fails => "FAILS",
+                Verdict::NotCertified => "not certified",
+            };
+            Ok(GainRun {
+                certificate: format!("{} {verdict}", cert.condition),
+                final_theta: s.final_theta,
+                peak_tau: s.peak_tau,
+                lyapunov_ratio: s.m_end / s.m0,
+                decay_rate: fitted_rate(&rec),
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,40 @@
+//! Analyses of a scenario's model beyond one run: each takes plain option structs or
+//! scenarios, returns result structs and prints nothing. The CLI ([`crate::cli`]) formats
+//! the results and the HDF5 table writer ([`crate::io::TableFile`]) stores them.
+//!
+//! - [`modes`]: natural frequencies and closed-loop poles of the FE model;
+//! - [`exact`]: the exact roots of the continuum model's Laplace-domain boundary value
+//!   problem, and the refinement of FE values to them;
+//! - [`modal`]: the paper's truncated exact-modes model, simulated;
+//! - [`study`]: mesh and time-step convergence studies, with observed orders and the floor;
+//! - [`decay`]: the measured and predicted decay of the monitored function;
+//! - [`gains`]: gain sweeps;
+//! - [`bench`]: the cost of a step at a mesh size.
+
+pub mod bench;
+pub mod decay;
+pub mod exact;
+pub mod gains;
+pub mod modal;
+pub mod modes;
+pub mod study;
+
+use crate::scenario::ScenarioError;
+use crate::sim::SimError;
+use slewlab_solvers::SolverError;
+
+/// What can stop an analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    /// A request the analysis cannot serve (too large for a dense path, a key the scenario
+    /// lacks, ...), with the key, the value and the rule.
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A numerical failure of an eigenvalue or linear solve.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+}

@@ -1,0 +1,261 @@
+//! The default run, `slewlab run` and `slewlab resume`: a scenario's simulation with the
+//! HDF5 writer and the progress bar as observers, SIGINT/SIGTERM handling and the summary.
+
+use super::progress::Progress;
+use super::{load, CliError, ResumeArgs, RunOptions};
+use crate::control::Verdict;
+use crate::io::{H5File, Hdf5Writer};
+use crate::scenario::{Overrides, Scenario};
+use crate::sim::{Checkpoint, SimError, Simulation, Status};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// The options a run was started with, kept in its file (`run_options`) so that `resume`
+/// rebuilds the same model and run.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct RunRecord {
+    elements: Option<i64>,
+    dt: Option<f64>,
+    t_end: Option<f64>,
+    integrator: Option<String>,
+    save_every: u64,
+    strict_lyapunov: bool,
+    checkpoint_every: u64,
+}
+
+impl RunRecord {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            elements: self.elements,
+            dt: self.dt,
+            t_end: self.t_end,
+            integrator: self.integrator.clone(),
+        }
+    }
+}
+
+pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), CliError> {
+    let record = RunRecord {
+        elements: o.elements,
+        dt: o.dt,
+        t_end: o.t_end,
+        integrator: o.integrator.clone(),
+        save_every: o.save_every,
+        strict_lyapunov: o.strict_lyapunov,
+        checkpoint_every: o.checkpoint_every,
+    };
+    let mut sc = load(path, &record.overrides())?;
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("slewlab-{}.h5", sc.name)));
+    // Refuse a clobber or an unwritable path before any work is done.
+    let cert = sc.law.controller().certificate();
+    if cert.verdict == Verdict::Fails && !o.allow_uncertified {
+        return Err(CliError::Input(format!(
+            "the law fails its stability condition: {cert}; pass --allow-uncertified to run it anyway"
+        )));
+    }
+    let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
+    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
+    let sim = simulation(&mut sc, &record)?;
+    execute(&sc, sim, writer, None, o.quiet)
+}
+
+/// `slewlab resume FILE.h5`: continues an interrupted (or crashed, `FILE.h5.partial`) run
+/// from its checkpoint to t_end, in the same file.
+pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
+    let mut partial = a.file.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    let source = if a.file.exists() {
+        a.file.clone()
+    } else if partial.exists() {
+        partial.clone()
+    } else {
+        return Err(CliError::Input(format!(
+            "cannot resume {}: no such file (nor {})",
+            a.file.display(),
+            partial.display()
+        )));
+    };
+    let (text, record) = {
+        let f = H5File::open(&source)?;
+        let status = f.str_attr("", "status").unwrap_or_default();
+        if status == "complete" {
+            return Err(CliError::Input(format!(
+                "{} is complete (status complete): nothing to resume",
+                source.display()
+            )));
+        }
+        if !f.has("checkpoint") {
+            return Err(CliError::Input(format!(
+                "{} (status {status}) has no checkpoint: only runs stopped by a signal, or run with --checkpoint-every K, can be resumed",
+                source.display()
+            )));
+        }
+        let json = f.str_attr("", "run_options").unwrap_or_default();
+        let record: RunRecord = serde_json::from_str(&json).map_err(|e| {
+            CliError::Input(format!(
+                "{}: attribute run_options = {json:?} cannot be read: {e}",
+                source.display()
+            ))
+        })?;
+        (f.str_attr("", "scenario").unwrap_or_default(), record)
+    };
+    let stem = a.file.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    let mut sc = Scenario::parse(
+        &text,
+        &source.display().to_string(),
+        stem,
+        &record.overrides(),
+    )?;
+    // The checkpoint is checked against the model before the file is moved or changed.
+    let sim = simulation(&mut sc, &record)?;
+    let cp = Hdf5Writer::read_checkpoint(&source)?;
+    sim.check_checkpoint(&cp).map_err(|e| match e {
+        SimError::Resume(m) => CliError::Input(format!(
+            "cannot resume {}: {m}; the file is left as it was",
+            source.display()
+        )),
+        e => CliError::Sim(e),
+    })?;
+    let (mut writer, cp) = Hdf5Writer::reopen(&a.file, &source)?;
+    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
+    execute(&sc, sim, writer, Some(&cp), a.quiet)
+}
+
+/// The scenario's simulation with the run's own settings.
+fn simulation(sc: &mut Scenario, record: &RunRecord) -> Result<Simulation, CliError> {
+    sc.config.strict_lyapunov = record.strict_lyapunov;
+    sc.config.checkpoint_every = record.checkpoint_every;
+    Ok(sc.simulation()?)
+}
+
+/// Runs (or continues from `checkpoint`) with SIGINT/SIGTERM handling, a progress bar and the
+/// summary on stdout.
+fn execute(
+    sc: &Scenario,
+    mut sim: Simulation,
+    mut writer: Hdf5Writer,
+    checkpoint: Option<&Checkpoint>,
+    quiet: bool,
+) -> Result<(), CliError> {
+    // SIGINT and SIGTERM set a flag; the loop finishes its step, and the writer closes the
+    // file with every saved step, a checkpoint and status `interrupted`.
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))
+            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
+    }
+    sim.stop_when(stop);
+    let info = sim.info();
+    if !quiet {
+        println!(
+            "slewlab {}: {}, {}",
+            env!("CARGO_PKG_VERSION"),
+            sc.name,
+            info.law
+        );
+        println!(
+            "  mesh {} elements{} ({} DOFs), dt = {} s, {} steps, {}",
+            info.elements,
+            if sc.grading < 1.0 {
+                format!(" graded to the root (grading {})", sc.grading)
+            } else {
+                String::new()
+            },
+            info.dofs,
+            info.dt,
+            info.steps,
+            info.integrator.describe()
+        );
+        if let Some(c) = checkpoint {
+            println!(
+                "  resumed            from step {} (t = {:.6} s)",
+                c.step,
+                c.step as f64 * info.dt
+            );
+        }
+        println!("  certificate        {}", info.certificate);
+        if info.ablation.any() {
+            println!(
+                "  ABLATION           {}: the monitor's identity no longer holds by design",
+                info.ablation.describe()
+            );
+        }
+    }
+    let done = checkpoint.map_or(0, |c| c.step);
+    let progress = Progress::new(info.steps.saturating_sub(done), &sc.name, quiet);
+    let mut ticker = progress.ticker();
+    let s = match checkpoint {
+        Some(c) => sim.resume(&mut [&mut writer, &mut ticker], c),
+        None => sim.run(&mut [&mut writer, &mut ticker]),
+    };
+    progress.finish();
+    let s = s?;
+    if !quiet {
+        println!(
+            "  final theta        {:+.9e} rad at t = {} s",
+            s.final_theta, s.final_time
+        );
+        println!("  peak |tau|         {:.6e} N m", s.peak_tau);
+        println!(
+            "  {}(0), {}(end)     {:.9e} J, {:.9e} J",
+            s.lyapunov_kind, s.lyapunov_kind, s.m0, s.m_end
+        );
+        println!(
+            "  Lyapunov increases max {:.3e} J; {} step(s) above {:.3e} J (round-off tolerance)",
+            s.max_increase, s.violations, s.tolerance
+        );
+        if info.integrator.keeps_identity() {
+            println!(
+                "  identity residual  {:.2e} |M(0)| (largest |dM - dt rate|)",
+                s.max_identity_residual
+            );
+        } else {
+            println!(
+                "  numerical damping  {:.2e} |M(0)| (largest |dM - dt rate|; this scheme does not keep the identity)",
+                s.max_identity_residual
+            );
+        }
+        if s.law_updates > 0 {
+            println!(
+                "  law updates        {} (the monitor rebased after each)",
+                s.law_updates
+            );
+        }
+        let taken = s.steps - done;
+        println!(
+            "  steps              {}{} in {:.3} s wall ({:.0} steps/s), {} factorizations",
+            s.steps,
+            if done > 0 {
+                format!(" ({taken} after the resume)")
+            } else {
+                String::new()
+            },
+            s.wall_seconds,
+            taken as f64 / s.wall_seconds.max(1e-9),
+            s.factorizations
+        );
+        println!(
+            "  wrote {} (status {})",
+            writer.path().display(),
+            s.status.word()
+        );
+    }
+    match s.status {
+        Status::Complete => Ok(()),
+        Status::Diverged { step, time, reason } => Err(CliError::Run(format!(
+            "run diverged at step {step}, t = {time:.6} s: {reason}; {} keeps the steps saved so far",
+            writer.path().display()
+        ))),
+        Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),
+        Status::Interrupted { step, time } => Err(CliError::Interrupted(format!(
+            "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step, with status interrupted; continue it with `slewlab resume {}`",
+            writer.path().display(),
+            writer.path().display()
+        ))),
+    }
+}
