@@ -78,4 +78,37 @@ for c in "${cases[@]}"; do
   fi
   echo "same: $name ($(tail -1 "$work/new/$name.err"))"
 done
-echo "bitwise.sh: $runs runs, $files HDF5 files, all identical (work files in $work)"
+# The analyses: their tables on stdout and their HDF5 files (no timings in either, but
+# the study's costs, which are left out).
+fig4=$here/data/scenarios/fig4_pd.toml
+analyses=(
+  "modes|modes $fig4 --exact --count 6"
+  "modes-json|modes $fig4 --json --count 4"
+  "compare|compare-modal $fig4 --modes 1,2,4 --elements 32 --t-end 3"
+  "gains|study gains $fig4 --key k --values 0.3,0.55,1 --t-end 3"
+  "decay|study decay $fig4 $here/data/scenarios/fig5_filter.toml --elements 16 --t-end 4"
+  "mesh|study mesh $fig4 --elements 8,16,32 --t-end 2 --quiet"
+)
+for a in "${analyses[@]}"; do
+  IFS='|' read -r name cmd <<<"$a"
+  for side in old new; do
+    bin=$old; [ $side = new ] && bin=$new
+    out=()
+    case $name in modes*) ;; *) out=(--out "$work/$side/$name.h5" --force) ;; esac
+    # shellcheck disable=SC2086
+    "$bin" $cmd "${out[@]}" >"$work/$side/$name.out" 2>&1 || echo "exit $?" >>"$work/$side/$name.out"
+    sed -i -E -e "s#$work/$side/#$work/SIDE/#g" -e '/^ *(elements|dt) .*steps\/s/d' "$work/$side/$name.out"
+  done
+  if [ "$name" = mesh ]; then
+    # The cost columns are wall-clock: compare the errors and orders only.
+    for side in old new; do awk '{print $1, $2, $3, $4, $5}' "$work/$side/$name.out" >"$work/$side/$name.cols"; done
+    cmp -s "$work/old/$name.cols" "$work/new/$name.cols" || { echo "DIFFERENT: $name"; diff "$work/old/$name.out" "$work/new/$name.out" | head; exit 1; }
+  else
+    cmp -s "$work/old/$name.out" "$work/new/$name.out" || { echo "DIFFERENT: $name"; diff "$work/old/$name.out" "$work/new/$name.out" | head; exit 1; }
+  fi
+  if [ -f "$work/old/$name.h5" ] && [ "$name" != mesh ]; then
+    h5diff "$work/old/$name.h5" "$work/new/$name.h5" >/dev/null || { echo "DIFFERENT: $name.h5"; exit 1; }
+  fi
+  echo "same: $name"
+done
+echo "bitwise.sh: $runs runs, $files HDF5 files and ${#analyses[@]} analyses, all identical (work files in $work)"

@@ -5,13 +5,15 @@
 //! - [`modes`]: natural frequencies and closed-loop poles of the FE model;
 //! - [`exact`]: the exact roots of the continuum model's Laplace-domain boundary value
 //!   problem, and the refinement of FE values to them;
-//! - [`modal`]: the paper's truncated exact-modes model, simulated;
+//! - [`modal`]: the paper's truncated exact-modes model, simulated, and [`compare`]: it
+//!   against the converged FE model;
 //! - [`study`]: mesh and time-step convergence studies, with observed orders and the floor;
 //! - [`decay`]: the measured and predicted decay of the monitored function;
 //! - [`gains`]: gain sweeps;
 //! - [`bench`]: the cost of a step at a mesh size.
 
 pub mod bench;
+pub mod compare;
 pub mod decay;
 pub mod exact;
 pub mod gains;
@@ -37,4 +39,7 @@ pub enum AnalysisError {
     /// A numerical failure of an eigenvalue or linear solve.
     #[error(transparent)]
     Solver(#[from] SolverError),
+    /// Another numerical failure (a root search that did not converge, ...).
+    #[error("{0}")]
+    Failed(String),
 }

@@ -1,38 +1,12 @@
 //! `slewlab compare-modal`: what the paper's truncated-modes model costs against the
-//! converged FE model.
+//! converged FE model ([`crate::analysis::compare`]): the table, the HDF5 file and the PNG.
 
 use super::{load, CliError, CompareArgs};
+use crate::analysis::compare::{compare_modal, MAX_MODES, SIGNALS};
 use crate::io::TableFile;
-use crate::analysis::modal::{vehicle_modes_exact, ModalModel};
-use crate::analysis::modes::vehicle_modes;
 use crate::plot::{loglog, Series};
-use crate::sim::record::Recorder;
 use crate::scenario::Overrides;
 use std::path::PathBuf;
-
-/// (name, FE signal path, units) of the compared signals.
-const SIGNALS: [(&str, &str, &str); 6] = [
-    ("theta", "hub/theta", "rad"),
-    ("theta_dot", "hub/theta_dot", "rad/s"),
-    ("M0", "beam/root_moment", "N m"),
-    ("S0", "beam/root_shear", "N"),
-    ("tau", "hub/torque", "N m"),
-    ("M", "lyapunov/M", "J"),
-];
-
-/// The closed-form mode shapes cancel terms of size `e^(beta l)`: mode 8 keeps about 1e-6.
-const MAX_MODES: usize = 8;
-
-fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    let peak = b
-        .iter()
-        .fold(0.0f64, |m, x| m.max(x.abs()))
-        .max(f64::MIN_POSITIVE);
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-        / peak
-}
 
 pub fn run(a: &CompareArgs) -> Result<(), CliError> {
     let counts: Vec<usize> = a
@@ -71,16 +45,8 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
     }
     let table = TableFile::create(&out, a.force)?;
 
-    // The FE reference.
-    let mut sim = sc.simulation()?;
-    let mut rec = Recorder::every(1);
-    sim.run(&mut [&mut rec])?;
-    let fe_modes = vehicle_modes(&sc.plant()).map_err(|e| CliError::Run(e.to_string()))?;
-    let guesses: Vec<f64> = fe_modes.iter().map(|m| m.hz).collect();
-    let nmax = counts.iter().copied().max().unwrap_or(1);
-    let modes =
-        vehicle_modes_exact(&sc.plant, &guesses, nmax).map_err(|e| CliError::Run(e.to_string()))?;
-
+    let cmp = compare_modal(&sc, &counts)?;
+    let (rec, modes) = (&cmp.reference, &cmp.modes);
     println!(
         "compare-modal: {} to t = {} s; FE reference N = {} ({}); errors are max over time relative to the FE peak",
         sc.name,
@@ -95,39 +61,15 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
     println!(" {:>14}", "theta (rad)");
     let mut errors = vec![Vec::new(); SIGNALS.len()];
     let mut theta_abs = Vec::new();
-    for &n in &counts {
-        let model = ModalModel::new(&sc.plant, modes[..=n].to_vec())
-            .map_err(|e| CliError::Input(e.to_string()))?;
-        let mut law = sc.law.controller();
-        let tr = model.run(
-            law.as_mut(),
-            sc.initial.theta,
-            sc.initial.theta_dot,
-            sc.config.dt,
-            sc.config.steps(),
-            1,
-        );
-        let modal = [
-            &tr.theta,
-            &tr.theta_dot,
-            &tr.root_moment,
-            &tr.root_shear,
-            &tr.tau,
-            &tr.lyapunov,
-        ];
+    for t in &cmp.truncations {
+        let (n, tr) = (t.modes, &t.trace);
         print!("{n:>6}");
-        for (k, (_, path, _)) in SIGNALS.iter().enumerate() {
-            let e = rel_err(modal[k], rec.signal(path));
-            errors[k].push(e);
+        for (k, e) in t.errors.iter().enumerate() {
+            errors[k].push(*e);
             print!(" {e:>11.3e}");
         }
-        let ta = tr
-            .theta
-            .iter()
-            .zip(rec.signal("hub/theta"))
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        theta_abs.push(ta);
-        println!(" {ta:>14.3e}");
+        theta_abs.push(t.theta_abs);
+        println!(" {:>14.3e}", t.theta_abs);
         let g = format!("traces/modes_{n}");
         table.dataset(&format!("{g}/hub/theta"), &tr.theta, "rad", "modal model")?;
         table.dataset(&format!("{g}/hub/torque"), &tr.tau, "N m", "modal model")?;

@@ -357,6 +357,7 @@ impl From<AnalysisError> for CliError {
             AnalysisError::Scenario(e) => CliError::Scenario(e),
             AnalysisError::Sim(e) => CliError::Sim(e),
             AnalysisError::Solver(e) => CliError::Run(e.to_string()),
+            AnalysisError::Failed(m) => CliError::Run(m),
         }
     }
 }
