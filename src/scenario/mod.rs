@@ -1,0 +1,509 @@
+//! Scenario files: TOML in, validated simulation inputs out.
+//!
+//! ```toml
+//! name = "fig4_pd"            # optional; names the default output file
+//! [plant]                     # SI units
+//! Ir = 0.25                   # hub inertia (kg m^2)
+//! l0 = 0.1                    # hub radius (m)
+//! l = 1.0                     # beam length (m)
+//! EI = 0.045                  # bending stiffness (N m^2)
+//! rhoA = 0.2                  # mass per unit length (kg/m)
+//! eta = 0.005                 # Kelvin-Voigt damping time (s)
+//! # optional: rayleigh_alpha (1/s), rayleigh_beta (s), tip_mass (kg), tip_inertia (kg m^2)
+//! [mesh]
+//! elements = 64
+//! grading = 1.0               # optional: first element's length relative to a uniform mesh,
+//!                             # 0 < grading <= 1; nodes at l0 + l (g s + (1 - g) s^2)
+//! [time]
+//! dt = 0.001                  # s
+//! t_end = 30.0                # s
+//! integrator = "newmark"      # average acceleration; "hht" with optional hht_alpha in
+//!                             # [-1/3, 0] (default -0.05); "gauss" (Gauss-Legendre, order 4);
+//!                             # or "radau" (Radau IIA, order 3, L-stable)
+//! [initial]
+//! theta = -1.0471975511965976 # rad
+//! theta_dot = 0.0             # rad/s
+//! [law]
+//! kind = "constant_gain"      # Eq. 71; or "open_loop" with torque = tau or table = [[t, tau], ...]
+//! a = 1.0
+//! b = 21.0
+//! c = 0.3
+//! k = 0.55
+//! [force]                     # optional constant point force
+//! f = -0.01                   # N, positive towards increasing theta
+//! x_f = 0.6                   # m from the hub centre, l0 <= x_f <= l0 + l
+//! ```
+//!
+//! The general laws of Sec. III take their blocks as tables instead of presets (matrices as
+//! lists of rows; `kind = "combined"` takes any of them together):
+//!
+//! ```toml
+//! [law.filter]                # PR filter on the rate: A, B, C, D (or k1, T)
+//! A = [[-2.0]]
+//! B = [0.5]
+//! C = [1.0]
+//! D = 0.3
+//! [law.observer]              # Luenberger observer: D, E, G, L1, L2, z0 (or Lo, z0)
+//! [law.prefilter]             # prefilter: A, B, C, D, r, optional x0 (or zeta, omega, r)
+//! ```
+//!
+//! `[numerics]` selects the ablations of issue 4, which show why the design matters:
+//! `root_forces = "shape_derivatives"` (instead of `"reaction"`) and
+//! `algebraic_loop = "lagged"` (instead of `"implicit"`); Newmark family only. It also
+//! chooses how `"gauss"` and `"radau"` solve their stages: `stage_solve = "complex"` (one
+//! complex system, the default, the fastest) or `"real"` (both stages as one real system,
+//! with less round-off on meshes of thousands of elements; see the README).
+//!
+//! Unknown keys are errors. Validation collects every problem in the file and reports
+//! each with its key, its value and the rule it breaks.
+
+
+mod law;
+mod spec;
+
+use crate::control::{
+    ConstantGain, Controller, DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver,
+    OpenLoop, Prefilter, StateSpaceLaw,
+};
+use crate::plant::Plant;
+use crate::plant::{PlantParams, PointForce};
+use crate::sim::{
+    Ablation, AlgebraicLoop, InitialState, Integrator, RootForces, SimConfig, SimError, Simulation,
+    StageSolve,
+};
+use slewlab_solvers::hermite::Mesh;
+use slewlab_solvers::newmark::NewmarkParams;
+use std::fmt;
+
+use law::parse_law;
+use spec::*;
+
+/// The embedded default scenario, the paper's Fig. 4.
+pub const DEFAULT_FIG4: &str = include_str!("../../data/scenarios/fig4_pd.toml");
+
+/// Largest mesh accepted: beyond it memory, not accuracy, is what a run would measure.
+pub const MAX_ELEMENTS: usize = 1 << 22;
+
+/// One broken rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub key: String,
+    pub value: String,
+    pub rule: String,
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}` = {}: {}", self.key, self.value, self.rule)
+    }
+}
+
+/// Why a scenario was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// Not valid TOML, or keys and types that do not match the format.
+    #[error("{source_name}: {message}")]
+    Parse {
+        source_name: String,
+        message: String,
+    },
+    /// Well-formed but breaks rules; every problem is listed.
+    #[error("{source_name}: {} problem(s):\n{}", problems.len(), problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
+    Invalid {
+        source_name: String,
+        problems: Vec<Problem>,
+    },
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides {
+    pub elements: Option<i64>,
+    pub dt: Option<f64>,
+    pub t_end: Option<f64>,
+    pub integrator: Option<String>,
+}
+
+/// The law a scenario asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LawChoice {
+    ConstantGain(ConstantGain),
+    OpenLoop(OpenLoop),
+    LowPass(LowPassRate),
+    Observer(MinimalObserver),
+    Prefilter(Prefilter),
+    Integral(IntegralAction),
+    Multiplier(DiscreteMultiplier),
+    /// A general state-space law of Sec. III (filter, observer, prefilter or a combination).
+    StateSpace(Box<StateSpaceLaw>),
+}
+
+impl LawChoice {
+    /// A boxed controller.
+    pub fn controller(&self) -> Box<dyn Controller> {
+        match self {
+            LawChoice::ConstantGain(c) => Box::new(*c),
+            LawChoice::OpenLoop(o) => Box::new(o.clone()),
+            LawChoice::LowPass(c) => Box::new(*c),
+            LawChoice::Observer(c) => Box::new(*c),
+            LawChoice::Prefilter(c) => Box::new(*c),
+            LawChoice::Integral(c) => Box::new(*c),
+            LawChoice::Multiplier(c) => Box::new(*c),
+            LawChoice::StateSpace(c) => Box::new((**c).clone()),
+        }
+    }
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    /// The TOML text it came from, stored verbatim in the output.
+    pub text: String,
+    pub plant: PlantParams,
+    pub elements: usize,
+    /// First element's length relative to a uniform mesh (1 = uniform).
+    pub grading: f64,
+    pub config: SimConfig,
+    pub initial: InitialState,
+    pub law: LawChoice,
+}
+
+impl Scenario {
+    /// Parses and validates `text`; `source_name` names it in errors; `fallback_name` is
+    /// used when the file has no `name`.
+    pub fn parse(
+        text: &str,
+        source_name: &str,
+        fallback_name: &str,
+        ov: &Overrides,
+    ) -> Result<Self, ScenarioError> {
+        let (spec, unknown) = parse_spec(text).map_err(|message| ScenarioError::Parse {
+            source_name: source_name.into(),
+            message,
+        })?;
+        let mut v = Validator::default();
+        v.problems.extend(unknown);
+        let s = &spec;
+        let p = &s.plant;
+        v.positive("plant.Ir", p.ir);
+        v.non_negative("plant.l0", p.l0);
+        v.positive("plant.l", p.l);
+        v.positive("plant.EI", p.ei);
+        v.positive("plant.rhoA", p.rho_a);
+        v.non_negative("plant.eta", p.eta);
+        v.non_negative("plant.rayleigh_alpha", p.rayleigh_alpha);
+        v.non_negative("plant.rayleigh_beta", p.rayleigh_beta);
+        v.non_negative("plant.tip_mass", p.tip_mass);
+        v.non_negative("plant.tip_inertia", p.tip_inertia);
+
+        let elements = ov.elements.unwrap_or(s.mesh.elements);
+        let ekey = if ov.elements.is_some() {
+            "--elements"
+        } else {
+            "mesh.elements"
+        };
+        if elements < 1 || elements as u64 > MAX_ELEMENTS as u64 {
+            v.push(
+                ekey,
+                elements,
+                &format!("must be an integer with 1 <= elements <= {MAX_ELEMENTS}"),
+            );
+        }
+        let g = s.mesh.grading;
+        if v.finite("mesh.grading", g) && !(g > 0.0 && g <= 1.0) {
+            v.push(
+                "mesh.grading",
+                g,
+                "must satisfy 0 < grading <= 1 (1 = uniform)",
+            );
+        }
+        let dt = ov.dt.unwrap_or(s.time.dt);
+        let t_end = ov.t_end.unwrap_or(s.time.t_end);
+        v.positive(if ov.dt.is_some() { "--dt" } else { "time.dt" }, dt);
+        v.positive(
+            if ov.t_end.is_some() {
+                "--t-end"
+            } else {
+                "time.t_end"
+            },
+            t_end,
+        );
+        if dt > 0.0 && t_end > 0.0 && dt.is_finite() && t_end.is_finite() {
+            let steps = t_end / dt;
+            if steps > 1e10 {
+                v.push(
+                    "time.dt",
+                    dt,
+                    &format!("gives {steps:.3e} steps to t_end = {t_end}; at most 1e10"),
+                );
+            }
+        }
+        let integrator_name = ov
+            .integrator
+            .clone()
+            .unwrap_or_else(|| s.time.integrator.clone());
+        let ikey = if ov.integrator.is_some() {
+            "--integrator"
+        } else {
+            "time.integrator"
+        };
+        let integrator = match integrator_name.as_str() {
+            "newmark" => {
+                if let Some(a) = s.time.hht_alpha {
+                    v.push(
+                        "time.hht_alpha",
+                        a,
+                        "applies only with integrator = \"hht\"",
+                    );
+                }
+                Some(Integrator::average_acceleration())
+            }
+            "gauss" | "radau" => {
+                if let Some(a) = s.time.hht_alpha {
+                    v.push(
+                        "time.hht_alpha",
+                        a,
+                        "applies only with integrator = \"hht\"",
+                    );
+                }
+                Some(if integrator_name == "gauss" {
+                    Integrator::GaussLegendre2
+                } else {
+                    Integrator::RadauIIA2
+                })
+            }
+            "hht" => {
+                let a = s.time.hht_alpha.unwrap_or(-0.05);
+                match NewmarkParams::hht(a) {
+                    Ok(p) => Some(Integrator::Newmark(p)),
+                    Err(_) => {
+                        v.push("time.hht_alpha", a, "must satisfy -1/3 <= alpha <= 0");
+                        None
+                    }
+                }
+            }
+            other => {
+                v.push(
+                    ikey,
+                    format!("\"{other}\""),
+                    "must be \"newmark\", \"hht\", \"gauss\" or \"radau\"",
+                );
+                None
+            }
+        };
+        v.finite("initial.theta", s.initial.theta);
+        v.finite("initial.theta_dot", s.initial.theta_dot);
+
+        let law = parse_law(&s.law, p.ir, s.initial.theta, &mut v);
+        let force = s.force.as_ref().map(|f| {
+            v.finite("force.f", f.f);
+            let (lo, hi) = (p.l0, p.l0 + p.l);
+            if !(f.x_f >= lo && f.x_f <= hi) {
+                v.push(
+                    "force.x_f",
+                    f.x_f,
+                    &format!("must lie on the beam, l0 <= x_f <= l0 + l = [{lo}, {hi}]"),
+                );
+            }
+            PointForce { f: f.f, x_f: f.x_f }
+        });
+        let mut ablation = Ablation::default();
+        let mut stage_solve = StageSolve::Complex;
+        if let Some(nu) = &s.numerics {
+            match nu.stage_solve.as_deref() {
+                None | Some("complex") => {}
+                Some("real") => stage_solve = StageSolve::Real,
+                Some(other) => v.push(
+                    "numerics.stage_solve",
+                    format!("\"{other}\""),
+                    "must be \"complex\" (the stages as one complex system, the default) or \"real\" (both stages as one real system)",
+                ),
+            }
+            if nu.stage_solve.is_some() && !matches!(integrator_name.as_str(), "gauss" | "radau") {
+                v.push(
+                    "numerics.stage_solve",
+                    format!("\"{}\"", nu.stage_solve.as_deref().unwrap_or_default()),
+                    &format!("applies only with integrator = \"gauss\" or \"radau\", not \"{integrator_name}\""),
+                );
+            }
+            match nu.root_forces.as_deref() {
+                None | Some("reaction") => {}
+                Some("shape_derivatives") => ablation.root_forces = RootForces::ShapeDerivatives,
+                Some(other) => v.push(
+                    "numerics.root_forces",
+                    format!("\"{other}\""),
+                    "must be \"reaction\" (consistent reaction recovery) or \"shape_derivatives\" (the ablation)",
+                ),
+            }
+            match nu.algebraic_loop.as_deref() {
+                None | Some("implicit") => {}
+                Some("lagged") => ablation.algebraic_loop = AlgebraicLoop::Lagged,
+                Some(other) => v.push(
+                    "numerics.algebraic_loop",
+                    format!("\"{other}\""),
+                    "must be \"implicit\" or \"lagged\" (the ablation)",
+                ),
+            }
+            if ablation.any() && !matches!(integrator, Some(Integrator::Newmark(_))) {
+                v.push(
+                    "[numerics]",
+                    ablation.describe(),
+                    &format!("the ablations run with integrator = \"newmark\" or \"hht\" only, not \"{integrator_name}\""),
+                );
+            }
+        }
+        if !v.problems.is_empty() {
+            return Err(ScenarioError::Invalid {
+                source_name: source_name.into(),
+                problems: v.problems,
+            });
+        }
+        let mut config = SimConfig::new(dt, t_end);
+        config.integrator = integrator.expect("validated");
+        config.ablation = ablation;
+        config.stage_solve = stage_solve;
+        Ok(Scenario {
+            name: s.name.clone().unwrap_or_else(|| fallback_name.to_string()),
+            text: text.to_string(),
+            plant: PlantParams {
+                ir: p.ir,
+                l0: p.l0,
+                l: p.l,
+                ei: p.ei,
+                rho_a: p.rho_a,
+                eta: p.eta,
+                rayleigh_alpha: p.rayleigh_alpha,
+                rayleigh_beta: p.rayleigh_beta,
+                tip_mass: p.tip_mass,
+                tip_inertia: p.tip_inertia,
+                force,
+            },
+            elements: elements as usize,
+            grading: s.mesh.grading,
+            config,
+            initial: InitialState {
+                theta: s.initial.theta,
+                theta_dot: s.initial.theta_dot,
+            },
+            law: law.expect("validated"),
+        })
+    }
+
+    /// The plant on the scenario's (possibly graded) mesh.
+    pub fn plant(&self) -> Plant {
+        let mesh = Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading);
+        Plant::with_mesh(self.plant.clone(), mesh)
+    }
+
+    /// A simulation of the scenario with its own configuration: set up and factored.
+    pub fn simulation(&self) -> Result<Simulation, SimError> {
+        Simulation::new(
+            self.plant(),
+            self.law.controller(),
+            self.initial,
+            self.config,
+        )
+    }
+
+    /// The embedded default scenario (Fig. 4).
+    pub fn default_fig4(ov: &Overrides) -> Result<Self, ScenarioError> {
+        Self::parse(DEFAULT_FIG4, "embedded fig4_pd.toml", "fig4_pd", ov)
+    }
+}
+
+/// Deserializes the file, collecting every unknown key rather than stopping at the first:
+/// each is reported as a problem, its line set aside, and the file read again, so that a
+/// misspelt key and a bad value show up in one message. Any other error (syntax, a wrong type,
+/// a missing field) ends the reading, and is reported with the unknown keys found before it.
+#[derive(Default)]
+pub(super) struct Validator {
+    problems: Vec<Problem>,
+}
+
+impl Validator {
+    pub(super) fn push(&mut self, key: &str, value: impl fmt::Display, rule: &str) {
+        self.problems.push(Problem {
+            key: key.into(),
+            value: value.to_string(),
+            rule: rule.into(),
+        });
+    }
+
+    pub(super) fn finite(&mut self, key: &str, x: f64) -> bool {
+        if x.is_finite() {
+            true
+        } else {
+            self.push(key, x, "must be a finite number");
+            false
+        }
+    }
+
+    pub(super) fn positive(&mut self, key: &str, x: f64) {
+        if self.finite(key, x) && x <= 0.0 {
+            self.push(key, x, "must be > 0");
+        }
+    }
+
+    pub(super) fn non_negative(&mut self, key: &str, x: f64) {
+        if self.finite(key, x) && x < 0.0 {
+            self.push(key, x, "must be >= 0");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_parses_to_the_benchmark() {
+        let s = Scenario::default_fig4(&Overrides::default()).unwrap();
+        assert_eq!(s.plant, PlantParams::benchmark());
+        assert_eq!(s.law, LawChoice::ConstantGain(ConstantGain::paper()));
+        assert_eq!(s.name, "fig4_pd");
+        assert!((s.initial.theta + std::f64::consts::FRAC_PI_3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn every_problem_is_reported() {
+        let text = DEFAULT_FIG4
+            .replace("EI = 0.045", "EI = -1.0")
+            .replace("elements = 64", "elements = 0")
+            .replace("b = 21.0", "b = 0.0");
+        let e = Scenario::parse(&text, "t.toml", "t", &Overrides::default()).unwrap_err();
+        let ScenarioError::Invalid { problems, .. } = &e else {
+            panic!("{e}")
+        };
+        let keys: Vec<_> = problems.iter().map(|p| p.key.as_str()).collect();
+        assert_eq!(keys, ["plant.EI", "mesh.elements", "law.b"], "{e}");
+        assert!(
+            e.to_string().contains("`plant.EI` = -1: must be > 0"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn stage_solve_is_read_from_numerics() {
+        let default = Scenario::default_fig4(&Overrides::default()).unwrap();
+        assert_eq!(default.config.stage_solve, StageSolve::Complex);
+        let text = DEFAULT_FIG4.replace(
+            "[initial]",
+            "[numerics]\nstage_solve = \"real\"\n\n[initial]",
+        );
+        let s = Scenario::parse(&text, "t.toml", "t", &Overrides::default()).unwrap();
+        assert_eq!(s.config.stage_solve, StageSolve::Real);
+    }
+
+    #[test]
+    fn unknown_key_is_refused_with_its_name() {
+        let text = DEFAULT_FIG4.replace("eta = 0.005", "eta = 0.005\nzeta = 1.0");
+        let e = Scenario::parse(&text, "t.toml", "t", &Overrides::default()).unwrap_err();
+        // Reported as a problem of its table, alongside any others.
+        let ScenarioError::Invalid { problems, .. } = &e else {
+            panic!("expected a list of problems, got {e}");
+        };
+        assert_eq!(problems.len(), 1, "{e}");
+        assert_eq!(problems[0].key, "plant.zeta");
+    }
+}
+

@@ -1,0 +1,379 @@
+//! The scenario file as it is written: the serde structs of its tables, parsed with
+//! unknown keys refused, and the rules each numeric key must meet.
+
+use super::Problem;
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PlantSpec {
+    #[serde(rename = "Ir")]
+    pub(super) ir: f64,
+    pub(super) l0: f64,
+    pub(super) l: f64,
+    #[serde(rename = "EI")]
+    pub(super) ei: f64,
+    #[serde(rename = "rhoA")]
+    pub(super) rho_a: f64,
+    pub(super) eta: f64,
+    #[serde(default)]
+    pub(super) rayleigh_alpha: f64,
+    #[serde(default)]
+    pub(super) rayleigh_beta: f64,
+    #[serde(default)]
+    pub(super) tip_mass: f64,
+    #[serde(default)]
+    pub(super) tip_inertia: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MeshSpec {
+    pub(super) elements: i64,
+    #[serde(default = "one")]
+    pub(super) grading: f64,
+}
+
+pub(super) fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TimeSpec {
+    pub(super) dt: f64,
+    pub(super) t_end: f64,
+    #[serde(default = "default_integrator")]
+    pub(super) integrator: String,
+    pub(super) hht_alpha: Option<f64>,
+}
+
+pub(super) fn default_integrator() -> String {
+    "newmark".into()
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct InitialSpec {
+    pub(super) theta: f64,
+    pub(super) theta_dot: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct LawSpec {
+    pub(super) kind: String,
+    pub(super) a: Option<f64>,
+    pub(super) b: Option<f64>,
+    pub(super) c: Option<f64>,
+    pub(super) k: Option<f64>,
+    pub(super) k1: Option<f64>,
+    #[serde(rename = "T")]
+    pub(super) t: Option<f64>,
+    #[serde(rename = "Lo")]
+    pub(super) lo: Option<f64>,
+    pub(super) z0: Option<f64>,
+    pub(super) zeta: Option<f64>,
+    pub(super) omega: Option<f64>,
+    pub(super) r: Option<f64>,
+    pub(super) c2: Option<f64>,
+    pub(super) settle_rate: Option<f64>,
+    pub(super) settle_time: Option<f64>,
+    pub(super) torque: Option<f64>,
+    pub(super) table: Option<Vec<[f64; 2]>>,
+    pub(super) filter: Option<FilterSpec>,
+    pub(super) observer: Option<ObserverSpec>,
+    pub(super) prefilter: Option<PrefilterSpec>,
+}
+
+/// `[law.filter]`: a PR filter as matrices (`A`, `B`, `C`, `D`, `position_only`) or the
+/// Eq. 72 preset (`k1`, `T`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FilterSpec {
+    #[serde(rename = "A")]
+    pub(super) a: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "B")]
+    pub(super) b: Option<Vec<f64>>,
+    #[serde(rename = "C")]
+    pub(super) c: Option<Vec<f64>>,
+    #[serde(rename = "D")]
+    pub(super) d: Option<f64>,
+    pub(super) position_only: Option<bool>,
+    pub(super) k1: Option<f64>,
+    #[serde(rename = "T")]
+    pub(super) t: Option<f64>,
+}
+
+/// `[law.observer]`: a Luenberger observer (`D`, `E`, `G`, `L1`, `L2`, `z0`) or the
+/// minimal-order preset (`Lo`, `z0`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ObserverSpec {
+    #[serde(rename = "D")]
+    pub(super) d: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "E")]
+    pub(super) e: Option<Vec<f64>>,
+    #[serde(rename = "G")]
+    pub(super) g: Option<Vec<f64>>,
+    #[serde(rename = "L1")]
+    pub(super) l1: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "L2")]
+    pub(super) l2: Option<Vec<f64>>,
+    pub(super) z0: Option<OneOrMany>,
+    #[serde(rename = "Lo")]
+    pub(super) lo: Option<f64>,
+}
+
+/// `[law.prefilter]`: a stable prefilter (`A`, `B`, `C`, `D`, `r`, optional `x0`) or the
+/// second-order preset (`zeta`, `omega`, `r`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PrefilterSpec {
+    #[serde(rename = "A")]
+    pub(super) a: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "B")]
+    pub(super) b: Option<Vec<f64>>,
+    #[serde(rename = "C")]
+    pub(super) c: Option<Vec<f64>>,
+    #[serde(rename = "D")]
+    pub(super) d: Option<f64>,
+    pub(super) r: Option<f64>,
+    pub(super) x0: Option<Vec<f64>>,
+    pub(super) zeta: Option<f64>,
+    pub(super) omega: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub(super) enum OneOrMany {
+    One(f64),
+    Many(Vec<f64>),
+}
+
+impl LawSpec {
+    // Every numeric key, by its name in the file.
+    pub(super) fn numbers(&self) -> [(&'static str, Option<f64>); 15] {
+        [
+            ("a", self.a),
+            ("b", self.b),
+            ("c", self.c),
+            ("k", self.k),
+            ("k1", self.k1),
+            ("T", self.t),
+            ("Lo", self.lo),
+            ("z0", self.z0),
+            ("zeta", self.zeta),
+            ("omega", self.omega),
+            ("r", self.r),
+            ("c2", self.c2),
+            ("settle_rate", self.settle_rate),
+            ("settle_time", self.settle_time),
+            ("torque", self.torque),
+        ]
+    }
+}
+
+/// `[numerics]`: the ablations of issue 4.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct NumericsSpec {
+    pub(super) root_forces: Option<String>,
+    pub(super) algebraic_loop: Option<String>,
+    pub(super) stage_solve: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ForceSpec {
+    pub(super) f: f64,
+    pub(super) x_f: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ScenarioSpec {
+    pub(super) name: Option<String>,
+    pub(super) plant: PlantSpec,
+    pub(super) mesh: MeshSpec,
+    pub(super) time: TimeSpec,
+    pub(super) initial: InitialSpec,
+    pub(super) law: LawSpec,
+    pub(super) force: Option<ForceSpec>,
+    pub(super) numerics: Option<NumericsSpec>,
+}
+
+/// Command-line overrides of scenario keys.
+
+pub(super) fn parse_spec(text: &str) -> Result<(ScenarioSpec, Vec<Problem>), String> {
+    const MAX_UNKNOWN: usize = 64;
+    let mut t = text.to_string();
+    let mut unknown = Vec::new();
+    let mut messages = Vec::new();
+    loop {
+        let e = match toml::from_str::<ScenarioSpec>(&t) {
+            Ok(spec) => return Ok((spec, unknown)),
+            Err(e) => e,
+        };
+        let field = e
+            .message()
+            .strip_prefix("unknown field `")
+            .and_then(|m| m.split('`').next())
+            .map(str::to_string);
+        match (field, e.span()) {
+            (Some(field), Some(span)) if unknown.len() < MAX_UNKNOWN => {
+                let start = t[..span.start].rfind('\n').map_or(0, |i| i + 1);
+                let end = t[span.start..]
+                    .find('\n')
+                    .map_or(t.len(), |i| span.start + i);
+                let line = t[..start].matches('\n').count() + 1;
+                let table = t[..start]
+                    .lines()
+                    .rev()
+                    .map(str::trim)
+                    .find(|l| l.starts_with('['))
+                    .map(|l| {
+                        l.split(']')
+                            .next()
+                            .unwrap_or("")
+                            .trim_start_matches('[')
+                            .trim()
+                    })
+                    .unwrap_or("")
+                    .to_string();
+                let key = if table.is_empty() {
+                    field
+                } else {
+                    format!("{table}.{field}")
+                };
+                let rule = e.message().replacen(
+                    &format!("unknown field `{}`", key.rsplit('.').next().unwrap_or("")),
+                    &format!("is not a key here (line {line})"),
+                    1,
+                );
+                unknown.push(Problem {
+                    key,
+                    value: "(set)".into(),
+                    rule,
+                });
+                // Blank the line, keeping the byte offsets (and so the line numbers) of the
+                // rest for later errors.
+                let blank: String = t[start..end].chars().map(|_| ' ').collect();
+                t.replace_range(start..end, &blank);
+            }
+            _ => {
+                messages.extend(unknown.iter().map(|p| p.to_string()));
+                messages.push(e.to_string().trim_end().to_string());
+                return Err(if messages.len() == 1 {
+                    messages.remove(0)
+                } else {
+                    format!(
+                        "{} problem(s):\n{}",
+                        messages.len(),
+                        messages
+                            .iter()
+                            .map(|m| format!("  - {}", m.replace('\n', "\n    ")))
+                            .collect::<Vec<_>>()
+                            .join("\n")
+                    )
+                });
+            }
+        }
+    }
+}
+
+/// The numeric keys each kind takes, and the rule for each.
+pub(super) const LAW_KEYS: &[(&str, &[(&str, Rule)])] = &[
+    (
+        "constant_gain",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            // k < 0 is admitted: its certificate (Eq. 7) fails, so it runs only with
+            // --allow-uncertified.
+            ("k", Rule::Finite),
+        ],
+    ),
+    (
+        "pr_filter",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            // k1 <= 0 is admitted: the certificate then refuses the filter as not positive real.
+            ("k1", Rule::Finite),
+            ("T", Rule::Positive),
+        ],
+    ),
+    (
+        "observer",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("k", Rule::Positive),
+            ("Lo", Rule::Positive),
+            ("z0", Rule::Finite),
+        ],
+    ),
+    (
+        "prefilter",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("k", Rule::Positive),
+            ("zeta", Rule::Positive),
+            ("omega", Rule::Positive),
+            ("r", Rule::Finite),
+        ],
+    ),
+    (
+        "integral",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::NonNegative),
+            ("c2", Rule::NonNegative),
+            ("k", Rule::NonNegative),
+        ],
+    ),
+    (
+        "multiplier",
+        &[
+            ("a", Rule::Positive),
+            ("b", Rule::Positive),
+            ("c", Rule::Positive),
+            ("k", Rule::NonNegative),
+            ("settle_rate", Rule::Positive),
+            ("settle_time", Rule::Positive),
+        ],
+    ),
+    ("open_loop", &[("torque", Rule::OptionalFinite)]),
+    // Sec. III.D: the blocks come from [law.filter], [law.observer] and [law.prefilter].
+    ("combined", GENERAL_KEYS),
+];
+
+/// The law-level keys of a law whose blocks are given as tables. `k` is the static rate
+/// gain, required exactly when there is no filter (checked in `parse_state_space`).
+pub(super) const GENERAL_KEYS: &[(&str, Rule)] = &[
+    ("a", Rule::Positive),
+    ("b", Rule::Positive),
+    ("c", Rule::NonNegative),
+    ("k", Rule::OptionalFinite),
+];
+
+/// Largest order of a controller block: the Kronecker solves cost O(n^6).
+pub const MAX_BLOCK_ORDER: usize = 20;
+
+#[derive(Clone, Copy)]
+pub(super) enum Rule {
+    Positive,
+    NonNegative,
+    Finite,
+    OptionalFinite,
+}
+
+// `theta0` (the initial angle) is where the prefilter starts; `ir` is the hub inertia the
+// observer is designed with.
