@@ -113,3 +113,8 @@ pub fn succeeded(out: &std::process::Output) -> String {
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
+
+/// The path of a scenario file in `data/scenarios`.
+pub fn scenario(name: &str) -> String {
+    format!("{}/data/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}

@@ -1,6 +1,7 @@
 //! `slewlab bench`: the table, JSON and HDF5 file of [`crate::analysis::bench`].
 
-use super::{load, BenchArgs, CliError};
+use super::args::BenchArgs;
+use super::input::{load, CliError};
 use crate::analysis::bench::{loglog_slope, time_level};
 use crate::io::TableFile;
 use crate::scenario::Overrides;

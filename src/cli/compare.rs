@@ -1,7 +1,8 @@
 //! `slewlab compare-modal`: what the paper's truncated-modes model costs against the
 //! converged FE model ([`crate::analysis::compare`]): the table, the HDF5 file and the PNG.
 
-use super::{load, CliError, CompareArgs};
+use super::args::CompareArgs;
+use super::input::{load, CliError};
 use crate::analysis::compare::{compare_modal, MAX_MODES, SIGNALS};
 use crate::io::TableFile;
 use crate::plot::{loglog, Series};

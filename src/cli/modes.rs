@@ -2,7 +2,8 @@
 //! roots of the continuum model next to them ([`crate::analysis::modes::spectrum`]), as a
 //! table or JSON.
 
-use super::{load, CliError, ModesArgs};
+use super::args::ModesArgs;
+use super::input::{load, CliError};
 use crate::analysis::modes::spectrum;
 use crate::scenario::Overrides;
 use crate::sim::AlgebraicLoop;

@@ -6,7 +6,8 @@
 //! Study, bench and modal-comparison files give their log-log charts. Everything is drawn
 //! from what the file holds, so a figure shows exactly what was written.
 
-use super::{CliError, FiguresArgs, PlotArgs};
+use super::args::{FiguresArgs, PlotArgs};
+use super::input::CliError;
 use crate::io::{FileKind, H5File, Hdf5Writer};
 use crate::plot::{loglog, semilogy, time_panels, Panel, Series};
 use super::progress::Progress;

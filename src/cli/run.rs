@@ -2,7 +2,8 @@
 //! HDF5 writer and the progress bar as observers, SIGINT/SIGTERM handling and the summary.
 
 use super::progress::Progress;
-use super::{load, CliError, ResumeArgs, RunOptions};
+use super::args::{ResumeArgs, RunOptions};
+use super::input::{load, CliError};
 use crate::control::Verdict;
 use crate::io::{H5File, Hdf5Writer};
 use crate::scenario::{Overrides, Scenario};

@@ -2,7 +2,8 @@
 //! in [`crate::analysis`].
 
 use super::progress::Progress;
-use super::{load, CliError, DecayArgs, GainArgs, StudyArgs, StudyCommand};
+use super::args::{DecayArgs, GainArgs, StudyArgs, StudyCommand};
+use super::input::{load, CliError};
 use crate::analysis::decay::decay;
 use crate::analysis::gains::{sweep, variants};
 use crate::analysis::study::{run_study, StudyError, StudyKind, STUDY_SIGNALS};

@@ -1,6 +1,6 @@
 //! The constant-gain law, Eq. 71.
 
-use super::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
+use super::controller::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
 
 /// `tau = -(1/a) [c theta + k thetadot + (b - a)(l0 S0 - M0)]` (Eq. 71).
 ///

@@ -6,7 +6,7 @@
 //! change of the monitored function, because the function is quadratic and the closed loop
 //! is linear.
 
-use super::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
+use super::controller::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
 use nalgebra::DMatrix;
 use slewlab_solvers::theorem1::null_space_inclusion;
 

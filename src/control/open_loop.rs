@@ -1,6 +1,6 @@
 //! Open loop: a prescribed torque history.
 
-use super::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
+use super::controller::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
 
 /// A torque history `tau(t)`, linear between samples and held at the end values outside.
 #[derive(Debug, Clone, PartialEq)]

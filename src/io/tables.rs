@@ -2,7 +2,7 @@
 //! `NAME.partial` and renamed when complete, like a run's file.
 
 use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr};
-use super::OutputError;
+use super::hdf5_writer::OutputError;
 use std::path::{Path, PathBuf};
 
 /// An HDF5 file of named 1-D datasets and string attributes.

@@ -25,7 +25,7 @@
 //! `T = l0 S0 - M0 = r^T g`, which the hub equation `I_r thetaddot = tau - T` (Eq. 73)
 //! balances to round-off. Differentiating shape functions would converge more slowly and
 
-use super::{dot, EndOfStep, PlantParams, FIRST_FREE};
+use super::params::{dot, EndOfStep, PlantParams, FIRST_FREE};
 use slewlab_solvers::band::SymBand;
 use slewlab_solvers::hermite::{self, Mesh};
 
@@ -608,7 +608,7 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::PointForce;
+    use crate::plant::params::PointForce;
     use slewlab_solvers::newmark::NewmarkParams;
 
     #[test]

@@ -2,13 +2,44 @@
 //! the [`crate::control::Controller`].
 
 use super::spec::*;
-use super::{LawChoice, Validator};
+use super::validator::Validator;
 use crate::control::{
-    CommandPrefilter, ConstantGain, DiscreteMultiplier, IntegralAction, LowPassRate,
+    CommandPrefilter, ConstantGain, Controller, DiscreteMultiplier, IntegralAction, LowPassRate,
     LuenbergerObserver, MinimalObserver, OpenLoop, PositiveRealFilter, Prefilter, StateSpaceLaw,
     StateSpaceSpec, TorqueTable,
 };
 use nalgebra::DMatrix;
+
+/// The law a scenario asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LawChoice {
+    ConstantGain(ConstantGain),
+    OpenLoop(OpenLoop),
+    LowPass(LowPassRate),
+    Observer(MinimalObserver),
+    Prefilter(Prefilter),
+    Integral(IntegralAction),
+    Multiplier(DiscreteMultiplier),
+    /// A general state-space law of Sec. III (filter, observer, prefilter or a combination).
+    StateSpace(Box<StateSpaceLaw>),
+}
+
+impl LawChoice {
+    /// A boxed controller.
+    pub fn controller(&self) -> Box<dyn Controller> {
+        match self {
+            LawChoice::ConstantGain(c) => Box::new(*c),
+            LawChoice::OpenLoop(o) => Box::new(o.clone()),
+            LawChoice::LowPass(c) => Box::new(*c),
+            LawChoice::Observer(c) => Box::new(*c),
+            LawChoice::Prefilter(c) => Box::new(*c),
+            LawChoice::Integral(c) => Box::new(*c),
+            LawChoice::Multiplier(c) => Box::new(*c),
+            LawChoice::StateSpace(c) => Box::new((**c).clone()),
+        }
+    }
+}
+
 
 pub(super) fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<LawChoice> {
     let kinds: Vec<&str> = LAW_KEYS.iter().map(|(k, _)| *k).collect();

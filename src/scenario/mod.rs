@@ -60,11 +60,8 @@
 
 mod law;
 mod spec;
+mod validator;
 
-use crate::control::{
-    ConstantGain, Controller, DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver,
-    OpenLoop, Prefilter, StateSpaceLaw,
-};
 use crate::plant::Plant;
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::{
@@ -73,30 +70,18 @@ use crate::sim::{
 };
 use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::newmark::NewmarkParams;
-use std::fmt;
 
+pub use law::LawChoice;
 use law::parse_law;
 use spec::*;
+pub use validator::Problem;
+use validator::Validator;
 
 /// The embedded default scenario, the paper's Fig. 4.
 pub const DEFAULT_FIG4: &str = include_str!("../../data/scenarios/fig4_pd.toml");
 
 /// Largest mesh accepted: beyond it memory, not accuracy, is what a run would measure.
 pub const MAX_ELEMENTS: usize = 1 << 22;
-
-/// One broken rule.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Problem {
-    pub key: String,
-    pub value: String,
-    pub rule: String,
-}
-
-impl fmt::Display for Problem {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "`{}` = {}: {}", self.key, self.value, self.rule)
-    }
-}
 
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -121,36 +106,6 @@ pub struct Overrides {
     pub dt: Option<f64>,
     pub t_end: Option<f64>,
     pub integrator: Option<String>,
-}
-
-/// The law a scenario asks for.
-#[derive(Debug, Clone, PartialEq)]
-pub enum LawChoice {
-    ConstantGain(ConstantGain),
-    OpenLoop(OpenLoop),
-    LowPass(LowPassRate),
-    Observer(MinimalObserver),
-    Prefilter(Prefilter),
-    Integral(IntegralAction),
-    Multiplier(DiscreteMultiplier),
-    /// A general state-space law of Sec. III (filter, observer, prefilter or a combination).
-    StateSpace(Box<StateSpaceLaw>),
-}
-
-impl LawChoice {
-    /// A boxed controller.
-    pub fn controller(&self) -> Box<dyn Controller> {
-        match self {
-            LawChoice::ConstantGain(c) => Box::new(*c),
-            LawChoice::OpenLoop(o) => Box::new(o.clone()),
-            LawChoice::LowPass(c) => Box::new(*c),
-            LawChoice::Observer(c) => Box::new(*c),
-            LawChoice::Prefilter(c) => Box::new(*c),
-            LawChoice::Integral(c) => Box::new(*c),
-            LawChoice::Multiplier(c) => Box::new(*c),
-            LawChoice::StateSpace(c) => Box::new((**c).clone()),
-        }
-    }
 }
 
 /// A validated scenario.
@@ -408,46 +363,6 @@ impl Scenario {
     /// The embedded default scenario (Fig. 4).
     pub fn default_fig4(ov: &Overrides) -> Result<Self, ScenarioError> {
         Self::parse(DEFAULT_FIG4, "embedded fig4_pd.toml", "fig4_pd", ov)
-    }
-}
-
-/// Deserializes the file, collecting every unknown key rather than stopping at the first:
-/// each is reported as a problem, its line set aside, and the file read again, so that a
-/// misspelt key and a bad value show up in one message. Any other error (syntax, a wrong type,
-/// a missing field) ends the reading, and is reported with the unknown keys found before it.
-#[derive(Default)]
-pub(super) struct Validator {
-    problems: Vec<Problem>,
-}
-
-impl Validator {
-    pub(super) fn push(&mut self, key: &str, value: impl fmt::Display, rule: &str) {
-        self.problems.push(Problem {
-            key: key.into(),
-            value: value.to_string(),
-            rule: rule.into(),
-        });
-    }
-
-    pub(super) fn finite(&mut self, key: &str, x: f64) -> bool {
-        if x.is_finite() {
-            true
-        } else {
-            self.push(key, x, "must be a finite number");
-            false
-        }
-    }
-
-    pub(super) fn positive(&mut self, key: &str, x: f64) {
-        if self.finite(key, x) && x <= 0.0 {
-            self.push(key, x, "must be > 0");
-        }
-    }
-
-    pub(super) fn non_negative(&mut self, key: &str, x: f64) {
-        if self.finite(key, x) && x < 0.0 {
-            self.push(key, x, "must be >= 0");
-        }
     }
 }
 

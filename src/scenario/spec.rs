@@ -1,7 +1,7 @@
 //! The scenario file as it is written: the serde structs of its tables, parsed with
 //! unknown keys refused, and the rules each numeric key must meet.
 
-use super::Problem;
+use super::validator::Problem;
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -205,6 +205,10 @@ pub(super) struct ScenarioSpec {
 
 /// Command-line overrides of scenario keys.
 
+/// Deserializes the file, collecting every unknown key rather than stopping at the first:
+/// each is reported as a problem, its line set aside, and the file read again, so that a
+/// misspelt key and a bad value show up in one message. Any other error (syntax, a wrong type,
+/// a missing field) ends the reading, and is reported with the unknown keys found before it.
 pub(super) fn parse_spec(text: &str) -> Result<(ScenarioSpec, Vec<Problem>), String> {
     const MAX_UNKNOWN: usize = 64;
     let mut t = text.to_string();

@@ -18,7 +18,7 @@
 
 use super::config::{RootForces, SimConfig, StageSolve};
 use super::stepper::{recover_root_forces, rhs_len, History, Instantaneous, Model, State, Stepper};
-use super::SimError;
+use super::error::SimError;
 use crate::control::{LinearLaw, Midpoint};
 use crate::plant::{dot, EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};

@@ -37,6 +37,7 @@
 
 pub mod collocation;
 pub mod config;
+pub mod error;
 pub mod newmark;
 pub mod observer;
 pub mod record;
@@ -45,32 +46,16 @@ pub mod stepper;
 pub use config::{
     Ablation, AlgebraicLoop, InitialState, Integrator, RootForces, SimConfig, StageSolve,
 };
-pub use observer::{
-    Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Signal, Snapshot, Status, SIGNALS,
-};
+pub use error::{ObserverError, SimError};
+pub use observer::{Checkpoint, Observer, RunInfo, RunSummary, Signal, Snapshot, Status, SIGNALS};
 pub use stepper::{Model, State, Stepper};
 
 use crate::control::Controller;
 use crate::lyapunov::Monitor;
 use crate::plant::{Plant, FIRST_FREE};
-use slewlab_solvers::SolverError;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Errors that stop a simulation before or during the run.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    #[error(transparent)]
-    Solver(#[from] SolverError),
-    #[error("output: {0}")]
-    Observer(#[from] ObserverError),
-    #[error("unsupported configuration: {0}")]
-    Unsupported(String),
-    /// A checkpoint that does not fit the model it should continue.
-    #[error("cannot resume: {0}")]
-    Resume(String),
-}
 
 /// The energies that make up the monitored function at one time level.
 #[derive(Debug, Clone, Copy)]

@@ -18,7 +18,7 @@ use super::stepper::{
     assemble, derivative_torque, fill_border_rhs, rhs_len, History, Instantaneous, Model, State,
     Stepper,
 };
-use super::SimError;
+use super::error::SimError;
 use crate::control::Midpoint;
 use crate::plant::{EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};

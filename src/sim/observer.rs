@@ -4,7 +4,7 @@
 //! [`Observer`]; the loop knows none of them.
 
 use super::config::{Ablation, Integrator, StageSolve};
-use super::SimError;
+use super::error::{ObserverError, SimError};
 use crate::control::Certificate;
 use crate::lyapunov::LyapunovViolation;
 
@@ -202,11 +202,6 @@ pub trait Observer {
         Ok(())
     }
 }
-
-/// An observer failed (for example, the output file could not be written).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct ObserverError(pub String);
 
 /// Static facts about a run, for observers.
 #[derive(Debug, Clone)]

@@ -1,6 +1,7 @@
 //! An in-memory recorder: the observer that tests and studies use instead of a file.
 
-use crate::sim::{Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
+use super::error::ObserverError;
+use super::observer::{Observer, RunInfo, RunSummary, Snapshot, SIGNALS};
 
 /// Records every `every`-th step (and `t = 0`) of each signal in [`SIGNALS`], plus the
 /// controller states and, on request, the beam DOFs.

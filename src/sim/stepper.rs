@@ -11,7 +11,7 @@
 //! matrix for the Newmark family and for the instantaneous system alike.
 
 use super::config::{Ablation, AlgebraicLoop, RootForces};
-use super::SimError;
+use super::error::SimError;
 use crate::control::{Controller, LinearLaw};
 use crate::plant::{dot, EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
@@ -118,7 +118,7 @@ pub trait Stepper {
     }
 
     /// How a collocation scheme solves its stages (`None` for the Newmark family).
-    fn stage_solve(&self) -> Option<super::StageSolve> {
+    fn stage_solve(&self) -> Option<super::config::StageSolve> {
         None
     }
 }

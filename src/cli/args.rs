@@ -1,0 +1,251 @@
+//! The subcommands' options, as clap parses them.
+
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+
+/// Options of `plot`.
+#[derive(Args, Debug, Clone)]
+pub struct PlotArgs {
+    /// A file written by `run`, `study`, `bench --out` or `compare-modal`.
+    pub file: PathBuf,
+    /// Directory for the PNGs [default: the file's directory].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing PNGs.
+    #[arg(long)]
+    pub force: bool,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Options of `resume`.
+#[derive(Args, Debug, Clone)]
+pub struct ResumeArgs {
+    /// The run's output file.
+    pub file: PathBuf,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Options of `figures`.
+#[derive(Args, Debug, Clone)]
+pub struct FiguresArgs {
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "figures")]
+    pub out: PathBuf,
+    /// Overwrite existing files there.
+    #[arg(long)]
+    pub force: bool,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Options of `bench`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Element counts (comma-separated), run in ascending order.
+    #[arg(long, default_value = "1024,4096,16384,65536")]
+    pub elements: String,
+    /// Time steps per level.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: u64,
+    /// Blocks the steps are timed in; the time per step is the median over the blocks.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
+    pub blocks: u64,
+    /// Scenario file [default: the embedded fig4].
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Time integrator (overrides the scenario's).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Print JSON: {"rows": [{"elements", "dofs", "us_per_step", "factor_ms", "peak_rss_mb"}], "scaling_exponent"}.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the table to this HDF5 file (`slewlab plot` draws it).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Options of `compare-modal`.
+#[derive(Args, Debug, Clone)]
+pub struct CompareArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Numbers of flexible modes to keep (comma-separated).
+    #[arg(long, default_value = "1,2,4,8")]
+    pub modes: String,
+    /// Elements of the FE reference.
+    #[arg(long, default_value_t = 256)]
+    pub elements: i64,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output HDF5 file [default: slewlab-compare-modal-NAME.h5]; the PNG goes next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Which refinement.
+#[derive(Subcommand, Debug)]
+pub enum StudyCommand {
+    /// Refine the mesh at the scenario's (or --dt's) time step.
+    Mesh(StudyArgs),
+    /// Refine the time step on the scenario's (or --elements') mesh.
+    Dt(StudyArgs),
+    /// Energy decay: the fitted exponential rate of the monitored function against
+    /// 2 |Re| of the slowest closed-loop pole, and the first flexible mode's logarithmic
+    /// decrement, for each scenario given.
+    Decay(DecayArgs),
+    /// A gain sweep: one law parameter over a list of values, run in parallel, with the
+    /// certificate, final angle, peak torque and decay of each.
+    Gains(GainArgs),
+}
+
+/// Options of `study gains`.
+#[derive(Args, Debug, Clone)]
+pub struct GainArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// The `[law]` key to sweep, e.g. `k`, `c`, `filter.D` (a key of a law table).
+    #[arg(long)]
+    pub key: String,
+    /// Its values (comma-separated; negative values allowed). Variants whose stability
+    /// condition fails still run: the sweep reports their certificates.
+    #[arg(long, allow_hyphen_values = true)]
+    pub values: String,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Output HDF5 file [default: slewlab-study-gains-NAME.h5].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Options of `study decay`.
+#[derive(Args, Debug, Clone)]
+pub struct DecayArgs {
+    /// Scenario files (TOML).
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output HDF5 file [default: slewlab-study-decay.h5].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Options of `study`.
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Element counts (mesh study: a comma-separated list, e.g. 4,8,16,32; dt study: one).
+    #[arg(long)]
+    pub elements: Option<String>,
+    /// Time steps in seconds (dt study: a comma-separated list, e.g. 0.004,0.002,0.001;
+    /// mesh study: one).
+    #[arg(long)]
+    pub dt: Option<String>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Time integrator (overrides time.integrator).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Output HDF5 file [default: slewlab-study-KIND-NAME.h5]; the PNG goes next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Options of `modes`.
+#[derive(Args, Debug, Clone)]
+pub struct ModesArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// How many frequencies and poles to print (and refine with --exact).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub count: u64,
+    /// Print JSON: {"open_loop_hz": [...], "cantilever_hz": [...], "closed_loop_poles": [[re, im], ...]}.
+    #[arg(long)]
+    pub json: bool,
+    /// Refine the FE values to the exact roots of the Laplace-domain boundary value problem
+    /// and print both, with their differences.
+    #[arg(long)]
+    pub exact: bool,
+}
+
+/// Options shared by `run` and the default run.
+#[derive(Args, Debug, Default, Clone)]
+pub struct RunOptions {
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Time step in seconds (overrides time.dt).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Time integrator (overrides time.integrator): newmark (average acceleration, exact
+    /// Lyapunov identity), hht, gauss (2-stage Gauss-Legendre, order 4, exact identity) or
+    /// radau (2-stage Radau IIA, order 3, L-stable; the scenarios' choice).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Output file [default: slewlab-NAME.h5 in the working directory].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Save every K-th step (and t = 0).
+    #[arg(long = "save-every", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub save_every: u64,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Fail on any step that increases the Lyapunov function by more than its round-off
+    /// tolerance: 1e-12 times max(|M(0)|, the size M's rounding is proportional to)
+    /// (reported, not enforced, under HHT, which does not keep the identity).
+    #[arg(long = "strict-lyapunov")]
+    pub strict_lyapunov: bool,
+    /// Run a law whose stability condition fails (the HDF5 file records it).
+    #[arg(long = "allow-uncertified")]
+    pub allow_uncertified: bool,
+    /// Store the full state in the output file every K steps (group `checkpoint`), so that
+    /// `slewlab resume` can continue the run after a crash. A run stopped by SIGINT or
+    /// SIGTERM always stores one. 0: only then.
+    #[arg(long = "checkpoint-every", default_value_t = 0)]
+    pub checkpoint_every: u64,
+    /// Print only errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+

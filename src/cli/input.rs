@@ -1,0 +1,84 @@
+//! What a command reads (the scenario it names) and how a command fails: [`CliError`] and
+//! its exit status.
+
+use crate::analysis::AnalysisError;
+use crate::io::{OutputError, ReadError};
+use crate::scenario::{Overrides, Scenario, ScenarioError};
+use crate::sim::SimError;
+use std::path::Path;
+
+/// What can end a CLI call early.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("{0}")]
+    Run(String),
+    /// Stopped by SIGINT or SIGTERM; exits 130, as shells expect of an interrupted job.
+    #[error("{0}")]
+    Interrupted(String),
+}
+
+impl From<AnalysisError> for CliError {
+    fn from(e: AnalysisError) -> Self {
+        match e {
+            AnalysisError::Input(m) => CliError::Input(m),
+            AnalysisError::Scenario(e) => CliError::Scenario(e),
+            AnalysisError::Sim(e) => CliError::Sim(e),
+            AnalysisError::Solver(e) => CliError::Run(e.to_string()),
+            AnalysisError::Failed(m) => CliError::Run(m),
+        }
+    }
+}
+
+impl CliError {
+    /// The exit status: 2 for input errors, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Input(_)
+            | CliError::Scenario(_)
+            | CliError::Output(_)
+            | CliError::Read(_) => 2,
+            CliError::Sim(_) | CliError::Run(_) => 1,
+            CliError::Interrupted(_) => 130,
+        }
+    }
+}
+
+/// The scenario at `path` (the embedded fig4 without one), with the command line's
+/// overrides.
+pub(super) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliError> {
+    let Some(path) = path else {
+        return Ok(Scenario::default_fig4(ov)?);
+    };
+    let bytes = std::fs::read(path)
+        .map_err(|e| CliError::Input(format!("cannot read scenario {}: {e}", path.display())))?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        CliError::Input(format!(
+            "scenario {} is not UTF-8 text (a TOML file is expected)",
+            path.display()
+        ))
+    })?;
+    if text.trim().is_empty() {
+        return Err(CliError::Input(format!(
+            "scenario {} is empty",
+            path.display()
+        )));
+    }
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    Ok(Scenario::parse(
+        &text,
+        &path.display().to_string(),
+        stem,
+        ov,
+    )?)
+}
+

@@ -1,0 +1,301 @@
+//! The analyses as a user runs them: `modes`, `study mesh|decay|gains`, `compare-modal`,
+//! `bench`, and the progress bar's manners.
+
+mod common;
+use common::{scenario, slewlab, succeeded};
+
+#[test]
+fn modes_json_has_the_documented_keys_and_exact_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "modes",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "16",
+            "--json",
+            "--exact",
+            "--count",
+            "4",
+        ],
+    );
+    succeeded(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let poles = j["closed_loop_poles"].as_array().unwrap();
+    let mag = |p: &serde_json::Value| p[0].as_f64().unwrap().hypot(p[1].as_f64().unwrap());
+    assert!(
+        poles
+            .windows(2)
+            .all(|w| mag(&w[0]) <= mag(&w[1]) * (1.0 + 1e-12)),
+        "sorted by |s|"
+    );
+    assert!(j["open_loop_hz"].as_array().unwrap().len() > 4);
+    assert!(j["cantilever_hz"].as_array().unwrap().len() > 4);
+    let ex = j["exact_closed_loop_poles"].as_array().unwrap();
+    assert_eq!(ex.len(), 4);
+    for (fe, e) in poles.iter().zip(ex) {
+        assert!((mag(fe) - mag(e)).abs() < 1e-4 * mag(e), "{fe} vs {e}");
+    }
+}
+
+#[test]
+fn mesh_study_shows_fourth_order_and_writes_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "mesh",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "8,16,32,64",
+            "--t-end",
+            "0.5",
+            "--out",
+            "m.h5",
+        ],
+    );
+    succeeded(&out);
+    let f = hdf5::File::open(dir.path().join("m.h5")).unwrap();
+    let n: Vec<f64> = f.dataset("levels/elements").unwrap().read_raw().unwrap();
+    assert_eq!(n, vec![8.0, 16.0, 32.0, 64.0]);
+    let order: Vec<f64> = f
+        .dataset("observed_order/theta")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert!(
+        order[1..].iter().all(|p| *p > 3.5),
+        "theta orders {order:?}"
+    );
+    for sig in ["theta", "theta_dot", "M0", "S0", "tau", "M"] {
+        assert!(f.dataset(&format!("errors/{sig}")).is_ok(), "{sig}");
+    }
+    let png = std::fs::read(dir.path().join("m.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // Levels that do not refine are an input error.
+    let bad = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "mesh",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "8,4",
+            "--out",
+            "b.h5",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(!dir.path().join("b.h5").exists());
+}
+
+#[test]
+fn compare_modal_writes_errors_per_mode_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "compare-modal",
+            &scenario("fig4_pd.toml"),
+            "--modes",
+            "1,4",
+            "--elements",
+            "32",
+            "--t-end",
+            "1",
+            "--out",
+            "c.h5",
+        ],
+    );
+    succeeded(&out);
+    let f = hdf5::File::open(dir.path().join("c.h5")).unwrap();
+    let e: Vec<f64> = f.dataset("errors/tau").unwrap().read_raw().unwrap();
+    assert_eq!(e.len(), 2);
+    assert!(e[1] < e[0], "{e:?}");
+    assert!(dir.path().join("c.png").exists());
+    let bad = slewlab(
+        dir.path(),
+        &[
+            "compare-modal",
+            &scenario("fig4_pd.toml"),
+            "--modes",
+            "0,20",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn decay_study_matches_the_slowest_pole_and_the_kelvin_voigt_decrement() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "decay",
+            &scenario("fig4_pd.toml"),
+            &scenario("fig6_observer.toml"),
+            "--elements",
+            "16",
+            "--out",
+            "d.h5",
+        ],
+    );
+    succeeded(&out);
+    let f = hdf5::File::open(dir.path().join("d.h5")).unwrap();
+    let fit: Vec<f64> = f.dataset("decay/fitted_rate").unwrap().read_raw().unwrap();
+    let pred: Vec<f64> = f
+        .dataset("decay/predicted_rate")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    // M oscillates about its envelope exp(2 Re s t); the log fit lands within 10 % of 2|Re s|.
+    for (a, b) in fit.iter().zip(&pred) {
+        assert!((a / b - 1.0).abs() < 0.1, "fitted {a}, predicted {b}");
+    }
+    // Open loop, Kelvin-Voigt: s^2 + eta w^2 s + w^2 = 0, delta = pi eta w / sqrt(1 - (eta w / 2)^2).
+    let d: Vec<f64> = f
+        .dataset("decrement/open_loop")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    let w = 2.0 * std::f64::consts::PI * 0.305_932_457_435_5;
+    let eta = 0.005;
+    let want = std::f64::consts::PI * eta * w / (1.0 - (eta * w / 2.0).powi(2)).sqrt();
+    assert!((d[0] - want).abs() < 1e-5 * want, "{} vs {want}", d[0]);
+}
+
+#[test]
+fn bench_json_has_the_documented_rows_and_exponent() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &["bench", "--elements", "16,64", "--steps", "20", "--json"],
+    );
+    succeeded(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = j["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for key in [
+        "elements",
+        "dofs",
+        "us_per_step",
+        "factor_ms",
+        "peak_rss_mb",
+    ] {
+        assert!(rows[0][key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    assert_eq!(rows[1]["dofs"].as_u64(), Some(130));
+    assert!(j["scaling_exponent"].as_f64().unwrap().is_finite());
+    // 20 steps in the default 5 blocks of 4.
+    assert_eq!(
+        (j["steps"].as_u64(), j["blocks"].as_u64()),
+        (Some(20), Some(5))
+    );
+    let bad = slewlab(dir.path(), &["bench", "--elements", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let bad = slewlab(dir.path(), &["bench", "--steps", "3", "--blocks", "4"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let msg = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        msg.contains("--blocks") && msg.contains('4') && msg.contains("--steps"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn gain_sweep_reports_each_value_and_validates_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &scenario("fig4_pd.toml"),
+            "--key",
+            "k",
+            "--values",
+            "-0.05,0.55,1.5",
+            "--t-end",
+            "5",
+            "--elements",
+            "8",
+            "--out",
+            "g.h5",
+        ],
+    );
+    let stdout = succeeded(&out);
+    assert!(
+        stdout.contains("Eq. 7 FAILS") && stdout.contains("Eq. 7 holds"),
+        "{stdout}"
+    );
+    let f = hdf5::File::open(dir.path().join("g.h5")).unwrap();
+    let rate: Vec<f64> = f.dataset("decay_rate").unwrap().read_raw().unwrap();
+    // More rate gain drains M faster over this range; a negative gain does not drain it.
+    assert!(rate[0] < rate[1], "{rate:?}");
+    let bad = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &scenario("fig4_pd.toml"),
+            "--key",
+            "zz",
+            "--values",
+            "1",
+            "--out",
+            "b.h5",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no key `zz`"));
+    assert!(!dir.path().join("b.h5").exists());
+}
+
+// A bar would corrupt piped or logged output: with stdout and stderr not terminals there is
+// none, however long the run.
+#[test]
+fn no_progress_bar_when_output_is_not_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "1024",
+            // 150,000 steps: 2-4 s, well past the bar's one-second delay (40 s of simulated
+            // time took under a second once the stage solve got faster).
+            "--t-end",
+            "150",
+            "--save-every",
+            "100",
+            "--out",
+            "long.h5",
+        ],
+    );
+    let stdout = succeeded(&out);
+    // The run lasted over the bar's one-second delay, so a bar would have been drawn.
+    let wall: f64 = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("steps"))
+        .and_then(|l| l.split(" in ").nth(1))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .expect("the summary's wall time");
+    assert!(
+        wall > 1.0,
+        "the run took {wall} s, too short to test the bar"
+    );
+    for text in [stdout.as_str(), &String::from_utf8_lossy(&out.stderr)] {
+        assert!(
+            !text.contains("steps  eta") && !text.contains("[="),
+            "{text}"
+        );
+    }
+}
+
+// SIGINT mid-run: the step under way finishes, the file closes under its final name with
+// status `interrupted`, and it holds every step saved up to there, in order.
