@@ -369,6 +369,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::ConstantGain;
 
     #[test]
     fn default_parses_to_the_benchmark() {

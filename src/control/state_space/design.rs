@@ -2,7 +2,10 @@
 //! closed-loop rows it feeds back and the checks of Theorem 1 (Eqs. 23-25, 53) with their
 //! numbers.
 
-use super::*;
+use super::blocks::{StateSpaceSpec, CHECK_TOL};
+use nalgebra::{DMatrix, DVector};
+use slewlab_solvers::lti::{self, Kyp};
+use slewlab_solvers::theorem1::{null_space_inclusion, Inclusion};
 
 /// An affine function of `(theta, thetadot, T, xi, 1)`.
 #[derive(Debug, Clone, PartialEq)]
