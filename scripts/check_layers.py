@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Checks the layering of README's "Architecture": no two source files import each other
 (directly or around a longer cycle), `crate::cli` is named only under src/cli/, and no file
-is over 800 lines apart from the SIMD kernels of solvers/ (hermite.rs and hermite/x4.rs).
+is over 800 lines apart from the SIMD kernels of solvers/ (hermite/x4.rs).
 An import is a `use` or a path through `crate::`, `super::` or a module declared by the file
 (`mod x;` itself is not one). Exits 1 and says what breaks a rule."""
 import os, re, sys
@@ -9,7 +9,7 @@ import os, re, sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CRATES = {"crate": os.path.join(ROOT, "src"), "solvers": os.path.join(ROOT, "solvers", "src")}
 MAX_LINES = 800
-EXEMPT = {"solvers/src/hermite.rs", "solvers/src/hermite/x4.rs"}
+EXEMPT = {"solvers/src/hermite/x4.rs"}
 
 def module_of(path, base):
     rel = os.path.relpath(path, base)[:-3].split(os.sep)

@@ -35,7 +35,8 @@
 //! takes column `i` of `L` from the three rows below, just read), one row and `1 / D` per
 //! 64-byte line at half-bandwidth 3.
 
-use crate::bordered::{Border, Fused, NegMulAdd, Separate};
+use crate::bordered::Border;
+use crate::fma::{Fused, NegMulAdd, Separate};
 use crate::SolverError;
 use nalgebra::Complex;
 

@@ -6,107 +6,15 @@
 //! mass), which gives frequency errors of O(h^4) and nodally exact static deflections
 //! under point loads.
 
+mod element;
+mod mesh;
 #[cfg(target_arch = "x86_64")]
 mod x4;
 
-/// A mesh of the beam span `x0 <= x <= x0 + length` in `elements` elements, uniform or
-/// graded towards `x0`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Mesh {
-    /// Position of the first node (the beam root).
-    pub x0: f64,
-    /// Length of the span.
-    pub length: f64,
-    /// Number of elements (at least 1).
-    pub elements: usize,
-    /// Node positions, increasing, `elements + 1` of them.
-    nodes: Vec<f64>,
-    /// Element lengths and their reciprocals, kept because every step's force and energy
-    /// loops need them: a multiplication instead of three divisions per element.
-    lengths: Vec<f64>,
-    inv_lengths: Vec<f64>,
-}
-
-impl Mesh {
-    /// A uniform mesh; `elements` must be at least 1.
-    pub fn uniform(x0: f64, length: f64, elements: usize) -> Self {
-        Self::graded(x0, length, elements, 1.0)
-    }
-
-    /// A mesh graded towards `x0`: nodes at `x0 + length (g s + (1 - g) s^2)`, `s = i / n`,
-    /// so the first element is `g + (1 - g) / n` times, and the last about `2 - g` times,
-    /// the uniform length. `g = 1` is uniform; `0 < g <= 1`.
-    pub fn graded(x0: f64, length: f64, elements: usize, g: f64) -> Self {
-        assert!(elements >= 1, "a mesh needs at least one element");
-        assert!(g > 0.0 && g <= 1.0, "grading must satisfy 0 < g <= 1");
-        let n = elements as f64;
-        let nodes: Vec<f64> = (0..=elements)
-            .map(|i| {
-                let s = i as f64 / n;
-                x0 + length * (g * s + (1.0 - g) * s * s)
-            })
-            .collect();
-        let lengths: Vec<f64> = nodes.windows(2).map(|w: &[f64]| w[1] - w[0]).collect();
-        let inv_lengths = lengths.iter().map(|h| 1.0 / h).collect();
-        Self {
-            x0,
-            length,
-            elements,
-            nodes,
-            lengths,
-            inv_lengths,
-        }
-    }
-
-    /// Length of element `e`.
-    pub fn h(&self, e: usize) -> f64 {
-        self.lengths[e]
-    }
-
-    /// Number of nodes.
-    pub fn nodes(&self) -> usize {
-        self.elements + 1
-    }
-
-    /// Number of DOFs, two per node.
-    pub fn dofs(&self) -> usize {
-        2 * self.nodes()
-    }
-
-    /// Position of node `i`.
-    pub fn node_x(&self, i: usize) -> f64 {
-        self.nodes[i]
-    }
-
-    /// Node positions.
-    pub fn node_positions(&self) -> Vec<f64> {
-        self.nodes.clone()
-    }
-
-    /// The element that contains `x` and the local coordinate `xi` in [0, 1] within it.
-    /// A point on an interior node belongs to the element on its left.
-    pub fn locate(&self, x: f64) -> (usize, f64) {
-        // First node strictly right of x, so an interior node falls in the left element.
-        let e = self
-            .nodes
-            .partition_point(|&xn| xn < x)
-            .clamp(1, self.elements)
-            - 1;
-        let xi = ((x - self.nodes[e]) / self.h(e)).clamp(0.0, 1.0);
-        (e, xi)
-    }
-
-    /// The nodal vector that interpolates the linear field `w(x) = x` (a rigid rotation
-    /// about the origin): `(x_i, 1)` at every node. Cubic interpolation reproduces it exactly.
-    pub fn rigid_rotation(&self) -> Vec<f64> {
-        let mut r = Vec::with_capacity(self.dofs());
-        for i in 0..self.nodes() {
-            r.push(self.node_x(i));
-            r.push(1.0);
-        }
-        r
-    }
-}
+use element::{
+    add_energy, curvature_mu, damped_node, element_force_mu, energy_of, mass_form, predict_node,
+};
+pub use mesh::Mesh;
 
 /// Hermite-cubic shape functions at local coordinate `xi` in [0, 1] of an element of
 /// length `h`, for the element DOFs `(w_a, w'_a, w_b, w'_b)`.
@@ -217,30 +125,8 @@ fn bending_energy_two_portable(mesh: &Mesh, ei: f64, x: &[f64], y: &[f64]) -> [f
     s.map(|s| energy_of(ei, s))
 }
 
-/// An element's curvature by its mean and half-difference, `m = (k_a + k_b)/2` and
-/// `u = (k_b - k_a)/2`, from the reciprocal length: `m = (w'_b - w'_a)/h` and
-/// `u = 3 (w'_a + w'_b - 2 chord)/h`. The same cancellation as [`element_curvatures`]
-/// (for a smooth field, `u` is a difference of slopes), in 8 operations instead of 14;
-/// the energy and the force below also cost fewer from `(m, u)` than from the end values.
-#[inline(always)]
-fn curvature_mu(ih: f64, d: &[f64; 4]) -> (f64, f64) {
-    let chord = (d[2] - d[0]) * ih;
-    ((d[3] - d[1]) * ih, (d[1] + d[3] - 2.0 * chord) * (3.0 * ih))
-}
 
-// w'' is linear in the element, `k_a = m - u`, `k_b = m + u`, so
-// `int_0^h w''^2 = h (k_a^2 + k_a k_b + k_b^2) / 3 = h m^2 + h u^2 / 3`: the two sums
-// accumulate apart, and `energy_of` combines them.
-#[inline(always)]
-fn add_energy(s: &mut [f64; 2], h: f64, m: f64, u: f64) {
-    s[0] += h * m * m;
-    s[1] += h * u * u;
-}
 
-#[inline(always)]
-fn energy_of(ei: f64, s: [f64; 2]) -> f64 {
-    0.5 * ei * (s[0] + s[1] / 3.0)
-}
 
 /// Element bending force `K_e d` from the end curvatures:
 /// `EI [(k_b - k_a)/h, -k_a, -(k_b - k_a)/h, k_b]` (the integral of `B^T EI w''`).
@@ -544,16 +430,6 @@ fn kinetic_and_dot_portable(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f64]) -> (f
     (rho_a / 1680.0 * t, dot[0] + dot[1])
 }
 
-// `840 / (rho_a h) d^T M_e d` for the element DOFs `d`. The consistent mass is symmetric
-// under the element's reflection, so in the symmetric and antisymmetric parts
-// `S = (w_a + w_b, h (w'_a - w'_b))` and `A = (w_a - w_b, h (w'_a + w'_b))` its form splits
-// into two 2 x 2 ones: `7 (30 S0^2 + 10 S0 S1 + S1^2) + (102 A0^2 + 18 A0 A1 + A1^2)`.
-#[inline(always)]
-fn mass_form(h: f64, d: &[f64; 4]) -> f64 {
-    let (s0, s1) = (d[0] + d[2], h * (d[1] - d[3]));
-    let (a0, a1) = (d[0] - d[2], h * (d[1] + d[3]));
-    7.0 * (s0 * (30.0 * s0 + 10.0 * s1) + s1 * s1) + (a0 * (102.0 * a0 + 18.0 * a1) + a1 * a1)
-}
 
 // A node's `(w, w')` of `v + coef_i0 a_0 + coef_i1 a_1` for both stages i, from its 2 DOFs
 // of `v` and 4 interleaved entries of `a`. A function, not a closure: LLVM left the
@@ -650,19 +526,6 @@ fn predict_and_force_set_free_portable(
     bending_forces_of::<true, true>(mesh, scale * ei, nodes, out);
 }
 
-// The Newmark predictions `[u~, v~]` of one node's 2 DOFs, rounded as
-// `NewmarkParams::predict` rounds them (see `predict_and_force_set_free`).
-#[inline(always)]
-fn predict_node(pred: [f64; 3], u: &[f64], v: &[f64], a: &[f64]) -> [[f64; 2]; 2] {
-    let p = |k: usize| {
-        (
-            u[k] + pred[0] * v[k] + pred[1] * a[k],
-            v[k] + pred[2] * a[k],
-        )
-    };
-    let (p0, p1) = (p(0), p(1));
-    [[p0.0, p1.0], [p0.1, p1.1]]
-}
 
 /// The end of a Newmark step after its solve, in one pass where the CPU has AVX2: from the
 /// step's start `(q, qd, qdd)`, the predictions of [`predict_and_force_set_free`] formed again
@@ -881,15 +744,6 @@ fn bending_forces_of<const SET: bool, const FREE: bool>(
     }
 }
 
-// `q + c qd` at one node's 2 DOFs: the Kelvin-Voigt (and Rayleigh) damped displacement.
-#[inline(always)]
-fn damped_node(q: &[f64], v: &[f64], c: f64) -> [f64; 2] {
-    let (q, v): (&[f64; 2], &[f64; 2]) = (
-        q.try_into().expect("2 node DOFs"),
-        v.try_into().expect("2 node DOFs"),
-    );
-    [q[0] + c * v[0], q[1] + c * v[1]]
-}
 
 // Both stages' element forces at `q + (c + shift_i) qd`, from the curvatures `kq` of `q` and
 // `kv` of `qd`: one expression for `bending_force_pair_add` and `end_pass`, so that
@@ -908,14 +762,6 @@ fn stage_forces(
     shift.map(|sh| element_force_mu(se, s2, km + sh * kv.0, ku + sh * kv.1))
 }
 
-// The element bending force of `element_bending_force`, times `scale`, from the curvature's
-// `(m, u)` (see `curvature_mu`), with `se = scale EI` and `s2 = 2 se / h`:
-// `se [(k_b - k_a)/h, -k_a, -(k_b - k_a)/h, k_b] = [s2 u, se (u - m), -s2 u, se (m + u)]`.
-#[inline(always)]
-fn element_force_mu(se: f64, s2: f64, m: f64, u: f64) -> [f64; 4] {
-    let shear = s2 * u;
-    [shear, se * (u - m), -shear, se * (m + u)]
-}
 
 #[cfg(test)]
 mod tests;

@@ -45,6 +45,7 @@ pub mod bordered;
 pub mod collocation;
 pub mod csym;
 pub mod eigen;
+mod fma;
 pub mod hermite;
 pub mod lti;
 pub mod newmark;

@@ -21,7 +21,7 @@
 //! Entries that would fall outside the matrix, in the first and last rows, are stored as
 //! the zeros the band layout holds there.
 
-use crate::bordered::{sweep_with_fma, NegMulAdd};
+use crate::fma::{sweep_with_fma, NegMulAdd};
 
 /// The block size `p` if the band factors `lu` (in the layout of [`crate::bordered`], half-
 /// bandwidth `kd`) have the block-tridiagonal profile: `kd = 2 p - 1`, `n` a multiple of `p`

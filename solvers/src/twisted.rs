@@ -25,7 +25,7 @@
 //! The arithmetic is the block LU's, in another order; no pivoting, like the band LU it
 //! replaces, and a block whose determinant is tiny against its entries is reported.
 
-use crate::bordered::{Fused, NegMulAdd, Separate};
+use crate::fma::{Fused, NegMulAdd, Separate};
 use crate::SolverError;
 
 type Block = [f64; 4];

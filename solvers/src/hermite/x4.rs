@@ -22,7 +22,8 @@
 //! Everything here is `unsafe` because it needs AVX2 and FMA: callers check
 //! [`available`] first.
 
-use super::Mesh;
+use super::element;
+use super::mesh::Mesh;
 use std::arch::x86_64::*;
 
 /// Whether the CPU has AVX2 and FMA.
@@ -196,8 +197,8 @@ unsafe fn force_tail(
     for e in start..ne {
         let cd = node(e + 1);
         let ih = mesh.inv_lengths[e];
-        let (m, u) = super::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
-        let f = super::element_force_mu(se, 2.0 * se * ih, m, u);
+        let (m, u) = element::curvature_mu(ih, &[pd[0], pd[1], cd[0], cd[1]]);
+        let f = element::element_force_mu(se, 2.0 * se * ih, m, u);
         if e > 0 {
             out[2 * e - 2] = f[0] + carry[0];
             out[2 * e - 1] = f[1] + carry[1];
@@ -267,7 +268,7 @@ pub(super) unsafe fn kinetic_and_dot(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f6
     let mut dot = sum4(d);
     for e in 4 * blocks..ne {
         let h = mesh.lengths[e];
-        t += h * super::mass_form(h, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
+        t += h * element::mass_form(h, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
     }
     for i in 8 * blocks..v.len() {
         dot += w[i] * v[i];
@@ -299,11 +300,11 @@ pub(super) unsafe fn bending_energy_two(mesh: &Mesh, ei: f64, x: &[f64], y: &[f6
         let (h, ih) = (mesh.lengths[e], mesh.inv_lengths[e]);
         for (k, v) in [x, y].into_iter().enumerate() {
             let (m, u) =
-                super::curvature_mu(ih, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
-            super::add_energy(&mut sums[k], h, m, u);
+                element::curvature_mu(ih, &[v[2 * e], v[2 * e + 1], v[2 * e + 2], v[2 * e + 3]]);
+            element::add_energy(&mut sums[k], h, m, u);
         }
     }
-    sums.map(|s| super::energy_of(ei, s))
+    sums.map(|s| element::energy_of(ei, s))
 }
 
 /// [`super::bending_force_set_free`].
@@ -353,7 +354,7 @@ pub(super) unsafe fn bending_force_set_free(
         );
     }
     // The rest as the portable loop does it, from the last block's carry.
-    let node = |i: usize| super::damped_node(&q[2 * i..2 * i + 2], &qd[2 * i..2 * i + 2], c);
+    let node = |i: usize| element::damped_node(&q[2 * i..2 * i + 2], &qd[2 * i..2 * i + 2], c);
     force_tail(mesh, se, node, out, 4 * blocks, carry);
 }
 
@@ -418,8 +419,8 @@ pub(super) unsafe fn predict_and_force_set_free(
     // The rest as the portable code does it, from the carry.
     let node = |i: usize| {
         let r = 2 * i..2 * i + 2;
-        let [u, v] = super::predict_node(pred, &q[r.clone()], &qd[r.clone()], &qdd[r]);
-        super::damped_node(&u, &v, c)
+        let [u, v] = element::predict_node(pred, &q[r.clone()], &qd[r.clone()], &qdd[r]);
+        element::damped_node(&u, &v, c)
     };
     force_tail(mesh, se, node, out, 4 * blocks, carry);
 }
@@ -622,8 +623,8 @@ pub(super) unsafe fn corrector<const FORCES: bool>(
         let (q, qd) = (&*q, &*qd);
         let node = |i: usize| {
             let r = 2 * i..2 * i + 2;
-            let [u, v] = super::predict_node(pred, &q[r.clone()], &qd[r.clone()], &acc[r]);
-            super::damped_node(&u, &v, force[2])
+            let [u, v] = element::predict_node(pred, &q[r.clone()], &qd[r.clone()], &acc[r]);
+            element::damped_node(&u, &v, force[2])
         };
         force_tail(mesh, se, node, &mut qdd[2..], 4 * blocks, carry);
     }
@@ -633,16 +634,16 @@ pub(super) unsafe fn corrector<const FORCES: bool>(
         let (h, ih) = (mesh.lengths[e], mesh.inv_lengths[e]);
         let m = 2 * e - base;
         for (j, v) in [&q[2 * e..], &mid[m..]].into_iter().enumerate() {
-            let (m, u) = super::curvature_mu(ih, &[v[0], v[1], v[2], v[3]]);
-            super::add_energy(&mut sums[j], h, m, u);
+            let (m, u) = element::curvature_mu(ih, &[v[0], v[1], v[2], v[3]]);
+            element::add_energy(&mut sums[j], h, m, u);
         }
-        kin += h * super::mass_form(h, &[qd[2 * e], qd[2 * e + 1], qd[2 * e + 2], qd[2 * e + 3]]);
+        kin += h * element::mass_form(h, &[qd[2 * e], qd[2 * e + 1], qd[2 * e + 2], qd[2 * e + 3]]);
     }
     for i in 8 * blocks..n {
         dot += w[i] * qd[i];
     }
     (
-        sums.map(|s| super::energy_of(ei, s)),
+        sums.map(|s| element::energy_of(ei, s)),
         rho_a / 1680.0 * kin,
         dot,
     )
