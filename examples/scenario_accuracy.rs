@@ -6,8 +6,8 @@
 //! cargo run --release --example scenario_accuracy -- data/scenarios/fig5_filter.toml ...
 //! ```
 
-use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::record::Recorder;
 
 fn run(path: &str, ov: &Overrides) -> (Scenario, Recorder) {
     let text = std::fs::read_to_string(path).expect("scenario file");

@@ -7,19 +7,25 @@
 //!
 //! The principal types, one per concept:
 //! - [`plant::Plant`]: the hub and the beam in Hermite-cubic finite elements, with their
-//!   energies and the root forces by consistent reaction recovery;
-//! - [`control::Controller`]: a control law of the paper (Eq. 71 today), linear in the
-//!   measured signals, with its Lyapunov function;
-//! - [`sim::Simulation`]: owns the loop, one monolithic implicit linear solve per time
-//!   step (Newmark, HHT, Gauss-Legendre or Radau IIA, see [`sim::Integrator`]), the
-//!   algebraic loop through the root forces included;
+//!   energies and the root forces by consistent reaction recovery (the linear model; a
+//!   second model is a sibling file of [`plant`]);
+//! - [`control::Controller`]: a control law of the paper (Eq. 71 and its dynamic and
+//!   state-space extensions), linear in the measured signals, with its Lyapunov function;
+//! - [`sim::Simulation`]: owns the loop and steps the plant and the law through a
+//!   [`sim::Stepper`], one monolithic implicit linear solve per time step
+//!   ([`sim::newmark::Newmark`] for Newmark and HHT, [`sim::collocation::Collocation`]
+//!   for Gauss-Legendre and Radau IIA), the algebraic loop through the root forces included;
 //! - [`lyapunov::Monitor`]: holds every step to the discrete Lyapunov identity;
-//! - [`sim::Observer`]: output, as observers of the loop ([`record::Recorder`] in memory,
-//!   [`io::Hdf5Writer`] to a file);
+//! - [`sim::Observer`]: output, as observers of the loop ([`sim::record::Recorder`] in
+//!   memory, [`io::Hdf5Writer`] to a file, the CLI's progress bar);
 //! - [`scenario::Scenario`]: a TOML scenario file, validated with errors that name the
-//!   key, the value and the rule.
+//!   key, the value and the rule;
+//! - [`analysis`]: modes, exact roots, the modal model, convergence, decay and gain
+//!   studies, each returning plain results; [`cli`] formats them.
 //!
-//! Numerics that know nothing of slewing live in the `slewlab-solvers` crate.
+//! The layers depend one way: `cli -> analysis -> sim -> plant, control -> solvers` (see
+//! the README's "Architecture"). Numerics that know nothing of slewing live in the
+//! `slewlab-solvers` crate.
 
 // Index loops mirror the equations they implement; negated comparisons such as
 // `!(x > 0.0)` are deliberate: they also catch NaN.

@@ -3,8 +3,8 @@
 
 use slewlab::analysis::exact::{ExactModel, Problem};
 use slewlab::analysis::modes::{closed_loop_poles_with, LoopT};
-use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario, ScenarioError};
+use slewlab::sim::record::Recorder;
 use slewlab::sim::{RunSummary, Status};
 
 fn load(file: &str, edits: &[(&str, &str)], t_end: f64) -> Scenario {

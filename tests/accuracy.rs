@@ -7,8 +7,8 @@
 
 mod common;
 use common::*;
-use slewlab::sim::record::Recorder;
 use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::record::Recorder;
 
 fn run_scenario(file: &str, elements: usize, dt: f64, t_end: f64) -> Recorder {
     let ov = Overrides {

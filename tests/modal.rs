@@ -1,10 +1,10 @@
 //! The truncated exact-modes model (the paper's) against the converged FE model.
 
-use slewlab::control::Controller;
 use slewlab::analysis::modal::{vehicle_modes_exact, ModalModel};
 use slewlab::analysis::modes::vehicle_modes;
-use slewlab::sim::record::Recorder;
+use slewlab::control::Controller;
 use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::record::Recorder;
 
 fn scenario(edits: &[(&str, &str)]) -> Scenario {
     let path = format!("{}/data/scenarios/fig4_pd.toml", env!("CARGO_MANIFEST_DIR"));

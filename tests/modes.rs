@@ -2,9 +2,9 @@
 //! boundary value problem (`slewlab::exact`), which shares no code with the elements.
 
 use nalgebra::Complex;
-use slewlab::control::{ConstantGain, Controller};
 use slewlab::analysis::exact::{refine_hz, ExactModel, Problem};
 use slewlab::analysis::modes::{cantilever_hz, closed_loop_poles, vehicle_modes};
+use slewlab::control::{ConstantGain, Controller};
 use slewlab::plant::{Plant, PlantParams};
 use slewlab::reference::cantilever_omega;
 use slewlab::scenario::{Overrides, Scenario};

@@ -140,4 +140,3 @@ macro_rules! sweep_with_fma {
     }};
 }
 pub(crate) use sweep_with_fma;
-

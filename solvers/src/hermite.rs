@@ -125,9 +125,6 @@ fn bending_energy_two_portable(mesh: &Mesh, ei: f64, x: &[f64], y: &[f64]) -> [f
     s.map(|s| energy_of(ei, s))
 }
 
-
-
-
 /// Element bending force `K_e d` from the end curvatures:
 /// `EI [(k_b - k_a)/h, -k_a, -(k_b - k_a)/h, k_b]` (the integral of `B^T EI w''`).
 ///
@@ -430,7 +427,6 @@ fn kinetic_and_dot_portable(mesh: &Mesh, rho_a: f64, v: &[f64], w: &[f64]) -> (f
     (rho_a / 1680.0 * t, dot[0] + dot[1])
 }
 
-
 // A node's `(w, w')` of `v + coef_i0 a_0 + coef_i1 a_1` for both stages i, from its 2 DOFs
 // of `v` and 4 interleaved entries of `a`. A function, not a closure: LLVM left the
 // closure as a call per node.
@@ -525,7 +521,6 @@ fn predict_and_force_set_free_portable(
         });
     bending_forces_of::<true, true>(mesh, scale * ei, nodes, out);
 }
-
 
 /// The end of a Newmark step after its solve, in one pass where the CPU has AVX2: from the
 /// step's start `(q, qd, qdd)`, the predictions of [`predict_and_force_set_free`] formed again
@@ -744,7 +739,6 @@ fn bending_forces_of<const SET: bool, const FREE: bool>(
     }
 }
 
-
 // Both stages' element forces at `q + (c + shift_i) qd`, from the curvatures `kq` of `q` and
 // `kv` of `qd`: one expression for `bending_force_pair_add` and `end_pass`, so that
 // the two agree to the bit.
@@ -761,7 +755,6 @@ fn stage_forces(
     let s2 = 2.0 * se * ih;
     shift.map(|sh| element_force_mu(se, s2, km + sh * kv.0, ku + sh * kv.1))
 }
-
 
 #[cfg(test)]
 mod tests;

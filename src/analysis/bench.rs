@@ -78,7 +78,6 @@ pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
-
 /// One level's cost.
 #[derive(Debug, Clone, Copy)]
 pub struct LevelTiming {
@@ -131,4 +130,3 @@ mod tests {
         assert!((loglog_slope(&x, &y) - 1.1).abs() < 1e-12);
     }
 }
-

@@ -13,8 +13,8 @@ use rayon::prelude::*;
 /// The scenario text with `[law].key` (dotted for a law table, e.g. `filter.D`) set to `v`.
 pub fn with_gain(text: &str, key: &str, v: f64) -> Result<String, AnalysisError> {
     let input = AnalysisError::Input;
-    let mut doc: toml::Value = toml::from_str(text)
-        .map_err(|e| input(format!("the scenario is not valid TOML: {e}")))?;
+    let mut doc: toml::Value =
+        toml::from_str(text).map_err(|e| input(format!("the scenario is not valid TOML: {e}")))?;
     let mut node = doc
         .get_mut("law")
         .ok_or_else(|| input("the scenario has no [law] table".into()))?;

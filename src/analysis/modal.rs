@@ -19,8 +19,8 @@
 //! over each step (inputs held at the step's midpoint), so the comparison carries no time
 //! discretization error beyond that of the inputs.
 
-use crate::control::{Controller, LinearLaw};
 use super::exact::{krylov, ExactModel, Problem};
+use crate::control::{Controller, LinearLaw};
 use crate::plant::PlantParams;
 use nalgebra::{Complex, DMatrix, DVector};
 

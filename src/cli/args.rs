@@ -248,4 +248,3 @@ pub struct RunOptions {
     #[arg(long, short)]
     pub quiet: bool,
 }
-

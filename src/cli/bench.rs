@@ -146,4 +146,3 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
-

@@ -81,4 +81,3 @@ pub(super) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliE
         ov,
     )?)
 }
-

@@ -107,4 +107,3 @@ pub fn main_with(cli: Cli) -> ExitCode {
         }
     }
 }
-

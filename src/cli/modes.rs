@@ -23,7 +23,8 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let count = args.count as usize;
     let sp = spectrum(&sc, count, args.exact).map_err(|e| CliError::Run(e.to_string()))?;
     let (modes, cant, poles) = (&sp.modes, &sp.cantilever_hz, &sp.poles);
-    let (ex_open, ex_cant, ex_poles) = (&sp.exact_open_hz, &sp.exact_cantilever_hz, &sp.exact_poles);
+    let (ex_open, ex_cant, ex_poles) =
+        (&sp.exact_open_hz, &sp.exact_cantilever_hz, &sp.exact_poles);
     let ab = sc.config.ablation;
 
     if args.json {

@@ -8,9 +8,9 @@
 
 use super::args::{FiguresArgs, PlotArgs};
 use super::input::CliError;
+use super::progress::Progress;
 use crate::io::{FileKind, H5File, Hdf5Writer};
 use crate::plot::{loglog, semilogy, time_panels, Panel, Series};
-use super::progress::Progress;
 use crate::scenario::{Overrides, Scenario};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

@@ -1,9 +1,9 @@
 //! The default run, `slewlab run` and `slewlab resume`: a scenario's simulation with the
 //! HDF5 writer and the progress bar as observers, SIGINT/SIGTERM handling and the summary.
 
-use super::progress::Progress;
 use super::args::{ResumeArgs, RunOptions};
 use super::input::{load, CliError};
+use super::progress::Progress;
 use crate::control::Verdict;
 use crate::io::{H5File, Hdf5Writer};
 use crate::scenario::{Overrides, Scenario};

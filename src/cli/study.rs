@@ -1,9 +1,9 @@
 //! `slewlab study mesh|dt|decay|gains`: the tables, HDF5 files and PNGs of the studies
 //! in [`crate::analysis`].
 
-use super::progress::Progress;
 use super::args::{DecayArgs, GainArgs, StudyArgs, StudyCommand};
 use super::input::{load, CliError};
+use super::progress::Progress;
 use crate::analysis::decay::decay;
 use crate::analysis::gains::{sweep, variants};
 use crate::analysis::study::{run_study, StudyError, StudyKind, STUDY_SIGNALS};

@@ -31,9 +31,9 @@ mod blocks;
 mod design;
 
 use super::controller::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
-use nalgebra::DMatrix;
 pub use blocks::{CommandPrefilter, LuenbergerObserver, PositiveRealFilter, StateSpaceSpec};
 use design::{design, Design};
+use nalgebra::DMatrix;
 
 /// The general state-space law (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -41,7 +41,6 @@ pub struct StateSpaceLaw {
     pub spec: StateSpaceSpec,
     design: Design,
 }
-
 
 impl StateSpaceLaw {
     /// Designs the law: solves Eqs. 11-13, 23, 30 and 49 and checks the conditions.
@@ -139,7 +138,6 @@ fn quad(m: &DMatrix<f64>, x: &[f64]) -> f64 {
     }
     s
 }
-
 
 impl Controller for StateSpaceLaw {
     fn kind(&self) -> &'static str {

@@ -1,8 +1,8 @@
 //! HDF5 files of tables (studies, comparisons): whole 1-D datasets with units, written to
 //! `NAME.partial` and renamed when complete, like a run's file.
 
-use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr};
 use super::hdf5_writer::OutputError;
+use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr};
 use std::path::{Path, PathBuf};
 
 /// An HDF5 file of named 1-D datasets and string attributes.

@@ -52,7 +52,6 @@ pub struct Plant {
     pub load_moment: f64,
 }
 
-
 impl Plant {
     /// Discretizes the plant with `elements` uniform Hermite elements.
     pub fn new(params: PlantParams, elements: usize) -> Self {
@@ -604,7 +603,6 @@ impl Plant {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -747,4 +745,3 @@ mod tests {
         assert!((plant.load_moment - (-0.01 * 0.6123)).abs() < 1e-16);
     }
 }
-

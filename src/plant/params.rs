@@ -68,7 +68,6 @@ pub struct EndOfStep {
     pub mr_qd: f64,
 }
 
-
 /// Index of the first free (unclamped) DOF: the root's `w_0` and `w'_0` are held at zero.
 pub const FIRST_FREE: usize = 2;
 

@@ -40,7 +40,6 @@ impl LawChoice {
     }
 }
 
-
 pub(super) fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<LawChoice> {
     let kinds: Vec<&str> = LAW_KEYS.iter().map(|(k, _)| *k).collect();
     let Some((_, keys)) = LAW_KEYS.iter().find(|(k, _)| *k == l.kind) else {
@@ -309,7 +308,12 @@ pub(super) fn vector(key: &str, x: &[f64], n: usize, v: &mut Validator) -> Optio
     ok.then(|| x.to_vec())
 }
 
-pub(super) fn required<'a, T>(key: &str, x: &'a Option<T>, what: &str, v: &mut Validator) -> Option<&'a T> {
+pub(super) fn required<'a, T>(
+    key: &str,
+    x: &'a Option<T>,
+    what: &str,
+    v: &mut Validator,
+) -> Option<&'a T> {
     if x.is_none() {
         v.push(key, "(missing)", &format!("is required {what}"));
     }
@@ -427,7 +431,11 @@ pub(super) fn parse_observer(o: &ObserverSpec, v: &mut Validator) -> Option<Luen
     })
 }
 
-pub(super) fn parse_prefilter(p: &PrefilterSpec, theta0: f64, v: &mut Validator) -> Option<CommandPrefilter> {
+pub(super) fn parse_prefilter(
+    p: &PrefilterSpec,
+    theta0: f64,
+    v: &mut Validator,
+) -> Option<CommandPrefilter> {
     if p.zeta.is_some() || p.omega.is_some() {
         let why = "is not a key of the second-order preset (zeta, omega, r); give either those or A, B, C, D, r";
         refuse("law.prefilter.A", p.a.is_some(), why, v);

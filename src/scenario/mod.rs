@@ -57,7 +57,6 @@
 //! Unknown keys are errors. Validation collects every problem in the file and reports
 //! each with its key, its value and the rule it breaks.
 
-
 mod law;
 mod spec;
 mod validator;
@@ -71,8 +70,8 @@ use crate::sim::{
 use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::newmark::NewmarkParams;
 
-pub use law::LawChoice;
 use law::parse_law;
+pub use law::LawChoice;
 use spec::*;
 pub use validator::Problem;
 use validator::Validator;
@@ -422,4 +421,3 @@ mod tests {
         assert_eq!(problems[0].key, "plant.zeta");
     }
 }
-

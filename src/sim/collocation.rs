@@ -17,8 +17,10 @@
 //! further non-negative numerical dissipation each step.
 
 use super::config::{RootForces, SimConfig, StageSolve};
-use super::stepper::{recover_root_forces, rhs_len, History, Instantaneous, Model, State, Stepper};
 use super::error::SimError;
+use super::stepper::{
+    energies_at, recover_root_forces, rhs_len, History, Instantaneous, Model, State, Stepper,
+};
 use crate::control::{LinearLaw, Midpoint};
 use crate::plant::{dot, EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
@@ -46,13 +48,11 @@ pub struct Collocation {
     pair_for: Option<u64>,
     /// The energies of the state at a step, from the step's own passes.
     end_of_step: Option<(u64, EndOfStep)>,
-    /// The internal part of the root rows at the last instantaneous solve (a checkpoint
-    /// carries it, as it carries the Newmark family's history).
-    root_prev: [f64; 2],
-    /// Restored from a checkpoint and written back to the next: the collocation schemes
-    /// keep no HHT history, so these stay as they came (zero in the runs they write).
-    fint_prev: Vec<f64>,
-    moment_prev: f64,
+    /// The internal part of the root rows at the last instantaneous solve, which a
+    /// checkpoint carries as it carries the Newmark family's history. The rest of that
+    /// history the collocation schemes do not use: it stays as it came (zero in the runs
+    /// they write).
+    hist: History,
     xi_buf: Vec<f64>,
     e: Vec<f64>,
 }
@@ -94,9 +94,7 @@ impl Collocation {
             pair: vec![0.0; 2 * n],
             pair_for: None,
             end_of_step: None,
-            root_prev: [0.0; 2],
-            fint_prev: vec![0.0; n],
-            moment_prev: 0.0,
+            hist: History::new(n),
             xi_buf: vec![0.0; ns],
             e: vec![0.0; ns],
         })
@@ -280,7 +278,7 @@ impl Collocation {
 
 impl Stepper for Collocation {
     fn restart(&mut self, m: &Model, st: &mut State) {
-        self.root_prev = self
+        self.hist.root_prev = self
             .inst
             .solve(m, st, &mut self.rhs, &mut self.fint, &mut self.e);
     }
@@ -290,10 +288,7 @@ impl Stepper for Collocation {
     }
 
     fn end_energies(&self, step: u64) -> Option<EndOfStep> {
-        match self.end_of_step {
-            Some((s, e)) if s == step => Some(e),
-            _ => None,
-        }
+        energies_at(self.end_of_step, step)
     }
 
     fn forget(&mut self) {
@@ -302,17 +297,11 @@ impl Stepper for Collocation {
     }
 
     fn history(&self) -> History {
-        History {
-            fint_prev: self.fint_prev.clone(),
-            moment_prev: self.moment_prev,
-            root_prev: self.root_prev,
-        }
+        self.hist.clone()
     }
 
     fn set_history(&mut self, h: History) {
-        self.fint_prev.copy_from_slice(&h.fint_prev);
-        self.moment_prev = h.moment_prev;
-        self.root_prev = h.root_prev;
+        self.hist.restore(h);
     }
 
     fn stage_solve(&self) -> Option<StageSolve> {

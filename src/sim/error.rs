@@ -20,4 +20,3 @@ pub enum SimError {
     #[error("cannot resume: {0}")]
     Resume(String),
 }
-

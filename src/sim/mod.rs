@@ -310,10 +310,7 @@ impl Simulation {
                     &[st.theta, st.theta_dot, st.theta_ddot, st.tau, st.s0, st.m0],
                 ),
                 v("fint_prev", &h.fint_prev),
-                v(
-                    "history",
-                    &[h.moment_prev, h.root_prev[0], h.root_prev[1]],
-                ),
+                v("history", &[h.moment_prev, h.root_prev[0], h.root_prev[1]]),
                 v("controller", &self.model.controller.save_state()),
                 v(
                     "monitor",

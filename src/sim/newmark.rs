@@ -14,11 +14,11 @@
 //! solution becomes `qdd` as it is, and the old `qdd` the next right-hand side.
 
 use super::config::{Ablation, AlgebraicLoop, RootForces, SimConfig};
-use super::stepper::{
-    assemble, derivative_torque, fill_border_rhs, rhs_len, History, Instantaneous, Model, State,
-    Stepper,
-};
 use super::error::SimError;
+use super::stepper::{
+    assemble, derivative_torque, energies_at, fill_border_rhs, rhs_len, History, Instantaneous,
+    Model, State, Stepper,
+};
 use crate::control::Midpoint;
 use crate::plant::{EndOfStep, Plant, FIRST_FREE};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
@@ -36,9 +36,8 @@ pub struct Newmark {
     /// A step's right-hand side and then its solution, in the DOFs' layout ([`rhs_len`]).
     rhs: Vec<f64>,
     fint: Vec<f64>,
-    fint_prev: Vec<f64>,
-    moment_prev: f64,
-    root_prev: [f64; 2],
+    /// HHT's history, and the root rows' internal part at the last time level.
+    hist: History,
     /// A step that is not direct: the predictions of `q`; `qd_prev` holds those of `qd`,
     /// then the midpoint velocity.
     qbuf: Vec<f64>,
@@ -63,9 +62,16 @@ impl Newmark {
         let (cv, cu) = nm.corrector(cfg.dt);
         let mut bld = BorderedBuilder::new(nf, 2 + ns, p.mass.kd());
         let (dt, s) = (cfg.dt, 1.0 + nm.alpha);
-        assemble(p, &m.law, cv, cu, 0.5 * dt, s, cfg.ablation, &mut |r, c, v| {
-            bld.add(r, c, v)
-        });
+        assemble(
+            p,
+            &m.law,
+            cv,
+            cu,
+            0.5 * dt,
+            s,
+            cfg.ablation,
+            &mut |r, c, v| bld.add(r, c, v),
+        );
         Ok(Self {
             nm,
             dt,
@@ -74,9 +80,7 @@ impl Newmark {
             inst,
             rhs: vec![0.0; rhs_len(p, ns)],
             fint: vec![0.0; n],
-            fint_prev: vec![0.0; n],
-            moment_prev: 0.0,
-            root_prev: [0.0; 2],
+            hist: History::new(n),
             qbuf: vec![0.0; n],
             qd_prev: vec![0.0; n],
             forces_for: None,
@@ -97,9 +101,9 @@ impl Newmark {
 
     // HHT weights the previous step's internal forces: keep them for the next step.
     fn refresh_hht_history(&mut self, p: &Plant, st: &State) {
-        self.fint_prev.iter_mut().for_each(|v| *v = 0.0);
-        p.internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut self.fint_prev);
-        self.moment_prev = p.internal_moment(st.theta_dot, &st.qd);
+        self.hist.fint_prev.iter_mut().for_each(|v| *v = 0.0);
+        p.internal_force_add(1.0, st.theta_dot, &st.q, &st.qd, &mut self.hist.fint_prev);
+        self.hist.moment_prev = p.internal_moment(st.theta_dot, &st.qd);
     }
 
     fn step_newmark(&mut self, m: &Model, st: &mut State) -> f64 {
@@ -161,10 +165,10 @@ impl Newmark {
         }
         let mut moment = -s * p.internal_moment(rate_p, &self.qd_prev);
         if alpha != 0.0 {
-            for (f, fp) in self.fint.iter_mut().zip(&self.fint_prev) {
+            for (f, fp) in self.fint.iter_mut().zip(&self.hist.fint_prev) {
                 *f += alpha * fp;
             }
-            moment += alpha * self.moment_prev;
+            moment += alpha * self.hist.moment_prev;
         }
         let t1 = (st.step + 1) as f64 * dt;
         // The T that the law sees, as far as it is known before the solve.
@@ -278,14 +282,14 @@ impl Newmark {
             &st.qd,
             s,
             alpha,
-            self.root_prev,
+            self.hist.root_prev,
         );
         st.s0 = s0;
         st.m0 = m0;
         if self.ablation.root_forces == RootForces::ShapeDerivatives {
             (st.s0, st.m0) = p.root_forces_by_derivatives(&st.q, &st.qd);
         }
-        self.root_prev = ri;
+        self.hist.root_prev = ri;
 
         // The trapezoidal identity: dM = dt * rate at the midpoint of the step.
         for (x, b) in self.xi_prev.iter_mut().zip(&st.xi) {
@@ -328,7 +332,7 @@ impl Stepper for Newmark {
 
     fn restart(&mut self, m: &Model, st: &mut State) {
         self.forces_for = None;
-        self.root_prev = self
+        self.hist.root_prev = self
             .inst
             .solve(m, st, &mut self.rhs, &mut self.fint, &mut self.e);
     }
@@ -342,10 +346,7 @@ impl Stepper for Newmark {
     }
 
     fn end_energies(&self, step: u64) -> Option<EndOfStep> {
-        match self.end_of_step {
-            Some((s, e)) if s == step => Some(e),
-            _ => None,
-        }
+        energies_at(self.end_of_step, step)
     }
 
     fn forget(&mut self) {
@@ -354,16 +355,10 @@ impl Stepper for Newmark {
     }
 
     fn history(&self) -> History {
-        History {
-            fint_prev: self.fint_prev.clone(),
-            moment_prev: self.moment_prev,
-            root_prev: self.root_prev,
-        }
+        self.hist.clone()
     }
 
     fn set_history(&mut self, h: History) {
-        self.fint_prev.copy_from_slice(&h.fint_prev);
-        self.moment_prev = h.moment_prev;
-        self.root_prev = h.root_prev;
+        self.hist.restore(h);
     }
 }

@@ -83,6 +83,32 @@ pub struct History {
     pub root_prev: [f64; 2],
 }
 
+impl History {
+    /// No history yet, for a beam of `n` DOFs.
+    pub fn new(n: usize) -> Self {
+        Self {
+            fint_prev: vec![0.0; n],
+            moment_prev: 0.0,
+            root_prev: [0.0; 2],
+        }
+    }
+
+    /// Takes `h`'s values, keeping this history's storage.
+    pub fn restore(&mut self, h: History) {
+        self.fint_prev.copy_from_slice(&h.fint_prev);
+        self.moment_prev = h.moment_prev;
+        self.root_prev = h.root_prev;
+    }
+}
+
+/// The energies a step's own passes formed for the state at `step`, if `end` is of that step.
+pub fn energies_at(end: Option<(u64, EndOfStep)>, step: u64) -> Option<EndOfStep> {
+    match end {
+        Some((s, e)) if s == step => Some(e),
+        _ => None,
+    }
+}
+
 /// A time integrator for the [`Model`]'s equations (see the module docs of [`super`]).
 pub trait Stepper {
     /// Makes the state consistent at `t = 0`: accelerations, torque, law rates and root

@@ -1,4 +1,5 @@
 use super::*;
+use crate::fma::{Fused, Separate};
 use crate::sparse::SparseLu;
 use proptest::prelude::*;
 

@@ -114,6 +114,5 @@ pub struct StateSpaceSpec {
     pub theta0: f64,
 }
 
-
 /// Relative tolerance of the equality checks of Eqs. 23-25 and the PSD test of `Pi`.
 pub(super) const CHECK_TOL: f64 = 1e-9;

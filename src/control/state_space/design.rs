@@ -83,7 +83,6 @@ pub(super) struct Design {
     pub(super) failures: Vec<String>,
 }
 
-
 pub(super) fn design(sp: &StateSpaceSpec) -> Design {
     let nf = sp.filter.as_ref().map_or(0, |f| f.n());
     let nz = sp.observer.as_ref().map_or(0, |o| o.n());
