@@ -116,7 +116,7 @@ impl BorderedBand {
         }
     }
 
-    /// Whether the band is solved by the twisted factorization of [`crate::twisted`].
+    /// Whether the band is solved by the twisted factorization of `twisted`.
     pub fn is_twisted(&self) -> bool {
         self.twisted.is_some()
     }

@@ -10,7 +10,7 @@
 //! - [`study`]: mesh and time-step convergence studies, with observed orders and the floor;
 //! - [`decay`]: the measured and predicted decay of the monitored function;
 //! - [`gains`]: gain sweeps;
-//! - [`bench`]: the cost of a step at a mesh size.
+//! - [`bench`](mod@bench): the cost of a step at a mesh size.
 
 pub mod bench;
 pub mod compare;

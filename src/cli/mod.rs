@@ -1,11 +1,11 @@
 //! The `slewlab` command line: the outermost layer, and the only one that knows clap,
-//! prints tables or maps errors to exit codes. This file holds the clap types, the errors
-//! and the dispatch ([`args`]: the subcommands' options; [`input`]: the errors and the
+//! prints tables or maps errors to exit codes. This file holds the top-level clap types
+//! and the dispatch (`args`: the subcommands' options; `input`: the errors and the
 //! scenario a command reads); each subcommand has a file of its own:
-//! - [`run`]: the default run, `run` and `resume`;
-//! - [`modes`], [`compare`], [`study`] (`mesh`, `dt`, `decay`, `gains`), [`bench`]: the
+//! - `run`: the default run, `run` and `resume`;
+//! - `modes`, `compare`, `study` (`mesh`, `dt`, `decay`, `gains`), `bench`: the
 //!   analyses of [`crate::analysis`], formatted;
-//! - [`plot`]: `plot` and `figures`;
+//! - `plot`: `plot` and `figures`;
 //! - [`progress`]: the progress bar, an observer of the loop.
 //!
 //! Exit status: 0 on success, 2 for bad input (scenario, flags, an output path that

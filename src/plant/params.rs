@@ -56,13 +56,13 @@ impl PlantParams {
     }
 }
 
-/// The energies of a step's end state that [`Plant::end_pass`] and [`Plant::newmark_end`]
-/// give with the step's own passes over the elements.
+/// The energies of a step's end state that [`crate::plant::Plant::end_pass`] and
+/// [`crate::plant::Plant::newmark_end`] give with the step's own passes over the elements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EndOfStep {
     /// Strain energy `1/2 q^T K q`.
     pub strain: f64,
-    /// Beam kinetic energy, as [`Plant::kinetic`].
+    /// Beam kinetic energy, as [`crate::plant::Plant::kinetic`].
     pub kinetic: f64,
     /// `(M r)^T qdot`, for the angular momentum.
     pub mr_qd: f64,

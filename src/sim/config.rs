@@ -132,7 +132,7 @@ pub struct SimConfig {
     pub lyapunov_rel_tol: f64,
     /// Ablations (default: none).
     pub ablation: Ablation,
-    /// Offer observers a [`Checkpoint`] every this many steps (0: never; an interrupted run
+    /// Offer observers a [`Checkpoint`](super::Checkpoint) every this many steps (0: never; an interrupted run
     /// always offers one).
     pub checkpoint_every: u64,
     /// How the collocation schemes solve their stages (default: one complex system).

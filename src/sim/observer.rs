@@ -24,7 +24,7 @@ pub struct Snapshot<'a> {
     pub h_beam: f64,
     /// The law's part of the Lyapunov function (`(c/2) theta^2` for Eq. 71).
     pub potential: f64,
-    /// The controller-state terms within `potential` ([`Controller::state_terms`]).
+    /// The controller-state terms within `potential` ([`crate::control::Controller::state_terms`]).
     pub state_terms: f64,
     /// The monitored Lyapunov function.
     pub lyapunov: f64,
@@ -37,7 +37,7 @@ pub struct Snapshot<'a> {
     pub angular_momentum: f64,
     /// Controller states.
     pub xi: &'a [f64],
-    /// The law's named signals ([`Controller::signals`]).
+    /// The law's named signals ([`crate::control::Controller::signals`]).
     pub law_signals: &'a [f64],
     /// Beam DOFs, all nodes (root included, held at zero).
     pub q: &'a [f64],

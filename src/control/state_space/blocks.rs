@@ -96,7 +96,7 @@ impl CommandPrefilter {
     }
 }
 
-/// The parameters of a [`StateSpaceLaw`].
+/// The parameters of a [`super::StateSpaceLaw`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpaceSpec {
     pub a: f64,
