@@ -90,7 +90,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     hz_table(
         "vehicle (free hub, undamped) frequencies, rigid rotation excluded",
         &fe_open,
-        &ex_open,
+        ex_open,
     );
     println!("  mode shapes (mass-normalized): hub rotation and tip deflection");
     for (i, m) in modes.iter().take(count).enumerate() {
@@ -103,8 +103,8 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     }
     hz_table(
         "cantilever (clamped hub, undamped) frequencies",
-        &cant,
-        &ex_cant,
+        cant,
+        ex_cant,
     );
     if ab.any() {
         println!("\nABLATION: {}", ab.describe());

@@ -40,6 +40,8 @@ impl LawChoice {
     }
 }
 
+// `theta0` (the initial angle) is where the prefilter starts; `ir` is the hub inertia the
+// observer is designed with.
 pub(super) fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<LawChoice> {
     let kinds: Vec<&str> = LAW_KEYS.iter().map(|(k, _)| *k).collect();
     let Some((_, keys)) = LAW_KEYS.iter().find(|(k, _)| *k == l.kind) else {

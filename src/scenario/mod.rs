@@ -99,6 +99,7 @@ pub enum ScenarioError {
     },
 }
 
+/// Command-line overrides of scenario keys.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
     pub elements: Option<i64>,

@@ -203,8 +203,6 @@ pub(super) struct ScenarioSpec {
     pub(super) numerics: Option<NumericsSpec>,
 }
 
-/// Command-line overrides of scenario keys.
-
 /// Deserializes the file, collecting every unknown key rather than stopping at the first:
 /// each is reported as a problem, its line set aside, and the file read again, so that a
 /// misspelt key and a bad value show up in one message. Any other error (syntax, a wrong type,
@@ -378,6 +376,3 @@ pub(super) enum Rule {
     Finite,
     OptionalFinite,
 }
-
-// `theta0` (the initial angle) is where the prefilter starts; `ir` is the hub inertia the
-// observer is designed with.

@@ -3,7 +3,7 @@
 
 /// An element's curvature by its mean and half-difference, `m = (k_a + k_b)/2` and
 /// `u = (k_b - k_a)/2`, from the reciprocal length: `m = (w'_b - w'_a)/h` and
-/// `u = 3 (w'_a + w'_b - 2 chord)/h`. The same cancellation as [`element_curvatures`]
+/// `u = 3 (w'_a + w'_b - 2 chord)/h`. The same cancellation as [`super::element_curvatures`]
 /// (for a smooth field, `u` is a difference of slopes), in 8 operations instead of 14;
 /// the energy and the force below also cost fewer from `(m, u)` than from the end values.
 #[inline(always)]
