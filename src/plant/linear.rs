@@ -25,6 +25,7 @@
 //! `T = l0 S0 - M0 = r^T g`, which the hub equation `I_r thetaddot = tau - T` (Eq. 73)
 //! balances to round-off. Differentiating shape functions would converge more slowly and
 
+use super::mechanics::Mechanics;
 use super::params::{dot, EndOfStep, PlantParams, FIRST_FREE};
 use slewlab_solvers::band::SymBand;
 use slewlab_solvers::hermite::{self, Mesh};
@@ -600,6 +601,47 @@ impl Plant {
     /// `T = l0 S0 - M0`, the torque of the hub on the beam.
     pub fn hub_torque_on_beam(&self, s0: f64, m0: f64) -> f64 {
         self.params.l0 * s0 - m0
+    }
+}
+
+impl Mechanics for Plant {
+    fn elements(&self) -> usize {
+        self.mesh.elements
+    }
+
+    fn dofs(&self) -> usize {
+        Plant::dofs(self)
+    }
+
+    fn clamped_dofs(&self) -> &[usize] {
+        &[0, 1][..FIRST_FREE]
+    }
+
+    fn node_positions(&self) -> Vec<f64> {
+        self.mesh.node_positions()
+    }
+
+    fn h_hub(&self, theta_dot: f64) -> f64 {
+        Plant::h_hub(self, theta_dot)
+    }
+
+    fn state_energies(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> EndOfStep {
+        Plant::state_energies(self, theta_dot, q, qd)
+    }
+
+    fn load_potential(&self, theta: f64, q: &[f64]) -> f64 {
+        Plant::load_potential(self, theta, q)
+    }
+
+    fn tip_deflection(&self, q: &[f64]) -> f64 {
+        Plant::tip_deflection(self, q)
+    }
+
+    fn angular_momentum(&self, theta_dot: f64, qd: &[f64], end: Option<&EndOfStep>) -> f64 {
+        match end {
+            Some(e) => self.angular_momentum_from(theta_dot, e.mr_qd),
+            None => Plant::angular_momentum(self, theta_dot, qd),
+        }
     }
 }
 

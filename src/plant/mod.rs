@@ -1,9 +1,13 @@
 //! The plant: a rigid hub carrying a flexible beam (the paper's Sec. IV, BENCHMARK.md),
 //! and its discretizations.
 //!
-//! This file holds what every model of the plant shares: the physical parameters
-//! ([`PlantParams`], [`PointForce`]), the root's clamped DOFs ([`FIRST_FREE`]) and the
-//! energies a stepper's passes return ([`EndOfStep`]). Each model is a sibling file:
+//! - `params`: what every model shares: the physical parameters ([`PlantParams`],
+//!   [`PointForce`]), the root's clamped DOFs ([`FIRST_FREE`]) and the energies a
+//!   stepper's passes return ([`EndOfStep`]);
+//! - `mechanics`: [`Mechanics`], what the simulation loop and its observers read of any
+//!   model: the monitor's energies, the recorded kinematics and the mesh. The steppers use
+//!   a model's own API besides, which differs from model to model (a linear model's fixed
+//!   matrices, a nonlinear one's tangents);
 //! - `linear`: the paper's linear hybrid model in Hermite-cubic Euler-Bernoulli
 //!   elements, [`Plant`]. Its public methods are the interface the steppers of
 //!   [`crate::sim`] use: the matrices and the step matrix's blocks (`mass`, `stiffness`,
@@ -11,7 +15,9 @@
 //!   dissipations, and the root forces by consistent reaction recovery.
 
 mod linear;
+mod mechanics;
 mod params;
 
 pub use linear::Plant;
+pub use mechanics::Mechanics;
 pub use params::{dot, EndOfStep, PlantParams, PointForce, FIRST_FREE};

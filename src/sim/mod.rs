@@ -52,7 +52,7 @@ pub use stepper::{Model, State, Stepper};
 
 use crate::control::Controller;
 use crate::lyapunov::Monitor;
-use crate::plant::{Plant, FIRST_FREE};
+use crate::plant::{Mechanics, Plant};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -150,6 +150,12 @@ impl Simulation {
         &self.model.plant
     }
 
+    /// What the loop reads of the plant, whatever its model: the loop's own code goes
+    /// through this, so that it uses nothing a second model would lack.
+    fn mechanics(&self) -> &impl Mechanics {
+        &self.model.plant
+    }
+
     /// The law.
     pub fn controller(&self) -> &dyn Controller {
         self.model.controller.as_ref()
@@ -162,13 +168,13 @@ impl Simulation {
 
     /// Static facts for observers.
     pub fn info(&self) -> RunInfo {
-        let (p, c) = (&self.model.plant, &self.model.controller);
+        let (p, c) = (self.mechanics(), &self.model.controller);
         RunInfo {
-            elements: p.mesh.elements,
+            elements: p.elements(),
             dofs: p.dofs(),
             dt: self.cfg.dt,
             steps: self.cfg.steps(),
-            node_x: p.mesh.node_positions(),
+            node_x: p.node_positions(),
             law: c.describe(),
             equation: c.equation(),
             lyapunov_kind: c.lyapunov_kind(),
@@ -191,7 +197,7 @@ impl Simulation {
 
     // Energies once per step: the monitor and the observers share them.
     fn energies(&self) -> Energies {
-        let (p, c) = (&self.model.plant, &self.model.controller);
+        let (p, c) = (self.mechanics(), &self.model.controller);
         let st = &self.st;
         let (a, b) = c.weights();
         let h_hub = p.h_hub(st.theta_dot);
@@ -248,7 +254,7 @@ impl Simulation {
     }
 
     fn snapshot(&self, en: &Energies, change: f64, predicted: f64) -> Snapshot<'_> {
-        let p = &self.model.plant;
+        let p = self.mechanics();
         let st = &self.st;
         Snapshot {
             step: st.step,
@@ -268,10 +274,11 @@ impl Simulation {
             dv_dt: self.model.controller.dv_dt(st.theta, &st.xi),
             lyapunov_change: change,
             lyapunov_predicted: predicted,
-            angular_momentum: match self.stepper.end_energies(st.step) {
-                Some(e) => p.angular_momentum_from(st.theta_dot, e.mr_qd),
-                None => p.angular_momentum(st.theta_dot, &st.qd),
-            },
+            angular_momentum: p.angular_momentum(
+                st.theta_dot,
+                &st.qd,
+                self.stepper.end_energies(st.step).as_ref(),
+            ),
             xi: &st.xi,
             law_signals: &self.sig_buf,
             q: &st.q,
@@ -350,7 +357,12 @@ impl Simulation {
         // rely on it (the accelerations' buffer serves as the next right-hand side).
         for name in ["q", "qd", "qdd"] {
             let x = c.get(name)?;
-            if let Some(i) = (0..FIRST_FREE).find(|&i| x[i] != 0.0) {
+            if let Some(&i) = self
+                .mechanics()
+                .clamped_dofs()
+                .iter()
+                .find(|&&i| x[i] != 0.0)
+            {
                 return Err(SimError::Resume(format!(
                     "checkpoint `{name}` has {} at clamped DOF {i}; the root's DOFs must be 0",
                     x[i]

@@ -1,0 +1,29 @@
+//! The plant as the simulation loop sees it, whatever the model.
+
+use super::params::EndOfStep;
+
+/// What the simulation loop and its observers read of a plant model, whatever its
+/// discretization: the monitor's energies (Eq. 66's Hamiltonians), the recorded kinematics
+/// and the mesh. Beam vectors are in the model's DOF layout, clamped DOFs included.
+pub trait Mechanics {
+    /// Beam elements.
+    fn elements(&self) -> usize;
+    /// Beam DOFs, clamped ones included.
+    fn dofs(&self) -> usize;
+    /// The DOFs the root's clamp holds at zero.
+    fn clamped_dofs(&self) -> &[usize];
+    /// The mesh's node positions `x` (m).
+    fn node_positions(&self) -> Vec<f64>;
+    /// `H_hub = 1/2 I_r thetadot^2`.
+    fn h_hub(&self, theta_dot: f64) -> f64;
+    /// The beam's kinetic and strain energies (and what the angular momentum needs), in one
+    /// pass over the elements.
+    fn state_energies(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> EndOfStep;
+    /// The point force's potential `U`.
+    fn load_potential(&self, theta: f64, q: &[f64]) -> f64;
+    /// The tip's deflection in the hub frame (m).
+    fn tip_deflection(&self, q: &[f64]) -> f64;
+    /// The angular momentum about O; `end`, when given, holds the state's energies from
+    /// [`Mechanics::state_energies`] or a stepper's own passes, which spares a pass.
+    fn angular_momentum(&self, theta_dot: f64, qd: &[f64], end: Option<&EndOfStep>) -> f64;
+}
