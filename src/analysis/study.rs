@@ -9,7 +9,8 @@
 //! reference, and the study says so. Errors are maxima over the saved times relative to the
 //! reference's peak, so levels beyond the floor show their round-off.
 
-use crate::scenario::{Overrides, Scenario, ScenarioError};
+use super::AnalysisError;
+use crate::scenario::{Overrides, Scenario};
 use crate::sim::record::Recorder;
 use crate::sim::{Observer, SimError};
 use rayon::prelude::*;
@@ -82,17 +83,6 @@ pub struct Study {
     pub t_end: f64,
 }
 
-/// Why a study could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("{0}")]
-    Input(String),
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    #[error(transparent)]
-    Sim(#[from] SimError),
-}
-
 /// The refinement ratio from level `i - 1` to `i` (> 1).
 fn ratio(kind: StudyKind, levels: &[LevelCost], i: usize) -> f64 {
     match kind {
@@ -116,9 +106,9 @@ pub fn run_study(
     values: &[f64],
     base: &Overrides,
     watch: &(dyn Fn() -> Box<dyn Observer> + Sync),
-) -> Result<Study, StudyError> {
+) -> Result<Study, AnalysisError> {
     if values.len() < 2 {
-        return Err(StudyError::Input(format!(
+        return Err(AnalysisError::Input(format!(
             "a {} study needs at least 2 levels, got {}",
             kind.name(),
             values.len()
@@ -129,7 +119,7 @@ pub fn run_study(
         StudyKind::Dt => w[1] < w[0],
     });
     if !refines {
-        return Err(StudyError::Input(format!(
+        return Err(AnalysisError::Input(format!(
             "the levels {values:?} must refine strictly ({})",
             match kind {
                 StudyKind::Mesh => "increasing element counts",
@@ -157,7 +147,7 @@ pub fn run_study(
     for (s, k) in scenarios.iter().zip(&strides) {
         let err = (*k as f64 * s.config.dt - coarse_dt).abs();
         if err > 1e-9 * coarse_dt {
-            return Err(StudyError::Input(format!(
+            return Err(AnalysisError::Input(format!(
                 "time step {} does not divide the coarsest step {coarse_dt}: the levels must share their sample times",
                 s.config.dt
             )));

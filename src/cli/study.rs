@@ -6,7 +6,7 @@ use super::input::{load, CliError};
 use super::progress::Progress;
 use crate::analysis::decay::decay;
 use crate::analysis::gains::{sweep, variants};
-use crate::analysis::study::{run_study, StudyError, StudyKind, STUDY_SIGNALS};
+use crate::analysis::study::{run_study, StudyKind, STUDY_SIGNALS};
 use crate::io::TableFile;
 use crate::plot::{loglog, Series};
 use crate::scenario::Overrides;
@@ -102,11 +102,7 @@ fn run_kind(kind: StudyKind, a: &StudyArgs) -> Result<(), CliError> {
     let watch = || Box::new(progress.ticker()) as Box<dyn crate::sim::Observer>;
     let study = run_study(&sc.text, &source, &sc.name, kind, &values, &base, &watch);
     progress.finish();
-    let study = study.map_err(|e| match e {
-        StudyError::Input(m) => CliError::Input(m),
-        StudyError::Scenario(e) => CliError::Scenario(e),
-        StudyError::Sim(e) => CliError::Sim(e),
-    })?;
+    let study = study?;
     print!("{}", study.table());
 
     let (lv_name, lv_units) = match kind {
