@@ -52,7 +52,7 @@ pub use stepper::{Model, State, Stepper};
 
 use crate::control::Controller;
 use crate::lyapunov::Monitor;
-use crate::plant::{Mechanics, Plant};
+use crate::plant::{EndOfStep, Mechanics, Plant};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -66,6 +66,8 @@ struct Energies {
     state_terms: f64,
     m: f64,
     scale: f64,
+    /// The end state's energies from the stepper's own passes, when it formed them.
+    end: Option<EndOfStep>,
 }
 
 /// A simulation: the model, its state, and the stepper that advances them.
@@ -201,10 +203,8 @@ impl Simulation {
         let st = &self.st;
         let (a, b) = c.weights();
         let h_hub = p.h_hub(st.theta_dot);
-        let e = self
-            .stepper
-            .end_energies(st.step)
-            .unwrap_or_else(|| p.state_energies(st.theta_dot, &st.q, &st.qd));
+        let end = self.stepper.end_energies(st.step);
+        let e = end.unwrap_or_else(|| p.state_energies(st.theta_dot, &st.q, &st.qd));
         let (ke, se) = (e.kinetic, e.strain);
         let u = p.load_potential(st.theta, &st.q);
         let t = st.step as f64 * self.cfg.dt;
@@ -218,6 +218,7 @@ impl Simulation {
             m: a * h_hub + b * (ke + se + u) + potential,
             // Size of the terms: M's round-off is relative to them, not to M.
             scale: a * h_hub + b * (ke + se + u.abs()) + potential.abs(),
+            end,
         }
     }
 
@@ -274,11 +275,7 @@ impl Simulation {
             dv_dt: self.model.controller.dv_dt(st.theta, &st.xi),
             lyapunov_change: change,
             lyapunov_predicted: predicted,
-            angular_momentum: p.angular_momentum(
-                st.theta_dot,
-                &st.qd,
-                self.stepper.end_energies(st.step).as_ref(),
-            ),
+            angular_momentum: p.angular_momentum(st.theta_dot, &st.qd, en.end.as_ref()),
             xi: &st.xi,
             law_signals: &self.sig_buf,
             q: &st.q,
