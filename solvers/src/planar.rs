@@ -60,6 +60,9 @@ pub struct Invariants {
     pub kap: f64,
     /// `sqrt(a) = |r'|`.
     pub sa: f64,
+    /// The displacement derivatives `(u', w', u'', w'')` they come from: linear in the DOFs,
+    /// so a step's midpoint values are the mean of its ends'.
+    pub g: [f64; 4],
 }
 
 impl Invariants {
@@ -117,6 +120,31 @@ fn derivatives(d1: &[f64; 4], d2: &[f64; 4], ue: &[f64; 8]) -> [f64; 4] {
     o
 }
 
+/// The element DOFs `ue` scaled for the unit element's shape functions: values times
+/// `1/h`, slopes as they are.
+#[inline]
+fn unit_scaled(ue: &[f64; 8], ih: f64) -> [f64; 8] {
+    let mut v = *ue;
+    for k in [0, 2, 4, 6] {
+        v[k] *= ih;
+    }
+    v
+}
+
+/// [`derivatives`] from the unit element's shape derivatives `(r1, r2)` and the scaled DOFs
+/// of [`unit_scaled`]: `N' = r1 (scaled)`, `N'' = r2 (scaled) / h`.
+#[inline]
+fn unit_derivatives(r1: &[f64; 4], r2: &[f64; 4], v: &[f64; 8], ih: f64) -> [f64; 4] {
+    let mut g = [0.0; 4];
+    for k in 0..4 {
+        g[0] += r1[k] * v[k];
+        g[1] += r1[k] * v[4 + k];
+        g[2] += r2[k] * v[k];
+        g[3] += r2[k] * v[4 + k];
+    }
+    [g[0], g[1], g[2] * ih, g[3] * ih]
+}
+
 #[inline]
 fn invariants_of(g: [f64; 4]) -> Invariants {
     let [p, s, pp, ss] = g;
@@ -129,6 +157,7 @@ fn invariants_of(g: [f64; 4]) -> Invariants {
         eps: am1 / (sa + 1.0),
         kap: b / (1.0 + am1),
         sa,
+        g,
     }
 }
 
@@ -193,6 +222,7 @@ impl PlanarBeam {
                 eps: g[0],
                 kap: g[3],
                 sa: 1.0,
+                g,
             }
         } else {
             invariants_of(g)
@@ -247,10 +277,19 @@ impl PlanarBeam {
         m
     }
 
-    /// The invariants at every Gauss point of the displacements `q`.
+    /// The invariants at every Gauss point of the displacements `q`, to the bit as the
+    /// step pass forms them.
     pub fn invariants(&self, q: &[f64], out: &mut [Invariants]) {
         for e in 0..self.mesh.elements {
             let (ih, ue) = (self.mesh.inv_h(e), Self::gather(q, e));
+            if !self.linear {
+                let v = unit_scaled(&ue, ih);
+                for (gp, &(xi, _)) in GAUSS.iter().enumerate() {
+                    let (r1, r2) = shape_derivatives_inv(xi, 1.0);
+                    out[3 * e + gp] = invariants_of(unit_derivatives(&r1, &r2, &v, ih));
+                }
+                continue;
+            }
             for (gp, &(xi, _)) in GAUSS.iter().enumerate() {
                 let (d1, d2) = shape_derivatives_inv(xi, ih);
                 out[3 * e + gp] = self.invariants_at(derivatives(&d1, &d2, &ue));
@@ -302,15 +341,16 @@ impl PlanarBeam {
         rates: [f64; 2],
         f: &mut [f64],
     ) -> f64 {
+        if !self.linear {
+            return self.step_force_exact(q0, dq, inv0, inv1, rates, f);
+        }
         let mut diss = 0.0;
         for e in 0..self.mesh.elements {
             let (h, ih) = (self.mesh.h(e), self.mesh.inv_h(e));
             let d = element_dofs(e);
-            let (mut u1, mut um) = ([0.0; 8], [0.0; 8]);
+            let mut u1 = [0.0; 8];
             for k in 0..8 {
-                let (a, b) = (q0[d[k]], dq[d[k]]);
-                u1[k] = a + b;
-                um[k] = a + 0.5 * b;
+                u1[k] = q0[d[k]] + dq[d[k]];
             }
             let mut fe = [0.0; 8];
             for (gp, &(xi, wt)) in GAUSS.iter().enumerate() {
@@ -322,21 +362,9 @@ impl PlanarBeam {
                 let n = self.ea * (0.5 * (i0.eps + i1.eps) + rates[0] * de);
                 let m = self.ei * (0.5 * (i0.kap + i1.kap) + rates[1] * dk);
                 let s = wt * h;
-                if self.linear {
-                    for k in 0..4 {
-                        fe[k] += s * n * d1[k];
-                        fe[4 + k] += s * m * d2[k];
-                    }
-                } else {
-                    let (ga, gb) = gradients(&d1, &d2, derivatives(&d1, &d2, &um));
-                    let (a0, a1) = (i0.a(), i1.a());
-                    let ce = n / (i0.sa + i1.sa);
-                    let inv = 1.0 / (a0 * a1);
-                    let cb = m * 0.5 * (a0 + a1) * inv;
-                    let ca = ce - m * 0.5 * (i0.b + i1.b) * inv;
-                    for k in 0..8 {
-                        fe[k] += s * (ca * ga[k] + cb * gb[k]);
-                    }
+                for k in 0..4 {
+                    fe[k] += s * n * d1[k];
+                    fe[4 + k] += s * m * d2[k];
                 }
                 diss += s * (self.ea * rates[0] * de * de + self.ei * rates[1] * dk * dk);
             }
@@ -345,6 +373,158 @@ impl PlanarBeam {
             }
         }
         diss
+    }
+
+    /// [`PlanarBeam::step_force`] for the exact strains, arranged for speed: it is most of a
+    /// nonlinear step's cost.
+    /// - Four elements at a time share the lanes of a vector, compiled for AVX2 where the
+    ///   CPU has it ([`crate::wide`]); the rest go one at a time through the same code, so
+    ///   the arithmetic, and the result, does not depend on the CPU.
+    /// - The shape derivatives are the unit element's, constants at the Gauss points: the
+    ///   element's values (not its slopes) are scaled by `1/h` on the way in, and the
+    ///   force's on the way out.
+    /// - The midpoint derivatives are the mean of the ends' (they are linear in the DOFs),
+    ///   and `grad a`, `grad b` enter through four scalars a point.
+    fn step_force_exact(
+        &self,
+        q0: &[f64],
+        dq: &[f64],
+        inv0: &[Invariants],
+        inv1: &mut [Invariants],
+        rates: [f64; 2],
+        f: &mut [f64],
+    ) -> f64 {
+        let ne = self.mesh.elements;
+        let mut diss = 0.0;
+        crate::wide::wide(
+            #[inline(always)]
+            || {
+                let mut e = 0;
+                while e + 4 <= ne {
+                    self.exact_block::<4>(e, q0, dq, inv0, inv1, rates, f, &mut diss);
+                    e += 4;
+                }
+                while e < ne {
+                    self.exact_block::<1>(e, q0, dq, inv0, inv1, rates, f, &mut diss);
+                    e += 1;
+                }
+            },
+        );
+        diss
+    }
+
+    /// Elements `e0..e0 + L` of [`PlanarBeam::step_force_exact`], lane by lane. The end
+    /// invariants are those of [`unit_derivatives`] and [`invariants_of`], to the bit.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn exact_block<const L: usize>(
+        &self,
+        e0: usize,
+        q0: &[f64],
+        dq: &[f64],
+        inv0: &[Invariants],
+        inv1: &mut [Invariants],
+        rates: [f64; 2],
+        f: &mut [f64],
+        diss: &mut f64,
+    ) {
+        let (mut h, mut ih) = ([0.0; L], [0.0; L]);
+        let mut v = [[0.0; L]; 8];
+        for l in 0..L {
+            (h[l], ih[l]) = (self.mesh.h(e0 + l), self.mesh.inv_h(e0 + l));
+            let d = element_dofs(e0 + l);
+            let mut u = [0.0; 8];
+            for k in 0..8 {
+                u[k] = q0[d[k]] + dq[d[k]];
+            }
+            let u = unit_scaled(&u, ih[l]);
+            for k in 0..8 {
+                v[k][l] = u[k];
+            }
+        }
+        let mut fe = [[0.0; L]; 8];
+        let mut dterm = [[0.0; L]; 3];
+        for (gp, &(xi, wt)) in GAUSS.iter().enumerate() {
+            let (r1, r2) = shape_derivatives_inv(xi, 1.0);
+            let mut g = [[0.0; L]; 4];
+            for k in 0..4 {
+                for l in 0..L {
+                    g[0][l] += r1[k] * v[k][l];
+                    g[1][l] += r1[k] * v[4 + k][l];
+                    g[2][l] += r2[k] * v[k][l];
+                    g[3][l] += r2[k] * v[4 + k][l];
+                }
+            }
+            let (mut am1, mut b, mut sa, mut eps, mut kap) =
+                ([0.0; L], [0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+            for l in 0..L {
+                g[2][l] *= ih[l];
+                g[3][l] *= ih[l];
+                let (p, s, pp, ss) = (g[0][l], g[1][l], g[2][l], g[3][l]);
+                // As `invariants_of`.
+                am1[l] = 2.0 * p + p * p + s * s;
+                b[l] = (1.0 + p) * ss - s * pp;
+                sa[l] = (1.0 + am1[l]).sqrt();
+                eps[l] = am1[l] / (sa[l] + 1.0);
+                kap[l] = b[l] / (1.0 + am1[l]);
+            }
+            let mut i0 = [Invariants::default(); L];
+            for l in 0..L {
+                let at = 3 * (e0 + l) + gp;
+                i0[l] = inv0[at];
+                inv1[at] = Invariants {
+                    am1: am1[l],
+                    b: b[l],
+                    eps: eps[l],
+                    kap: kap[l],
+                    sa: sa[l],
+                    g: [g[0][l], g[1][l], g[2][l], g[3][l]],
+                };
+            }
+            let (mut au, mut bu, mut aw, mut bw) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+            for l in 0..L {
+                let o = &i0[l];
+                let (de, dk) = (eps[l] - o.eps, kap[l] - o.kap);
+                let n = self.ea * (0.5 * (o.eps + eps[l]) + rates[0] * de);
+                let m = self.ei * (0.5 * (o.kap + kap[l]) + rates[1] * dk);
+                let (a0, a1) = (1.0 + o.am1, 1.0 + am1[l]);
+                let ce = n / (o.sa + sa[l]);
+                let inv = 1.0 / (a0 * a1);
+                let cb = m * 0.5 * (a0 + a1) * inv;
+                let ca = ce - m * 0.5 * (o.b + b[l]) * inv;
+                let s = wt * h[l];
+                // ca grad a + cb grad b at the midpoint (see `gradients`), as A d1 + B d2 on
+                // each component.
+                let p = 0.5 * (o.g[0] + g[0][l]);
+                let sw = 0.5 * (o.g[1] + g[1][l]);
+                let pp = 0.5 * (o.g[2] + g[2][l]);
+                let ss = 0.5 * (o.g[3] + g[3][l]);
+                au[l] = s * (2.0 * ca * (1.0 + p) + cb * ss);
+                bu[l] = -s * cb * sw * ih[l];
+                aw[l] = s * (2.0 * ca * sw - cb * pp);
+                bw[l] = s * cb * (1.0 + p) * ih[l];
+                dterm[gp][l] = s * (self.ea * rates[0] * de * de + self.ei * rates[1] * dk * dk);
+            }
+            for k in 0..4 {
+                for l in 0..L {
+                    fe[k][l] += au[l] * r1[k] + bu[l] * r2[k];
+                    fe[4 + k][l] += aw[l] * r1[k] + bw[l] * r2[k];
+                }
+            }
+        }
+        for l in 0..L {
+            let d = element_dofs(e0 + l);
+            for k in 0..8 {
+                f[d[k]] += if k % 2 == 0 {
+                    fe[k][l] * ih[l]
+                } else {
+                    fe[k][l]
+                };
+            }
+            for t in &dterm {
+                *diss += t[l];
+            }
+        }
     }
 
     /// Adds, through `add(i, j, v)` (both triangles), the tangent
