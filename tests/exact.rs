@@ -460,3 +460,81 @@ fn spinning_frequencies_match_the_issues_cases() {
         }
     }
 }
+
+// A reference table of `scripts/ritz_reference.py`: its rows' times and one column, with
+// the table's own error bound (the difference between its two resolutions).
+fn ritz_table(file: &str, column: &str) -> (Vec<(f64, f64)>, f64) {
+    let path = format!("{}/data/reference/{file}", env!("CARGO_MANIFEST_DIR"));
+    let v: toml::Value = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    let rows = v["row"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["t"].as_float().unwrap(), r[column].as_float().unwrap()))
+        .collect();
+    (rows, v["self_difference"][column].as_float().unwrap())
+}
+
+// The largest distance between a run's signal and a table, at the table's times.
+fn distance_from(rec: &Recorder, signal: &str, rows: &[(f64, f64)], dt: f64) -> f64 {
+    let (t, x) = (rec.signal("time"), rec.signal(signal));
+    rows.iter()
+        .map(|&(tr, xr)| {
+            let i = (tr / dt).round() as usize;
+            assert!((t[i] - tr).abs() < 1e-9, "no sample at {tr} s");
+            (x[i] - xr).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+// The largest distance of a scenario's run at time step `dt` from a Ritz table's column.
+fn ritz_distance(file: &str, signal: &str, rows: &[(f64, f64)], dt: f64) -> f64 {
+    let o = Overrides {
+        dt: Some(dt),
+        ..Overrides::default()
+    };
+    let text = std::fs::read_to_string(scenario(file)).unwrap();
+    let mut sim = Scenario::parse(&text, file, file, &o)
+        .unwrap()
+        .simulation()
+        .unwrap();
+    let mut rec = Recorder::every(1);
+    assert_eq!(sim.run(&mut [&mut rec]).unwrap().status, Status::Complete);
+    distance_from(&rec, signal, rows, dt)
+}
+
+#[test]
+fn kanes_spinup_matches_the_independent_ritz_solution() {
+    // Issue 17: N = 32, dt = 1 ms against a spectral Ritz model in strain coordinates
+    // (scripts/ritz_reference.py), to 0.2 % of the peak tip deflection over 0-20 s. The
+    // distance is slewlab's own time error: doubling dt multiplies it by 4 (measured 4.16),
+    // so the table resolves well below it.
+    let (rows, own) = ritz_table("spinup_kane_ritz.toml", "tip_deflection");
+    let peak = rows.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    assert!(own < 1e-8 * peak, "the table's own error {own:e}");
+    let at = |dt| ritz_distance("spinup_kane.toml", "beam/tip_deflection", &rows, dt);
+    let (d1, d2) = (at(1e-3), at(2e-3));
+    eprintln!(
+        "Kane: largest distance {d1:.3e} m ({:.3e} of the peak {peak} m); at 2 ms {d2:.3e}",
+        d1 / peak
+    );
+    assert!(d1 < 2e-3 * peak, "{d1:e} m against the peak {peak} m");
+    let order = (d2 / d1).log2();
+    assert!((1.8..2.2).contains(&order), "observed order {order}");
+}
+
+#[test]
+fn fig4_nonlinear_matches_the_independent_ritz_solution() {
+    // Issue 17: N = 64, dt = 1 ms against the Ritz model closed by Eq. 71 through the rate
+    // of the beam's angular momentum, to 1e-5 rad in theta over 30 s. The table's own bound
+    // (its 7-function level against its 9-function one) is 1.1e-7 rad; the distance halves
+    // twice with dt (measured 4.02), so it is slewlab's time error, not the table's.
+    let (rows, own) = ritz_table("fig4_nonlinear_ritz.toml", "theta");
+    assert!(own < 1e-6, "the table's own error {own:e}");
+    let at = |dt| ritz_distance("fig4_nonlinear.toml", "hub/theta", &rows, dt);
+    let (d1, d2) = (at(1e-3), at(2e-3));
+    eprintln!("fig4_nonlinear: largest distance in theta {d1:.3e} rad; at 2 ms {d2:.3e}");
+    assert!(d1 < 1e-5, "{d1:e} rad");
+    let order = (d2 / d1).log2();
+    assert!((1.8..2.2).contains(&order), "observed order {order}");
+}
