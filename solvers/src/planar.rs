@@ -252,16 +252,23 @@ impl PlanarBeam {
     /// matrix of [`hermite::element_mass`]) on both components, element by element: half
     /// the multiplies of the band's, whose `u`-`w` entries are zeros.
     pub fn mass_mul_add(&self, elem: &[[[f64; 4]; 4]], x: &[f64], y: &mut [f64]) {
-        for (e, me) in elem.iter().enumerate() {
-            let d = element_dofs(e);
-            for c in [0, 4] {
-                let xe = [x[d[c]], x[d[c + 1]], x[d[c + 2]], x[d[c + 3]]];
-                for i in 0..4 {
-                    y[d[c + i]] +=
-                        me[i][0] * xe[0] + me[i][1] * xe[1] + me[i][2] * xe[2] + me[i][3] * xe[3];
+        crate::wide::wide(
+            #[inline(always)]
+            || {
+                for (e, me) in elem.iter().enumerate() {
+                    let d = element_dofs(e);
+                    for c in [0, 4] {
+                        let xe = [x[d[c]], x[d[c + 1]], x[d[c + 2]], x[d[c + 3]]];
+                        for i in 0..4 {
+                            y[d[c + i]] += me[i][0] * xe[0]
+                                + me[i][1] * xe[1]
+                                + me[i][2] * xe[2]
+                                + me[i][3] * xe[3];
+                        }
+                    }
                 }
-            }
-        }
+            },
+        );
     }
 
     /// The consistent mass of `rho_a`, the same Hermite matrix on both components, with

@@ -174,8 +174,17 @@ impl EnergyMomentum {
         self.free.len()
     }
 
-    /// Minus the residual at the iterate `(self.dq, w1, tau, self.xi1)` into `self.z`.
+    /// Minus the residual at the iterate `(self.dq, w1, tau, self.xi1)` into `self.z`. Its
+    /// streaming loops run four wide where the CPU has AVX2 (`wide`), rounded alike.
     fn residual(&mut self, m: &Model, st: &State, w1: f64, tau: f64) -> Mid {
+        slewlab_solvers::wide::wide(
+            #[inline(always)]
+            || self.residual_here(m, st, w1, tau),
+        )
+    }
+
+    #[inline(always)]
+    fn residual_here(&mut self, m: &Model, st: &State, w1: f64, tau: f64) -> Mid {
         let p = exact(m);
         let (dt, pp) = (self.dt, &p.params);
         let wm = 0.5 * (st.theta_dot + w1);
