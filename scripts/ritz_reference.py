@@ -131,6 +131,18 @@ class Beam:
         return self.p["l0"] + self.w @ (st * np.cos(phi)), self.w @ (st * np.sin(phi))
 
 
+class Progress:
+    """Prints the simulated time reached every tenth of the run, to stderr."""
+
+    def __init__(self, label, t_end):
+        self.label, self.t_end, self.next, self.t0 = label, t_end, 0.1 * t_end, time.time()
+
+    def __call__(self, t):
+        if t >= self.next:
+            print(f"  [{self.label}] t = {t:.1f} of {self.t_end:g} s, {time.time() - self.t0:.0f} s", file=sys.stderr, flush=True)
+            self.next += 0.1 * self.t_end
+
+
 def spinup(t, om, ts):
     """Kane's profile: theta, thetadot, thetaddot."""
     if t < ts:
@@ -152,8 +164,10 @@ FIG4_LAW = dict(a=1.0, b=21.0, c=0.3, k=0.55, theta0=-np.pi / 3)
 def run_kane(n_phi, n_eps, m, rtol):
     b = Beam(KANE, n_phi, n_eps, m)
     n = b.n
+    progress = Progress(f"kane {n_phi}/{n_eps}", 20.0)
 
     def rhs(t, y):
+        progress(t)
         z, zd = y[:n], y[n:]
         _, thd, thdd = spinup(t, 6.0, 15.0)
         Mbb, Mbt, _, fb, _ = b.system(z, zd, thd)
@@ -173,8 +187,10 @@ def run_fig4(n_phi, n_eps, m, rtol):
     n = b.n
     g = FIG4_LAW
     ir = FIG4["Ir"]
+    progress = Progress(f"fig4 {n_phi}/{n_eps}", 30.0)
 
     def rhs(t, y):
+        progress(t)
         th, z, thd, zd = y[0], y[1 : n + 1], y[n + 1], y[n + 2 :]
         Mbb, Mbt, Mtt, fb, ft = b.system(z, zd, thd)
         # Eq. 71, tau = -(1/a)[c theta + k thetadot + (b - a) T], with T = tau - I_r thetaddot:
