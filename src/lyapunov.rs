@@ -60,6 +60,10 @@ pub struct Monitor {
     pub violations: u64,
     /// Largest `|change - predicted|`, relative to `|M(0)|`.
     pub max_identity_residual: f64,
+    /// The end of the first step whose increase exceeded the tolerance, `(step, time)`.
+    pub first_rise: Option<(u64, f64)>,
+    /// The sum of the increases that exceeded the tolerance.
+    pub sum_of_rises: f64,
     strict: bool,
 }
 
@@ -80,6 +84,8 @@ impl Monitor {
             max_increase: 0.0,
             violations: 0,
             max_identity_residual: 0.0,
+            first_rise: None,
+            sum_of_rises: 0.0,
             strict,
         }
     }
@@ -123,6 +129,20 @@ impl Monitor {
         self.max_identity_residual = r[3];
     }
 
+    /// The rises' record, `[first step (or -1), its time, the sum]`, for a checkpoint.
+    pub fn rises_record(&self) -> [f64; 3] {
+        match self.first_rise {
+            Some((k, t)) => [k as f64, t, self.sum_of_rises],
+            None => [-1.0, 0.0, self.sum_of_rises],
+        }
+    }
+
+    /// Continues from a [`Monitor::rises_record`].
+    pub fn restore_rises(&mut self, r: [f64; 3]) {
+        self.first_rise = (r[0] >= 0.0).then_some((r[0] as u64, r[1]));
+        self.sum_of_rises = r[2];
+    }
+
     /// Records the value after step `step` (ending at `time`) and the predicted change.
     pub fn check(
         &mut self,
@@ -142,6 +162,8 @@ impl Monitor {
         let violation = increase > self.tolerance;
         if violation {
             self.violations += 1;
+            self.sum_of_rises += increase;
+            self.first_rise.get_or_insert((step, time));
             if self.strict {
                 return Err(LyapunovViolation {
                     kind: self.kind,
@@ -170,6 +192,10 @@ mod tests {
         assert!(!m.check(1, 0.1, 0.9, -0.1).unwrap().violation);
         assert!(m.check(2, 0.2, 0.9 + 1e-9, 0.0).unwrap().violation);
         assert_eq!(m.violations, 1);
+        assert_eq!(m.first_rise, Some((2, 0.2)));
+        assert!(m.check(3, 0.3, 0.9 + 3e-9, 0.0).unwrap().violation);
+        assert!((m.sum_of_rises - 3e-9).abs() < 1e-15);
+        assert_eq!(m.first_rise, Some((2, 0.2)));
         assert!((m.max_increase - 1e-9).abs() < 1e-15);
         let mut s = Monitor::new("M", 1.0, 1.0, 1e-12, true);
         let e = s.check(7, 0.7, 1.0 + 1e-6, 0.0).unwrap_err();

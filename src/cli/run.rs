@@ -221,6 +221,18 @@ fn execute(
                 s.max_identity_residual
             );
         }
+        if s.sampled {
+            println!(
+                "  sampled loop       {}; sum of the rises {:.3e} J; {k}(end)/{k}(0) = {:.6e} (sampling is physics: the monitor reports rises and, even with --strict-lyapunov, does not fail the run)",
+                match s.first_rise_time {
+                    Some(t) => format!("{} first rose at t = {t} s", s.lyapunov_kind),
+                    None => format!("{} never rose", s.lyapunov_kind),
+                },
+                s.sum_of_rises,
+                s.m_end / s.m0,
+                k = s.lyapunov_kind,
+            );
+        }
         if s.law_updates > 0 {
             println!(
                 "  law updates        {} (the monitor rebased after each)",

@@ -155,4 +155,38 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     fn hub_motion(&self) -> Option<&super::profile::HubProfile> {
         None
     }
+    /// How the law's state rates depend on the torque, `b_tau` in
+    /// `dxi/dt = ... + b_tau tau`, before the law's own output is substituted for `tau`
+    /// (an observer's model of the hub, `(tau - T)/I_r`): the coefficients of
+    /// [`Controller::law`] include `b_tau` times the output row. A digital implementation
+    /// feeds `b_tau` the torque actually applied instead. Zeros for the laws whose states
+    /// never see the torque.
+    fn torque_input(&self) -> Vec<f64> {
+        vec![0.0; self.law().n_states()]
+    }
+    /// Called at `t = 0` and after every step with what the sensors read at the end of the
+    /// step (`t_k-`). A sampled implementation ([`crate::control::Digital`]) returns true
+    /// when the torque applied from now on changes: the simulation then restarts its
+    /// accelerations from the present state with the new torque, and the monitor keeps
+    /// counting (the change is physics, not a change of the monitored function).
+    fn sample(&mut self, _s: &Sensors) -> bool {
+        false
+    }
+    /// The sampled implementation, when the law runs as one.
+    fn implementation(&self) -> Option<&super::digital::Implementation> {
+        None
+    }
+}
+
+/// What the sensors read at the end of a step (`t_k-`): the torque of the step is still
+/// applied, so `T = l0 S0 - M0` is its reaction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensors {
+    /// The step that has just ended (0 before the first).
+    pub step: u64,
+    pub t: f64,
+    pub theta: f64,
+    pub theta_dot: f64,
+    /// `T = l0 S0 - M0` by reaction recovery.
+    pub t_root: f64,
 }

@@ -191,6 +191,10 @@ impl Controller for MinimalObserver {
     fn initial_states(&self, _theta: f64, _theta_dot: f64) -> Vec<f64> {
         vec![self.z0]
     }
+    fn torque_input(&self) -> Vec<f64> {
+        // dz/dt holds the hub model's tau/I_r (Eq. 77 before tau is substituted).
+        vec![1.0 / self.ir]
+    }
     fn weights(&self) -> (f64, f64) {
         (self.a, self.b)
     }

@@ -16,6 +16,7 @@
 
 mod constant_gain;
 mod controller;
+mod digital;
 mod dynamic;
 mod open_loop;
 mod prescribed;
@@ -23,7 +24,8 @@ mod profile;
 mod state_space;
 
 pub use constant_gain::ConstantGain;
-pub use controller::{Certificate, Controller, LinearLaw, Midpoint, Verdict};
+pub use controller::{Certificate, Controller, LinearLaw, Midpoint, Sensors, Verdict};
+pub use digital::{zoh_pair, Digital, DiscreteLaw, Discretization, Implementation};
 pub use dynamic::{DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver, Prefilter};
 pub use open_loop::{OpenLoop, TorqueTable};
 pub use prescribed::Prescribed;

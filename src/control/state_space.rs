@@ -177,6 +177,17 @@ impl Controller for StateSpaceLaw {
             drive: false,
         }
     }
+    fn torque_input(&self) -> Vec<f64> {
+        // The observer's model of the hub, G (tau - T) / I_r (Eq. 21).
+        let d = &self.design;
+        let mut b = vec![0.0; d.n];
+        if let Some(o) = &self.spec.observer {
+            for i in 0..o.n() {
+                b[d.oz + i] = o.g[(i, 0)] / self.spec.ir;
+            }
+        }
+        b
+    }
     fn exogenous(&self, _t: f64, e: &mut [f64]) -> f64 {
         for (ei, r) in e.iter_mut().zip(&self.design.dxi) {
             *ei = r.one;

@@ -399,6 +399,11 @@ impl Hdf5Writer {
         num_attr(&g, "tolerance", s.tolerance)?;
         num_attr(&g, "max_identity_residual", s.max_identity_residual)?;
         num_attr(&g, "M0", s.m0)?;
+        if s.sampled {
+            num_attr(&g, "first_rise_time", s.first_rise_time.unwrap_or(f64::NAN))?;
+            num_attr(&g, "sum_of_rises", s.sum_of_rises)?;
+            num_attr(&g, "M_end_over_M0", s.m_end / s.m0)?;
+        }
         int_attr(&f, "steps", s.steps)?;
         num_attr(&f, "wall_seconds", s.wall_seconds)?;
         int_attr(&f, "factorizations", s.factorizations as u64)?;

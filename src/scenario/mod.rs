@@ -69,6 +69,7 @@ mod law;
 mod spec;
 mod validator;
 
+use crate::control::{Controller, Digital, Discretization, Implementation};
 use crate::plant::{ExactPlant, Plant};
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::{
@@ -155,6 +156,8 @@ pub struct Scenario {
     pub config: SimConfig,
     pub initial: InitialState,
     pub law: LawChoice,
+    /// `[implementation]`: the law on a digital controller; `None` runs it continuously.
+    pub implementation: Option<Implementation>,
 }
 
 impl Scenario {
@@ -425,6 +428,11 @@ impl Scenario {
                 &format!("runs with integrator = \"newmark\" or \"hht\" under the linear model, not \"{integrator_name}\""),
             );
         }
+        let dt_key = if ov.dt.is_some() { "--dt" } else { "time.dt" };
+        let implementation = s
+            .implementation
+            .as_ref()
+            .and_then(|spec| parse_implementation(spec, dt, dt_key, model, &s.law.kind, &mut v));
         if !v.problems.is_empty() {
             return Err(ScenarioError::Invalid {
                 source_name: source_name.into(),
@@ -460,7 +468,25 @@ impl Scenario {
                 theta_dot: s.initial.theta_dot,
             },
             law: law.expect("validated"),
+            implementation,
         })
+    }
+
+    /// The law as it runs: the scenario's, wrapped in its digital implementation when the
+    /// scenario has one.
+    pub fn controller(&self) -> Box<dyn Controller> {
+        let inner = self.law.controller();
+        match self.implementation {
+            Some(imp) => Box::new(Digital::new(
+                inner,
+                imp,
+                self.config.dt,
+                self.plant.ir,
+                self.initial.theta,
+                self.initial.theta_dot,
+            )),
+            None => inner,
+        }
     }
 
     /// The plant on the scenario's (possibly graded) mesh.
@@ -489,7 +515,7 @@ impl Scenario {
         Simulation::with_model(
             self.plant(),
             self.exact_plant(),
-            self.law.controller(),
+            self.controller(),
             self.initial,
             self.config,
         )
@@ -499,6 +525,123 @@ impl Scenario {
     pub fn default_fig4(ov: &Overrides) -> Result<Self, ScenarioError> {
         Self::parse(DEFAULT_FIG4, "embedded fig4_pd.toml", "fig4_pd", ov)
     }
+}
+
+/// `k` with `x = k y` to a relative 1e-9 (so that 0.3 / 0.1 passes), if there is one.
+fn multiple_of(x: f64, y: f64) -> Option<u64> {
+    let r = x / y;
+    let k = r.round();
+    ((r - k).abs() <= 1e-9 * r.abs().max(1.0) && k >= 0.0 && k < 1e15).then_some(k as u64)
+}
+
+/// Validates `[implementation]` against the step `dt` (named `dt_key`).
+fn parse_implementation(
+    spec: &ImplementationSpec,
+    dt: f64,
+    dt_key: &str,
+    model: Option<PlantModel>,
+    kind: &str,
+    v: &mut Validator,
+) -> Option<Implementation> {
+    let before = v.problems.len();
+    let ts = spec.sample_period;
+    v.positive("implementation.sample_period", ts);
+    let dt_ok = dt.is_finite() && dt > 0.0;
+    if ts.is_finite() && ts > 0.0 && dt_ok && multiple_of(ts, dt).is_none_or(|k| k == 0) {
+        v.push(
+            "implementation.sample_period",
+            ts,
+            &format!(
+                "must be an integer multiple of {dt_key} = {dt} (it is {:.6} steps)",
+                ts / dt
+            ),
+        );
+    }
+    let delay = spec.delay.unwrap_or(0.0);
+    if v.finite("implementation.delay", delay) {
+        if !(delay >= 0.0 && delay <= ts * (1.0 + 1e-9)) {
+            v.push(
+                "implementation.delay",
+                delay,
+                &format!("must satisfy 0 <= delay <= sample_period = {ts}"),
+            );
+        } else if dt_ok && delay > 0.0 && multiple_of(delay, dt).is_none() {
+            v.push(
+                "implementation.delay",
+                delay,
+                &format!(
+                    "must be an integer multiple of {dt_key} = {dt} (it is {:.6} steps)",
+                    delay / dt
+                ),
+            );
+        }
+    }
+    if let Some(l) = spec.torque_limit {
+        v.positive("implementation.torque_limit", l);
+    }
+    if let Some(q) = spec.angle_resolution {
+        v.positive("implementation.angle_resolution", q);
+    }
+    let rate_noise = spec.rate_noise.unwrap_or(0.0);
+    let force_noise = spec.force_noise.unwrap_or(0.0);
+    v.non_negative("implementation.rate_noise", rate_noise);
+    v.non_negative("implementation.force_noise", force_noise);
+    let noisy = rate_noise > 0.0 || force_noise > 0.0;
+    let seed = match spec.seed {
+        Some(s) if s < 0 => {
+            v.push("implementation.seed", s, "must be an integer >= 0");
+            0
+        }
+        Some(s) => s as u64,
+        None if noisy => {
+            v.push(
+                "implementation.seed",
+                "(missing)",
+                "is required with rate_noise or force_noise > 0, so that the run can be reproduced",
+            );
+            0
+        }
+        None => 0,
+    };
+    let discretization = match spec.discretization.as_deref() {
+        None | Some("zoh") => Discretization::Zoh,
+        Some("tustin") => Discretization::Tustin,
+        Some(other) => {
+            v.push(
+                "implementation.discretization",
+                format!("\"{other}\""),
+                "must be \"zoh\" (the exact zero-order hold, the default) or \"tustin\"",
+            );
+            Discretization::Zoh
+        }
+    };
+    if let Some(m) = model.filter(|m| *m != PlantModel::Linear) {
+        v.push(
+            "[implementation]",
+            "(set)",
+            &format!(
+                "runs with plant.model = \"linear\" for now, not \"{}\": the geometrically exact step records mid-step root forces, not the T at t_k- a sample needs",
+                m.name()
+            ),
+        );
+    }
+    if matches!(kind, "multiplier" | "prescribed" | "open_loop") {
+        v.push(
+            "[implementation]",
+            "(set)",
+            &format!("applies to a feedback law; law.kind = \"{kind}\" reads no sensors or changes its own parameters"),
+        );
+    }
+    (v.problems.len() == before).then_some(Implementation {
+        sample_period: ts,
+        delay,
+        torque_limit: spec.torque_limit,
+        angle_resolution: spec.angle_resolution,
+        rate_noise,
+        force_noise,
+        seed,
+        discretization,
+    })
 }
 
 #[cfg(test)]

@@ -214,6 +214,21 @@ pub(super) struct ScenarioSpec {
     pub(super) law: LawSpec,
     pub(super) force: Option<ForceSpec>,
     pub(super) numerics: Option<NumericsSpec>,
+    pub(super) implementation: Option<ImplementationSpec>,
+}
+
+/// `[implementation]`: the law on a digital controller (issue 18).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ImplementationSpec {
+    pub(super) sample_period: f64,
+    pub(super) delay: Option<f64>,
+    pub(super) torque_limit: Option<f64>,
+    pub(super) angle_resolution: Option<f64>,
+    pub(super) rate_noise: Option<f64>,
+    pub(super) force_noise: Option<f64>,
+    pub(super) seed: Option<i64>,
+    pub(super) discretization: Option<String>,
 }
 
 /// Deserializes the file, collecting every unknown key rather than stopping at the first:

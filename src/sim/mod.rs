@@ -172,7 +172,8 @@ impl Simulation {
             return Err(SimError::Step(f.to_string()));
         }
         let sig_buf = vec![0.0; model.controller.signals().len()];
-        let model_buf = vec![0.0; stepper.signals().len()];
+        let sampled = usize::from(model.controller.implementation().is_some());
+        let model_buf = vec![0.0; stepper.signals().len() + sampled];
         Ok(Self {
             model,
             stepper,
@@ -238,7 +239,7 @@ impl Simulation {
             integrator: self.cfg.integrator,
             certificate: c.certificate(),
             law_signals: c.signals(),
-            model_signals: self.stepper.signals().to_vec(),
+            model_signals: self.model_signals(),
             scheme: self
                 .stepper
                 .describe()
@@ -248,12 +249,52 @@ impl Simulation {
         }
     }
 
+    /// The stepper's signals, and a sampled run's record of where `M` rose.
+    fn model_signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
+        let mut s = self.stepper.signals().to_vec();
+        if self.sampled() {
+            s.push((
+                "lyapunov/rose",
+                "1",
+                "1 where the step raised M beyond the round-off tolerance, else 0: with sampling, a finding about the loop, not round-off",
+            ));
+        }
+        s
+    }
+
+    /// Whether the law runs as a sampled implementation.
+    fn sampled(&self) -> bool {
+        self.model.controller.implementation().is_some()
+    }
+
     fn update_law_signals(&mut self) {
         let st = &self.st;
         self.model
             .controller
             .signal_values(st.theta, st.theta_dot, &st.xi, &mut self.sig_buf);
-        self.stepper.signal_values(&mut self.model_buf);
+        let n = self.stepper.signals().len();
+        self.stepper.signal_values(&mut self.model_buf[..n]);
+    }
+
+    /// Shows a sampled law the sensors at the end of the step (`t_k-`). When it changes
+    /// the torque or its states, the stepper restarts its accelerations from the present
+    /// state, and the change of `M` (the law's states jump) is returned, to be added to
+    /// the next step's prediction.
+    fn sample(&mut self, m_before: f64) -> f64 {
+        let st = &self.st;
+        let sensors = crate::control::Sensors {
+            step: st.step,
+            t: st.step as f64 * self.cfg.dt,
+            theta: st.theta,
+            theta_dot: st.theta_dot,
+            t_root: self.model.plant.hub_torque_on_beam(st.s0, st.m0),
+        };
+        if !self.model.controller.sample(&sensors) {
+            return 0.0;
+        }
+        self.stepper.restart(&self.model, &mut self.st);
+        self.update_law_signals();
+        self.energies().m - m_before
     }
 
     // Energies once per step: the monitor and the observers share them.
@@ -356,6 +397,7 @@ impl Simulation {
         scale: f64,
         peak_tau: f64,
         updates: u64,
+        carry: f64,
     ) -> Checkpoint {
         let st = &self.st;
         let v = |n: &str, x: &[f64]| (n.to_string(), x.to_vec());
@@ -384,6 +426,10 @@ impl Simulation {
         };
         if !h.extra.is_empty() {
             c.values.push(v("scheme", &h.extra));
+        }
+        if self.sampled() {
+            let r = mon.rises_record();
+            c.values.push(v("sampled", &[carry, r[0], r[1], r[2]]));
         }
         c
     }
@@ -414,8 +460,12 @@ impl Simulation {
             ("history", 3),
             ("controller", self.model.controller.save_state().len()),
             ("monitor", 8),
+            ("sampled", if self.sampled() { 4 } else { 0 }),
         ];
         for (name, len) in sizes {
+            if len == 0 && name == "sampled" {
+                continue;
+            }
             let x = c.get(name)?;
             if x.len() != len {
                 return Err(SimError::Resume(format!(
@@ -519,12 +569,23 @@ impl Simulation {
         let mut peak_tau = self.st.tau.abs();
         let mut m_last = m0;
         let mut law_updates = 0u64;
+        // A sampled law's jump of M at a sample, which the next step's prediction carries.
+        let mut carry = 0.0;
         if let Some(c) = resumed {
             let r = c.get("monitor")?;
             mon.restore([r[2], r[3], r[4], r[5]]);
             m_last = r[2];
             peak_tau = r[6];
             law_updates = r[7] as u64;
+            if self.sampled() {
+                let r = c.get("sampled")?;
+                carry = r[0];
+                mon.restore_rises([r[1], r[2], r[3]]);
+            }
+        } else {
+            // The first sample, at t = 0.
+            carry = self.sample(m0);
+            peak_tau = peak_tau.max(self.st.tau.abs());
         }
         {
             let snap = self.snapshot(&en0, 0.0, 0.0);
@@ -543,7 +604,7 @@ impl Simulation {
             f64::INFINITY
         };
         while self.st.step < nsteps {
-            let predicted = self.stepper.step(&self.model, &mut self.st);
+            let predicted = self.stepper.step(&self.model, &mut self.st) + carry;
             let t1 = self.st.step as f64 * dt;
             if let Some(f) = self.stepper.failure() {
                 status = Status::Diverged {
@@ -574,6 +635,10 @@ impl Simulation {
                 break;
             }
             let check = mon.check(self.st.step, t1, m, predicted);
+            if self.sampled() {
+                let rose = check.as_ref().is_ok_and(|c| c.violation);
+                *self.model_buf.last_mut().expect("sized") = f64::from(u8::from(rose));
+            }
             let snap = self.snapshot(&en, m - m_last, predicted);
             m_last = m;
             for o in observers.iter_mut() {
@@ -591,6 +656,8 @@ impl Simulation {
                 m_last = self.energies().m;
                 mon.rebase(m_last);
             }
+            carry = self.sample(m_last);
+            peak_tau = peak_tau.max(self.st.tau.abs());
             // The step is complete, law update included: a checkpoint here continues it
             // exactly.
             let stop = self
@@ -599,7 +666,7 @@ impl Simulation {
                 .is_some_and(|f| f.load(Ordering::Relaxed));
             let every = self.cfg.checkpoint_every;
             if stop || (every > 0 && self.st.step.is_multiple_of(every)) {
-                let c = self.checkpoint(&mon, m0, scale, peak_tau, law_updates);
+                let c = self.checkpoint(&mon, m0, scale, peak_tau, law_updates, carry);
                 for o in observers.iter_mut() {
                     o.observe_checkpoint(&c)?;
                 }
@@ -625,6 +692,9 @@ impl Simulation {
             violations: mon.violations,
             tolerance: mon.tolerance(),
             max_identity_residual: mon.max_identity_residual,
+            first_rise_time: mon.first_rise.map(|r| r.1),
+            sum_of_rises: mon.sum_of_rises,
+            sampled: self.sampled(),
             factorizations: self.stepper.factorizations(),
             law_updates,
             wall_seconds: start.elapsed().as_secs_f64(),

@@ -280,6 +280,11 @@ pub struct RunSummary {
     pub violations: u64,
     pub tolerance: f64,
     pub max_identity_residual: f64,
+    /// The first time `M` rose beyond the tolerance, and the sum of those rises.
+    pub first_rise_time: Option<f64>,
+    pub sum_of_rises: f64,
+    /// The law ran as a sampled implementation: a rise of `M` is a finding, not a bug.
+    pub sampled: bool,
     pub factorizations: usize,
     /// Times the law changed its own parameters (discrete multiplier updates).
     pub law_updates: u64,
