@@ -111,6 +111,56 @@ pub fn loglog(
     Ok(())
 }
 
+/// A chart of several series on linear axes.
+pub fn lines(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), PlotError> {
+    register_embedded_font();
+    let (Some((x0, x1)), Some((y0, y1))) = (
+        finite_range(series, |p| Some(p.0)),
+        finite_range(series, |p| Some(p.1)),
+    ) else {
+        return Err(err(path, "no finite data to draw"));
+    };
+    let (x1, pad) = (
+        if x1 > x0 { x1 } else { x0 + 1.0 },
+        0.05 * (y1 - y0).max(1e-12),
+    );
+    let root = BitMapBackend::new(path, (1200, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(100)
+        .build_cartesian_2d(x0..x1, y0 - pad..y1 + pad)
+        .map_err(|e| err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 22))
+        .draw()
+        .map_err(|e| err(path, e))?;
+    for (i, s) in series.iter().enumerate() {
+        let data: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        draw_line(&mut chart, path, i, &s.name, data, 2)?;
+    }
+    draw_legend(&mut chart, path, 18)?;
+    root.present().map_err(|e| err(path, e))?;
+    Ok(())
+}
+
 /// Size of the time-series figures: the paper's four panels need room to be read.
 pub const FIGURE_SIZE: (u32, u32) = (1600, 1100);
 

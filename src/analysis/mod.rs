@@ -12,6 +12,7 @@
 //! - [`gains`]: gain sweeps;
 //! - [`bench`](mod@bench): the cost of a step at a mesh size;
 //! - [`models`]: the three plant models on one scenario, and how their differences scale;
+//! - [`sampled`]: the sampled closed loop's exact poles and its largest stable period;
 //! - [`spin`]: the frequencies of a spinning beam about its steady state (models with
 //!   centrifugal effects).
 
@@ -23,6 +24,7 @@ pub mod gains;
 pub mod modal;
 pub mod models;
 pub mod modes;
+pub mod sampled;
 pub mod spin;
 pub mod study;
 

@@ -138,6 +138,33 @@ pub enum StudyCommand {
     /// A gain sweep: one law parameter over a list of values, run in parallel, with the
     /// certificate, final angle, peak torque and decay of each.
     Gains(GainArgs),
+    /// The sampled loop: at each period the exact spectral radius and a simulation whose
+    /// decay of M is compared with -2 ln(rho)/Ts, and the largest stable period
+    /// (`max_stable_period`), found by a uniform scan and bisection to 1e-7 relative.
+    Sampling(SamplingArgs),
+}
+
+/// Options of `study sampling`.
+#[derive(Args, Debug, Clone)]
+pub struct SamplingArgs {
+    /// Scenario file (TOML); its [implementation] gives the delay and discretization (ZOH
+    /// and no delay without one).
+    pub scenario: PathBuf,
+    /// Sample periods in seconds (comma-separated), each a multiple of time.dt for its run.
+    #[arg(long)]
+    pub periods: String,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// End time of the runs in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output HDF5 file [default: slewlab-study-sampling-NAME.h5]; the PNG goes next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `study gains`.
@@ -238,6 +265,13 @@ pub struct ModesArgs {
     /// `spinning_hz`.
     #[arg(long, allow_negative_numbers = true)]
     pub spin: Option<f64>,
+    /// The sampled closed loop at this period (s): the z-plane eigenvalues from the exact
+    /// zero-order hold of the FE model, closed with the law's discretization and the delay
+    /// of the scenario's [implementation] (ZOH and no delay without one), T sampled at t_k-.
+    /// JSON keys `sampled_poles` ([[re, im], ...], largest modulus first) and
+    /// `sampled_spectral_radius`.
+    #[arg(long = "sample-period")]
+    pub sample_period: Option<f64>,
 }
 
 /// Options shared by `run` and the default run.

@@ -22,6 +22,9 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     if let Some(omega) = args.spin {
         return spinning(&sc, omega, args);
     }
+    if let Some(ts) = args.sample_period {
+        return sampled(&sc, ts, args);
+    }
     linear_only(&sc, "`modes`")?;
     let plant = sc.plant();
     let count = args.count as usize;
@@ -200,6 +203,70 @@ fn spinning(sc: &crate::scenario::Scenario, omega: f64, args: &ModesArgs) -> Res
     for r in &s.unstable {
         println!(
             "  UNSTABLE  growth rate {r:.6e} 1/s: the spin has overcome the bending stiffness"
+        );
+    }
+    Ok(())
+}
+
+// `modes --sample-period`: the sampled closed loop's eigenvalues.
+fn sampled(sc: &crate::scenario::Scenario, ts: f64, args: &ModesArgs) -> Result<(), CliError> {
+    if args.exact {
+        return Err(CliError::Input(
+            "`--exact` refines continuous-time values; it does not combine with `--sample-period`"
+                .into(),
+        ));
+    }
+    let l = crate::analysis::sampled::sampled_loop(sc, ts)?;
+    if args.json {
+        let j = serde_json::json!({
+            "scenario": sc.name,
+            "elements": sc.elements,
+            "sample_period": l.period,
+            "delay": l.delay,
+            "discretization": l.discretization.name(),
+            "sampled_poles": l.poles.iter().map(|z| vec![z.re, z.im]).collect::<Vec<_>>(),
+            "sampled_spectral_radius": l.spectral_radius,
+            "torque_feedthrough": l.feedthrough,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("JSON of numbers")
+        );
+        return Ok(());
+    }
+    println!(
+        "slewlab modes --sample-period: {}, {} elements, law {}",
+        sc.name,
+        sc.elements,
+        sc.law.controller().describe()
+    );
+    println!(
+        "  Ts = {} s, delay {} s, {} on the law's states; T sampled at t_k- (torque feedthrough to T {:.6e})",
+        l.period,
+        l.delay,
+        l.discretization.name(),
+        l.feedthrough
+    );
+    println!(
+        "  spectral radius {:.12} ({})",
+        l.spectral_radius,
+        if l.spectral_radius < 1.0 {
+            format!(
+                "stable; decay rate ln(rho)/Ts = {:.6e} 1/s",
+                l.spectral_radius.ln() / l.period
+            )
+        } else {
+            "UNSTABLE".to_string()
+        }
+    );
+    println!("\nsampled poles, largest |z| first");
+    for (i, z) in l.poles.iter().take(args.count as usize).enumerate() {
+        println!(
+            "  {:>3}  {:+.12e} {:+.12e}i  |z| = {:.12e}",
+            i + 1,
+            z.re,
+            z.im,
+            z.norm()
         );
     }
     Ok(())

@@ -1,7 +1,7 @@
-//! `slewlab study mesh|dt|decay|gains`: the tables, HDF5 files and PNGs of the studies
+//! `slewlab study mesh|dt|decay|gains|sampling`: the tables, HDF5 files and PNGs of the studies
 //! in [`crate::analysis`].
 
-use super::args::{DecayArgs, GainArgs, StudyArgs, StudyCommand};
+use super::args::{DecayArgs, GainArgs, SamplingArgs, StudyArgs, StudyCommand};
 use super::input::{linear_only, load, png_beside, CliError};
 use super::progress::Progress;
 use crate::analysis::decay::decay;
@@ -31,6 +31,7 @@ pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
         StudyCommand::Dt(a) => (StudyKind::Dt, a),
         StudyCommand::Decay(a) => return run_decay(a),
         StudyCommand::Gains(a) => return run_gains(a),
+        StudyCommand::Sampling(a) => return run_sampling(a),
     };
     run_kind(kind, a)
 }
@@ -346,5 +347,138 @@ fn run_gains(a: &GainArgs) -> Result<(), CliError> {
     )?;
     let p = table.finish()?;
     println!("wrote {}", p.display());
+    Ok(())
+}
+
+fn run_sampling(a: &SamplingArgs) -> Result<(), CliError> {
+    let periods = list("--periods", &a.periods)?;
+    if let Some(bad) = periods.iter().find(|p| !(p.is_finite() && **p > 0.0)) {
+        return Err(CliError::Input(format!(
+            "`--periods` = {bad}: must be a period > 0 (s)"
+        )));
+    }
+    let ov = Overrides {
+        elements: a.elements,
+        t_end: a.t_end,
+        ..Default::default()
+    };
+    let sc = load(Some(&a.scenario), &ov)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("slewlab-study-sampling-{}.h5", sc.name)));
+    let png = png_beside(&out, a.force)?;
+    let table = TableFile::create(&out, a.force)?;
+    let source = a.scenario.display().to_string();
+    let st = crate::analysis::sampled::study(&sc, &source, &periods, &ov)?;
+    println!(
+        "sampled loop of {} ({} elements, delay {} s, {} on the law's states, T sampled at t_k-), runs to t = {} s in parallel",
+        sc.name,
+        sc.elements,
+        st.delay,
+        st.discretization.name(),
+        sc.config.t_end
+    );
+    println!(
+        "{:>12} {:>16} {:>18} {:>18} {:>14}",
+        "Ts (s)", "rho", "-2 ln(rho)/Ts", "fitted M decay", "M(end)/M(0)"
+    );
+    for r in &st.rows {
+        println!(
+            "{:>12} {:>16.12} {:>18.6e} {:>18.6e} {:>14.6e}",
+            r.period, r.spectral_radius, r.predicted_rate, r.run.decay_rate, r.run.lyapunov_ratio
+        );
+    }
+    let limit = st.limit.period.unwrap_or(f64::NAN);
+    match st.limit.period {
+        Some(p) => println!(
+            "max_stable_period {p:.9e} s (rho reaches 1; {} scanned periods, {} bisections to 1e-7 relative)",
+            st.limit.scan.len(),
+            st.limit.bisections
+        ),
+        None => println!(
+            "max_stable_period: none found up to {:.6e} s ({} scanned periods)",
+            st.limit.scan.last().map_or(0.0, |s| s.0),
+            st.limit.scan.len()
+        ),
+    }
+    let col = |f: &dyn Fn(&crate::analysis::sampled::SamplingRow) -> f64| -> Vec<f64> {
+        st.rows.iter().map(f).collect()
+    };
+    table.attr("/", "software", "slewlab")?;
+    table.attr("/", "scenario", &sc.text)?;
+    table.attr("/", "discretization", st.discretization.name())?;
+    table.num("/", "delay", st.delay)?;
+    table.num("/", "max_stable_period", limit)?;
+    table.dataset("periods", &periods, "s", "the sample periods run")?;
+    table.dataset(
+        "spectral_radius",
+        &col(&|r| r.spectral_radius),
+        "1",
+        "largest |z| of the sampled closed loop",
+    )?;
+    table.dataset(
+        "predicted_rate",
+        &col(&|r| r.predicted_rate),
+        "1/s",
+        "-2 ln(rho)/Ts: M's decay rate from the analysis (negative: growth)",
+    )?;
+    table.dataset(
+        "fitted_rate",
+        &col(&|r| r.run.decay_rate),
+        "1/s",
+        "-slope of ln M over the second half of the run",
+    )?;
+    table.dataset(
+        "lyapunov_ratio",
+        &col(&|r| r.run.lyapunov_ratio),
+        "1",
+        "M(t_end) / M(0) of the run",
+    )?;
+    table.dataset(
+        "peak_tau",
+        &col(&|r| r.run.peak_tau),
+        "N m",
+        "max |tau| of the run",
+    )?;
+    let scan_t: Vec<f64> = st.limit.scan.iter().map(|s| s.0).collect();
+    let scan_r: Vec<f64> = st.limit.scan.iter().map(|s| s.1).collect();
+    table.dataset("scan/period", &scan_t, "s", "the scan's periods")?;
+    table.dataset(
+        "scan/spectral_radius",
+        &scan_r,
+        "1",
+        "rho at the scan's periods",
+    )?;
+    let p = table.finish()?;
+    let mut series = vec![crate::plot::Series {
+        name: "rho(Ts), exact ZOH".into(),
+        points: st.limit.scan.clone(),
+    }];
+    let (t0, t1) = (
+        scan_t.first().copied().unwrap_or(0.0),
+        scan_t.last().copied().unwrap_or(1.0),
+    );
+    series.push(crate::plot::Series {
+        name: "rho = 1".into(),
+        points: vec![(t0, 1.0), (t1, 1.0)],
+    });
+    series.push(crate::plot::Series {
+        name: "periods run".into(),
+        points: st
+            .rows
+            .iter()
+            .map(|r| (r.period, r.spectral_radius))
+            .collect(),
+    });
+    crate::plot::lines(
+        &png,
+        &format!("{}: spectral radius of the sampled loop", sc.name),
+        "sample period Ts (s)",
+        "spectral radius rho",
+        &series,
+    )
+    .map_err(|e| CliError::Run(e.to_string()))?;
+    println!("wrote {} and {}", p.display(), png.display());
     Ok(())
 }
