@@ -273,3 +273,64 @@ fn non_multiples_of_dt_are_refused() {
     );
     Scenario::parse(&t, "f", "f", &Overrides::default()).unwrap();
 }
+
+/// The reference table of `scripts/sampled_reference.py`.
+fn reference() -> toml::Value {
+    let path = format!(
+        "{}/data/reference/sampled_fig4.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The largest stable period of fig4's sampled loop (Eq. 71, b = 21, ZOH, T at t_k-),
+/// without and with a 10 ms delay, within 1e-4 relative of the independent Ritz reference
+/// (its own error 1e-9), at 16 and 64 elements. Measured: 3.3e-7 at 64 elements without the
+/// delay.
+#[test]
+fn the_stability_limit_matches_the_independent_reference() {
+    let r = reference();
+    for lim in r["limit"].as_array().unwrap() {
+        let delay = lim["delay"].as_float().unwrap();
+        let want = lim["max_stable_period"].as_float().unwrap();
+        for n in [16, 64] {
+            let sc = load(
+                "fig4_sampled.toml",
+                &[("delay = 0.0 ", &format!("delay = {delay} "))],
+                &at(n, 1.0),
+            );
+            let mp = modal_plant(&sc).unwrap();
+            let (d, how) = settings(&sc);
+            assert_eq!(d, delay);
+            let got = stability_limit(&mp, sc.law.controller().as_ref(), d, how, d, 0.05)
+                .period
+                .unwrap();
+            let rel = (got / want - 1.0).abs();
+            assert!(
+                rel < 1e-4,
+                "N = {n}, delay {delay}: {got} against {want} ({rel:.2e})"
+            );
+        }
+    }
+}
+
+/// The three sampled poles of largest modulus at Ts = 0.02 s and 64 elements, one per
+/// conjugate pair, within 1e-6 of the reference (measured: about 1e-8).
+#[test]
+fn the_sampled_poles_match_the_independent_reference() {
+    let r = reference();
+    let p = &r["poles"];
+    let ts = p["sample_period"].as_float().unwrap();
+    let sc = load("fig4_sampled.toml", &[], &at(64, 1.0));
+    let mp = modal_plant(&sc).unwrap();
+    let (d, how) = settings(&sc);
+    let z =
+        slewlab::analysis::sampled::sampled_poles(&mp, sc.law.controller().as_ref(), ts, d, how);
+    let upper: Vec<_> = z.iter().filter(|z| z.im >= 0.0).take(3).collect();
+    for (got, want) in upper.iter().zip(p["z"].as_array().unwrap()) {
+        let w = want.as_array().unwrap();
+        let (re, im) = (w[0].as_float().unwrap(), w[1].as_float().unwrap());
+        let dist = ((got.re - re).powi(2) + (got.im - im).powi(2)).sqrt();
+        assert!(dist < 1e-6, "{got} against {re} {im}i: {dist:.2e}");
+    }
+}
