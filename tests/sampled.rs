@@ -315,7 +315,7 @@ fn the_stability_limit_matches_the_independent_reference() {
 }
 
 /// The three sampled poles of largest modulus at Ts = 0.02 s and 64 elements, one per
-/// conjugate pair, within 1e-6 of the reference (measured: about 1e-8).
+/// conjugate pair, within 1e-6 of the reference (measured: 1.7e-11).
 #[test]
 fn the_sampled_poles_match_the_independent_reference() {
     let r = reference();
@@ -332,5 +332,33 @@ fn the_sampled_poles_match_the_independent_reference() {
         let (re, im) = (w[0].as_float().unwrap(), w[1].as_float().unwrap());
         let dist = ((got.re - re).powi(2) + (got.im - im).powi(2)).sqrt();
         assert!(dist < 1e-6, "{got} against {re} {im}i: {dist:.2e}");
+    }
+}
+
+/// export-ss's (A, B, C, D), closed with Eq. 71 here (T = l0 S0 - M0 from the exported
+/// outputs, the algebraic loop through D solved), give `modes`' closed-loop poles: to 1e-9
+/// relative at 8 elements (measured 2.8e-11). The assembled A spans N^4 in scale, so a dense
+/// eigensolver loses accuracy as the mesh is refined, even balanced (9e-9 at 16 elements,
+/// LAPACK 1.7e-9; 1.5e-6 at 32), which `modes` avoids by its energy coordinates.
+#[test]
+fn the_exported_state_space_closed_with_eq71_gives_the_modes_poles() {
+    use slewlab::analysis::export::{close, law_blocks, open_loop};
+    use slewlab::analysis::modes::closed_loop_poles;
+    let sc = load("fig4_pd.toml", &[], &at(8, 1.0));
+    let plant = sc.plant();
+    let ss = open_loop(&plant).unwrap();
+    // The root element's consistent mass makes S0 jump with tau: D is O(h), not 0.
+    assert!(ss.d[2].abs() > 1e-6, "{}", ss.d[2]);
+    let ctrl = sc.law.controller();
+    let f = close(&ss, &law_blocks(ctrl.as_ref()), sc.plant.l0);
+    let dense = slewlab::solvers::eigen::eigenvalues(&f).unwrap();
+    let mut poles = closed_loop_poles(&plant, &ctrl.law()).unwrap();
+    poles.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    for s in poles.iter().take(8) {
+        let near = dense
+            .iter()
+            .map(|p| (p - s).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near / s.norm() < 1e-9, "{s}: {:.2e}", near / s.norm());
     }
 }

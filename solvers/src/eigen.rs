@@ -216,6 +216,67 @@ pub fn generalized_general(
         .collect())
 }
 
+/// Eigenvalues of a general real matrix, by faer's (complex) Schur decomposition: more
+/// accurate than nalgebra's real Schur on the badly scaled matrices of FE models.
+/// The matrix is balanced first (as LAPACK's `dgebal` does): a diagonal similarity by powers
+/// of 2, exact in floating point, that evens out row and column norms, so that the small
+/// eigenvalues of a matrix whose entries span many decades keep their accuracy.
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, SolverError> {
+    let b = balanced(a);
+    // Complex, as in `generalized_general`: the real entry point's scratch is under-sized.
+    let m = faer::Mat::from_fn(b.nrows(), b.ncols(), |i, j| faer::c64::new(b[(i, j)], 0.0));
+    let ev = m.eigenvalues().map_err(|err| SolverError::Dense {
+        what: "eigensolver (Schur)",
+        reason: format!("{err:?}"),
+    })?;
+    Ok(ev.iter().map(|z| Complex::new(z.re, z.im)).collect())
+}
+
+/// `D^-1 A D` with `D` diagonal, of powers of 2, by the Parlett-Reinsch iteration (1-norms
+/// off the diagonal).
+pub fn balanced(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut b = a.clone();
+    let mut done = false;
+    let mut sweeps = 0;
+    while !done && sweeps < 100 {
+        done = true;
+        sweeps += 1;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    c += b[(j, i)].abs();
+                    r += b[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let (s, mut f) = (c + r, 1.0);
+            let (mut c2, mut r2) = (c, r);
+            while c2 < r2 / 2.0 {
+                c2 *= 2.0;
+                r2 /= 2.0;
+                f *= 2.0;
+            }
+            while c2 >= r2 * 2.0 {
+                c2 /= 2.0;
+                r2 *= 2.0;
+                f /= 2.0;
+            }
+            if c2 + r2 < 0.95 * s {
+                done = false;
+                for j in 0..n {
+                    b[(i, j)] /= f;
+                    b[(j, i)] *= f;
+                }
+            }
+        }
+    }
+    b
+}
+
 /// Eigenvalues of `K x = lambda M x`, ascending. `M` must be symmetric positive definite.
 pub fn generalized_eigenvalues(
     k: &DMatrix<f64>,

@@ -12,6 +12,7 @@
 //! - [`gains`]: gain sweeps;
 //! - [`bench`](mod@bench): the cost of a step at a mesh size;
 //! - [`models`]: the three plant models on one scenario, and how their differences scale;
+//! - [`export`]: the FE model's open-loop state space and the law's blocks, for other tools;
 //! - [`sampled`]: the sampled closed loop's exact poles and its largest stable period;
 //! - [`spin`]: the frequencies of a spinning beam about its steady state (models with
 //!   centrifugal effects).
@@ -20,6 +21,7 @@ pub mod bench;
 pub mod compare;
 pub mod decay;
 pub mod exact;
+pub mod export;
 pub mod gains;
 pub mod modal;
 pub mod models;

@@ -248,7 +248,9 @@ pub fn sampled_poles(
     how: Discretization,
 ) -> Vec<Complex<f64>> {
     let f = transition(mp, ctrl, ts, delay, how);
-    let mut z: Vec<Complex<f64>> = f.complex_eigenvalues().iter().copied().collect();
+    // Balanced, by faer: nalgebra's real Schur loses about 1e-8 here.
+    let mut z = slewlab_solvers::eigen::eigenvalues(&f)
+        .unwrap_or_else(|_| f.complex_eigenvalues().iter().copied().collect());
     z.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
     z
 }

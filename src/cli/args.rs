@@ -317,3 +317,19 @@ pub struct RunOptions {
     #[arg(long, short)]
     pub quiet: bool,
 }
+
+/// Options of `export-ss`.
+#[derive(Args, Debug, Clone)]
+pub struct ExportArgs {
+    /// Scenario file (TOML), linear model.
+    pub scenario: PathBuf,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Output HDF5 file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}

@@ -16,6 +16,7 @@
 mod args;
 mod bench;
 mod compare;
+mod export;
 mod input;
 mod models;
 mod modes;
@@ -86,6 +87,10 @@ pub enum Command {
     /// with a checkpoint) to t_end, in the same file; the result equals that of an
     /// uninterrupted run.
     Resume(ResumeArgs),
+    /// The FE model's open-loop state space (A, B, C, D: input tau; outputs theta,
+    /// thetadot, S0, M0, tip deflection) and the law's blocks, as 2-D HDF5 datasets that
+    /// h5py, MATLAB (v7.3 files are HDF5) and python-control read.
+    ExportSs(ExportArgs),
     /// Regenerate the paper's Figs. 4-9: run the six embedded scenarios in parallel and
     /// write each one's HDF5 file and figures (figN_*.h5, figN_*.png, figN_*_lyapunov.png).
     Figures(FiguresArgs),
@@ -104,6 +109,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Plot(args)) => plot::run(&args),
         Some(Command::Figures(args)) => plot::figures(&args),
         Some(Command::Resume(args)) => run::resume(&args),
+        Some(Command::ExportSs(args)) => export::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,4 +1,4 @@
-//! HDF5 files of tables (studies, comparisons): whole 1-D datasets with units, written to
+//! HDF5 files of tables (studies, comparisons, exports): whole 1-D and 2-D datasets with units, written to
 //! `NAME.partial` and renamed when complete, like a run's file.
 
 use super::hdf5_writer::OutputError;
@@ -59,6 +59,29 @@ impl TableFile {
         let r = (|| {
             let g = self.group(dir)?;
             let ds = g.new_dataset::<f64>().shape(data.len()).create(name)?;
+            ds.write_raw(data)?;
+            str_attr(&ds, "units", units)?;
+            str_attr(&ds, "description", description)
+        })();
+        r.map_err(|e| self.w(e))
+    }
+
+    /// Writes the 2-D dataset `path` of `rows x cols`, `data` row by row (h5py reads it as
+    /// `(rows, cols)`; MATLAB's `h5read`, being column-major, as its transpose).
+    pub fn matrix(
+        &self,
+        path: &str,
+        rows: usize,
+        cols: usize,
+        data: &[f64],
+        units: &str,
+        description: &str,
+    ) -> Result<(), OutputError> {
+        assert_eq!(data.len(), rows * cols, "a matrix's data fills it");
+        let (dir, name) = path.rsplit_once('/').unwrap_or(("", path));
+        let r = (|| {
+            let g = self.group(dir)?;
+            let ds = g.new_dataset::<f64>().shape((rows, cols)).create(name)?;
             ds.write_raw(data)?;
             str_attr(&ds, "units", units)?;
             str_attr(&ds, "description", description)
