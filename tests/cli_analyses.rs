@@ -399,3 +399,125 @@ fn modes_spin_json_gives_the_spinning_frequencies_and_refuses_the_linear_model()
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--spin"));
 }
+
+/// The digital implementation as a user meets it: `modes --sample-period --json`, `study
+/// sampling` and its root attribute, `export-ss`, a sampled run's summary and file, and the
+/// input errors (exit 2, nothing written).
+#[test]
+fn sampled_loop_commands_and_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario("fig4_sampled.toml");
+    let out = slewlab(
+        dir.path(),
+        &[
+            "modes",
+            &sc,
+            "--elements",
+            "8",
+            "--sample-period",
+            "0.1",
+            "--json",
+        ],
+    );
+    succeeded(&out);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let z = j["sampled_poles"].as_array().unwrap();
+    let mag = |p: &serde_json::Value| p[0].as_f64().unwrap().hypot(p[1].as_f64().unwrap());
+    assert!(
+        z.windows(2).all(|w| mag(&w[0]) >= mag(&w[1])),
+        "largest first"
+    );
+    let rho = j["sampled_spectral_radius"].as_f64().unwrap();
+    assert!((rho - mag(&z[0])).abs() < 1e-15, "{rho}");
+    // 0.1 s is past fig4's limit (about 0.08 s).
+    assert!(rho > 1.0, "{rho}");
+
+    let out = slewlab(
+        dir.path(),
+        &[
+            "study",
+            "sampling",
+            &sc,
+            "--periods",
+            "0.02,0.05",
+            "--elements",
+            "8",
+            "--t-end",
+            "20",
+            "--out",
+            "s.h5",
+        ],
+    );
+    let stdout = succeeded(&out);
+    assert!(stdout.contains("max_stable_period"), "{stdout}");
+    let f = hdf5::File::open(dir.path().join("s.h5")).unwrap();
+    let lim: f64 = f.attr("max_stable_period").unwrap().read_scalar().unwrap();
+    assert!((0.07..0.09).contains(&lim), "{lim}");
+    assert!(dir.path().join("s.png").exists());
+
+    let out = slewlab(
+        dir.path(),
+        &[
+            "export-ss",
+            &scenario("fig4_pd.toml"),
+            "--elements",
+            "8",
+            "--out",
+            "ss.h5",
+        ],
+    );
+    succeeded(&out);
+    let f = hdf5::File::open(dir.path().join("ss.h5")).unwrap();
+    let a = f.dataset("ss/A").unwrap();
+    assert_eq!(a.shape(), vec![34, 34]);
+    assert_eq!(f.dataset("ss/C").unwrap().shape(), vec![5, 34]);
+    assert_eq!(f.dataset("law/D").unwrap().shape(), vec![1, 3]);
+
+    let out = slewlab(
+        dir.path(),
+        &[
+            "run",
+            &sc,
+            "--elements",
+            "8",
+            "--t-end",
+            "2",
+            "--strict-lyapunov",
+            "--out",
+            "r.h5",
+        ],
+    );
+    let stdout = succeeded(&out);
+    assert!(
+        stdout.contains("sampled loop") && stdout.contains("does not fail"),
+        "{stdout}"
+    );
+    let f = hdf5::File::open(dir.path().join("r.h5")).unwrap();
+    let rose: Vec<f64> = f.dataset("lyapunov/rose").unwrap().read_raw().unwrap();
+    assert!(rose.iter().any(|&r| r == 1.0));
+    let g = f.group("lyapunov").unwrap();
+    let sum: f64 = g.attr("sum_of_rises").unwrap().read_scalar().unwrap();
+    assert!(sum > 0.0);
+
+    // A period that is not a multiple of dt: exit 2, naming both, and no file.
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(&sc).unwrap();
+    std::fs::write(
+        &bad,
+        text.replace("sample_period = 0.02", "sample_period = 0.0205"),
+    )
+    .unwrap();
+    let out = slewlab(
+        dir.path(),
+        &["run", bad.to_str().unwrap(), "--out", "bad.h5"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("implementation.sample_period") && err.contains("time.dt"),
+        "{err}"
+    );
+    assert!(!dir.path().join("bad.h5").exists());
+    let out = slewlab(dir.path(), &["modes", &sc, "--sample-period", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
+}

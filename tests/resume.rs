@@ -98,3 +98,54 @@ fn a_resumed_run_repeats_the_uninterrupted_one() {
         assert!(max_diff(q0, q1) > 1e-6 * max_abs(q1), "{name}");
     }
 }
+
+/// A sampled run (fig6_digital: the observer with a one-sample delay, a quantized angle and
+/// noise on T) resumes to the bit, from a checkpoint at a sample (a torque pending, M's jump
+/// carried into the next step) and from one between samples.
+#[test]
+fn a_resumed_sampled_run_repeats_the_uninterrupted_one() {
+    use slewlab::scenario::{Overrides, Scenario};
+    let path = scenario("fig6_digital.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    for integrator in ["radau", "newmark"] {
+        let ov = Overrides {
+            elements: Some(8),
+            t_end: Some(0.6),
+            integrator: Some(integrator.into()),
+            ..Default::default()
+        };
+        let mut sc = Scenario::parse(&text, &path, "fig6_digital", &ov).unwrap();
+        sc.config.checkpoint_every = 5;
+        for at in [250, 255] {
+            let mut full = Recorder::every(1).with_field();
+            let mut grab = Grab { at, got: None };
+            let s_full = sc
+                .simulation()
+                .unwrap()
+                .run(&mut [&mut full, &mut grab])
+                .unwrap();
+            let checkpoint = grab.got.expect("a checkpoint");
+            let mut resumed = Recorder::every(1).with_field();
+            let s_res = sc
+                .simulation()
+                .unwrap()
+                .resume(&mut [&mut resumed], &checkpoint)
+                .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let k = at as usize;
+            for (i, (a, b)) in full.columns.iter().zip(&resumed.columns).enumerate() {
+                assert_eq!(
+                    bits(&a[k + 1..]),
+                    bits(&b[1..]),
+                    "{integrator} at {at}: signal {i}"
+                );
+            }
+            for (a, b) in full.field[k..].iter().zip(&resumed.field) {
+                assert_eq!(bits(&a.0), bits(&b.0), "{integrator} at {at}: q");
+            }
+            assert_eq!(s_full.sum_of_rises.to_bits(), s_res.sum_of_rises.to_bits());
+            assert_eq!(s_full.first_rise_time, s_res.first_rise_time);
+            assert_eq!(s_full.max_identity_residual, s_res.max_identity_residual);
+        }
+    }
+}

@@ -302,7 +302,8 @@ pub struct RunOptions {
     pub force: bool,
     /// Fail on any step that increases the Lyapunov function by more than its round-off
     /// tolerance: 1e-12 times max(|M(0)|, the size M's rounding is proportional to)
-    /// (reported, not enforced, under HHT, which does not keep the identity).
+    /// (reported, not enforced, under HHT, which does not keep the identity). A sampled run
+    /// ([implementation]) is reported and never failed: there a rise of M is physics.
     #[arg(long = "strict-lyapunov")]
     pub strict_lyapunov: bool,
     /// Run a law whose stability condition fails (the HDF5 file records it).
