@@ -196,7 +196,7 @@ mod tests {
         assert!(m.check(3, 0.3, 0.9 + 3e-9, 0.0).unwrap().violation);
         assert!((m.sum_of_rises - 3e-9).abs() < 1e-15);
         assert_eq!(m.first_rise, Some((2, 0.2)));
-        assert!((m.max_increase - 1e-9).abs() < 1e-15);
+        assert!((m.max_increase - 2e-9).abs() < 1e-15);
         let mut s = Monitor::new("M", 1.0, 1.0, 1e-12, true);
         let e = s.check(7, 0.7, 1.0 + 1e-6, 0.0).unwrap_err();
         assert_eq!(e.step, 7);

@@ -111,19 +111,31 @@ pub fn loglog(
     Ok(())
 }
 
-/// A chart of several series on linear axes.
+/// A chart of several series on linear axes, lines, and `marked` as circles.
 pub fn lines(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
     series: &[Series],
+    marked: &[Series],
 ) -> Result<(), PlotError> {
     register_embedded_font();
-    let (Some((x0, x1)), Some((y0, y1))) = (
-        finite_range(series, |p| Some(p.0)),
-        finite_range(series, |p| Some(p.1)),
-    ) else {
+    let all: Vec<&Series> = series.iter().chain(marked).collect();
+    let range = |f: fn(&(f64, f64)) -> f64| {
+        let v: Vec<f64> = all
+            .iter()
+            .flat_map(|s| s.points.iter().map(f))
+            .filter(|x| x.is_finite())
+            .collect();
+        (!v.is_empty()).then(|| {
+            (
+                v.iter().copied().fold(f64::INFINITY, f64::min),
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            )
+        })
+    };
+    let (Some((x0, x1)), Some((y0, y1))) = (range(|p| p.0), range(|p| p.1)) else {
         return Err(err(path, "no finite data to draw"));
     };
     let (x1, pad) = (
@@ -155,6 +167,14 @@ pub fn lines(
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         draw_line(&mut chart, path, i, &s.name, data, 2)?;
+    }
+    for (i, s) in marked.iter().enumerate() {
+        let color = Palette99::pick(series.len() + i).to_rgba();
+        chart
+            .draw_series(s.points.iter().map(|p| Circle::new(*p, 7, color.filled())))
+            .map_err(|e| err(path, e))?
+            .label(&s.name)
+            .legend(move |(x, y)| Circle::new((x + 12, y), 6, color.filled()));
     }
     draw_legend(&mut chart, path, 18)?;
     root.present().map_err(|e| err(path, e))?;

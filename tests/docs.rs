@@ -41,6 +41,8 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
         "combined_rof",
         "fig4_nonlinear",
         "spinup_kane",
+        "fig6_digital",
+        "fig4_saturated",
     ];
     let mut missing = Vec::new();
     for s in scenarios {

@@ -362,3 +362,44 @@ fn the_exported_state_space_closed_with_eq71_gives_the_modes_poles() {
         assert!(near / s.norm() < 1e-9, "{s}: {:.2e}", near / s.norm());
     }
 }
+
+/// A law with a state: fig6_digital's observer, with a one-sample delay (delay = Ts, so T
+/// at t_k- sees the torque of two samples before) and neither noise nor quantization, decays
+/// at the analysis's rate under both discretizations of its state. The analysis and the run
+/// share only the law's discretization; the plant, the loop and the delay's bookkeeping are
+/// each their own.
+#[test]
+fn a_sampled_observer_decays_at_the_analysis_rate_under_zoh_and_tustin() {
+    for how in ["zoh", "tustin"] {
+        let sc = load(
+            "fig6_digital.toml",
+            &[
+                ("angle_resolution = ", "# angle_resolution = "),
+                ("force_noise = 0.001 ", "force_noise = 0.0 "),
+                (
+                    "discretization = \"zoh\"",
+                    &format!("discretization = \"{how}\""),
+                ),
+            ],
+            &at(16, 200.0),
+        );
+        let imp = sc.implementation.unwrap();
+        assert_eq!(imp.delay, imp.sample_period);
+        let mp = modal_plant(&sc).unwrap();
+        let (delay, d) = settings(&sc);
+        let rho = spectral_radius(
+            &mp,
+            sc.law.controller().as_ref(),
+            imp.sample_period,
+            delay,
+            d,
+        );
+        let predicted = -2.0 * rho.ln() / imp.sample_period;
+        let (_, rec) = run(&sc, 100);
+        let fitted = late_rate(&rec, 100.0);
+        assert!(
+            (fitted / predicted - 1.0).abs() < 0.05,
+            "{how}: fitted {fitted}, predicted {predicted}"
+        );
+    }
+}

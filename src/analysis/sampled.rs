@@ -274,7 +274,7 @@ pub struct StabilityLimit {
     /// The smallest period at which the spectral radius reaches 1, to 1e-7 relative;
     /// `None` when the scan found none.
     pub period: Option<f64>,
-    /// The scan: `(Ts, rho)`.
+    /// The scan: `(Ts, rho)`, through the end of the window with the crossing.
     pub scan: Vec<(f64, f64)>,
     /// Spectral-radius evaluations in the bisection.
     pub bisections: usize,
@@ -312,12 +312,12 @@ pub fn stability_limit(
             .map(|i| a + (b - a) * i as f64 / SCAN_POINTS as f64)
             .collect();
         let r: Vec<f64> = pts.par_iter().map(|&t| rho(t)).collect();
+        // The whole window is kept, past the crossing, for the picture.
         let mut prev = a;
         for (&t, &x) in pts.iter().zip(&r) {
             scan.push((t, x));
-            if x >= 1.0 {
+            if x >= 1.0 && bracket.is_none() {
                 bracket = Some((prev, t));
-                break;
             }
             prev = t;
         }

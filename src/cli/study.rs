@@ -463,20 +463,21 @@ fn run_sampling(a: &SamplingArgs) -> Result<(), CliError> {
         name: "rho = 1".into(),
         points: vec![(t0, 1.0), (t1, 1.0)],
     });
-    series.push(crate::plot::Series {
+    let runs = [crate::plot::Series {
         name: "periods run".into(),
         points: st
             .rows
             .iter()
             .map(|r| (r.period, r.spectral_radius))
             .collect(),
-    });
+    }];
     crate::plot::lines(
         &png,
         &format!("{}: spectral radius of the sampled loop", sc.name),
         "sample period Ts (s)",
         "spectral radius rho",
         &series,
+        &runs,
     )
     .map_err(|e| CliError::Run(e.to_string()))?;
     println!("wrote {} and {}", p.display(), png.display());

@@ -439,3 +439,102 @@ impl Controller for Digital {
         Some(&self.imp)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A two-state law with inputs and a torque input.
+    fn law() -> (LinearLaw, Vec<f64>) {
+        (
+            LinearLaw {
+                d_theta: -0.3,
+                d_rate: -0.2,
+                d_t: -2.0,
+                c: vec![0.7, -0.4],
+                a: vec![-3.0, 1.0, -0.5, -1.5],
+                b_theta: vec![0.2, -0.1],
+                b_rate: vec![0.4, 0.3],
+                b_t: vec![-0.6, 0.2],
+                drive: false,
+            },
+            vec![0.8, -1.1],
+        )
+    }
+
+    /// The ZOH update against RK4 on the states' equations with `y` held and the torque
+    /// `tau_old` on `[0, d)`, `tau_new` after, from a random state.
+    #[test]
+    fn zoh_update_matches_integration() {
+        let (l, bt) = law();
+        let (ts, d) = (0.05, 0.02);
+        let disc = DiscreteLaw::new(&l, &bt, ts, d, Discretization::Zoh);
+        let (x0, y, e0, t_old, t_new) = ([0.3, -0.7], [0.1, -0.2, 0.05], [0.01, 0.02], 0.4, -0.9);
+        // A0 = A - b_tau c^T, B0 = b - b_tau d.
+        let a0 = |k: usize, j: usize| l.a[2 * k + j] - bt[k] * l.c[j];
+        let rate = |x: [f64; 2], tau: f64| {
+            let mut r = [0.0; 2];
+            for k in 0..2 {
+                r[k] = a0(k, 0) * x[0]
+                    + a0(k, 1) * x[1]
+                    + (l.b_theta[k] - bt[k] * l.d_theta) * y[0]
+                    + (l.b_rate[k] - bt[k] * l.d_rate) * y[1]
+                    + (l.b_t[k] - bt[k] * l.d_t) * y[2]
+                    + e0[k]
+                    + bt[k] * tau;
+            }
+            r
+        };
+        let steps = 50_000;
+        let h = ts / steps as f64;
+        let mut x = x0;
+        for i in 0..steps {
+            let tau = if (i as f64 + 0.5) * h < d {
+                t_old
+            } else {
+                t_new
+            };
+            let add = |x: [f64; 2], k: [f64; 2], s: f64| [x[0] + s * k[0], x[1] + s * k[1]];
+            let k1 = rate(x, tau);
+            let k2 = rate(add(x, k1, 0.5 * h), tau);
+            let k3 = rate(add(x, k2, 0.5 * h), tau);
+            let k4 = rate(add(x, k3, h), tau);
+            for j in 0..2 {
+                x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+        }
+        let xv = DVector::from_column_slice(&x0);
+        let yv = DVector::from_column_slice(&y);
+        let ev = DVector::from_column_slice(&e0);
+        let got =
+            &disc.ad * xv + &disc.gy * (&disc.by * yv + ev) + &disc.old * t_old + &disc.new * t_new;
+        for j in 0..2 {
+            assert!(
+                (got[j] - x[j]).abs() < 1e-12,
+                "{j}: {} against {}",
+                got[j],
+                x[j]
+            );
+        }
+    }
+
+    /// Tustin: the trapezoidal rule on the states, the inputs held at their period means.
+    #[test]
+    fn tustin_update_is_the_trapezoidal_rule() {
+        let (l, bt) = law();
+        let (ts, d) = (0.05, 0.05);
+        let disc = DiscreteLaw::new(&l, &bt, ts, d, Discretization::Tustin);
+        let x0 = DVector::from_column_slice(&[0.3, -0.7]);
+        let y = DVector::from_column_slice(&[0.1, -0.2, 0.05]);
+        let (t_old, t_new) = (0.4, -0.9);
+        let x1 =
+            &disc.ad * &x0 + &disc.gy * (&disc.by * &y) + &disc.old * t_old + &disc.new * t_new;
+        let a = DMatrix::from_row_slice(2, 2, &l.a);
+        let c = DVector::from_column_slice(&l.c);
+        let bv = DVector::from_column_slice(&bt);
+        let a0 = &a - &bv * c.transpose();
+        // delay = Ts: the old torque over the whole period.
+        let resid = (&x1 - &x0) / ts - (&a0 * (&x0 + &x1) * 0.5 + &disc.by * &y + &bv * t_old);
+        assert!(resid.norm() < 1e-13, "{resid}");
+    }
+}
