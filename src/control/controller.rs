@@ -173,7 +173,7 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
         false
     }
     /// The sampled implementation, when the law runs as one.
-    fn implementation(&self) -> Option<&super::digital::Implementation> {
+    fn implementation(&self) -> Option<&super::implementation::Implementation> {
         None
     }
 }

@@ -18,6 +18,7 @@ mod constant_gain;
 mod controller;
 mod digital;
 mod dynamic;
+mod implementation;
 mod open_loop;
 mod prescribed;
 mod profile;
