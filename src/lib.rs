@@ -11,6 +11,8 @@
 //!   second model is a sibling file of [`plant`]);
 //! - [`control::Controller`]: a control law of the paper (Eq. 71 and its dynamic and
 //!   state-space extensions), linear in the measured signals, with its Lyapunov function;
+//!   [`control::Digital`] runs any of them on a sampled controller (hold, delay,
+//!   saturation, quantization, noise);
 //! - [`sim::Simulation`]: owns the loop and steps the plant and the law through a
 //!   [`sim::Stepper`], one monolithic implicit linear solve per time step
 //!   ([`sim::newmark::Newmark`] for Newmark and HHT, [`sim::collocation::Collocation`]
@@ -21,7 +23,8 @@
 //! - [`scenario::Scenario`]: a TOML scenario file, validated with errors that name the
 //!   key, the value and the rule;
 //! - [`analysis`]: modes, exact roots, the modal model, convergence, decay and gain
-//!   studies, each returning plain results; [`cli`] formats them.
+//!   studies, the sampled loop's exact analysis and the state-space export, each
+//!   returning plain results; [`cli`] formats them.
 //!
 //! The layers depend one way: `cli -> analysis -> sim -> plant, control -> solvers` (see
 //! the README's "Architecture"). Numerics that know nothing of slewing live in the

@@ -147,7 +147,7 @@ pub enum StudyCommand {
 /// Options of `study sampling`.
 #[derive(Args, Debug, Clone)]
 pub struct SamplingArgs {
-    /// Scenario file (TOML); its [implementation] gives the delay and discretization (ZOH
+    /// Scenario file (TOML); its `[implementation]` gives the delay and discretization (ZOH
     /// and no delay without one).
     pub scenario: PathBuf,
     /// Sample periods in seconds (comma-separated), each a multiple of time.dt for its run.
@@ -267,7 +267,7 @@ pub struct ModesArgs {
     pub spin: Option<f64>,
     /// The sampled closed loop at this period (s): the z-plane eigenvalues from the exact
     /// zero-order hold of the FE model, closed with the law's discretization and the delay
-    /// of the scenario's [implementation] (ZOH and no delay without one), T sampled at t_k-.
+    /// of the scenario's `[implementation]` (ZOH and no delay without one), T sampled at t_k-.
     /// JSON keys `sampled_poles` ([[re, im], ...], largest modulus first) and
     /// `sampled_spectral_radius`.
     #[arg(long = "sample-period")]
@@ -303,7 +303,7 @@ pub struct RunOptions {
     /// Fail on any step that increases the Lyapunov function by more than its round-off
     /// tolerance: 1e-12 times max(|M(0)|, the size M's rounding is proportional to)
     /// (reported, not enforced, under HHT, which does not keep the identity). A sampled run
-    /// ([implementation]) is reported and never failed: there a rise of M is physics.
+    /// (`[implementation]`) is reported and never failed: there a rise of M is physics.
     #[arg(long = "strict-lyapunov")]
     pub strict_lyapunov: bool,
     /// Run a law whose stability condition fails (the HDF5 file records it).
