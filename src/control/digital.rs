@@ -27,7 +27,8 @@
 //! other's level, and a resumed run finds its place from `k` alone.
 //!
 //! # The monitored function
-//! `M` is the law's, with its states held between samples. Between samples it changes at
+//! `M` is the law's, with the states the controller holds: from the sample at `t_k` on, the
+//! `xi_{k+1}` it computed there, until the next sample. Between samples `M` changes at
 //! `thetadot (a tau + (b - a) T) - b D + dV/dt` (the weighted Hamiltonians' power plus the
 //! potential's rate along the motion, `xi` fixed), which is what [`Controller::rate`]
 //! returns, so the discrete identity still holds on every step; at a sample `V` jumps with
@@ -141,6 +142,8 @@ pub struct Digital {
     /// Torques waiting for their step, oldest first.
     pending: Vec<(u64, f64)>,
     e: Vec<f64>,
+    /// Workspace of a state update (2 states).
+    w: Vec<f64>,
 }
 
 impl Digital {
@@ -180,6 +183,7 @@ impl Digital {
             command: 0.0,
             pending: Vec::with_capacity(2),
             e: vec![0.0; ns],
+            w: vec![0.0; 2 * ns],
         }
     }
 
@@ -340,17 +344,23 @@ impl Controller for Digital {
             // The torque in effect on [t_k, t_k + delay): one pending now (delay = Ts)
             // takes effect at t_k, after this sample.
             let tau_old = self.pending.first().map_or(self.applied, |p| p.1);
+            // xi <- Ad xi + Gy (By y + e0) + old tau_old + new tau_new, in place of
+            // allocation: `w` holds By y + e0, the exogenous input less its torque part (u
+            // enters through tau), then the new states.
             let ns = self.xi.len();
-            if ns > 0 {
-                let d = &self.disc;
-                let x = DVector::from_column_slice(&self.xi);
-                let yv = DVector::from_column_slice(&y);
-                // The exogenous state input, less its torque part (u enters through tau).
-                let e0 = DVector::from_iterator(ns, (0..ns).map(|k| self.e[k] - d.b_tau[k] * u));
-                let next =
-                    &d.ad * x + &d.gy * (&d.by * yv + e0) + &d.old * tau_old + &d.new * tau_new;
-                self.xi.copy_from_slice(next.as_slice());
+            let d = &self.disc;
+            for k in 0..ns {
+                self.w[k] =
+                    (0..3).map(|j| d.by[(k, j)] * y[j]).sum::<f64>() + self.e[k] - d.b_tau[k] * u;
             }
+            for k in 0..ns {
+                let mut v = d.old[k] * tau_old + d.new[k] * tau_new;
+                for j in 0..ns {
+                    v += d.ad[(k, j)] * self.xi[j] + d.gy[(k, j)] * self.w[j];
+                }
+                self.w[ns + k] = v;
+            }
+            self.xi.copy_from_slice(&self.w[ns..]);
             self.command = cmd;
             self.pending.push((n + self.kd, tau_new));
             changed = true;

@@ -582,16 +582,17 @@ impl Simulation {
                 carry = r[0];
                 mon.restore_rises([r[1], r[2], r[3]]);
             }
-        } else {
-            // The first sample, at t = 0.
-            carry = self.sample(m0);
-            peak_tau = peak_tau.max(self.st.tau.abs());
         }
         {
             let snap = self.snapshot(&en0, 0.0, 0.0);
             for o in observers.iter_mut() {
                 o.observe_init(&info, &snap)?;
             }
+        }
+        if resumed.is_none() {
+            // The first sample, at t = 0, after the first row: rows hold t_k-.
+            carry = self.sample(m0);
+            peak_tau = peak_tau.max(self.st.tau.abs());
         }
         let dt = self.cfg.dt;
         let nsteps = self.cfg.steps();
