@@ -185,6 +185,7 @@ impl BorderedBand {
             (w, f) = (vec![Vec::new()], vec![Vec::new()]);
         }
         let s_inv = s.try_inverse().ok_or(SolverError::Factorization {
+            what: "the bordered band LU factorization",
             n: n + m,
             reason: "the Schur complement of the border is singular".into(),
         })?;
@@ -194,6 +195,7 @@ impl BorderedBand {
             .collect();
         if s_inv.iter().any(|v| !v.is_finite()) {
             return Err(SolverError::Factorization {
+                what: "the bordered band LU factorization",
                 n: n + m,
                 reason: "the Schur complement is numerically singular".into(),
             });
@@ -410,6 +412,7 @@ impl<T: nalgebra::Scalar + Copy + Default + std::ops::AddAssign> Border<T> {
                     return true;
                 }
                 self.error.get_or_insert(SolverError::Factorization {
+                    what: "the bordered band LU factorization",
                     n,
                     reason: format!("entry ({r}, {c}) lies outside the half-bandwidth {kd}"),
                 });
@@ -470,6 +473,7 @@ fn band_lu(n: usize, kd: usize, mut a: Vec<f64>) -> Result<Vec<f64>, SolverError
         let row_norm = (k..=hi).map(|j| a[at(k, j)].abs()).fold(0.0, f64::max);
         if !(piv.abs() > 1e-14 * row_norm) || !piv.is_finite() {
             return Err(SolverError::Factorization {
+                what: "the bordered band LU factorization",
                 n,
                 reason: format!(
                     "pivot {piv:e} at row {k} is too small for a factorization without pivoting"

@@ -109,6 +109,7 @@ impl CsymBuilder {
             }
         }
         let s_inv = s.try_inverse().ok_or(SolverError::Factorization {
+            what: "the complex symmetric band factorization",
             n: n + m,
             reason: "the Schur complement of the border is singular".into(),
         })?;
@@ -119,6 +120,7 @@ impl CsymBuilder {
             .any(|v| !(v.re.is_finite() && v.im.is_finite()))
         {
             return Err(SolverError::Factorization {
+                what: "the complex symmetric band factorization",
                 n: n + m,
                 reason: "the Schur complement is numerically singular".into(),
             });
@@ -425,6 +427,7 @@ fn ldlt(n: usize, kd: usize, b: &[C64]) -> Result<Vec<C64>, SolverError> {
         for j in lo..i {
             if at(i, j) != at(j, i) {
                 return Err(SolverError::Factorization {
+                    what: "the complex symmetric band factorization",
                     n,
                     reason: format!(
                         "entries ({i}, {j}) and ({j}, {i}) differ: the band must be symmetric"
@@ -452,6 +455,7 @@ fn ldlt(n: usize, kd: usize, b: &[C64]) -> Result<Vec<C64>, SolverError> {
         let finite = piv.re.is_finite() && piv.im.is_finite();
         if !(piv.norm_sqr() > 1e-28 * row_norm2 && finite) {
             return Err(SolverError::Factorization {
+                what: "the complex symmetric band factorization",
                 n,
                 reason: format!(
                     "pivot {piv:e} at row {i} is too small for a factorization without pivoting"

@@ -69,9 +69,14 @@ pub enum SolverError {
         value: f64,
         rule: &'static str,
     },
-    /// The sparse LU met a (numerically) singular matrix.
-    #[error("sparse LU factorization of the {n}x{n} step matrix failed: {reason}")]
-    Factorization { n: usize, reason: String },
+    /// A factorization of the step matrix met a (numerically) singular matrix; `what`
+    /// names the factorization.
+    #[error("{what} of the {n}x{n} step matrix failed: {reason}")]
+    Factorization {
+        what: &'static str,
+        n: usize,
+        reason: String,
+    },
     /// A dense decomposition failed (for example a mass matrix that is not positive definite).
     #[error("dense {what} failed: {reason}")]
     Dense { what: &'static str, reason: String },

@@ -33,7 +33,11 @@ impl std::fmt::Debug for SparseLu {
 impl SparseLu {
     /// Factors the `n x n` matrix given by `(row, col, value)` entries; duplicates add up.
     pub fn from_triplets(n: usize, entries: &[(usize, usize, f64)]) -> Result<Self, SolverError> {
-        let fail = |reason: String| SolverError::Factorization { n, reason };
+        let fail = |reason: String| SolverError::Factorization {
+            what: "the sparse LU factorization (faer)",
+            n,
+            reason,
+        };
         let trip: Vec<Triplet<usize, usize, f64>> = entries
             .iter()
             .map(|&(r, c, v)| Triplet::new(r, c, v))
@@ -107,6 +111,7 @@ impl SparseLu {
             Ok(())
         } else {
             Err(SolverError::Factorization {
+                what: "the sparse LU factorization (faer)",
                 n: self.n,
                 reason: "the matrix is numerically singular (non-finite solution)".into(),
             })

@@ -23,7 +23,8 @@
 //! instructions do twice the rows, and each chain's latency hides the other's.
 //!
 //! The arithmetic is the block LU's, in another order; no pivoting, like the band LU it
-//! replaces, and a block whose determinant is tiny against its entries is reported.
+//! replaces, and a block whose determinant cancels to below 1e-14 of its two products is
+//! reported.
 
 use crate::fma::{Fused, NegMulAdd, Separate};
 use crate::SolverError;
@@ -45,12 +46,17 @@ fn sub(a: &Block, b: &Block) -> Block {
 
 fn inverse(a: &Block, n: usize, g: usize) -> Result<Block, SolverError> {
     let det = a[0] * a[3] - a[1] * a[2];
-    let size = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(det.abs() > 1e-14 * size * size) || !det.is_finite() {
+    // Relative to the products it is the difference of, so that a block of DOFs in
+    // different units (w and w', whose entries scale as 1, h and h^2) is judged by its
+    // cancellation, not by its size: at N = 2^20 an absolute test called a sound block
+    // with determinant 1.8e-30 singular.
+    let scale = (a[0] * a[3]).abs() + (a[1] * a[2]).abs();
+    if !(det.abs() > 1e-14 * scale) || !det.is_finite() {
         return Err(SolverError::Factorization {
+                what: "the twisted block factorization",
             n,
             reason: format!(
-                "block {g} of the twisted factorization is singular (determinant {det:e})"
+                "block {g} is singular: its determinant {det:e} is below 1e-14 of its products' size {scale:e}"
             ),
         });
     }
@@ -505,6 +511,22 @@ mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
     use proptest::prelude::*;
+
+    /// The singularity test is relative: a sound block in mixed units (entries 1, h, h^2 with
+    /// h = 1e-7, determinant 1e-28) passes; a block whose products cancel fails, and the
+    /// message names the factorization.
+    #[test]
+    fn singularity_is_judged_by_cancellation_not_size() {
+        let h = 1e-7;
+        let sound = [2.0, 0.5 * h, 0.5 * h, 0.3 * h * h];
+        assert!(inverse(&sound, 2, 0).is_ok());
+        let cancelling = [1.0, 2.0, 0.5, 1.0 + 1e-16];
+        let e = inverse(&cancelling, 2, 3).unwrap_err().to_string();
+        assert!(
+            e.contains("twisted block factorization") && e.contains("block 3"),
+            "{e}"
+        );
+    }
 
     proptest! {
         #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
