@@ -46,3 +46,29 @@ pub mod scenario;
 pub mod sim;
 
 pub use slewlab_solvers as solvers;
+
+/// A number as messages show it: the shortest form that reads back to the same value, in
+/// exponent notation outside [1e-4, 1e15), so that `1e-300` is not printed with 300 digits
+/// (`1e-300`, `1.5e303`, `0.001`, `30`).
+pub fn short(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+#[cfg(test)]
+mod short_tests {
+    #[test]
+    fn short_numbers() {
+        assert_eq!(super::short(1e-300), "1e-300");
+        assert_eq!(super::short(1.5e303), "1.5e303");
+        assert_eq!(super::short(-2.5e-7), "-2.5e-7");
+        assert_eq!(super::short(0.001), "0.001");
+        assert_eq!(super::short(30.0), "30");
+        assert_eq!(super::short(0.0), "0");
+        assert_eq!(super::short(f64::NAN), "NaN");
+    }
+}

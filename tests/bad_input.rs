@@ -256,6 +256,25 @@ const CASES: &[Case] = &[
         extra: &["--dt=-1"],
         says: &["`--dt` = -1: must be > 0"],
     },
+    // Extreme values are shown short, never with hundreds of digits (issue 19).
+    Case {
+        what: "a tiny step",
+        input: Input::Edit("fig4_pd.toml", &[]),
+        extra: &["--dt", "1e-300"],
+        says: &["`--dt` = 1e-300: gives 1.000e298 steps to t_end = 0.01"],
+    },
+    edit(
+        "a huge end time",
+        "fig4_pd.toml",
+        &[("t_end = 30.0", "t_end = 1e300")],
+        &["`time.dt` = 0.001: gives 1.000e303 steps to t_end = 1e300"],
+    ),
+    Case {
+        what: "a step longer than the run",
+        input: Input::Edit("fig4_pd.toml", &[]),
+        extra: &["--dt", "1.5e303"],
+        says: &["`--dt` = 1.5e303: must not exceed t_end = 0.01"],
+    },
 ];
 
 fn run_case(dir: &Path, c: &Case) -> std::process::Output {
@@ -272,7 +291,7 @@ fn run_case(dir: &Path, c: &Case) -> std::process::Output {
         Input::Bytes(b) => std::fs::write(&path, b).unwrap(),
     }
     let mut args = vec!["run", path.to_str().unwrap(), "--t-end", "0.01"];
-    if c.what == "negative t_end" {
+    if matches!(c.what, "negative t_end" | "a huge end time") {
         args.truncate(2);
     }
     args.extend_from_slice(c.extra);
@@ -301,6 +320,15 @@ fn every_bad_input_gets_its_own_message_exit_2_and_no_file() {
             if !err.contains(s) {
                 failures.push(format!("{}: stderr lacks {s:?}: {err}", c.what));
             }
+        }
+        // No number in hundreds of digits: the longest run of digits stays below 20.
+        let run = err
+            .split(|ch: char| !ch.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        if run >= 20 {
+            failures.push(format!("{}: a number in full decimals: {err}", c.what));
         }
         let left: Vec<String> = std::fs::read_dir(dir.path())
             .unwrap()

@@ -277,11 +277,24 @@ impl Scenario {
         );
         if dt > 0.0 && t_end > 0.0 && dt.is_finite() && t_end.is_finite() {
             let steps = t_end / dt;
+            if dt > t_end {
+                v.push(
+                    if ov.dt.is_some() { "--dt" } else { "time.dt" },
+                    dt,
+                    &format!(
+                        "must not exceed t_end = {}: a run takes whole steps",
+                        crate::short(t_end)
+                    ),
+                );
+            }
             if steps > 1e10 {
                 v.push(
-                    "time.dt",
+                    if ov.dt.is_some() { "--dt" } else { "time.dt" },
                     dt,
-                    &format!("gives {steps:.3e} steps to t_end = {t_end}; at most 1e10"),
+                    &format!(
+                        "gives {steps:.3e} steps to t_end = {}; at most 1e10",
+                        crate::short(t_end)
+                    ),
                 );
             }
         }
@@ -349,7 +362,11 @@ impl Scenario {
                 v.push(
                     "force.x_f",
                     f.x_f,
-                    &format!("must lie on the beam, l0 <= x_f <= l0 + l = [{lo}, {hi}]"),
+                    &format!(
+                        "must lie on the beam, l0 <= x_f <= l0 + l = [{}, {}]",
+                        crate::short(lo),
+                        crate::short(hi)
+                    ),
                 );
             }
             PointForce { f: f.f, x_f: f.x_f }
@@ -552,8 +569,9 @@ fn parse_implementation(
             "implementation.sample_period",
             ts,
             &format!(
-                "must be an integer multiple of {dt_key} = {dt} (it is {:.6} steps)",
-                ts / dt
+                "must be an integer multiple of {dt_key} = {} (it is {} steps)",
+                crate::short(dt),
+                crate::short(ts / dt)
             ),
         );
     }
@@ -563,15 +581,19 @@ fn parse_implementation(
             v.push(
                 "implementation.delay",
                 delay,
-                &format!("must satisfy 0 <= delay <= sample_period = {ts}"),
+                &format!(
+                    "must satisfy 0 <= delay <= sample_period = {}",
+                    crate::short(ts)
+                ),
             );
         } else if dt_ok && delay > 0.0 && multiple_of(delay, dt).is_none() {
             v.push(
                 "implementation.delay",
                 delay,
                 &format!(
-                    "must be an integer multiple of {dt_key} = {dt} (it is {:.6} steps)",
-                    delay / dt
+                    "must be an integer multiple of {dt_key} = {} (it is {} steps)",
+                    crate::short(dt),
+                    crate::short(delay / dt)
                 ),
             );
         }

@@ -22,11 +22,33 @@ pub(super) struct Validator {
     pub(super) problems: Vec<Problem>,
 }
 
+/// A value as a problem shows it: numbers in their short form ([`crate::short`]).
+pub(super) trait Shown {
+    fn shown(&self) -> String;
+}
+
+impl Shown for f64 {
+    fn shown(&self) -> String {
+        crate::short(*self)
+    }
+}
+
+macro_rules! shown_by_display {
+    ($($t:ty),*) => {$(
+        impl Shown for $t {
+            fn shown(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+shown_by_display!(i64, u64, usize, &str, String);
+
 impl Validator {
-    pub(super) fn push(&mut self, key: &str, value: impl fmt::Display, rule: &str) {
+    pub(super) fn push(&mut self, key: &str, value: impl Shown, rule: &str) {
         self.problems.push(Problem {
             key: key.into(),
-            value: value.to_string(),
+            value: value.shown(),
             rule: rule.into(),
         });
     }
