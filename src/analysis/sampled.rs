@@ -472,7 +472,9 @@ pub fn sampled_loop(sc: &Scenario, ts: f64) -> Result<SampledLoop, AnalysisError
     let (delay, how) = settings(sc);
     if !(ts.is_finite() && ts > 0.0 && ts >= delay) {
         return Err(AnalysisError::Input(format!(
-            "--sample-period = {ts}: must be a finite period > 0 and >= the scenario's implementation.delay = {delay} s"
+            "`--sample-period` = {}: must be a finite period > 0 and >= the scenario's implementation.delay = {} s",
+            crate::short(ts),
+            crate::short(delay)
         )));
     }
     let mp = modal_plant(sc)?;

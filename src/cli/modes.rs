@@ -158,9 +158,10 @@ fn spinning(sc: &crate::scenario::Scenario, omega: f64, args: &ModesArgs) -> Res
     }
     let Some(p) = sc.exact_plant() else {
         return Err(CliError::Input(format!(
-            "{}: `--spin` = {omega}: needs plant.model = \"nonlinear\" or \"linear_softening\" \
+            "{}: `--spin` = {}: needs plant.model = \"nonlinear\" or \"linear_softening\" \
              (the linear model has no centrifugal effects), not \"{}\"",
             sc.name,
+            crate::short(omega),
             sc.model.name()
         )));
     };
@@ -242,15 +243,17 @@ fn sampled(sc: &crate::scenario::Scenario, ts: f64, args: &ModesArgs) -> Result<
     );
     println!(
         "  Ts = {} s, delay {} s, {} on the law's states; T sampled at t_k- (torque feedthrough to T {:.6e})",
-        l.period,
-        l.delay,
+        crate::short(l.period),
+        crate::short(l.delay),
         l.discretization.name(),
         l.feedthrough
     );
     println!(
         "  spectral radius {:.12} ({})",
         l.spectral_radius,
-        if l.spectral_radius < 1.0 {
+        if (l.spectral_radius - 1.0).abs() < 1e-12 {
+            "1 to round-off: the period is too short for the decay over it to show".to_string()
+        } else if l.spectral_radius < 1.0 {
             format!(
                 "stable; decay rate ln(rho)/Ts = {:.6e} 1/s",
                 l.spectral_radius.ln() / l.period

@@ -354,7 +354,8 @@ fn run_sampling(a: &SamplingArgs) -> Result<(), CliError> {
     let periods = list("--periods", &a.periods)?;
     if let Some(bad) = periods.iter().find(|p| !(p.is_finite() && **p > 0.0)) {
         return Err(CliError::Input(format!(
-            "`--periods` = {bad}: must be a period > 0 (s)"
+            "`--periods` = {}: must be a period > 0 (s)",
+            crate::short(*bad)
         )));
     }
     let ov = Overrides {
