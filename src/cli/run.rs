@@ -5,6 +5,7 @@ use super::args::{ResumeArgs, RunOptions};
 use super::input::{load, CliError};
 use super::progress::Progress;
 use crate::control::Verdict;
+use crate::io::sidecar::Sidecar;
 use crate::io::{H5File, Hdf5Writer};
 use crate::scenario::{Overrides, Scenario};
 use crate::sim::{Checkpoint, SimError, Simulation, Status};
@@ -65,46 +66,66 @@ pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), Cl
 }
 
 /// `slewlab resume FILE.h5`: continues an interrupted (or crashed, `FILE.h5.partial`) run
-/// from its checkpoint to t_end, in the same file.
+/// from its checkpoint to t_end, in the same file. The crash-safe checkpoint
+/// (`FILE.h5.checkpoint`, [`crate::io::sidecar`]) is preferred to the file's own; a file that
+/// a crash left unreadable is rebuilt from it, and the rows before it are reported lost.
 pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
     let mut partial = a.file.as_os_str().to_owned();
     partial.push(".partial");
     let partial = PathBuf::from(partial);
+    let side = Sidecar::read(&a.file)
+        .map_err(|e| CliError::Input(format!("{e}; the files are left as they were")))?;
     let source = if a.file.exists() {
-        a.file.clone()
+        Some(a.file.clone())
     } else if partial.exists() {
-        partial.clone()
+        Some(partial.clone())
     } else {
+        None
+    };
+    let Some(source) = source.or_else(|| side.as_ref().map(|_| partial.clone())) else {
         return Err(CliError::Input(format!(
             "cannot resume {}: no such file (nor {})",
             a.file.display(),
             partial.display()
         )));
     };
-    let (text, record) = {
-        let f = H5File::open(&source)?;
-        let status = f.str_attr("", "status").unwrap_or_default();
-        if status == "complete" {
-            return Err(CliError::Input(format!(
-                "{} is complete (status complete): nothing to resume",
-                source.display()
-            )));
-        }
-        if !f.has("checkpoint") {
-            return Err(CliError::Input(format!(
-                "{} (status {status}) has no checkpoint: only runs stopped by a signal, or run with --checkpoint-every K, can be resumed",
-                source.display()
-            )));
-        }
-        let json = f.str_attr("", "run_options").unwrap_or_default();
-        let record: RunRecord = serde_json::from_str(&json).map_err(|e| {
-            CliError::Input(format!(
-                "{}: attribute run_options = {json:?} cannot be read: {e}",
-                source.display()
-            ))
-        })?;
-        (f.str_attr("", "scenario").unwrap_or_default(), record)
+    let opened = if source.exists() {
+        open_or_extend(&source)
+    } else {
+        Err("it is missing".to_string())
     };
+    let (text, record) = match (&opened, &side) {
+        (Ok(f), _) => {
+            let status = f.str_attr("", "status").unwrap_or_default();
+            if status == "complete" || status == "rebuilt" {
+                return Err(CliError::Input(format!(
+                    "{} is complete (status {status}): nothing to resume",
+                    source.display()
+                )));
+            }
+            if !f.has("checkpoint") && side.is_none() {
+                return Err(CliError::Input(format!(
+                    "{} (status {status}) has no checkpoint: only runs stopped by a signal, or run with --checkpoint-every K, can be resumed",
+                    source.display()
+                )));
+            }
+            match &side {
+                Some(sc) => (sc.scenario.clone(), record_of(&sc.run_options, &source)?),
+                None => (
+                    f.str_attr("", "scenario").unwrap_or_default(),
+                    record_of(&f.str_attr("", "run_options").unwrap_or_default(), &source)?,
+                ),
+            }
+        }
+        (Err(_), Some(sc)) => (sc.scenario.clone(), record_of(&sc.run_options, &source)?),
+        (Err(e), None) => {
+            return Err(CliError::Input(format!(
+                "cannot resume {}: the file cannot be opened ({e}) and there is no checkpoint beside it",
+                source.display()
+            )))
+        }
+    };
+    drop(opened);
     let stem = a.file.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
     let mut sc = Scenario::parse(
         &text,
@@ -114,7 +135,13 @@ pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
     )?;
     // The checkpoint is checked against the model before the file is moved or changed.
     let sim = simulation(&mut sc, &record)?;
-    let cp = Hdf5Writer::read_checkpoint(&source)?;
+    let cp = match &side {
+        Some(s) => Checkpoint {
+            step: s.step,
+            values: s.values.clone(),
+        },
+        None => Hdf5Writer::read_checkpoint(&source)?,
+    };
     sim.check_checkpoint(&cp).map_err(|e| match e {
         SimError::Resume(m) => CliError::Input(format!(
             "cannot resume {}: {m}; the file is left as it was",
@@ -122,9 +149,80 @@ pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
         )),
         e => CliError::Sim(e),
     })?;
-    let (mut writer, cp) = Hdf5Writer::reopen(&a.file, &source)?;
-    writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
+    let json = serde_json::to_string(&record).expect("JSON of plain fields");
+    let reopened = if source.exists() {
+        Hdf5Writer::reopen_at(&a.file, &source, side.as_ref())
+    } else {
+        Err(crate::io::OutputError::Write {
+            path: source.clone(),
+            reason: "missing".into(),
+        })
+    };
+    let (mut writer, cp) = match (reopened, &side) {
+        (Ok(w), _) => w,
+        (Err(e), Some(s)) => {
+            // The file is lost; its checkpoint is not. A new file from the checkpoint on.
+            eprintln!(
+                "slewlab: {} cannot be continued ({e}); rebuilding it from {} at step {}: the {} rows saved before the checkpoint are lost, and the file will say so (status rebuilt, rows_lost)",
+                source.display(),
+                crate::io::sidecar::path_for(&a.file).display(),
+                s.step,
+                s.rows
+            );
+            let _ = std::fs::remove_file(&partial);
+            let mut w = Hdf5Writer::create(&a.file, &s.scenario, s.save_every, true)?;
+            w.set_rows_lost(s.rows);
+            (w, cp)
+        }
+        (Err(e), None) => return Err(e.into()),
+    };
+    writer.set_run_options(json);
     execute(&sc, sim, writer, Some(&cp), a.quiet)
+}
+
+/// Opens a run file; one that a full disk or a file-size limit cut short of its recorded
+/// end (HDF5's "truncated file: eof = A, ..., stored_eof = B") is first extended with zeros
+/// to B, which makes it readable again: its rows up to the last checkpoint were flushed
+/// before that checkpoint was written, and what lies beyond is dropped on resume.
+fn open_or_extend(source: &Path) -> Result<H5File, String> {
+    let first = match H5File::open(source) {
+        Ok(f) => return Ok(f),
+        Err(e) => e.to_string(),
+    };
+    let stored = first
+        .split("stored_eof = ")
+        .nth(1)
+        .and_then(|t| t.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|d| d.parse::<u64>().ok());
+    let len = std::fs::metadata(source).map(|m| m.len()).unwrap_or(0);
+    match stored {
+        Some(eof) if eof > len && eof - len < (1 << 32) => {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(source)
+                .map_err(|e| format!("{first}; extending it: {e}"))?;
+            f.set_len(eof)
+                .map_err(|e| format!("{first}; extending it: {e}"))?;
+            f.sync_all()
+                .map_err(|e| format!("{first}; extending it: {e}"))?;
+            eprintln!(
+                "slewlab: {} was cut short at {len} of its {eof} bytes (a full disk or a file-size limit); extended with zeros to open it",
+                source.display()
+            );
+            H5File::open(source).map_err(|e| e.to_string())
+        }
+        _ => Err(first),
+    }
+}
+
+/// The run's options, from the JSON it recorded.
+fn record_of(json: &str, source: &Path) -> Result<RunRecord, CliError> {
+    serde_json::from_str(json).map_err(|e| {
+        CliError::Input(format!(
+            "{}: attribute run_options = {json:?} cannot be read: {e}",
+            source.display()
+        ))
+    })
 }
 
 /// The scenario's simulation with the run's own settings.
@@ -151,6 +249,14 @@ fn execute(
             .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
     }
     sim.stop_when(stop);
+    // A file-size limit (ulimit -f) would kill the process with SIGXFSZ mid-write. Caught,
+    // the write fails with EFBIG instead, and the run stops with a message naming the file,
+    // its last checkpoint intact.
+    signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        Arc::new(AtomicBool::new(false)),
+    )
+    .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
     let info = sim.info();
     if !quiet {
         println!(

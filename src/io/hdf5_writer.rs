@@ -76,6 +76,9 @@ pub struct Hdf5Writer {
     run_options: String,
     /// Continuing a file from its checkpoint: keep its header and its first `written` rows.
     resumed: bool,
+    /// Rows lost with a file that a crash left unreadable (rebuilt from its checkpoint): such
+    /// a file never claims `complete`.
+    rows_lost: u64,
 }
 
 impl std::fmt::Debug for Hdf5Writer {
@@ -104,11 +107,28 @@ impl Hdf5Writer {
         self.run_options = json;
     }
 
+    /// Marks a file rebuilt from its checkpoint after a crash, without its first `rows`
+    /// rows: its status ends `rebuilt`, never `complete`, and `rows_lost` says how many.
+    pub fn set_rows_lost(&mut self, rows: u64) {
+        self.rows_lost = rows;
+    }
+
     /// Reopens a file with a checkpoint to continue it: `source` is the file under its final
     /// name `path` (an interrupted run) or `path.partial` (a crashed one). The file goes back
     /// to `path.partial` with status `running` until the run ends; rows after the checkpoint
     /// are dropped. Returns the writer and the checkpoint.
     pub fn reopen(path: &Path, source: &Path) -> Result<(Self, Checkpoint), OutputError> {
+        Self::reopen_at(path, source, None)
+    }
+
+    /// [`Hdf5Writer::reopen`] at the crash-safe checkpoint `side` when there is one: its step
+    /// and rows, not those of the file's own `checkpoint` group, which a crash can leave
+    /// newer, older or damaged. The file must hold the rows the checkpoint counts.
+    pub fn reopen_at(
+        path: &Path,
+        source: &Path,
+        side: Option<&super::sidecar::Sidecar>,
+    ) -> Result<(Self, Checkpoint), OutputError> {
         let mut partial = path.as_os_str().to_owned();
         partial.push(".partial");
         let partial = PathBuf::from(partial);
@@ -122,8 +142,25 @@ impl Hdf5Writer {
         }
         let file = hdf5::File::open_rw(&partial).map_err(|e| fail(hdf5_reason(&e)))?;
         let read = || -> hdf5::Result<(Checkpoint, u64, u64, String)> {
-            let cp = checkpoint_of(&file)?;
-            let rows: u64 = file.group("checkpoint")?.attr("rows")?.read_scalar()?;
+            let (cp, rows) = match side {
+                Some(sc) => (
+                    Checkpoint {
+                        step: sc.step,
+                        values: sc.values.clone(),
+                    },
+                    sc.rows,
+                ),
+                None => (
+                    checkpoint_of(&file)?,
+                    file.group("checkpoint")?.attr("rows")?.read_scalar()?,
+                ),
+            };
+            let held = file.dataset("time")?.size() as u64;
+            if held < rows {
+                return Err(hdf5::Error::from(format!(
+                    "the file holds {held} rows, fewer than the checkpoint's {rows}"
+                )));
+            }
             let every: u64 = file.attr("save_every")?.read_scalar()?;
             let text = file.attr("scenario")?.read_scalar::<VarLenUnicode>()?;
             set_str_attr(&file, "status", "running")?;
@@ -167,6 +204,7 @@ impl Hdf5Writer {
             written: 0,
             run_options: String::new(),
             resumed: false,
+            rows_lost: 0,
         }
     }
 
@@ -420,7 +458,14 @@ impl Hdf5Writer {
                 &format!("interrupted by a signal after step {step}, t = {time} s"),
             )?;
         }
-        set_str_attr(&f, "status", s.status.word())?;
+        if self.rows_lost > 0 {
+            int_attr(&f, "rows_lost", self.rows_lost)?;
+        }
+        let word = match s.status.word() {
+            "complete" if self.rows_lost > 0 => "rebuilt",
+            w => w,
+        };
+        set_str_attr(&f, "status", word)?;
         f.flush()?;
         Ok(())
     }
@@ -522,7 +567,22 @@ impl Observer for Hdf5Writer {
     }
 
     fn observe_checkpoint(&mut self, c: &Checkpoint) -> Result<(), ObserverError> {
-        self.write_checkpoint(c).map_err(|e| self.err(e))
+        self.write_checkpoint(c).map_err(|e| self.err(e))?;
+        // The crash-safe copy, after the HDF5 file is flushed (`write_checkpoint`).
+        let side = super::sidecar::Sidecar {
+            step: c.step,
+            rows: self.written as u64,
+            save_every: self.every,
+            scenario: self.scenario_text.clone(),
+            run_options: self.run_options.clone(),
+            values: c.values.clone(),
+        };
+        side.write(&self.path).map_err(|e| {
+            ObserverError(format!(
+                "writing checkpoint {}: {e}; the previous checkpoint is intact",
+                super::sidecar::path_for(&self.path).display()
+            ))
+        })
     }
 
     fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
@@ -542,6 +602,11 @@ impl Observer for Hdf5Writer {
                 self.partial.display(),
                 self.path.display()
             ))
-        })
+        })?;
+        // A complete file needs no checkpoint; an interrupted or failed one keeps it.
+        if summary.status == crate::sim::Status::Complete {
+            super::sidecar::Sidecar::remove(&self.path);
+        }
+        Ok(())
     }
 }

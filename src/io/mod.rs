@@ -1,8 +1,10 @@
 //! Output: the HDF5 writer, an observer of the simulation loop; table files for studies,
-//! comparisons and benches; and a reader of both for `slewlab plot`.
+//! comparisons and benches; a reader of both for `slewlab plot`; and the crash-safe
+//! checkpoint beside a run's file ([`sidecar`]).
 
 mod hdf5_writer;
 mod reader;
+pub mod sidecar;
 mod tables;
 
 pub use hdf5_writer::{Hdf5Writer, OutputError};

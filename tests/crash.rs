@@ -1,0 +1,201 @@
+//! Crash recovery as a tested guarantee (issue 19): a run killed with SIGKILL at random
+//! moments, or stopped by a file-size limit, resumes to results bitwise equal to an
+//! uninterrupted run; a corrupted checkpoint is refused and nothing is touched.
+//! `scripts/kill_resume.sh` runs 50 kills.
+
+mod common;
+use common::{scenario, slewlab, succeeded};
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// The run every trial repeats: fig4 at 512 elements, about a second here.
+fn run_args<'a>(out: &'a str) -> Vec<&'a str> {
+    vec![
+        "run",
+        "FIG4",
+        "--elements",
+        "512",
+        "--t-end",
+        "20",
+        "--checkpoint-every",
+        "700",
+        "--out",
+        out,
+        "-q",
+    ]
+}
+
+fn args_with_scenario<'a>(a: &[&'a str], sc: &'a str) -> Vec<&'a str> {
+    a.iter()
+        .map(|x| if *x == "FIG4" { sc } else { x })
+        .collect()
+}
+
+/// Every dataset of a run file, as bits, apart from the `checkpoint` group.
+fn datasets(path: &Path) -> Vec<(String, Vec<u64>)> {
+    fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<u64>)>) {
+        for name in g.member_names().unwrap() {
+            let path = format!("{prefix}{name}");
+            if path == "checkpoint" {
+                continue;
+            }
+            if let Ok(ds) = g.dataset(&name) {
+                let v: Vec<f64> = ds.read_raw().unwrap();
+                out.push((path, v.iter().map(|x| x.to_bits()).collect()));
+            } else if let Ok(sub) = g.group(&name) {
+                walk(&sub, &format!("{path}/"), out);
+            }
+        }
+    }
+    let f = hdf5::File::open(path).unwrap();
+    let mut out = Vec::new();
+    walk(&f, "", &mut out);
+    out.sort();
+    out
+}
+
+fn status(path: &Path) -> String {
+    let f = hdf5::File::open(path).unwrap();
+    let s: hdf5::types::VarLenUnicode = f.attr("status").unwrap().read_scalar().unwrap();
+    s.to_string()
+}
+
+/// An uninterrupted run of the trials' set-up.
+fn reference(dir: &Path) -> Vec<(String, Vec<u64>)> {
+    let sc = scenario("fig4_pd.toml");
+    succeeded(&slewlab(dir, &args_with_scenario(&run_args("ref.h5"), &sc)));
+    datasets(&dir.join("ref.h5"))
+}
+
+#[test]
+fn sigkill_at_random_moments_resumes_to_the_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let want = reference(dir.path());
+    let sc = scenario("fig4_pd.toml");
+    // Kill moments from a fixed sequence, spread over the run (about 1 s here).
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut killed = 0;
+    for trial in 0..5 {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let after = Duration::from_millis(150 + (x >> 33) % 700);
+        let out = format!("k{trial}.h5");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+            .args(args_with_scenario(&run_args(&out), &sc))
+            .current_dir(dir.path())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while start.elapsed() < after {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            killed += 1;
+        }
+        child.wait().unwrap();
+        let path = dir.path().join(&out);
+        if !path.exists() {
+            // Killed: resume from the checkpoint, or, before the first one, run again.
+            let r = slewlab(dir.path(), &["resume", &out, "-q"]);
+            if !r.status.success() {
+                let err = String::from_utf8_lossy(&r.stderr);
+                assert!(err.contains("no checkpoint"), "trial {trial}: {err}");
+                let _ = std::fs::remove_file(dir.path().join(format!("{out}.partial")));
+                succeeded(&slewlab(
+                    dir.path(),
+                    &args_with_scenario(&run_args(&out), &sc),
+                ));
+            }
+        }
+        assert_eq!(status(&path), "complete", "trial {trial}");
+        let got = datasets(&path);
+        assert_eq!(got.len(), want.len(), "trial {trial}");
+        for ((n, a), (m, b)) in got.iter().zip(&want) {
+            assert_eq!(n, m);
+            if n != "wall_seconds" {
+                assert!(
+                    a == b,
+                    "trial {trial} (killed after {after:?}): {n} differs"
+                );
+            }
+        }
+        assert!(!dir.path().join(format!("{out}.checkpoint")).exists());
+    }
+    assert!(killed >= 3, "only {killed} of 5 trials were killed mid-run");
+}
+
+/// Under `ulimit -f` the run stops at once with a message naming the file and exit status
+/// 1; its last checkpoint is intact, and once the limit is lifted `resume` finishes it to
+/// the bit.
+#[test]
+fn a_file_size_limit_stops_the_run_and_resume_finishes_it_to_the_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let want = reference(dir.path());
+    let sc = scenario("fig4_pd.toml");
+    let args = args_with_scenario(&run_args("lim.h5"), &sc).join(" ");
+    let bin = env!("CARGO_BIN_EXE_slewlab");
+    // 1000 blocks of 1 KiB: the file reaches the limit about half way.
+    let r = Command::new("bash")
+        .arg("-c")
+        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("lim.h5") && err.contains("write"), "{err}");
+    assert!(dir.path().join("lim.h5.checkpoint").exists());
+    succeeded(&slewlab(dir.path(), &["resume", "lim.h5", "-q"]));
+    let got = datasets(&dir.path().join("lim.h5"));
+    assert_eq!(got.len(), want.len());
+    for ((n, a), (_, b)) in got.iter().zip(&want) {
+        if n != "wall_seconds" {
+            assert!(a == b, "{n} differs");
+        }
+    }
+}
+
+/// One flipped byte in the checkpoint: `resume` refuses it with exit status 2, and both
+/// files are left exactly as they were.
+#[test]
+fn a_corrupted_checkpoint_is_refused_and_nothing_is_touched() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario("fig4_pd.toml");
+    let bin = env!("CARGO_BIN_EXE_slewlab");
+    let args = args_with_scenario(&run_args("c.h5"), &sc).join(" ");
+    let r = Command::new("bash")
+        .arg("-c")
+        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    let side = dir.path().join("c.h5.checkpoint");
+    let partial = dir.path().join("c.h5.partial");
+    let mut bytes = std::fs::read(&side).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x01;
+    std::fs::write(&side, &bytes).unwrap();
+    let before = std::fs::read(&partial).unwrap();
+    let r = slewlab(dir.path(), &["resume", "c.h5"]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("checksum") && err.contains("c.h5.checkpoint"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&side).unwrap(), bytes);
+    assert_eq!(std::fs::read(&partial).unwrap(), before);
+    assert!(!dir.path().join("c.h5").exists());
+}
