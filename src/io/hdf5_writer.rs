@@ -256,6 +256,7 @@ impl Hdf5Writer {
         int_attr(&g, "step", c.step)?;
         int_attr(&g, "rows", self.written as u64)?;
         f.flush()
+            .map_err(|e| hdf5::Error::from(format!("flushing the file: {}", hdf5_reason(&e))))
     }
 
     /// The final path.
@@ -408,20 +409,26 @@ impl Hdf5Writer {
             return Ok(());
         }
         let (a, b) = (self.written, self.written + n);
-        for (ds, buf) in self.datasets.iter().zip(self.buffers.iter_mut()) {
-            ds.resize(b)?;
-            ds.write_slice(&buf[..], a..b)?;
-            buf.clear();
-        }
-        for (ds, buf) in self.law_sets.iter().zip(self.law_bufs.iter_mut()) {
-            ds.resize(b)?;
-            ds.write_slice(&buf[..], a..b)?;
+        // A library error names the dataset it met.
+        let named = |ds: &hdf5::Dataset, e: hdf5::Error| {
+            hdf5::Error::from(format!("dataset {}: {}", ds.name(), hdf5_reason(&e)))
+        };
+        for (ds, buf) in self
+            .datasets
+            .iter()
+            .zip(self.buffers.iter_mut())
+            .chain(self.law_sets.iter().zip(self.law_bufs.iter_mut()))
+        {
+            ds.resize(b)
+                .and_then(|_| ds.write_slice(&buf[..], a..b))
+                .map_err(|e| named(ds, e))?;
             buf.clear();
         }
         if let Some(ds) = &self.states {
-            ds.resize((b, self.n_states))?;
             let arr = ndarray_view(&self.state_buf, n, self.n_states);
-            ds.write_slice(arr, (a..b, 0..self.n_states))?;
+            ds.resize((b, self.n_states))
+                .and_then(|_| ds.write_slice(arr, (a..b, 0..self.n_states)))
+                .map_err(|e| named(ds, e))?;
             self.state_buf.clear();
         }
         self.written = b;
