@@ -199,3 +199,84 @@ fn a_corrupted_checkpoint_is_refused_and_nothing_is_touched() {
     assert_eq!(std::fs::read(&partial).unwrap(), before);
     assert!(!dir.path().join("c.h5").exists());
 }
+
+/// A file that a crash left unreadable is rebuilt from its checkpoint on: the message and
+/// the file say how many rows were lost, the file never claims `complete`, and the rows
+/// after the checkpoint equal the uninterrupted run's, to the bit.
+#[test]
+fn an_unreadable_file_is_rebuilt_from_its_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let want = reference(dir.path());
+    let sc = scenario("fig4_pd.toml");
+    let bin = env!("CARGO_BIN_EXE_slewlab");
+    let args = args_with_scenario(&run_args("u.h5"), &sc).join(" ");
+    let r = Command::new("bash")
+        .arg("-c")
+        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    // Past repair: the superblock is gone.
+    std::fs::write(dir.path().join("u.h5.partial"), b"not an HDF5 file").unwrap();
+    let r = slewlab(dir.path(), &["resume", "u.h5", "-q"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("rebuilding") && err.contains("lost"), "{err}");
+    let path = dir.path().join("u.h5");
+    assert_eq!(status(&path), "rebuilt");
+    let f = hdf5::File::open(&path).unwrap();
+    let lost: u64 = f.attr("rows_lost").unwrap().read_scalar().unwrap();
+    assert!(lost > 0);
+    let got = datasets(&path);
+    for ((n, a), (m, b)) in got.iter().zip(&want) {
+        assert_eq!(n, m);
+        // Its first row is the restored state, as a resumed run's first record is: dM
+        // starts at 0 there and the energies come from separate passes. Every row after it
+        // is the uninterrupted run's.
+        if a.len() + lost as usize == b.len() {
+            assert!(
+                a[1..] == b[lost as usize + 1..],
+                "{n}: the rows kept differ"
+            );
+        }
+    }
+    let theta = got.iter().find(|(n, _)| n == "hub/theta").unwrap();
+    assert_eq!(
+        theta.1.len() + lost as usize,
+        want.iter().find(|(n, _)| n == "hub/theta").unwrap().1.len()
+    );
+}
+
+/// A new run in the place of a crashed one clears the old run's checkpoint, so that a crash
+/// of the new run before its first checkpoint cannot resume the old one.
+#[test]
+fn a_new_run_clears_a_stale_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario("fig4_pd.toml");
+    let bin = env!("CARGO_BIN_EXE_slewlab");
+    let args = args_with_scenario(&run_args("s.h5"), &sc).join(" ");
+    let r = Command::new("bash")
+        .arg("-c")
+        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    assert!(dir.path().join("s.h5.checkpoint").exists());
+    succeeded(&slewlab(
+        dir.path(),
+        &[
+            "run",
+            &sc,
+            "--elements",
+            "8",
+            "--t-end",
+            "0.01",
+            "--out",
+            "s.h5",
+            "-q",
+        ],
+    ));
+    assert!(!dir.path().join("s.h5.checkpoint").exists());
+}

@@ -162,16 +162,25 @@ pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
         (Ok(w), _) => w,
         (Err(e), Some(s)) => {
             // The file is lost; its checkpoint is not. A new file from the checkpoint on.
+            let before = s.rows - u64::from(s.step.is_multiple_of(s.save_every.max(1))).min(s.rows);
             eprintln!(
-                "slewlab: {} cannot be continued ({e}); rebuilding it from {} at step {}: the {} rows saved before the checkpoint are lost, and the file will say so (status rebuilt, rows_lost)",
+                "slewlab: {} cannot be continued ({e}); rebuilding it from {} at step {}: the {before} rows saved before the checkpoint are lost, and the file will say so (status rebuilt, rows_lost)",
                 source.display(),
                 crate::io::sidecar::path_for(&a.file).display(),
                 s.step,
-                s.rows
             );
             let _ = std::fs::remove_file(&partial);
             let mut w = Hdf5Writer::create(&a.file, &s.scenario, s.save_every, true)?;
-            w.set_rows_lost(s.rows);
+            // `create` clears a stale checkpoint; this one is the run's, and stays until the
+            // next replaces it.
+            s.write(&a.file).map_err(|e| {
+                CliError::Run(format!(
+                    "rewriting {}: {e}",
+                    crate::io::sidecar::path_for(&a.file).display()
+                ))
+            })?;
+            // The checkpoint's own row, when it was a saved one, starts the new file.
+            w.set_rows_lost(before);
             (w, cp)
         }
         (Err(e), None) => return Err(e.into()),

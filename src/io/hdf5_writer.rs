@@ -99,6 +99,9 @@ impl Hdf5Writer {
         force: bool,
     ) -> Result<Self, OutputError> {
         let (partial, file) = create_partial(path, force)?;
+        // A new run replaces the partial file, so an old run's checkpoint must go with it:
+        // a crash before this run's first checkpoint would otherwise resume the old run.
+        super::sidecar::Sidecar::remove(path);
         Ok(Self::from_file(path, partial, file, scenario_text, every))
     }
 
