@@ -21,7 +21,8 @@ use crate::control::Controller;
 use crate::plant::{Plant, FIRST_FREE};
 use nalgebra::{DMatrix, DVector};
 
-/// Largest mesh exported: `A` is dense.
+/// Largest mesh exported: `A` is dense (21 s and 400 MB at 1024 elements, mostly the
+/// Cholesky solves for `M^-1 K` and `M^-1 C`).
 pub const MAX_ELEMENTS: usize = 1024;
 
 /// The output names and units, in the rows of `C` and `D`.
@@ -56,7 +57,7 @@ pub struct LawBlocks {
 pub fn open_loop(plant: &Plant) -> Result<StateSpace, AnalysisError> {
     if plant.mesh.elements > MAX_ELEMENTS {
         return Err(AnalysisError::Input(format!(
-            "--elements = {}: the export is dense; at most {MAX_ELEMENTS} elements",
+            "`mesh.elements` (or `--elements`) = {}: the export is dense; at most {MAX_ELEMENTS} elements",
             plant.mesh.elements
         )));
     }
@@ -112,7 +113,8 @@ pub fn open_loop(plant: &Plant) -> Result<StateSpace, AnalysisError> {
     for j in 0..2 * n {
         let mut x = DVector::zeros(2 * n);
         x[j] = 1.0;
-        let xd = &a * &x;
+        // A e_j is A's column j.
+        let xd = a.column(j).into_owned();
         let y = outputs(&x, &xd);
         for r in 0..5 {
             cm[(r, j)] = y[r];

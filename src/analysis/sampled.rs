@@ -11,8 +11,9 @@
 //! whole model does). The frequencies come from the singular values of the stiffness
 //! factor in the mass-normalized coordinates ([`super::modes::stiffness_factor`]), whose
 //! round-off is `eps N^2`, not the `eps N^4` of the assembled stiffness. The dense SVD and
-//! the dense eigenvalues of the transition matrix cost O(N^3): about 0.1 s at 64 elements
-//! and tens of seconds at 512, which is where [`MAX_ELEMENTS`] stops it.
+//! the dense (complex, balanced) eigenvalues of the transition matrix cost O(N^3) a period:
+//! measured 0.06 s at 64 elements, 4 s at 256 and 39 s at 512, where [`MAX_ELEMENTS`]
+//! stops it (a `study sampling` scans some 200-400 periods).
 //!
 //! # The loop
 //! At `t_k` the law reads `y_k = (theta, thetadot, T)` at `t_k-`, where
@@ -41,7 +42,7 @@ use crate::scenario::{Overrides, PlantModel, Scenario};
 use nalgebra::{Complex, DMatrix};
 
 /// Largest mesh the dense analysis takes.
-pub const MAX_ELEMENTS: usize = 1024;
+pub const MAX_ELEMENTS: usize = 512;
 
 /// The FE model's modes, as the sampled analysis uses them.
 #[derive(Debug, Clone)]
@@ -67,7 +68,7 @@ impl ModalPlant {
         }
         if plant.mesh.elements > MAX_ELEMENTS {
             return Err(AnalysisError::Input(format!(
-                "--elements = {}: the sampled analysis is dense, O(N^3); at most {MAX_ELEMENTS} elements",
+                "`mesh.elements` (or `--elements`) = {}: the sampled analysis is dense, O(N^3) a period; at most {MAX_ELEMENTS} elements",
                 plant.mesh.elements
             )));
         }
