@@ -494,7 +494,7 @@ fn sampled_loop_commands_and_their_files() {
     );
     let f = hdf5::File::open(dir.path().join("r.h5")).unwrap();
     let rose: Vec<f64> = f.dataset("lyapunov/rose").unwrap().read_raw().unwrap();
-    assert!(rose.iter().any(|&r| r == 1.0));
+    assert!(rose.contains(&1.0));
     let g = f.group("lyapunov").unwrap();
     let sum: f64 = g.attr("sum_of_rises").unwrap().read_scalar().unwrap();
     assert!(sum > 0.0);

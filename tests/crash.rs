@@ -10,7 +10,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// The run every trial repeats: fig4 at 512 elements, about a second here.
-fn run_args<'a>(out: &'a str) -> Vec<&'a str> {
+fn run_args(out: &str) -> Vec<&str> {
     vec![
         "run",
         "FIG4",

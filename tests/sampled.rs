@@ -183,7 +183,7 @@ fn newmark_with_restarts_and_radau_converge_to_one_run() {
         ..Default::default()
     };
     let cont = Scenario::parse(&text("fig4_pd.toml", &[]), "fig4_pd", "fig4_pd", &ov).unwrap();
-    let sampling = diff(&run(&cont, 1).1.signal("hub/theta").to_vec());
+    let sampling = diff(run(&cont, 1).1.signal("hub/theta"));
     assert!(
         n1 < 0.01 * sampling,
         "{n1} against the sampling's {sampling}"

@@ -322,7 +322,7 @@ impl Controller for Digital {
     fn sample(&mut self, s: &Sensors) -> bool {
         let n = s.step;
         let mut changed = false;
-        if n % self.ks == 0 {
+        if n.is_multiple_of(self.ks) {
             let (zr, zf) = self.normals(n / self.ks);
             let theta = match self.imp.angle_resolution {
                 Some(q) => (s.theta / q).round() * q,

@@ -548,7 +548,7 @@ impl Scenario {
 fn multiple_of(x: f64, y: f64) -> Option<u64> {
     let r = x / y;
     let k = r.round();
-    ((r - k).abs() <= 1e-9 * r.abs().max(1.0) && k >= 0.0 && k < 1e15).then_some(k as u64)
+    ((r - k).abs() <= 1e-9 * r.abs().max(1.0) && (0.0..1e15).contains(&k)).then_some(k as u64)
 }
 
 /// Validates `[implementation]` against the step `dt` (named `dt_key`).
