@@ -61,6 +61,27 @@ fn status(path: &Path) -> String {
     s.to_string()
 }
 
+/// The trials' run of `out` under a file-size limit of 1000 KiB, which it reaches about
+/// half way: it must stop with exit status 1.
+fn run_limited(dir: &Path, out: &str) -> std::process::Output {
+    let sc = scenario("fig4_pd.toml");
+    let args = args_with_scenario(&run_args(out), &sc).join(" ");
+    let bin = env!("CARGO_BIN_EXE_slewlab");
+    let r = Command::new("bash")
+        .arg("-c")
+        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    r
+}
+
 /// An uninterrupted run of the trials' set-up.
 fn reference(dir: &Path) -> Vec<(String, Vec<u64>)> {
     let sc = scenario("fig4_pd.toml");
@@ -137,22 +158,7 @@ fn sigkill_at_random_moments_resumes_to_the_bit() {
 fn a_file_size_limit_stops_the_run_and_resume_finishes_it_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
     let want = reference(dir.path());
-    let sc = scenario("fig4_pd.toml");
-    let args = args_with_scenario(&run_args("lim.h5"), &sc).join(" ");
-    let bin = env!("CARGO_BIN_EXE_slewlab");
-    // 1000 blocks of 1 KiB: the file reaches the limit about half way.
-    let r = Command::new("bash")
-        .arg("-c")
-        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    let r = run_limited(dir.path(), "lim.h5");
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("lim.h5") && err.contains("write"), "{err}");
     assert!(dir.path().join("lim.h5.checkpoint").exists());
@@ -171,16 +177,7 @@ fn a_file_size_limit_stops_the_run_and_resume_finishes_it_to_the_bit() {
 #[test]
 fn a_corrupted_checkpoint_is_refused_and_nothing_is_touched() {
     let dir = tempfile::tempdir().unwrap();
-    let sc = scenario("fig4_pd.toml");
-    let bin = env!("CARGO_BIN_EXE_slewlab");
-    let args = args_with_scenario(&run_args("c.h5"), &sc).join(" ");
-    let r = Command::new("bash")
-        .arg("-c")
-        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert_eq!(r.status.code(), Some(1));
+    run_limited(dir.path(), "c.h5");
     let side = dir.path().join("c.h5.checkpoint");
     let partial = dir.path().join("c.h5.partial");
     let mut bytes = std::fs::read(&side).unwrap();
@@ -207,16 +204,7 @@ fn a_corrupted_checkpoint_is_refused_and_nothing_is_touched() {
 fn an_unreadable_file_is_rebuilt_from_its_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let want = reference(dir.path());
-    let sc = scenario("fig4_pd.toml");
-    let bin = env!("CARGO_BIN_EXE_slewlab");
-    let args = args_with_scenario(&run_args("u.h5"), &sc).join(" ");
-    let r = Command::new("bash")
-        .arg("-c")
-        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert_eq!(r.status.code(), Some(1));
+    run_limited(dir.path(), "u.h5");
     // Past repair: the superblock is gone.
     std::fs::write(dir.path().join("u.h5.partial"), b"not an HDF5 file").unwrap();
     let r = slewlab(dir.path(), &["resume", "u.h5", "-q"]);
@@ -253,17 +241,9 @@ fn an_unreadable_file_is_rebuilt_from_its_checkpoint() {
 #[test]
 fn a_new_run_clears_a_stale_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
-    let sc = scenario("fig4_pd.toml");
-    let bin = env!("CARGO_BIN_EXE_slewlab");
-    let args = args_with_scenario(&run_args("s.h5"), &sc).join(" ");
-    let r = Command::new("bash")
-        .arg("-c")
-        .arg(format!("ulimit -f 1000; exec {bin} {args}"))
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert_eq!(r.status.code(), Some(1));
+    run_limited(dir.path(), "s.h5");
     assert!(dir.path().join("s.h5.checkpoint").exists());
+    let sc = scenario("fig4_pd.toml");
     succeeded(&slewlab(
         dir.path(),
         &[

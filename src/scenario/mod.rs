@@ -564,16 +564,19 @@ fn parse_implementation(
     let ts = spec.sample_period;
     v.positive("implementation.sample_period", ts);
     let dt_ok = dt.is_finite() && dt > 0.0;
-    if ts.is_finite() && ts > 0.0 && dt_ok && multiple_of(ts, dt).is_none_or(|k| k == 0) {
+    let not_a_multiple = |v: &mut Validator, key: &str, x: f64| {
         v.push(
-            "implementation.sample_period",
-            ts,
+            key,
+            x,
             &format!(
                 "must be an integer multiple of {dt_key} = {} (it is {} steps)",
                 crate::short(dt),
-                crate::short(ts / dt)
+                crate::short(x / dt)
             ),
-        );
+        )
+    };
+    if ts.is_finite() && ts > 0.0 && dt_ok && multiple_of(ts, dt).is_none_or(|k| k == 0) {
+        not_a_multiple(v, "implementation.sample_period", ts);
     }
     let delay = spec.delay.unwrap_or(0.0);
     if v.finite("implementation.delay", delay) {
@@ -587,15 +590,7 @@ fn parse_implementation(
                 ),
             );
         } else if dt_ok && delay > 0.0 && multiple_of(delay, dt).is_none() {
-            v.push(
-                "implementation.delay",
-                delay,
-                &format!(
-                    "must be an integer multiple of {dt_key} = {} (it is {} steps)",
-                    crate::short(dt),
-                    crate::short(delay / dt)
-                ),
-            );
+            not_a_multiple(v, "implementation.delay", delay);
         }
     }
     if let Some(l) = spec.torque_limit {
