@@ -26,7 +26,7 @@ for i in $(seq 1 "$trials"); do
   rm -f t.h5 t.h5.partial t.h5.checkpoint
   delay=$(( RANDOM % (ms + 1) ))
   "$bin" "${args[@]}" --out t.h5 & pid=$!
-  sleep "$(printf '0.%03d' "$delay")" 2>/dev/null || sleep 0
+  sleep "$(printf '%d.%03d' $((delay / 1000)) $((delay % 1000)))"
   how="finished first"
   if kill -9 "$pid" 2>/dev/null; then killed=$((killed + 1)); how="killed at ${delay} ms"; fi
   wait "$pid" 2>/dev/null || true

@@ -27,10 +27,15 @@ fn text_attr(f: &hdf5::File, name: &str) -> String {
         .to_string()
 }
 
-// Starts `slewlab args` in `dir`, sends SIGINT once it is inside its time loop, and waits.
-// The partial file `out.partial` appears just before the handler is installed and the set-up
-// (a few milliseconds); half a second later the run is stepping, far from its end.
-fn interrupted(dir: &Path, args: &[&str], out: &str) -> std::process::Output {
+// Starts `slewlab args` in `dir`, sends SIGINT `after` the partial file `out.partial`
+// appears (just before the handler is installed and the set-up, a few milliseconds), and
+// waits.
+fn interrupted(
+    dir: &Path,
+    args: &[&str],
+    out: &str,
+    after: std::time::Duration,
+) -> std::process::Output {
     let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
         .args(args)
         .current_dir(dir)
@@ -45,7 +50,7 @@ fn interrupted(dir: &Path, args: &[&str], out: &str) -> std::process::Output {
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    std::thread::sleep(after);
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -500,7 +505,13 @@ fn sigint_leaves_a_valid_interrupted_file_with_every_saved_step() {
         "--out",
         "int.h5",
     ];
-    let out = interrupted(dir.path(), &args, "int.h5");
+    // A 200 s run at N = 1024 takes minutes: half a second in is far from its end.
+    let out = interrupted(
+        dir.path(),
+        &args,
+        "int.h5",
+        std::time::Duration::from_millis(500),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted after step"), "{err}");
@@ -560,8 +571,8 @@ fn resume_reproduces_the_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let sc = scenario("multiplier_force.toml");
-    // N = 512: the run takes about 1.5 s, so the interrupt half a second in lands mid-run
-    // (at N = 256 it took 0.74 s).
+    // N = 512: the run takes about 1.5 s here. The interrupt comes at 40% of the
+    // uninterrupted run's wall time measured below, so it lands mid-run on any machine.
     let args = |out: &'static str| -> Vec<String> {
         [
             "run",
@@ -578,11 +589,13 @@ fn resume_reproduces_the_uninterrupted_run() {
         .map(|s| s.to_string())
         .collect()
     };
+    let start = std::time::Instant::now();
     let full = Command::new(env!("CARGO_BIN_EXE_slewlab"))
         .args(args("full.h5"))
         .current_dir(d)
         .output()
         .unwrap();
+    let wall = start.elapsed();
     assert!(
         full.status.success(),
         "{}",
@@ -590,7 +603,7 @@ fn resume_reproduces_the_uninterrupted_run() {
     );
     let cut_args = args("cut.h5");
     let cut_args: Vec<&str> = cut_args.iter().map(String::as_str).collect();
-    let cut = interrupted(d, &cut_args, "cut.h5");
+    let cut = interrupted(d, &cut_args, "cut.h5", wall.mul_f64(0.4));
     assert_eq!(
         cut.status.code(),
         Some(130),

@@ -82,26 +82,35 @@ fn run_limited(dir: &Path, out: &str) -> std::process::Output {
     r
 }
 
-/// An uninterrupted run of the trials' set-up.
-fn reference(dir: &Path) -> Vec<(String, Vec<u64>)> {
+/// An uninterrupted run of the trials' set-up, with its wall time.
+fn reference(dir: &Path) -> (Vec<(String, Vec<u64>)>, Duration) {
     let sc = scenario("fig4_pd.toml");
+    let start = Instant::now();
     succeeded(&slewlab(dir, &args_with_scenario(&run_args("ref.h5"), &sc)));
-    datasets(&dir.join("ref.h5"))
+    (datasets(&dir.join("ref.h5")), start.elapsed())
 }
 
+/// Kill moments are fractions (5% to 80%) of the uninterrupted run's wall time measured
+/// here, so that a fast or a loaded machine kills mid-run alike; trials go on until five
+/// were killed mid-run (a trial that finished first still has to be complete and equal).
 #[test]
 fn sigkill_at_random_moments_resumes_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
-    let want = reference(dir.path());
+    let (want, wall) = reference(dir.path());
     let sc = scenario("fig4_pd.toml");
-    // Kill moments from a fixed sequence, spread over the run (about 1 s here).
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut killed = 0;
-    for trial in 0..5 {
+    let (mut killed, mut resumed) = (0, 0);
+    let mut trial = 0;
+    while killed < 5 {
+        assert!(
+            trial < 20,
+            "only {killed} of {trial} trials were killed mid-run (uninterrupted: {wall:?})"
+        );
         x = x
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        let after = Duration::from_millis(150 + (x >> 33) % 700);
+        let fraction = 0.05 + 0.75 * ((x >> 33) % 1000) as f64 / 1000.0;
+        let after = wall.mul_f64(fraction);
         let out = format!("k{trial}.h5");
         let mut child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
             .args(args_with_scenario(&run_args(&out), &sc))
@@ -113,7 +122,7 @@ fn sigkill_at_random_moments_resumes_to_the_bit() {
             if child.try_wait().unwrap().is_some() {
                 break;
             }
-            std::thread::sleep(Duration::from_millis(5));
+            std::thread::sleep(Duration::from_millis(2));
         }
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap();
@@ -124,7 +133,9 @@ fn sigkill_at_random_moments_resumes_to_the_bit() {
         if !path.exists() {
             // Killed: resume from the checkpoint, or, before the first one, run again.
             let r = slewlab(dir.path(), &["resume", &out, "-q"]);
-            if !r.status.success() {
+            if r.status.success() {
+                resumed += 1;
+            } else {
                 let err = String::from_utf8_lossy(&r.stderr);
                 assert!(err.contains("no checkpoint"), "trial {trial}: {err}");
                 let _ = std::fs::remove_file(dir.path().join(format!("{out}.partial")));
@@ -147,8 +158,13 @@ fn sigkill_at_random_moments_resumes_to_the_bit() {
             }
         }
         assert!(!dir.path().join(format!("{out}.checkpoint")).exists());
+        trial += 1;
     }
-    assert!(killed >= 3, "only {killed} of 5 trials were killed mid-run");
+    // The first checkpoint comes 3.5% of the way in: most kills must find one.
+    assert!(
+        resumed >= 3,
+        "only {resumed} of {killed} kills resumed from a checkpoint"
+    );
 }
 
 /// Under `ulimit -f` the run stops at once with a message naming the file and exit status
@@ -157,7 +173,7 @@ fn sigkill_at_random_moments_resumes_to_the_bit() {
 #[test]
 fn a_file_size_limit_stops_the_run_and_resume_finishes_it_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
-    let want = reference(dir.path());
+    let (want, _) = reference(dir.path());
     let r = run_limited(dir.path(), "lim.h5");
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("lim.h5") && err.contains("write"), "{err}");
@@ -203,7 +219,7 @@ fn a_corrupted_checkpoint_is_refused_and_nothing_is_touched() {
 #[test]
 fn an_unreadable_file_is_rebuilt_from_its_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
-    let want = reference(dir.path());
+    let (want, _) = reference(dir.path());
     run_limited(dir.path(), "u.h5");
     // Past repair: the superblock is gone.
     std::fs::write(dir.path().join("u.h5.partial"), b"not an HDF5 file").unwrap();
