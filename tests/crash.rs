@@ -1,6 +1,6 @@
 //! Crash recovery as a tested guarantee (issue 19): a run killed with SIGKILL at random
-//! moments, or stopped by a file-size limit, resumes to results bitwise equal to an
-//! uninterrupted run; a corrupted checkpoint is refused and nothing is touched.
+//! moments, or stopped by a file-size limit or a full disk, resumes to results bitwise
+//! equal to an uninterrupted run; a corrupted checkpoint is refused and nothing is touched.
 //! `scripts/kill_resume.sh` runs 50 kills.
 
 mod common;
@@ -186,6 +186,76 @@ fn a_file_size_limit_stops_the_run_and_resume_finishes_it_to_the_bit() {
             assert!(a == b, "{n} differs");
         }
     }
+}
+
+/// A tmpfs mounted on a directory for as long as this lives.
+struct Tmpfs(std::path::PathBuf);
+
+impl Tmpfs {
+    /// `None` where mounting is not permitted (it needs root; CI runs as root).
+    fn mount(dir: &Path, kib: u64) -> Option<Self> {
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"])
+            .arg(dir)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then(|| Self(dir.to_path_buf()))
+    }
+
+    fn resize(&self, kib: u64) {
+        let ok = Command::new("mount")
+            .args(["-o", &format!("remount,size={kib}k")])
+            .arg(&self.0)
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "remounting {} failed", self.0.display());
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk (ENOSPC, a 1000 KiB tmpfs that the run fills about half way): the run
+/// stops with exit status 1 and a message that names the file, the cause and the intact
+/// checkpoint; once the disk has room, `resume` finishes it to the bit.
+#[test]
+fn a_full_disk_stops_the_run_and_resume_finishes_it_to_the_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (want, _) = reference(dir.path());
+    let small = dir.path().join("small");
+    std::fs::create_dir(&small).unwrap();
+    let Some(disk) = Tmpfs::mount(&small, 1000) else {
+        eprintln!("not run: mounting a tmpfs needs root");
+        return;
+    };
+    let sc = scenario("fig4_pd.toml");
+    let r = slewlab(&small, &args_with_scenario(&run_args("disk.h5"), &sc));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    for word in [
+        "disk.h5",
+        "No space left on device",
+        "slewlab resume disk.h5",
+    ] {
+        assert!(err.contains(word), "the message lacks {word:?}: {err}");
+    }
+    assert!(small.join("disk.h5.checkpoint").exists());
+    assert!(!small.join("disk.h5").exists());
+    disk.resize(8192);
+    succeeded(&slewlab(&small, &["resume", "disk.h5", "-q"]));
+    assert_eq!(status(&small.join("disk.h5")), "complete");
+    let got = datasets(&small.join("disk.h5"));
+    assert_eq!(got.len(), want.len());
+    for ((n, a), (_, b)) in got.iter().zip(&want) {
+        if n != "wall_seconds" {
+            assert!(a == b, "{n} differs");
+        }
+    }
+    assert!(!small.join("disk.h5.checkpoint").exists());
 }
 
 /// One flipped byte in the checkpoint: `resume` refuses it with exit status 2, and both

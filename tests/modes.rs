@@ -189,3 +189,156 @@ fn the_energy_coordinate_pencil_keeps_order_four_past_the_assembled_floor() {
         "N = 64: {e64:e}, N = 256: {e256:e}"
     );
 }
+
+/// `scenario(file)` at `n` elements.
+fn at(file: &str, n: i64) -> Scenario {
+    let path = format!("{}/data/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    let ov = Overrides {
+        elements: Some(n),
+        ..Default::default()
+    };
+    Scenario::parse(&std::fs::read_to_string(&path).unwrap(), &path, file, &ov).unwrap()
+}
+
+/// The largest relative difference between the first `got.len()` poles of two lists sorted
+/// by `|s|`, and that `got` holds at least `min`.
+fn pole_difference(got: &[Complex<f64>], want: &[Complex<f64>], min: usize) -> f64 {
+    assert!(
+        got.len() >= min && want.len() >= got.len(),
+        "{} poles",
+        got.len()
+    );
+    got.iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).norm() / b.norm())
+        .fold(0.0, f64::max)
+}
+
+/// Issue 19: the band Arnoldi path, which `modes` uses from `BAND_ELEMENTS` on, against the
+/// dense path at 64 and 128 elements, for every law scenario with a linear loop and for
+/// the shape-derivative ablation: the leading run of poles (at least 10), the 8 lowest
+/// vehicle and cantilever frequencies, and the vehicle shapes (tip deflection positive in
+/// both). Bound 1e-10 relative (the ablation: eps N^4); measured at most 7e-12 (poles),
+/// 4e-12 (frequencies), 2.6e-10 (the ablation's poles at 64 elements) and 3e-10 of the
+/// largest entry (shapes, bound 1e-8).
+#[test]
+fn band_arnoldi_matches_the_dense_spectrum() {
+    use slewlab::analysis::modes::{
+        cantilever_hz_by, closed_loop_poles_by, vehicle_modes_by, LoopT, Method,
+    };
+    let none = &mut |_: usize| {};
+    for n in [64, 128] {
+        for file in [
+            "fig4_pd.toml",
+            "fig5_filter.toml",
+            "fig6_observer.toml",
+            "fig9_integral_force.toml",
+        ] {
+            let sc = at(file, n);
+            let plant = sc.plant();
+            let law = sc.law.controller().law();
+            let mut loops = vec![LoopT::Reaction];
+            if file == "fig4_pd.toml" {
+                loops.push(LoopT::ShapeDerivatives(
+                    plant.derivative_torque_coefficients(),
+                    plant.damp_stiff(),
+                ));
+            }
+            for lt in loops {
+                let by = |m| closed_loop_poles_by(&plant, &law, lt, m, 20, &mut |_| {}).unwrap();
+                let d = pole_difference(&by(Method::Band), &by(Method::Dense), 10);
+                // The ablation's pencil holds the assembled stiffness: its round-off is
+                // eps N^4 (3.7e-9 at 64 elements), not the energy pencil's eps N^2.
+                let bound = match lt {
+                    LoopT::Reaction => 1e-10,
+                    LoopT::ShapeDerivatives(..) => f64::EPSILON * (n as f64).powi(4),
+                };
+                eprintln!("{file}, N = {n}, {lt:?}: poles differ by {d:.1e}");
+                assert!(d < bound, "{file}, N = {n}, {lt:?}: poles differ by {d:e}");
+            }
+            if file != "fig4_pd.toml" {
+                continue;
+            }
+            let band = vehicle_modes_by(&plant, Method::Band, 8, none).unwrap();
+            let dense = vehicle_modes_by(&plant, Method::Dense, 8, none).unwrap();
+            assert!(band.len() >= 8);
+            for (k, (b, d)) in band.iter().zip(&dense).take(8).enumerate() {
+                assert!((b.hz - d.hz).abs() < 1e-10 * d.hz, "N = {n}, mode {k}");
+                let big = d.w.iter().fold(d.theta.abs(), |m, v| m.max(v.abs()));
+                let diff =
+                    b.w.iter()
+                        .zip(&d.w)
+                        .fold((b.theta - d.theta).abs(), |m, (x, y)| m.max((x - y).abs()));
+                assert!(diff < 1e-8 * big, "N = {n}, shape {k}: {diff:e} of {big:e}");
+            }
+            let band = cantilever_hz_by(&plant, Method::Band, 8, none).unwrap();
+            let dense = cantilever_hz_by(&plant, Method::Dense, 8, none).unwrap();
+            for (k, (b, d)) in band.iter().zip(&dense).take(8).enumerate() {
+                assert!(
+                    (b - d).abs() < 1e-10 * d,
+                    "N = {n}, cantilever {k}: {b} vs {d}"
+                );
+            }
+        }
+    }
+}
+
+/// Issue 19: at 512 and 1024 elements, fig4's band Arnoldi poles against the earlier
+/// faer-sparse-LU Arnoldi (`data/reference/poles_fig4_sparse_lu.toml`, commit 289bc41),
+/// and the frequencies against faer's sparse LU in the same Arnoldi, to 1e-10 relative.
+/// The round-off floor there is about eps N^2 (2.3e-10 at 1024 elements); measured 4.4e-11
+/// (poles) and 1e-12 (frequencies).
+#[test]
+fn band_arnoldi_matches_the_sparse_lu_arnoldi_at_512_and_1024() {
+    use slewlab::analysis::modes::{
+        cantilever_hz_by, closed_loop_poles_by, vehicle_modes_by, LoopT, Method,
+    };
+    let none = &mut |_: usize| {};
+    let path = format!(
+        "{}/data/reference/poles_fig4_sparse_lu.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let table: toml::Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    for mesh in table["mesh"].as_array().unwrap() {
+        let n = mesh["elements"].as_integer().unwrap();
+        let want: Vec<Complex<f64>> = mesh["poles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| {
+                let p = p.as_array().unwrap();
+                Complex::new(p[0].as_float().unwrap(), p[1].as_float().unwrap())
+            })
+            .collect();
+        let sc = at("fig4_pd.toml", n);
+        let plant = sc.plant();
+        let law = sc.law.controller().law();
+        let got =
+            closed_loop_poles_by(&plant, &law, LoopT::Reaction, Method::Band, 16, none).unwrap();
+        let d = pole_difference(&got[..16.min(got.len())], &want, 16);
+        assert!(d < 1e-10, "N = {n}: poles differ by {d:e}");
+        for (b, s) in [
+            (
+                cantilever_hz_by(&plant, Method::Band, 8, none).unwrap(),
+                cantilever_hz_by(&plant, Method::SparseLu, 8, none).unwrap(),
+            ),
+            (
+                vehicle_modes_by(&plant, Method::Band, 8, none)
+                    .unwrap()
+                    .iter()
+                    .map(|m| m.hz)
+                    .collect(),
+                vehicle_modes_by(&plant, Method::SparseLu, 8, none)
+                    .unwrap()
+                    .iter()
+                    .map(|m| m.hz)
+                    .collect(),
+            ),
+        ] {
+            assert!(b.len() >= 8 && s.len() >= 8);
+            for (x, y) in b.iter().zip(&s).take(8) {
+                assert!((x - y).abs() < 1e-10 * y, "N = {n}: {x} vs {y}");
+            }
+        }
+    }
+}

@@ -23,20 +23,74 @@ pub fn arnoldi(
     m: usize,
     start: &[f64],
     tol: f64,
-    mut apply: impl FnMut(&[f64], &mut [f64]),
+    apply: impl FnMut(&[f64], &mut [f64]),
 ) -> Vec<Ritz> {
-    let m = m.min(n);
+    let opts = Converge {
+        want: n,
+        max_steps: m,
+        check_every: m.max(1),
+        stall_checks: 0,
+        tol,
+        vectors: false,
+        leading_only: false,
+    };
+    arnoldi_converge(n, &opts, start, apply, |_| {}).ritz
+}
+
+/// When [`arnoldi_converge`] stops, and what it returns.
+#[derive(Debug, Clone, Copy)]
+pub struct Converge {
+    /// Stop once this many of the largest Ritz values have converged.
+    pub want: usize,
+    /// At most this many steps (the basis holds `max_steps + 1` vectors of length `n`).
+    pub max_steps: usize,
+    /// Steps between convergence checks (each an eigensolve of the Hessenberg matrix).
+    pub check_every: usize,
+    /// Stop early when this many checks in a row add no converged value to the leading
+    /// run (0: never). A cluster that Arnoldi cannot separate stalls the run there.
+    pub stall_checks: usize,
+    /// Relative residual bound of a converged Ritz value.
+    pub tol: f64,
+    /// Whether to return the Ritz vectors of the converged values.
+    pub vectors: bool,
+    /// Return only the leading run: the largest values, down to the first that has not
+    /// converged, so that none is missing between them. Otherwise every converged value.
+    pub leading_only: bool,
+}
+
+/// What [`arnoldi_converge`] found.
+#[derive(Debug, Clone, Default)]
+pub struct Converged {
+    /// The converged Ritz values, largest first.
+    pub ritz: Vec<Ritz>,
+    /// Their Ritz vectors (unit norm), when asked for.
+    pub vectors: Vec<Vec<Complex<f64>>>,
+    /// Arnoldi steps taken.
+    pub steps: usize,
+}
+
+/// An Arnoldi factorization grown until the `want` largest Ritz values have converged (or
+/// `max_steps`), checked every `check_every` steps. Step `j` costs one `apply` and O(j n)
+/// for the reorthogonalization. `progress` hears the step count after each step.
+pub fn arnoldi_converge(
+    n: usize,
+    opts: &Converge,
+    start: &[f64],
+    mut apply: impl FnMut(&[f64], &mut [f64]),
+    mut progress: impl FnMut(usize),
+) -> Converged {
+    let m = opts.max_steps.min(n);
     let mut v: Vec<Vec<f64>> = Vec::with_capacity(m + 1);
     let nrm = start.iter().map(|x| x * x).sum::<f64>().sqrt();
     v.push(start.iter().map(|x| x / nrm).collect());
     let mut h = DMatrix::<f64>::zeros(m + 1, m);
     let mut w = vec![0.0; n];
-    let mut steps = m;
+    let (mut best, mut stalled) = (0, 0);
     for j in 0..m {
         apply(&v[j], &mut w);
         for _pass in 0..2 {
             for (i, vi) in v.iter().enumerate() {
-                let c: f64 = vi.iter().zip(&w).map(|(a, b)| a * b).sum();
+                let c = crate::reduce::dot(vi, &w);
                 h[(i, j)] += c;
                 for (wk, vk) in w.iter_mut().zip(vi) {
                     *wk -= c * vk;
@@ -45,34 +99,93 @@ pub fn arnoldi(
         }
         let beta = w.iter().map(|x| x * x).sum::<f64>().sqrt();
         h[(j + 1, j)] = beta;
-        if beta <= 1e-14 * h.view((0, 0), (j + 1, j + 1)).norm() {
-            // An invariant subspace: its Ritz values are exact.
-            steps = j + 1;
-            break;
+        progress(j + 1);
+        // An invariant subspace: its Ritz values are exact.
+        let invariant = beta <= 1e-14 * h.view((0, 0), (j + 1, j + 1)).norm();
+        let last = invariant || j + 1 == m;
+        if last || (j + 1) % opts.check_every.max(1) == 0 {
+            let (found, leading) = ritz_pairs(&h, &v, j + 1, opts);
+            if leading > best {
+                (best, stalled) = (leading, 0);
+            } else if best > 0 {
+                stalled += 1;
+            }
+            let stall = opts.stall_checks > 0 && stalled >= opts.stall_checks;
+            if last || leading >= opts.want || stall {
+                return found;
+            }
         }
         v.push(w.iter().map(|x| x / beta).collect());
     }
-    let hm = h.view((0, 0), (steps, steps)).into_owned();
+    Converged::default()
+}
+
+/// The Ritz values of the first `steps` columns of `h` whose residual
+/// `|h_{k+1,k}| |e_k^T y|` is below `tol |value|`, counted from the largest until the first
+/// that is not (or all the converged ones, without `leading_only`), with their vectors if
+/// asked; and how many of the largest converged in a row (so that `want` means the
+/// largest ones).
+fn ritz_pairs(
+    h: &DMatrix<f64>,
+    v: &[Vec<f64>],
+    steps: usize,
+    opts: &Converge,
+) -> (Converged, usize) {
     let last = h[(steps, steps - 1)];
-    let f = faer::Mat::from_fn(steps, steps, |i, j| hm[(i, j)]);
+    let f = faer::Mat::from_fn(steps, steps, |i, j| h[(i, j)]);
     let Ok(ev) = f.eigen() else {
-        return Vec::new();
+        let none = Converged {
+            steps,
+            ..Default::default()
+        };
+        return (none, 0);
     };
     let (s, u) = (ev.S(), ev.U());
-    let mut out: Vec<Ritz> = (0..steps)
+    let mut all: Vec<(Ritz, usize)> = (0..steps)
         .map(|k| {
             let z = s.column_vector()[k];
             let norm: f64 = (0..steps).map(|i| u[(i, k)].norm_sqr()).sum::<f64>().sqrt();
             let r = last.abs() * u[(steps - 1, k)].norm() / norm.max(f64::MIN_POSITIVE);
-            Ritz {
+            let ritz = Ritz {
                 value: Complex::new(z.re, z.im),
                 residual: r,
-            }
+            };
+            (ritz, k)
         })
-        .filter(|r| r.residual <= tol * r.value.norm())
         .collect();
-    out.sort_by(|a, b| b.value.norm().total_cmp(&a.value.norm()));
-    out
+    all.sort_by(|a, b| b.0.value.norm().total_cmp(&a.0.value.norm()));
+    let ok = |r: &Ritz| r.residual <= opts.tol * r.value.norm();
+    let leading = all.iter().take_while(|(r, _)| ok(r)).count();
+    let kept: Vec<(Ritz, usize)> = if opts.leading_only {
+        all.into_iter().take(leading).collect()
+    } else {
+        all.into_iter().filter(|(r, _)| ok(r)).collect()
+    };
+    let vectors = if opts.vectors {
+        kept.iter()
+            .map(|&(_, k)| {
+                let mut y = vec![Complex::new(0.0, 0.0); v[0].len()];
+                for (i, vi) in v.iter().take(steps).enumerate() {
+                    let c = u[(i, k)];
+                    let c = Complex::new(c.re, c.im);
+                    for (yk, x) in y.iter_mut().zip(vi) {
+                        *yk += c * x;
+                    }
+                }
+                let nrm = y.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
+                y.iter_mut().for_each(|c| *c /= nrm);
+                y
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let found = Converged {
+        ritz: kept.into_iter().map(|(r, _)| r).collect(),
+        vectors,
+        steps,
+    };
+    (found, leading)
 }
 
 #[cfg(test)]

@@ -13,6 +13,8 @@
 //!   complement for the hub and controller unknowns, O(n) per solve; for bands of 2 x 2
 //!   blocks (the Newmark steps) a twisted factorization instead (`twisted`), whose two
 //!   chains run in the two lanes of one register.
+//! - [`gband`]: banded LU with partial pivoting plus a dense border, for the shift-invert
+//!   solves of indefinite pencils, O(n) a solve.
 //! - [`sparse`]: a sparse LU built on faer, factored once and solved many times without
 //!   allocating (the symbolic and numeric factorizations are kept).
 //! - [`planar`]: geometrically exact planar beams on Hermite cubics (4 DOFs a node), with
@@ -48,6 +50,7 @@ pub mod collocation;
 pub mod csym;
 pub mod eigen;
 mod fma;
+pub mod gband;
 pub mod hermite;
 pub mod lti;
 pub mod newmark;

@@ -3,7 +3,7 @@
 //! each number of modes kept.
 
 use super::modal::{vehicle_modes_exact, ModalModel, ModalTrace, VehicleMode};
-use super::modes::vehicle_modes;
+use super::modes::{vehicle_modes_by, Method};
 use super::AnalysisError;
 use crate::scenario::Scenario;
 use crate::sim::record::Recorder;
@@ -58,9 +58,9 @@ pub fn compare_modal(sc: &Scenario, counts: &[usize]) -> Result<ModalComparison,
     let mut sim = sc.simulation()?;
     let mut rec = Recorder::every(1);
     sim.run(&mut [&mut rec])?;
-    let fe_modes = vehicle_modes(&sc.plant())?;
-    let guesses: Vec<f64> = fe_modes.iter().map(|m| m.hz).collect();
     let nmax = counts.iter().copied().max().unwrap_or(1);
+    let fe_modes = vehicle_modes_by(&sc.plant(), Method::Auto, nmax + 1, &mut |_| {})?;
+    let guesses: Vec<f64> = fe_modes.iter().map(|m| m.hz).collect();
     let modes = vehicle_modes_exact(&sc.plant, &guesses, nmax)
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     let mut truncations = Vec::new();

@@ -10,21 +10,31 @@
 //!
 //! Round-off decides how far this can be verified. The assembled stiffness spans `N^4` in
 //! scale and would cost the slow poles a relative `eps N^4`; so the poles come from the
-//! same equations in energy coordinates ([`pencil_triplets_factored`]), whose entries scale
-//! as `N^2`, by shift-invert near `s = 0`: dense LU and faer's eigensolver up to
-//! [`DENSE_LIMIT`] unknowns, a sparse LU and Arnoldi above. The first pole of fig4 then
-//! converges at order 4 to 4e-14 at N = 512. The undamped frequencies come from the
-//! singular values of the stiffness factor (element curvatures), likewise `eps N^2`.
-//! The shape-derivative ablation, which needs nodal displacements, uses the assembled
-//! pencil ([`pencil_triplets`]).
+//! same equations in energy coordinates ([`energy_pencil`]), whose entries scale as
+//! `N^2`. The first pole of fig4 then converges at order 4 to 4e-14 at N = 512. The
+//! undamped frequencies keep the stiffness factored too (element curvatures), likewise
+//! `eps N^2`. The shape-derivative ablation, which needs nodal displacements, uses the
+//! assembled pencil ([`pencil_triplets`]).
+//!
+//! Two solvers ([`Method`]):
+//! - below [`BAND_ELEMENTS`], dense: shift-invert near `s = 0` with faer's eigensolver
+//!   for the poles, the singular values of the stiffness factor for the frequencies. Every
+//!   eigenvalue, at O(N^3) (17 s for the poles at 256 elements).
+//! - from there, shift-invert Arnoldi ([`shift_invert_slowest`]) on a pencil ordered into a
+//!   band of half-width 7 and a border of the hub's and the law's unknowns, factored by a
+//!   pivoted band LU ([`PivotedBordered`]): O(N) a factorization and a solve, no dense or
+//!   fill-in path. It returns the slowest eigenvalues, at least the number asked where they
+//!   converge. fig4's 20 poles at 4096 elements take 0.3 s, at 65536 elements 6 s
+//!   (`benches/modes.rs`), and agree with the dense path to 2e-11.
 
 use crate::control::LinearLaw;
 use crate::plant::{Plant, FIRST_FREE};
 use nalgebra::{Complex, DMatrix};
-use slewlab_solvers::arnoldi::arnoldi;
+use slewlab_solvers::arnoldi::{arnoldi_converge, Converge};
 use slewlab_solvers::eigen::{
     factored_symmetric, pencil_shift_invert, pencil_shift_invert_vectors,
 };
+use slewlab_solvers::gband::PivotedBordered;
 use slewlab_solvers::sparse::SparseLu;
 use slewlab_solvers::SolverError;
 
@@ -104,12 +114,12 @@ impl FeMatrices {
 /// The factor `C` of the stiffness, `K = C^T C`, over `X = (theta, q_free)` (or over
 /// `q_free` alone when `with_hub` is false): per element, the end curvatures weighted by
 /// the Cholesky factor of `(EI h / 3) [[1, 1/2], [1/2, 1]]`, whose quadratic form is the
-/// element's bending energy `(EI/2) int w''^2`.
-pub fn stiffness_factor(plant: &Plant, with_hub: bool) -> DMatrix<f64> {
+/// element's bending energy `(EI/2) int w''^2`. Two rows an element; sparse entries (no
+/// duplicates), with the row and column counts.
+pub fn stiffness_factor_entries(plant: &Plant, with_hub: bool) -> (usize, usize, Triplets) {
     let mesh = &plant.mesh;
     let off = usize::from(with_hub);
-    let n = plant.free_dofs() + off;
-    let mut c = DMatrix::zeros(2 * mesh.elements, n);
+    let mut c = Vec::with_capacity(8 * mesh.elements);
     for e in 0..mesh.elements {
         let h = mesh.h(e);
         let ka = [-6.0 / (h * h), -4.0 / h, 6.0 / (h * h), -2.0 / h];
@@ -123,9 +133,19 @@ pub fn stiffness_factor(plant: &Plant, with_hub: bool) -> DMatrix<f64> {
                 continue;
             }
             let col = off + d - FIRST_FREE;
-            c[(2 * e, col)] += r0[0] * ka[j] + r0[1] * kb[j];
-            c[(2 * e + 1, col)] += r1[0] * ka[j] + r1[1] * kb[j];
+            c.push((2 * e, col, r0[0] * ka[j] + r0[1] * kb[j]));
+            c.push((2 * e + 1, col, r1[0] * ka[j] + r1[1] * kb[j]));
         }
+    }
+    (2 * mesh.elements, plant.free_dofs() + off, c)
+}
+
+/// [`stiffness_factor_entries`] as a dense matrix.
+pub fn stiffness_factor(plant: &Plant, with_hub: bool) -> DMatrix<f64> {
+    let (r, n, t) = stiffness_factor_entries(plant, with_hub);
+    let mut c = DMatrix::zeros(r, n);
+    for (i, j, v) in t {
+        c[(i, j)] += v;
     }
     c
 }
@@ -140,42 +160,157 @@ pub struct Mode {
     pub w: Vec<f64>,
 }
 
-/// Undamped free-hub (vehicle) modes, the rigid rotation excluded, ascending.
+/// Undamped free-hub (vehicle) modes, the rigid rotation excluded, ascending: all of them
+/// below [`BAND_ELEMENTS`], at least the `SLOWEST / 2` lowest from there.
 pub fn vehicle_modes(plant: &Plant) -> Result<Vec<Mode>, SolverError> {
-    let fe = FeMatrices::new(plant);
-    // From the stiffness factor: eps N^2, not eps N^4, relative round-off in the low modes.
-    let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &fe.mass())?;
+    vehicle_modes_by(plant, Method::Auto, SLOWEST / 2, &mut |_| {})
+}
+
+/// [`vehicle_modes`] by a chosen method, with at least `want` modes from Arnoldi. Shapes
+/// are mass-normalized, with the tip deflection positive.
+pub fn vehicle_modes_by(
+    plant: &Plant,
+    method: Method,
+    want: usize,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Vec<Mode>, SolverError> {
     let nodes = plant.mesh.nodes();
-    // The rigid mode has lambda ~ 0: skip the one smallest eigenvalue.
-    Ok(vals
+    let mode = |omega: f64, x: &[f64]| {
+        let mut w = vec![0.0; nodes];
+        for node in 1..nodes {
+            w[node] = x[1 + 2 * node - FIRST_FREE];
+        }
+        let sign = if w[nodes - 1] < 0.0 { -1.0 } else { 1.0 };
+        w.iter_mut().for_each(|v| *v *= sign);
+        Mode {
+            hz: omega / (2.0 * std::f64::consts::PI),
+            theta: sign * x[0],
+            w,
+        }
+    };
+    let fe = FeMatrices::new(plant);
+    if method.resolve(plant.mesh.elements) == Method::Dense {
+        // From the stiffness factor: eps N^2, not eps N^4, relative round-off in the low
+        // modes.
+        let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &fe.mass())?;
+        // The rigid mode has lambda ~ 0: skip the one smallest eigenvalue.
+        return Ok(vals
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(i, &lam)| mode(lam.max(0.0).sqrt(), vecs.column(i).as_slice()))
+            .collect());
+    }
+    let (omegas, shapes) = undamped_band(plant, PencilKind::FreeHub, want, true, method, progress)?;
+    Ok(omegas
         .iter()
-        .enumerate()
-        .skip(1)
-        .map(|(i, &lam)| {
-            let col = vecs.column(i);
-            let mut w = vec![0.0; nodes];
-            for node in 1..nodes {
-                w[node] = col[1 + 2 * node - FIRST_FREE];
-            }
-            Mode {
-                hz: lam.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
-                theta: col[0],
-                w,
-            }
-        })
+        .zip(&shapes)
+        .map(|(&omega, x)| mode(omega, x))
         .collect())
 }
 
-/// Undamped clamped-hub (cantilever) frequencies, Hz, ascending.
+/// Undamped clamped-hub (cantilever) frequencies, Hz, ascending: all of them below
+/// [`BAND_ELEMENTS`], at least the `SLOWEST / 2` lowest from there.
 pub fn cantilever_hz(plant: &Plant) -> Result<Vec<f64>, SolverError> {
-    let fe = FeMatrices::new(plant);
-    let n = fe.n() - 1;
-    let m = fe.mass().view((1, 1), (n, n)).into_owned();
-    let (vals, _) = factored_symmetric(&stiffness_factor(plant, false), &m)?;
-    Ok(vals
-        .iter()
-        .map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
-        .collect())
+    cantilever_hz_by(plant, Method::Auto, SLOWEST / 2, &mut |_| {})
+}
+
+/// [`cantilever_hz`] by a chosen method, with at least `want` frequencies from Arnoldi.
+pub fn cantilever_hz_by(
+    plant: &Plant,
+    method: Method,
+    want: usize,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Vec<f64>, SolverError> {
+    let hz = |omega: f64| omega / (2.0 * std::f64::consts::PI);
+    if method.resolve(plant.mesh.elements) == Method::Dense {
+        let fe = FeMatrices::new(plant);
+        let n = fe.n() - 1;
+        let m = fe.mass().view((1, 1), (n, n)).into_owned();
+        let (vals, _) = factored_symmetric(&stiffness_factor(plant, false), &m)?;
+        return Ok(vals.iter().map(|l| hz(l.max(0.0).sqrt())).collect());
+    }
+    let (omegas, _) = undamped_band(plant, PencilKind::Clamped, want, false, method, progress)?;
+    Ok(omegas.into_iter().map(hz).collect())
+}
+
+/// The shift of the band Arnoldi solves (1/s): 12 times the first frequency of the
+/// uniform cantilever, near the geometric middle of the ten lowest modes' frequencies
+/// (the tenth is about 250 times the first), so that the wanted eigenvalues' moduli after
+/// the inversion span a small range and the solves' round-off spreads evenly over them.
+/// Measured on fig4 (poles, against the dense path at 256 elements): 5.5e-12 at this
+/// shift, 4.6e-11 at the dense path's shift near 0.
+fn band_shift(plant: &Plant) -> f64 {
+    let p = &plant.params;
+    12.0 * crate::reference::cantilever_omega(1, p.ei, p.rho_a, p.l)
+}
+
+/// The lowest `want` undamped frequencies (rad/s) of the free-hub or clamped problem by
+/// band Arnoldi on `K X = lambda M X` ([`PencilKind::FreeHub`]), and with `shapes` the
+/// mass-normalized shapes over `X` (the hub's angle first, for the free hub; the clamped
+/// problem's have no hub entry). The shift is negative, `-band_shift^2`, so that
+/// `K - sigma M` is definite. Each `lambda` is then the Rayleigh quotient
+/// `|C x|^2 / x^T M x` of its Ritz vector, whose error is the square of the vector's.
+fn undamped_band(
+    plant: &Plant,
+    kind: PencilKind,
+    want: usize,
+    shapes: bool,
+    method: Method,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), SolverError> {
+    let p = energy_pencil(plant, kind);
+    let solver = match method {
+        Method::SparseLu => ShiftSolver::SparseLu,
+        _ => ShiftSolver::Band(p.layout.clone()),
+    };
+    let free = matches!(kind, PencilKind::FreeHub);
+    let scale = band_shift(plant).powi(2);
+    let (lam, z) = shift_invert_slowest(
+        &p.a,
+        &p.e,
+        p.dim,
+        -scale,
+        &solver,
+        want + usize::from(free),
+        true,
+        progress,
+    )?;
+    let (_, n, ct) = stiffness_factor_entries(plant, free);
+    let (x0, _) = p.motion;
+    let mut found: Vec<(f64, Vec<f64>)> = Vec::new();
+    for (l, zk) in lam.iter().zip(&z) {
+        // The rigid rotation: lambda = 0, against a first flexible one near scale / 144.
+        if free && l.re.abs() < 1e-9 * scale {
+            continue;
+        }
+        // The Ritz vector is real up to a phase: turn it by its largest entry's.
+        let xc = &zk[x0..x0 + n];
+        let big = xc
+            .iter()
+            .copied()
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            .unwrap_or_default();
+        let phase = big.conj() / big.norm();
+        let mut x: Vec<f64> = xc.iter().map(|v| (v * phase).re).collect();
+        let mut mm = 0.0;
+        for &(i, j, v) in &p.e {
+            mm += x[i - x0] * v * x[j - x0];
+        }
+        let mut y = vec![0.0; 2 * plant.mesh.elements];
+        for &(k, j, v) in &ct {
+            y[k] += v * x[j];
+        }
+        let kk: f64 = y.iter().map(|v| v * v).sum();
+        let norm = mm.sqrt();
+        x.iter_mut().for_each(|v| *v /= norm);
+        found.push((
+            (kk / mm).max(0.0).sqrt(),
+            if shapes { x } else { Vec::new() },
+        ));
+    }
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(found.into_iter().unzip())
 }
 
 /// How the law's `T` is formed in the FE closed loop.
@@ -265,38 +400,146 @@ pub fn pencil_triplets(
     (a, e, dim)
 }
 
-/// Above this pencil dimension the poles come from sparse shift-invert Arnoldi, which
-/// returns only the slowest ones (those it converges), instead of a dense solve.
+/// The largest pencil the dense eigenvector paths accept ([`closed_loop_modes`]).
 pub const DENSE_LIMIT: usize = 1200;
 
-/// The slowest poles of a large pencil: Arnoldi on `(A - sigma E)^-1 E` with a sparse LU.
-fn sparse_slowest(
+/// From this many elements on, the poles and frequencies come from shift-invert Arnoldi on
+/// the pivoted band ([`PivotedBordered`]), which returns only the slowest ones, instead of
+/// a dense solve (O(N^3), 17 s at 256 elements); no dense or fill-in path is used there.
+pub const BAND_ELEMENTS: usize = 200;
+
+/// How many of the slowest eigenvalues shift-invert Arnoldi converges at least, when the
+/// caller does not say.
+pub const SLOWEST: usize = 20;
+
+/// How shift-invert solves `(A - sigma E) x = b` on a large pencil.
+#[derive(Debug, Clone)]
+pub enum ShiftSolver {
+    /// The pivoted band and its border, in this ordering: O(n) a factorization and a solve.
+    Band(Layout),
+    /// faer's general sparse LU: the reference, which fills from the border (15 s to factor
+    /// at 4096 elements).
+    SparseLu,
+}
+
+/// The eigenvalues of a large pencil nearest `shift`, by Arnoldi on `(A - sigma E)^-1 E`:
+/// at least `want` of them where Arnoldi converges them (to 1e-12 relative residual in
+/// `1/(s - sigma)`) within its step budget, with their eigenvectors if asked. Only the
+/// leading run is returned: the slowest, down to the first that has not converged, so
+/// that none is missing in between (a cluster stops it, see [`Converge::stall_checks`]).
+///
+/// Arnoldi runs on the unknowns where `E` has columns: the operator vanishes on the
+/// others (the algebraic stresses), so its nonzero eigenvalues are those of the block on
+/// these, a third fewer unknowns to orthogonalize. Each solve takes one step of
+/// iterative refinement, which brings the pivoted LU's result to the accuracy the
+/// pencil's conditioning allows. `progress` hears the Arnoldi steps.
+pub fn shift_invert_slowest(
     a: &Triplets,
     e: &Triplets,
     dim: usize,
-) -> Result<Vec<Complex<f64>>, SolverError> {
+    shift: f64,
+    solver: &ShiftSolver,
+    want: usize,
+    vectors: bool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Vec<Complex<f64>>, Vec<Vec<Complex<f64>>>), SolverError> {
     let mut shifted = a.clone();
-    shifted.extend(e.iter().map(|&(i, j, v)| (i, j, -SHIFT * v)));
-    let mut lu = SparseLu::from_triplets(dim, &shifted)?;
-    let mut ex = vec![0.0; dim];
-    let start: Vec<f64> = (0..dim)
+    shifted.extend(e.iter().map(|&(i, j, v)| (i, j, -shift * v)));
+    let mut solve: Box<dyn FnMut(&mut [f64])> = match solver {
+        ShiftSolver::Band(layout) => {
+            let mut lu =
+                PivotedBordered::from_triplets(dim, &shifted, &layout.band, &layout.border)?;
+            Box::new(move |x: &mut [f64]| lu.solve_in_place(x))
+        }
+        ShiftSolver::SparseLu => {
+            let mut lu = SparseLu::from_triplets(dim, &shifted)?;
+            Box::new(move |x: &mut [f64]| lu.solve_in_place(x))
+        }
+    };
+    // The dynamic unknowns (E's columns), and E over them.
+    let mut slot = vec![usize::MAX; dim];
+    let mut dynamic = Vec::new();
+    for &(_, j, v) in e {
+        if v != 0.0 && slot[j] == usize::MAX {
+            slot[j] = 0;
+            dynamic.push(j);
+        }
+    }
+    dynamic.sort_unstable();
+    for (k, &j) in dynamic.iter().enumerate() {
+        slot[j] = k;
+    }
+    let ed: Triplets = e
+        .iter()
+        .filter(|t| t.2 != 0.0)
+        .map(|&(i, j, v)| (i, slot[j], v))
+        .collect();
+    let nd = dynamic.len();
+    let start: Vec<f64> = (0..nd)
         .map(|i| 1.0 + ((i * 7919) % 97) as f64 / 97.0)
         .collect();
-    let ritz = arnoldi(dim, 160, &start, 1e-11, |x, y| {
-        ex.iter_mut().for_each(|v| *v = 0.0);
-        for &(i, j, v) in e {
-            ex[i] += v * x[j];
-        }
-        lu.solve_in_place(&mut ex);
-        y.copy_from_slice(&ex);
-    });
-    Ok(ritz
+    let opts = Converge {
+        want,
+        max_steps: arnoldi_budget(want),
+        check_every: 5,
+        stall_checks: 4,
+        leading_only: true,
+        tol: 1e-12,
+        vectors,
+    };
+    let (mut full, mut b, mut r) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
+    let found = arnoldi_converge(
+        nd,
+        &opts,
+        &start,
+        |x, y| {
+            b.iter_mut().for_each(|v| *v = 0.0);
+            for &(i, j, v) in &ed {
+                b[i] += v * x[j];
+            }
+            full.copy_from_slice(&b);
+            solve(&mut full);
+            r.copy_from_slice(&b);
+            for &(i, j, v) in &shifted {
+                r[i] -= v * full[j];
+            }
+            solve(&mut r);
+            for (k, &j) in dynamic.iter().enumerate() {
+                y[k] = full[j] + r[j];
+            }
+        },
+        |k| progress(k),
+    );
+    let s = found
+        .ritz
         .iter()
-        .map(|r| Complex::new(SHIFT, 0.0) + Complex::new(1.0, 0.0) / r.value)
-        .collect())
+        .map(|r| Complex::new(shift, 0.0) + Complex::new(1.0, 0.0) / r.value)
+        .collect();
+    // Eigenvectors over the dynamic unknowns, scattered back (the others are left 0:
+    // callers read velocities, which are dynamic).
+    let vecs = found
+        .vectors
+        .into_iter()
+        .map(|v| {
+            let mut z = vec![Complex::new(0.0, 0.0); dim];
+            for (k, &j) in dynamic.iter().enumerate() {
+                z[j] = v[k];
+            }
+            z
+        })
+        .collect();
+    Ok((s, vecs))
 }
 
-/// Closed-loop poles of a law on the FE model, sorted by `|s|`.
+/// The most Arnoldi steps [`shift_invert_slowest`] takes for `want` eigenvalues: a bound
+/// on the basis' memory, `(steps + 1)` vectors; the wanted ones converge well before it
+/// here (fig4: 55-60 steps for the 16 poles below the Kelvin-Voigt cluster).
+pub fn arnoldi_budget(want: usize) -> usize {
+    4 * want + 40
+}
+
+/// Closed-loop poles of a law on the FE model, sorted by `|s|`: all of them below
+/// [`BAND_ELEMENTS`], the slowest (at least [`SLOWEST`] where they converge) from there.
 pub fn closed_loop_poles(plant: &Plant, law: &LinearLaw) -> Result<Vec<Complex<f64>>, SolverError> {
     closed_loop_poles_with(plant, law, LoopT::Reaction)
 }
@@ -307,25 +550,90 @@ pub fn closed_loop_poles_with(
     law: &LinearLaw,
     loop_t: LoopT,
 ) -> Result<Vec<Complex<f64>>, SolverError> {
+    closed_loop_poles_by(plant, law, loop_t, Method::Auto, SLOWEST, &mut |_| {})
+}
+
+/// Which solver finds the eigenvalues.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Dense below [`BAND_ELEMENTS`], Arnoldi on the pivoted band from there.
+    Auto,
+    /// Dense shift-invert (faer's eigensolver): every eigenvalue.
+    Dense,
+    /// Arnoldi on the pivoted band: the slowest.
+    Band,
+    /// Arnoldi with faer's sparse LU (the reference for `Band`).
+    SparseLu,
+}
+
+impl Method {
+    fn resolve(self, elements: usize) -> Self {
+        match self {
+            Method::Auto if elements >= BAND_ELEMENTS => Method::Band,
+            Method::Auto => Method::Dense,
+            m => m,
+        }
+    }
+}
+
+/// [`closed_loop_poles_with`] by a chosen method, with at least `want` poles from Arnoldi.
+pub fn closed_loop_poles_by(
+    plant: &Plant,
+    law: &LinearLaw,
+    loop_t: LoopT,
+    method: Method,
+    want: usize,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Vec<Complex<f64>>, SolverError> {
     let fe = FeMatrices::new(plant);
-    let (at, et, dim, finite) = match loop_t {
-        LoopT::Reaction => pencil_triplets_factored(plant, law),
+    let (at, et, dim, finite, layout) = match loop_t {
+        LoopT::Reaction => {
+            let p = energy_pencil(plant, PencilKind::ClosedLoop(law));
+            (p.a, p.e, p.dim, p.finite, p.layout)
+        }
         LoopT::ShapeDerivatives(..) => {
             let (a, e, d) = pencil_triplets(&fe, law, loop_t);
-            (a, e, d, d)
+            (a, e, d, d, assembled_layout(fe.n(), law.n_states()))
         }
     };
-    let mut s = if dim > DENSE_LIMIT {
-        sparse_slowest(&at, &et, dim)?
-    } else {
-        let (a, e) = (dense(dim, &at), dense(dim, &et));
-        // A shift that is no pole: a rigid mode sits at 0 in open loop.
-        pencil_shift_invert(&a, &e, SHIFT).or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?
+    let mut s = match method.resolve(plant.mesh.elements) {
+        Method::Dense => {
+            let (a, e) = (dense(dim, &at), dense(dim, &et));
+            // A shift that is no pole: a rigid mode sits at 0 in open loop.
+            pencil_shift_invert(&a, &e, SHIFT)
+                .or_else(|_| pencil_shift_invert(&a, &e, 2.7 * SHIFT))?
+        }
+        m => {
+            let solver = match m {
+                Method::SparseLu => ShiftSolver::SparseLu,
+                _ => ShiftSolver::Band(layout),
+            };
+            let shift = band_shift(plant);
+            shift_invert_slowest(&at, &et, dim, shift, &solver, want, false, progress)
+                .or_else(|_| {
+                    shift_invert_slowest(&at, &et, dim, 2.7 * shift, &solver, want, false, progress)
+                })?
+                .0
+        }
     };
     sort_by_magnitude(&mut s);
     // The algebraic rows' infinite eigenvalues come out huge: keep the finite ones.
     s.truncate(finite);
     Ok(s)
+}
+
+/// The band ordering of the assembled pencil ([`pencil_triplets`], `z = (X, Xdot, xi)`):
+/// each node's free displacements then velocities, node after node; the hub's angle and
+/// rate and the law's states form the border.
+fn assembled_layout(n: usize, ns: usize) -> Layout {
+    let mut band = Vec::with_capacity(2 * n);
+    for node in 0..(n - 1) / 2 {
+        let q = 1 + 2 * node;
+        band.extend([q, q + 1, n + q, n + q + 1]);
+    }
+    let mut border = vec![0, n];
+    border.extend(2 * n..2 * n + ns);
+    Layout { band, border }
 }
 
 /// Sorts by `|s|`, then puts the negative imaginary part of a pair first.
@@ -401,10 +709,46 @@ pub fn first_flexible(modes: &[PoleMode]) -> Option<PoleMode> {
         .find(|m| m.s.im > 0.0 && m.elastic_share > 0.5)
 }
 
-/// The pencil in energy coordinates, for the reaction-recovery loop: the unknowns are
-/// `(theta, kappa, Xdot, sigma, xi)` with `kappa = C X` the weighted curvatures
-/// ([`stiffness_factor`]) and the algebraic `sigma = kappa + bk C Xdot` the Kelvin-Voigt
-/// stress, so that `K = C^T C` and `bk K` are never formed:
+/// The problem an energy-coordinate pencil ([`energy_pencil`]) describes.
+#[derive(Debug, Clone, Copy)]
+pub enum PencilKind<'a> {
+    /// The closed loop of a law with the plant's damping and the reaction-recovery `T`:
+    /// unknowns `(theta, kappa, Xdot, sigma, xi)`.
+    ClosedLoop(&'a LinearLaw),
+    /// The free hub, undamped and uncontrolled, as `K X = lambda M X` with `K = C^T C`
+    /// kept factored: unknowns `(X, y)`, `C^T y = lambda M X`, `0 = C X - y`. Its
+    /// eigenvalues are `lambda = omega^2`, one a mode, the rigid rotation's 0 among them.
+    FreeHub,
+    /// The clamped hub (cantilever), the same over `(q, y)`.
+    Clamped,
+}
+
+/// A pencil `A z = s E z` in energy coordinates, as sparse entries.
+#[derive(Debug, Clone)]
+pub struct EnergyPencil {
+    pub a: Triplets,
+    pub e: Triplets,
+    pub dim: usize,
+    /// How many eigenvalues are finite (the algebraic `sigma` rows add infinite ones).
+    pub finite: usize,
+    /// Where the velocities `Xdot` (closed loop) or the displacements `X` (the undamped
+    /// kinds) start in `z`, and how many there are.
+    pub motion: (usize, usize),
+    /// The band ordering for [`PivotedBordered`], element after element (half bandwidth 7
+    /// or less); the hub's unknowns and the law's states form the border.
+    pub layout: Layout,
+}
+
+/// An ordering of a pencil's unknowns into a band and a border ([`PivotedBordered`]).
+#[derive(Debug, Clone, Default)]
+pub struct Layout {
+    pub band: Vec<usize>,
+    pub border: Vec<usize>,
+}
+
+/// The pencil in energy coordinates: the unknowns hold `kappa = C X`, the weighted
+/// curvatures ([`stiffness_factor_entries`]), and the algebraic `sigma = kappa + bk C Xdot`,
+/// the Kelvin-Voigt stress, so that `K = C^T C` and `bk K` are never formed:
 ///
 /// ```text
 /// theta' = Xdot_0,  kappa' = C Xdot,  M Xdot' = -C^T sigma - alpha_R M_beam Xdot + e_0 tau,
@@ -412,34 +756,32 @@ pub fn first_flexible(modes: &[PoleMode]) -> Option<PoleMode> {
 /// ```
 ///
 /// The entries then scale as `N^2` instead of `N^4`, and so does the round-off in the
-/// slow poles. The algebraic rows add infinite eigenvalues, which are dropped. Returns the
-/// entries, the dimension and the number of finite eigenvalues.
-pub fn pencil_triplets_factored(
-    plant: &Plant,
-    law: &LinearLaw,
-) -> (Triplets, Triplets, usize, usize) {
+/// slow eigenvalues. With a law, `tau` closes the loop as in [`pencil_triplets`]; see
+/// [`PencilKind`] for the open-loop variants.
+pub fn energy_pencil(plant: &Plant, kind: PencilKind) -> EnergyPencil {
+    let law = match kind {
+        PencilKind::ClosedLoop(law) => law,
+        PencilKind::FreeHub => return undamped_pencil(plant, false),
+        PencilKind::Clamped => return undamped_pencil(plant, true),
+    };
     let fe = FeMatrices::new(plant);
-    let c = stiffness_factor(plant, true);
-    let (r, n, ns) = (c.nrows(), fe.n(), law.n_states());
-    let (ok, ov) = (1, 1 + r);
-    let os = ov + n;
+    let (r, n, ct) = stiffness_factor_entries(plant, true);
+    let ns = law.n_states();
+    let (ok, ov, os) = (1, 1 + r, 1 + r + n);
     let ox = os + r;
     let dim = ox + ns;
     let (am, bk) = (plant.damp_mass(), plant.damp_stiff());
     let (mut a, mut e) = (Vec::new(), Vec::new());
-    e.push((0, 0, 1.0));
-    a.push((0, ov, 1.0));
     for k in 0..r {
         e.push((ok + k, ok + k, 1.0));
         a.push((os + k, os + k, 1.0));
         a.push((os + k, ok + k, -1.0));
-        for j in 0..n {
-            let v = c[(k, j)];
-            if v != 0.0 {
-                a.push((ok + k, ov + j, v));
-                a.push((ov + j, os + k, -v));
-                a.push((os + k, ov + j, -bk * v));
-            }
+    }
+    for &(k, j, v) in &ct {
+        a.push((ok + k, ov + j, v));
+        a.push((ov + j, os + k, -v));
+        if bk != 0.0 {
+            a.push((os + k, ov + j, -bk * v));
         }
     }
     for &(i, j, v) in &fe.m {
@@ -453,6 +795,8 @@ pub fn pencil_triplets_factored(
             a.push((ov + i, ov + j, -am * (v - hub)));
         }
     }
+    e.push((0, 0, 1.0));
+    a.push((0, ov, 1.0));
     let g = 1.0 / (1.0 - law.d_t);
     e.push((ov, ov, law.d_t * fe.ir * g));
     a.push((ov, 0, law.d_theta * g));
@@ -470,7 +814,65 @@ pub fn pencil_triplets_factored(
         a.push((row, 0, law.b_theta[i] + law.b_t[i] * law.d_theta * g));
         a.push((row, ov, law.b_rate[i] + law.b_t[i] * law.d_rate * g));
     }
-    (a, e, dim, dim - r)
+    // Element e's curvatures, stresses and outer node's velocities (q_free starts at 1).
+    let mut band = Vec::with_capacity(dim);
+    for el in 0..plant.mesh.elements {
+        let k = 2 * el;
+        let q = ov + 1 + k;
+        band.extend([ok + k, ok + k + 1, os + k, os + k + 1, q, q + 1]);
+    }
+    let mut border = vec![0, ov];
+    border.extend(ox..dim);
+    EnergyPencil {
+        a,
+        e,
+        dim,
+        finite: dim - r,
+        motion: (ov, n),
+        layout: Layout { band, border },
+    }
+}
+
+/// The undamped pencils [`PencilKind::FreeHub`] and [`PencilKind::Clamped`]: unknowns
+/// `(X, y)` with `y = C X` the weighted curvatures. Their finite eigenvalues are
+/// `omega^2`; the `y` rows add infinite ones.
+fn undamped_pencil(plant: &Plant, clamped: bool) -> EnergyPencil {
+    let fe = FeMatrices::new(plant);
+    // X's index 0 is the hub; the clamped problem drops it.
+    let skip = usize::from(clamped);
+    let (r, n, ct) = stiffness_factor_entries(plant, !clamped);
+    let dim = n + r;
+    let (mut a, mut e) = (Vec::new(), Vec::new());
+    for &(k, j, v) in &ct {
+        a.push((j, n + k, v));
+        a.push((n + k, j, v));
+    }
+    for k in 0..r {
+        a.push((n + k, n + k, -1.0));
+    }
+    for &(i, j, v) in &fe.m {
+        if i >= skip && j >= skip {
+            e.push((i - skip, j - skip, v));
+        }
+    }
+    // Element e's curvatures and its outer node's displacements.
+    let q0 = 1 - skip;
+    let mut band = Vec::with_capacity(dim);
+    for el in 0..plant.mesh.elements {
+        let k = 2 * el;
+        band.extend([n + k, n + k + 1, q0 + k, q0 + k + 1]);
+    }
+    EnergyPencil {
+        a,
+        e,
+        dim,
+        finite: n,
+        motion: (0, n),
+        layout: Layout {
+            band,
+            border: (0..q0).collect(),
+        },
+    }
 }
 
 /// A scenario's FE spectrum (`slewlab modes`), optionally with the exact roots of the
@@ -490,18 +892,47 @@ pub struct Spectrum {
     pub exact_poles: Vec<Option<Complex<f64>>>,
 }
 
+/// A stage of [`spectrum`], as its progress reports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stage {
+    Vehicle,
+    Cantilever,
+    Poles,
+}
+
+impl Stage {
+    pub fn label(self) -> &'static str {
+        match self {
+            Stage::Vehicle => "modes: vehicle frequencies",
+            Stage::Cantilever => "modes: cantilever frequencies",
+            Stage::Poles => "modes: closed-loop poles",
+        }
+    }
+}
+
 /// The FE spectrum of `sc`, and with `exact` its first `count` values refined to the exact
-/// roots: undamped for the frequencies, with the scenario's damping for the poles.
+/// roots: undamped for the frequencies, with the scenario's damping for the poles. From
+/// [`BAND_ELEMENTS`] on, the `count` lowest of each come from band Arnoldi (fewer where a
+/// cluster stops it); `progress` hears each stage's Arnoldi steps and their budget
+/// ([`arnoldi_budget`]).
 pub fn spectrum(
     sc: &crate::scenario::Scenario,
     count: usize,
     exact: bool,
+    progress: &mut dyn FnMut(Stage, usize, usize),
 ) -> Result<Spectrum, SolverError> {
     use super::exact::{refine_hz, ExactModel, Problem};
     use crate::sim::RootForces;
     let plant = sc.plant();
-    let modes = vehicle_modes(&plant)?;
-    let cant = cantilever_hz(&plant)?;
+    let auto = Method::Auto;
+    let budget = arnoldi_budget(2 * count + 1);
+    let modes = vehicle_modes_by(&plant, auto, count, &mut |k| {
+        progress(Stage::Vehicle, k, budget)
+    })?;
+    let budget = arnoldi_budget(2 * count);
+    let cant = cantilever_hz_by(&plant, auto, count, &mut |k| {
+        progress(Stage::Cantilever, k, budget)
+    })?;
     let law = sc.law.controller().law();
     let loop_t = match sc.config.ablation.root_forces {
         RootForces::Reaction => LoopT::Reaction,
@@ -509,7 +940,10 @@ pub fn spectrum(
             LoopT::ShapeDerivatives(plant.derivative_torque_coefficients(), plant.damp_stiff())
         }
     };
-    let poles = closed_loop_poles_with(&plant, &law, loop_t)?;
+    let budget = arnoldi_budget(count);
+    let poles = closed_loop_poles_by(&plant, &law, loop_t, auto, count, &mut |k| {
+        progress(Stage::Poles, k, budget)
+    })?;
     let mut undamped = sc.plant.clone();
     undamped.eta = 0.0;
     undamped.rayleigh_alpha = 0.0;

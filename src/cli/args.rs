@@ -272,6 +272,9 @@ pub struct ModesArgs {
     /// `sampled_spectral_radius`.
     #[arg(long = "sample-period")]
     pub sample_period: Option<f64>,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Options shared by `run` and the default run.

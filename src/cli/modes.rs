@@ -4,7 +4,8 @@
 
 use super::args::ModesArgs;
 use super::input::{linear_only, load, CliError};
-use crate::analysis::modes::spectrum;
+use super::progress::Progress;
+use crate::analysis::modes::{spectrum, Stage, BAND_ELEMENTS};
 use crate::scenario::Overrides;
 use crate::sim::AlgebraicLoop;
 use nalgebra::Complex;
@@ -28,17 +29,32 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     linear_only(&sc, "`modes`")?;
     let plant = sc.plant();
     let count = args.count as usize;
-    let sp = spectrum(&sc, count, args.exact).map_err(|e| CliError::Run(e.to_string()))?;
+    // Arnoldi steps on a terminal (band path, from BAND_ELEMENTS on), after a second.
+    let bar = Progress::new(0, "", args.quiet);
+    let mut stage = None;
+    let mut on_step = |st: Stage, k: usize, budget: usize| {
+        if stage != Some(st) {
+            stage = Some(st);
+            bar.restart(budget as u64, &format!("{} (Arnoldi steps)", st.label()));
+        }
+        bar.set_position(k as u64);
+    };
+    let sp = spectrum(&sc, count, args.exact, &mut on_step);
+    bar.finish();
+    let sp = sp.map_err(|e| CliError::Run(e.to_string()))?;
     let (modes, cant, poles) = (&sp.modes, &sp.cantilever_hz, &sp.poles);
     let (ex_open, ex_cant, ex_poles) =
         (&sp.exact_open_hz, &sp.exact_cantilever_hz, &sp.exact_poles);
     let ab = sc.config.ablation;
+    let band = sc.elements as usize >= BAND_ELEMENTS;
+    let method = if band { "band_arnoldi" } else { "dense" };
 
     if args.json {
         let pair = |s: &Complex<f64>| vec![s.re, s.im];
         let mut j = serde_json::json!({
             "scenario": sc.name,
             "elements": sc.elements,
+            "method": method,
             "open_loop_hz": modes.iter().map(|m| m.hz).collect::<Vec<_>>(),
             "open_loop_shapes": modes.iter().take(count).map(|m| serde_json::json!({"theta": m.theta, "w": m.w})).collect::<Vec<_>>(),
             "node_x": plant.mesh.node_positions(),
@@ -71,6 +87,11 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         },
         sc.law.controller().describe()
     );
+    if band {
+        println!(
+            "shift-invert Arnoldi on the pivoted band ({BAND_ELEMENTS} elements and more): the {count} lowest of each"
+        );
+    }
     let hz_table = |title: &str, fe: &[f64], ex: &[Option<f64>]| {
         println!("\n{title}");
         if args.exact {
@@ -144,6 +165,27 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
                 i + 1,
                 s.norm()
             ),
+        }
+    }
+    if poles.len() < count {
+        let bk = plant.damp_stiff();
+        let cluster = if bk > 0.0 {
+            format!(
+                ", such as the Kelvin-Voigt poles' accumulation at s = -1/bk = {} 1/s",
+                crate::short(-1.0 / bk)
+            )
+        } else {
+            String::new()
+        };
+        println!(
+            "  ({} of the {count} asked: Arnoldi converged the slowest {} in a row and stopped at a cluster it does not separate{cluster})",
+            poles.len(),
+            poles.len()
+        );
+    }
+    for (what, got) in [("vehicle", modes.len()), ("cantilever", cant.len())] {
+        if got < count {
+            println!("  ({got} of the {count} {what} frequencies asked converged)");
         }
     }
     Ok(())

@@ -72,6 +72,21 @@ impl Progress {
         }
     }
 
+    /// Starts the bar over at 0 of `total`, labelled `label` (the stages of one job).
+    pub fn restart(&self, total: u64, label: &str) {
+        self.bar.set_length(total);
+        self.bar.set_position(0);
+        self.bar.set_message(label.to_string());
+    }
+
+    /// Moves the bar to `pos`.
+    pub fn set_position(&self, pos: u64) {
+        let now = self.bar.position();
+        if pos > now {
+            self.advance(pos - now);
+        }
+    }
+
     /// Removes the bar from the terminal.
     pub fn finish(&self) {
         if self.enabled {

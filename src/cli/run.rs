@@ -310,7 +310,19 @@ fn execute(
         None => sim.run(&mut [&mut writer, &mut ticker]),
     };
     progress.finish();
-    let s = s?;
+    let s = s.map_err(|e| {
+        // A write that failed mid-run (a full disk, a file-size limit): the sidecar holds
+        // the last checkpoint, which resume continues from.
+        match crate::io::sidecar::Sidecar::read(writer.path()) {
+            Ok(Some(c)) => CliError::Run(format!(
+                "{e}; the last checkpoint (step {}) is intact in {}: once there is room, continue with `slewlab resume {}`",
+                c.step,
+                crate::io::sidecar::path_for(writer.path()).display(),
+                writer.path().display()
+            )),
+            _ => CliError::from(e),
+        }
+    })?;
     if !quiet {
         println!(
             "  final theta        {:+.9e} rad at t = {} s",

@@ -505,12 +505,20 @@ pub(crate) fn create_partial(
 }
 
 pub(crate) fn hdf5_reason(e: &hdf5::Error) -> String {
-    // HDF5's error stack is long; its first line says what happened.
-    e.to_string()
-        .lines()
-        .next()
-        .unwrap_or("unknown HDF5 error")
-        .to_string()
+    // HDF5's error stack is long; its first line says what happened, up to a time stamp
+    // that ends the line. A failed system call names its cause further on, as
+    // `error message = '...'` (for example "No space left on device"): keep that.
+    let full = e.to_string();
+    let first = full.lines().next().unwrap_or("unknown HDF5 error");
+    let first = first.split(": time = ").next().unwrap_or(first);
+    let os = full
+        .split("error message = '")
+        .nth(1)
+        .and_then(|rest| rest.split('\'').next());
+    match os {
+        Some(why) if !first.contains(why) => format!("{first}: {why}"),
+        _ => first.to_string(),
+    }
 }
 
 // A resumed file already has the attributes its first run wrote: replace, not add. Asked
