@@ -218,9 +218,9 @@ fn pole_difference(got: &[Complex<f64>], want: &[Complex<f64>], min: usize) -> f
 /// dense path at 64 and 128 elements, for every law scenario with a linear loop and for
 /// the shape-derivative ablation: the leading run of poles (at least 10), the 8 lowest
 /// vehicle and cantilever frequencies, and the vehicle shapes (tip deflection positive in
-/// both). Bound 1e-10 relative (the ablation: eps N^4); measured at most 7e-12 (poles),
-/// 4e-12 (frequencies), 2.6e-10 (the ablation's poles at 64 elements) and 3e-10 of the
-/// largest entry (shapes, bound 1e-8).
+/// both). Bound 1e-10 relative (the ablation: eps N^4); measured at most 4e-12 (poles),
+/// 4e-12 (frequencies) and 7e-10 (the ablation's poles at 128 elements, bound 6e-8);
+/// shapes within 1e-8 of their largest entry.
 #[test]
 fn band_arnoldi_matches_the_dense_spectrum() {
     use slewlab::analysis::modes::{
@@ -286,8 +286,8 @@ fn band_arnoldi_matches_the_dense_spectrum() {
 /// Issue 19: at 512 and 1024 elements, fig4's band Arnoldi poles against the earlier
 /// faer-sparse-LU Arnoldi (`data/reference/poles_fig4_sparse_lu.toml`, commit 289bc41),
 /// and the frequencies against faer's sparse LU in the same Arnoldi, to 1e-10 relative.
-/// The round-off floor there is about eps N^2 (2.3e-10 at 1024 elements); measured 4.4e-11
-/// (poles) and 1e-12 (frequencies).
+/// The round-off floor there is about eps N^2 (2.3e-10 at 1024 elements); measured 3.7e-11
+/// (poles) and 1.1e-12 (frequencies).
 #[test]
 fn band_arnoldi_matches_the_sparse_lu_arnoldi_at_512_and_1024() {
     use slewlab::analysis::modes::{
@@ -316,6 +316,7 @@ fn band_arnoldi_matches_the_sparse_lu_arnoldi_at_512_and_1024() {
         let got =
             closed_loop_poles_by(&plant, &law, LoopT::Reaction, Method::Band, 16, none).unwrap();
         let d = pole_difference(&got[..16.min(got.len())], &want, 16);
+        eprintln!("N = {n}: poles differ from the faer-LU Arnoldi by {d:.1e}");
         assert!(d < 1e-10, "N = {n}: poles differ by {d:e}");
         for (b, s) in [
             (
@@ -336,9 +337,13 @@ fn band_arnoldi_matches_the_sparse_lu_arnoldi_at_512_and_1024() {
             ),
         ] {
             assert!(b.len() >= 8 && s.len() >= 8);
-            for (x, y) in b.iter().zip(&s).take(8) {
-                assert!((x - y).abs() < 1e-10 * y, "N = {n}: {x} vs {y}");
-            }
+            let d = b
+                .iter()
+                .zip(&s)
+                .take(8)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs() / y));
+            eprintln!("N = {n}: frequencies differ by {d:.1e}");
+            assert!(d < 1e-10, "N = {n}: frequencies differ by {d:e}");
         }
     }
 }

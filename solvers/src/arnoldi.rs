@@ -2,10 +2,13 @@
 //! shift-invert on large sparse pencils.
 //!
 //! One Arnoldi factorization `Y V_m = V_m H_m + h e_m^T` with full (twice-iterated
-//! Gram-Schmidt) reorthogonalization; the Ritz values of `H_m` whose residual
-//! `|h_{m+1,m}| |e_m^T y|` is below the tolerance are returned. With shift-invert the wanted
-//! eigenvalues are the largest and best separated, so one factorization of modest size
-//! converges them without restarts.
+//! Gram-Schmidt) reorthogonalization, grown until the wanted Ritz values of `H_m` have a
+//! residual `|h_{m+1,m}| |e_m^T y|` below the tolerance. With shift-invert the wanted
+//! eigenvalues are the largest and best separated, so a factorization of modest size
+//! converges them without restarts. Only the leading run is trusted: the largest Ritz
+//! values down to the first that has not converged, so that none is missing between them.
+//! A cluster that Arnoldi cannot separate (the Kelvin-Voigt poles' accumulation point, for
+//! one) stops the run from growing, and the factorization stops there too.
 
 use nalgebra::{Complex, DMatrix};
 
@@ -14,27 +17,6 @@ use nalgebra::{Complex, DMatrix};
 pub struct Ritz {
     pub value: Complex<f64>,
     pub residual: f64,
-}
-
-/// Runs `m` Arnoldi steps of `apply` (`y = Y x`) from `start` and returns the Ritz values
-/// whose residual is at most `tol |value|`, largest first.
-pub fn arnoldi(
-    n: usize,
-    m: usize,
-    start: &[f64],
-    tol: f64,
-    apply: impl FnMut(&[f64], &mut [f64]),
-) -> Vec<Ritz> {
-    let opts = Converge {
-        want: n,
-        max_steps: m,
-        check_every: m.max(1),
-        stall_checks: 0,
-        tol,
-        vectors: false,
-        leading_only: false,
-    };
-    arnoldi_converge(n, &opts, start, apply, |_| {}).ritz
 }
 
 /// When [`arnoldi_converge`] stops, and what it returns.
@@ -192,23 +174,66 @@ fn ritz_pairs(
 mod tests {
     use super::*;
 
+    fn diagonal(d: &[f64]) -> impl FnMut(&[f64], &mut [f64]) + '_ {
+        move |x, y| {
+            for i in 0..d.len() {
+                y[i] = d[i] * x[i];
+            }
+        }
+    }
+
+    fn opts(want: usize) -> Converge {
+        Converge {
+            want,
+            max_steps: 80,
+            check_every: 5,
+            stall_checks: 4,
+            tol: 1e-12,
+            vectors: true,
+            leading_only: true,
+        }
+    }
+
     #[test]
-    fn largest_eigenvalues_of_a_diagonal_operator() {
+    fn largest_eigenvalues_and_vectors_of_a_diagonal_operator() {
+        // 1/(1 + i): the 6 largest are well separated; their vectors are unit vectors.
         let n = 400;
         let d: Vec<f64> = (0..n).map(|i| 1.0 / (1.0 + i as f64)).collect();
         let start: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64).collect();
-        let r = arnoldi(n, 60, &start, 1e-10, |x, y| {
-            for i in 0..n {
-                y[i] = d[i] * x[i];
-            }
-        });
-        assert!(r.len() >= 5, "{r:?}");
-        for (k, ritz) in r.iter().take(5).enumerate() {
+        let r = arnoldi_converge(n, &opts(6), &start, diagonal(&d), |_| {});
+        assert!(r.ritz.len() >= 6 && r.steps < 80, "{r:?}");
+        for (k, (ritz, v)) in r.ritz.iter().zip(&r.vectors).enumerate() {
             assert!(
-                (ritz.value.re - d[k]).abs() < 1e-10,
+                (ritz.value.re - d[k]).abs() < 1e-12,
                 "{k}: {:?}",
                 ritz.value
             );
+            assert!((v[k].norm() - 1.0).abs() < 1e-10, "{k}: {}", v[k]);
         }
+    }
+
+    #[test]
+    fn a_cluster_stops_the_leading_run_with_nothing_missing() {
+        // Four separated values, then 200 within 1e-9 of each other: the run stalls at the
+        // cluster and returns the four, in order, rather than the budget's worth of
+        // scattered Ritz values.
+        let n = 300;
+        let d: Vec<f64> = (0..n)
+            .map(|i| match i {
+                0..=3 => 4.0 - i as f64,
+                4..=203 => 0.5 + 1e-9 * i as f64,
+                _ => 0.1 / (i as f64),
+            })
+            .collect();
+        let start: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 13) % 11) as f64).collect();
+        let r = arnoldi_converge(n, &opts(10), &start, diagonal(&d), |_| {});
+        let got: Vec<f64> = r.ritz.iter().map(|r| r.value.re).collect();
+        assert!(r.steps < 80, "stalled late: {} steps", r.steps);
+        assert!(got.len() >= 4, "{got:?}");
+        for (k, g) in got.iter().take(4).enumerate() {
+            assert!((g - d[k]).abs() < 1e-12, "{got:?}");
+        }
+        // Whatever follows the four lies in the cluster, never below it.
+        assert!(got[4..].iter().all(|g| (g - 0.5).abs() < 1e-6), "{got:?}");
     }
 }

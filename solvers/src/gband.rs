@@ -320,7 +320,7 @@ mod tests {
             }
         }
         let swap = |i: usize| {
-            if i % 2 == 0 {
+            if i.is_multiple_of(2) {
                 (i + 1).min(n - 1)
             } else {
                 i - 1

@@ -2,7 +2,8 @@
 //! scenarios, returns result structs and prints nothing. The CLI ([`crate::cli`]) formats
 //! the results and the HDF5 table writer ([`crate::io::TableFile`]) stores them.
 //!
-//! - [`modes`]: natural frequencies and closed-loop poles of the FE model;
+//! - [`modes`]: natural frequencies and closed-loop poles of the FE model, from the
+//!   matrices and pencils of [`pencil`];
 //! - [`exact`]: the exact roots of the continuum model's Laplace-domain boundary value
 //!   problem, and the refinement of FE values to them;
 //! - [`modal`]: the paper's truncated exact-modes model, simulated, and [`compare`]: it
@@ -26,6 +27,7 @@ pub mod gains;
 pub mod modal;
 pub mod models;
 pub mod modes;
+pub mod pencil;
 pub mod sampled;
 pub mod spin;
 pub mod study;

@@ -46,7 +46,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let (ex_open, ex_cant, ex_poles) =
         (&sp.exact_open_hz, &sp.exact_cantilever_hz, &sp.exact_poles);
     let ab = sc.config.ablation;
-    let band = sc.elements as usize >= BAND_ELEMENTS;
+    let band = sc.elements >= BAND_ELEMENTS;
     let method = if band { "band_arnoldi" } else { "dense" };
 
     if args.json {
