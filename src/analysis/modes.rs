@@ -135,8 +135,9 @@ pub fn cantilever_hz_by(
 /// uniform cantilever, near the geometric middle of the ten lowest modes' frequencies
 /// (the tenth is about 250 times the first), so that the wanted eigenvalues' moduli after
 /// the inversion span a small range and the solves' round-off spreads evenly over them.
-/// Measured on fig4 (poles, against the dense path at 256 elements): 5.5e-12 at this
-/// shift, 4.6e-11 at the dense path's shift near 0.
+/// Measured on fig4's poles against the dense path at 256 elements, before Arnoldi's
+/// coordinates were mass-scaled: 5.5e-12 at this shift, 4.6e-11 at the dense path's
+/// shift near 0.
 fn band_shift(plant: &Plant) -> f64 {
     let p = &plant.params;
     12.0 * crate::reference::cantilever_omega(1, p.ei, p.rho_a, p.l)
@@ -349,7 +350,7 @@ pub fn shift_invert_slowest(
         .map(|r| Complex::new(shift, 0.0) + Complex::new(1.0, 0.0) / r.value)
         .collect();
     // Eigenvectors over the dynamic unknowns, scattered back (the others are left 0:
-    // callers read velocities, which are dynamic).
+    // callers read the motion, `Pencil::motion`, which is dynamic).
     let vecs = found
         .vectors
         .into_iter()
