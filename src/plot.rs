@@ -1,6 +1,7 @@
 //! PNG figures with plotters and an embedded font (DejaVu Sans, `assets/fonts`), so that no
 //! system font packages are needed: log-log convergence charts, panels of time series (the
-//! paper's Figs. 4-9) and semi-log charts of the Lyapunov function and its parts.
+//! paper's Figs. 4-9), semi-log charts of the Lyapunov function and its parts, and a Monte
+//! Carlo study's histogram and scatter.
 
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -409,6 +410,100 @@ pub fn semilogy(
         draw_line(&mut chart, path, i, &s.name, decimate(&data, 1500), 1)?;
     }
     draw_legend(&mut chart, path, 18)?;
+    root.present().map_err(|e| err(path, e))?;
+    Ok(())
+}
+
+/// Two panels: a histogram of `values` (`bins` equal bins over their finite range) and a
+/// scatter of `values` against `against` (the Monte Carlo study's metric against its most
+/// sensitive parameter).
+pub fn histogram_and_scatter(
+    path: &Path,
+    title: &str,
+    label: &str,
+    values: &[f64],
+    against: (&str, &[f64]),
+    bins: usize,
+) -> Result<(), PlotError> {
+    register_embedded_font();
+    let pts: Vec<(f64, f64)> = against
+        .1
+        .iter()
+        .zip(values)
+        .map(|(&x, &y)| (x, y))
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let range = |f: &dyn Fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = pts
+            .iter()
+            .map(f)
+            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+        let pad = if hi > lo {
+            0.05 * (hi - lo)
+        } else {
+            lo.abs().max(1.0) * 0.05
+        };
+        (lo - pad, hi + pad)
+    };
+    if pts.is_empty() {
+        return Err(err(path, "no finite values to draw"));
+    }
+    let (v0, v1) = range(&|p| p.1);
+    let (x0, x1) = range(&|p| p.0);
+    let width = (v1 - v0) / bins as f64;
+    let mut counts = vec![0u32; bins];
+    for (_, v) in &pts {
+        counts[(((v - v0) / width) as usize).min(bins - 1)] += 1;
+    }
+    let top = f64::from(counts.iter().copied().max().unwrap_or(1)) * 1.1;
+    let root = BitMapBackend::new(path, (1600, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let root = root
+        .titled(title, ("sans-serif", 28))
+        .map_err(|e| err(path, e))?;
+    let (left, right) = root.split_horizontally(800);
+    let mut h = ChartBuilder::on(&left)
+        .margin(24)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(v0..v1, 0.0..top)
+        .map_err(|e| err(path, e))?;
+    h.configure_mesh()
+        .x_desc(label)
+        .y_desc("samples")
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 22))
+        .x_label_formatter(&tick_formatter(v0, v1))
+        .draw()
+        .map_err(|e| err(path, e))?;
+    h.draw_series(counts.iter().enumerate().map(|(k, &c)| {
+        let a = v0 + k as f64 * width;
+        Rectangle::new(
+            [(a, 0.0), (a + width, f64::from(c))],
+            BLUE.mix(0.6).filled(),
+        )
+    }))
+    .map_err(|e| err(path, e))?;
+    let mut sc = ChartBuilder::on(&right)
+        .margin(24)
+        .x_label_area_size(60)
+        .y_label_area_size(100)
+        .build_cartesian_2d(x0..x1, v0..v1)
+        .map_err(|e| err(path, e))?;
+    sc.configure_mesh()
+        .x_desc(against.0)
+        .y_desc(label)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 22))
+        .x_label_formatter(&tick_formatter(x0, x1))
+        .y_label_formatter(&tick_formatter(v0, v1))
+        .draw()
+        .map_err(|e| err(path, e))?;
+    sc.draw_series(
+        pts.iter()
+            .map(|&p| Circle::new(p, 3, RED.mix(0.5).filled())),
+    )
+    .map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))?;
     Ok(())
 }

@@ -11,6 +11,7 @@
 //! - [`study`]: mesh and time-step convergence studies, with observed orders and the floor;
 //! - [`decay`]: the measured and predicted decay of the monitored function;
 //! - [`gains`]: gain sweeps;
+//! - [`montecarlo`]: Monte Carlo robustness over the scenario's `[uncertainty]`;
 //! - [`bench`](mod@bench): the cost of a step at a mesh size;
 //! - [`models`]: the three plant models on one scenario, and how their differences scale;
 //! - [`export`]: the FE model's open-loop state space and the law's blocks, for other tools;
@@ -27,6 +28,7 @@ pub mod gains;
 pub mod modal;
 pub mod models;
 pub mod modes;
+pub mod montecarlo;
 pub mod pencil;
 pub mod sampled;
 pub mod spin;

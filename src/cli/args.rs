@@ -142,6 +142,39 @@ pub enum StudyCommand {
     /// decay of M is compared with -2 ln(rho)/Ts, and the largest stable period
     /// (`max_stable_period`), found by a uniform scan and bisection to 1e-7 relative.
     Sampling(SamplingArgs),
+    /// Monte Carlo robustness: samples of the scenario's `[uncertainty]` keys, each
+    /// validated (a sample that breaks a rule is recorded as rejected) and run in parallel;
+    /// per sample the certificate, the closed loop's spectral abscissa, final |theta|, peak
+    /// |tau|, the settling time, M(end)/M(0) and the monitor's increases.
+    Montecarlo(MonteCarloArgs),
+}
+
+/// Options of `study montecarlo`.
+#[derive(Args, Debug, Clone)]
+pub struct MonteCarloArgs {
+    /// Scenario file (TOML) with an `[uncertainty]` table.
+    pub scenario: PathBuf,
+    /// Number of samples (indices 0 to N-1).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub samples: u64,
+    /// Seed of the samples' streams: sample i draws from stream i of this seed.
+    #[arg(long)]
+    pub seed: u64,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Time step in seconds (overrides time.dt).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// End time in seconds (overrides time.t_end).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output HDF5 file [default: slewlab-study-montecarlo-NAME.h5]; the PNG goes next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `study sampling`.

@@ -1,7 +1,7 @@
 //! `slewlab study mesh|dt|decay|gains|sampling`: the tables, HDF5 files and PNGs of the studies
 //! in [`crate::analysis`].
 
-use super::args::{DecayArgs, GainArgs, SamplingArgs, StudyArgs, StudyCommand};
+use super::args::{DecayArgs, GainArgs, MonteCarloArgs, SamplingArgs, StudyArgs, StudyCommand};
 use super::input::{linear_only, load, png_beside, CliError};
 use super::progress::Progress;
 use crate::analysis::decay::decay;
@@ -32,6 +32,7 @@ pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
         StudyCommand::Decay(a) => return run_decay(a),
         StudyCommand::Gains(a) => return run_gains(a),
         StudyCommand::Sampling(a) => return run_sampling(a),
+        StudyCommand::Montecarlo(a) => return run_montecarlo(a),
     };
     run_kind(kind, a)
 }
@@ -482,5 +483,147 @@ fn run_sampling(a: &SamplingArgs) -> Result<(), CliError> {
     )
     .map_err(|e| CliError::Run(e.to_string()))?;
     println!("wrote {} and {}", p.display(), png.display());
+    Ok(())
+}
+
+/// `study montecarlo`: the summary, the HDF5 file (one row per sample) and the PNG.
+fn run_montecarlo(a: &MonteCarloArgs) -> Result<(), CliError> {
+    use crate::analysis::montecarlo::{metric, study, summarize, METRICS};
+    let ov = Overrides {
+        elements: a.elements,
+        dt: a.dt,
+        t_end: a.t_end,
+        ..Default::default()
+    };
+    let base = load(Some(&a.scenario), &ov)?;
+    if base.uncertainty.is_empty() {
+        return Err(CliError::Input(format!(
+            "{}: `[uncertainty]` is missing or empty: a Monte Carlo study needs at least one uncertain [plant] or [law] key",
+            a.scenario.display()
+        )));
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("slewlab-study-montecarlo-{}.h5", base.name)));
+    let png = png_beside(&out, a.force)?;
+    let table = TableFile::create(&out, a.force)?;
+    println!(
+        "Monte Carlo of {}: {} samples, seed {}, {} elements, to t = {} s (in parallel)",
+        base.name, a.samples, a.seed, base.elements, base.config.t_end
+    );
+    for u in &base.uncertainty {
+        println!("  {:<24} {}", u.path(), u.dist.describe());
+    }
+    let samples = study(&base, a.seed, 0..a.samples, &ov)?;
+    let sum = summarize(&base.uncertainty, &samples);
+    println!(
+        "ran {} of {} ({} rejected); certified {:.1}%, stable (spectral abscissa < 0) {:.1}%",
+        sum.samples - sum.rejected,
+        sum.samples,
+        sum.rejected,
+        100.0 * sum.certified,
+        100.0 * sum.stable
+    );
+    println!(
+        "{:>20} {:>14} {:>14} {:>14}",
+        "quantiles", "5%", "50%", "95%"
+    );
+    for (name, q) in &sum.quantiles {
+        println!("{name:>20} {:>14.6e} {:>14.6e} {:>14.6e}", q[0], q[1], q[2]);
+    }
+    if let Some((key, rho)) = &sum.most_sensitive {
+        println!("most sensitive: {key} (rank correlation with final |theta| {rho:+.3})");
+    }
+    for s in samples.iter().filter(|s| s.outcome.is_err()).take(5) {
+        if let Err(why) = &s.outcome {
+            println!("  rejected sample {}: {}", s.index, why.replace('\n', " "));
+        }
+    }
+    let col = |f: &dyn Fn(&crate::analysis::montecarlo::SampleRun) -> f64| -> Vec<f64> {
+        samples
+            .iter()
+            .map(|s| s.outcome.as_ref().map_or(f64::NAN, f))
+            .collect()
+    };
+    table.attr("/", "software", "slewlab")?;
+    table.attr("/", "scenario", &base.text)?;
+    table.num("/", "seed", a.seed as f64)?;
+    table.num("/", "samples", a.samples as f64)?;
+    table.num("/", "rejected", sum.rejected as f64)?;
+    table.num("/", "fraction_certified", sum.certified)?;
+    table.num("/", "fraction_stable", sum.stable)?;
+    let index: Vec<f64> = samples.iter().map(|s| s.index as f64).collect();
+    table.dataset(
+        "index",
+        &index,
+        "1",
+        "the sample's index (its stream of the seed)",
+    )?;
+    for (k, u) in base.uncertainty.iter().enumerate() {
+        let v: Vec<f64> = samples.iter().map(|s| s.values[k]).collect();
+        table.dataset(
+            &format!("values/{}", u.path()),
+            &v,
+            "scenario units",
+            &format!("drawn from {}", u.dist.describe()),
+        )?;
+    }
+    let rejected: Vec<f64> = samples
+        .iter()
+        .map(|s| f64::from(u8::from(s.outcome.is_err())))
+        .collect();
+    table.dataset(
+        "rejected",
+        &rejected,
+        "1",
+        "1 where the sample broke a rule and was not run (NaN metrics)",
+    )?;
+    let reasons: Vec<String> = samples
+        .iter()
+        .filter_map(|s| {
+            s.outcome
+                .as_ref()
+                .err()
+                .map(|w| format!("{}: {w}", s.index))
+        })
+        .collect();
+    table.attr("/", "rejections", &reasons.join("\n"))?;
+    table.dataset(
+        "certified",
+        &col(&|r| f64::from(u8::from(r.certified))),
+        "1",
+        "1 where the law's stability condition holds",
+    )?;
+    table.dataset(
+        "increases",
+        &col(&|r| r.increases as f64),
+        "1",
+        "steps where M rose above its round-off tolerance",
+    )?;
+    for (name, unit) in METRICS {
+        table.dataset(name, &col(&|r| metric(r, name)), unit, name)?;
+    }
+    let p = table.finish()?;
+    println!("wrote {}", p.display());
+    if let Some((key, _)) = &sum.most_sensitive {
+        let k = base
+            .uncertainty
+            .iter()
+            .position(|u| &u.path() == key)
+            .expect("a key of the study");
+        let x: Vec<f64> = samples.iter().map(|s| s.values[k]).collect();
+        let theta = col(&|r| r.final_abs_theta);
+        crate::plot::histogram_and_scatter(
+            &png,
+            &format!("{}: final |theta| over {} samples", base.name, a.samples),
+            "final |theta| (rad)",
+            &theta,
+            (key, &x),
+            30,
+        )
+        .map_err(|e| CliError::Run(e.to_string()))?;
+        println!("wrote {}", png.display());
+    }
     Ok(())
 }

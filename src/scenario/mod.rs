@@ -67,6 +67,7 @@
 
 mod law;
 mod spec;
+pub mod uncertainty;
 mod validator;
 
 use crate::control::{Controller, Digital, Discretization, Implementation};
@@ -82,6 +83,7 @@ use slewlab_solvers::newmark::NewmarkParams;
 use law::parse_law;
 pub use law::LawChoice;
 use spec::*;
+pub use uncertainty::{Distribution, Uncertain};
 pub use validator::Problem;
 use validator::Validator;
 
@@ -158,6 +160,9 @@ pub struct Scenario {
     pub law: LawChoice,
     /// `[implementation]`: the law on a digital controller; `None` runs it continuously.
     pub implementation: Option<Implementation>,
+    /// `[uncertainty]`: the distributions a Monte Carlo study draws from (a run ignores
+    /// them).
+    pub uncertainty: Vec<Uncertain>,
 }
 
 impl Scenario {
@@ -450,6 +455,10 @@ impl Scenario {
             .implementation
             .as_ref()
             .and_then(|spec| parse_implementation(spec, dt, dt_key, model, &s.law.kind, &mut v));
+        let uncertainty = s
+            .uncertainty
+            .as_ref()
+            .map_or_else(Vec::new, |u| uncertainty::parse(u, text, &mut v));
         if !v.problems.is_empty() {
             return Err(ScenarioError::Invalid {
                 source_name: source_name.into(),
@@ -486,6 +495,7 @@ impl Scenario {
             },
             law: law.expect("validated"),
             implementation,
+            uncertainty,
         })
     }
 

@@ -215,6 +215,20 @@ pub(super) struct ScenarioSpec {
     pub(super) force: Option<ForceSpec>,
     pub(super) numerics: Option<NumericsSpec>,
     pub(super) implementation: Option<ImplementationSpec>,
+    pub(super) uncertainty: Option<std::collections::BTreeMap<String, DistSpec>>,
+}
+
+/// One entry of `[uncertainty]` (issue 20): `dist` and the parameters it takes.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct DistSpec {
+    pub(super) dist: String,
+    pub(super) mean: Option<f64>,
+    pub(super) std: Option<f64>,
+    pub(super) low: Option<f64>,
+    pub(super) high: Option<f64>,
+    pub(super) median: Option<f64>,
+    pub(super) sigma: Option<f64>,
 }
 
 /// `[implementation]`: the law on a digital controller (issue 18).
