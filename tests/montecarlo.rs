@@ -26,14 +26,14 @@ fn short() -> Overrides {
 fn a_split_of_the_indices_gives_the_same_samples_to_the_bit() {
     let ov = short();
     let base = load("", &ov).unwrap();
-    let whole = study(&base, 99, 0..12, &ov).unwrap();
-    let mut parts = study(&base, 99, 6..12, &ov).unwrap();
-    parts.splice(0..0, study(&base, 99, 0..6, &ov).unwrap());
+    let whole = study(&base, 99, 0..12, &ov, &|| {}).unwrap();
+    let mut parts = study(&base, 99, 6..12, &ov, &|| {}).unwrap();
+    parts.splice(0..0, study(&base, 99, 0..6, &ov, &|| {}).unwrap());
     // Debug prints each f64 exactly (shortest round trip), and NaN (a run too short to
     // settle) as itself.
     assert_eq!(format!("{whole:?}"), format!("{parts:?}"));
     assert!(whole.iter().all(|s| s.outcome.is_ok()));
-    let other = study(&base, 100, 0..12, &ov).unwrap();
+    let other = study(&base, 100, 0..12, &ov, &|| {}).unwrap();
     assert_ne!(
         whole[3].values, other[3].values,
         "the seed changes the draws"
@@ -66,7 +66,7 @@ fn samples_that_break_a_rule_are_rejected_with_the_rule() {
         "EI = { dist = \"normal\", mean = 0.045, std = 0.05 }",
     );
     let base = Scenario::parse(&text, "mc", "mc", &ov).unwrap();
-    let samples = study(&base, 7, 0..60, &ov).unwrap();
+    let samples = study(&base, 7, 0..60, &ov, &|| {}).unwrap();
     let mut rejected = 0;
     for s in &samples {
         match &s.outcome {

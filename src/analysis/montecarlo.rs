@@ -132,12 +132,14 @@ pub fn settling_time(t: &[f64], theta: &[f64]) -> f64 {
     }
 }
 
-/// Samples `indices` of `base`'s `[uncertainty]` under `seed`, in parallel, in order.
+/// Samples `indices` of `base`'s `[uncertainty]` under `seed`, in parallel, in order;
+/// `done` hears of each finished sample (from any thread).
 pub fn study(
     base: &Scenario,
     seed: u64,
     indices: std::ops::Range<u64>,
     ov: &Overrides,
+    done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Sample>, AnalysisError> {
     if base.uncertainty.is_empty() {
         return Err(AnalysisError::Input(format!(
@@ -154,6 +156,7 @@ pub fn study(
                 Ok(sc) => Ok(run_sample(&sc)?),
                 Err(why) => Err(why),
             };
+            done();
             Ok(Sample {
                 index,
                 values,

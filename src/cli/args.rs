@@ -175,6 +175,9 @@ pub struct MonteCarloArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Options of `study sampling`.

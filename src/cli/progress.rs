@@ -79,6 +79,11 @@ impl Progress {
         self.bar.set_message(label.to_string());
     }
 
+    /// Advances the bar by `n` (callable from any thread).
+    pub fn inc(&self, n: u64) {
+        self.advance(n);
+    }
+
     /// Moves the bar to `pos`.
     pub fn set_position(&self, pos: u64) {
         let now = self.bar.position();

@@ -515,7 +515,10 @@ fn run_montecarlo(a: &MonteCarloArgs) -> Result<(), CliError> {
     for u in &base.uncertainty {
         println!("  {:<24} {}", u.path(), u.dist.describe());
     }
-    let samples = study(&base, a.seed, 0..a.samples, &ov)?;
+    let bar = Progress::new(a.samples, "montecarlo: samples", a.quiet);
+    let samples = study(&base, a.seed, 0..a.samples, &ov, &|| bar.inc(1));
+    bar.finish();
+    let samples = samples?;
     let sum = summarize(&base.uncertainty, &samples);
     println!(
         "ran {} of {} ({} rejected); certified {:.1}%, stable (spectral abscissa < 0) {:.1}%",
