@@ -313,8 +313,9 @@ fn execute(
     let s = s.map_err(|e| {
         // A write that failed mid-run (a full disk, a file-size limit): the sidecar holds
         // the last checkpoint, which resume continues from.
+        let write = matches!(e, crate::sim::SimError::Observer(_));
         match crate::io::sidecar::Sidecar::read(writer.path()) {
-            Ok(Some(c)) => CliError::Run(format!(
+            Ok(Some(c)) if write => CliError::Run(format!(
                 "{e}; the last checkpoint (step {}) is intact in {}: once there is room, continue with `slewlab resume {}`",
                 c.step,
                 crate::io::sidecar::path_for(writer.path()).display(),
