@@ -10,33 +10,36 @@ use crate::scenario::{Overrides, Scenario};
 use crate::sim::record::Recorder;
 use rayon::prelude::*;
 
-/// The scenario text with `[law].key` (dotted for a law table, e.g. `filter.D`) set to `v`.
-pub fn with_gain(text: &str, key: &str, v: f64) -> Result<String, AnalysisError> {
-    let input = AnalysisError::Input;
+/// The scenario text with `table.key` (dotted for a key of a sub-table, e.g.
+/// `law.filter.D`) set to `v`; the key must be there already. The error says what is
+/// missing, for the caller to put before it the flag or table that named the key.
+pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, String> {
     let mut doc: toml::Value =
-        toml::from_str(text).map_err(|e| input(format!("the scenario is not valid TOML: {e}")))?;
+        toml::from_str(text).map_err(|e| format!("the scenario is not valid TOML: {e}"))?;
     let mut node = doc
-        .get_mut("law")
-        .ok_or_else(|| input("the scenario has no [law] table".into()))?;
+        .get_mut(table)
+        .ok_or_else(|| format!("the scenario has no [{table}] table"))?;
     let parts: Vec<&str> = key.split('.').collect();
     for p in &parts[..parts.len() - 1] {
-        node = node.get_mut(*p).ok_or_else(|| {
-            input(format!(
-                "`--key` = {key}: the scenario has no [law.{p}] table"
-            ))
-        })?;
+        node = node
+            .get_mut(*p)
+            .ok_or_else(|| format!("the scenario has no [{table}.{p}] table"))?;
     }
-    let table = node
+    let t = node
         .as_table_mut()
-        .ok_or_else(|| input(format!("`--key` = {key}: not a key of a table")))?;
+        .ok_or_else(|| "not a key of a table".to_string())?;
     let last = parts[parts.len() - 1];
-    if !table.contains_key(last) {
-        return Err(input(format!(
-            "`--key` = {key}: the scenario's law has no key `{last}` to sweep"
-        )));
+    if !t.contains_key(last) {
+        return Err(format!("the scenario's {table} has no key `{last}`"));
     }
-    table.insert(last.to_string(), toml::Value::Float(v));
-    toml::to_string(&doc).map_err(|e| input(e.to_string()))
+    t.insert(last.to_string(), toml::Value::Float(v));
+    toml::to_string(&doc).map_err(|e| e.to_string())
+}
+
+/// The scenario text with `[law].key` (dotted for a law table, e.g. `filter.D`) set to `v`.
+pub fn with_gain(text: &str, key: &str, v: f64) -> Result<String, AnalysisError> {
+    with_value(text, "law", key, v)
+        .map_err(|e| AnalysisError::Input(format!("`--key` = {key}: {e} to sweep")))
 }
 
 /// The variants of `base` with `[law].key` set to each of `values`, each parsed and

@@ -85,11 +85,11 @@ pub fn vehicle_modes_by(
             w,
         }
     };
-    let fe = FeMatrices::new(plant);
     if method.resolve(plant.mesh.elements) == Method::Dense {
         // From the stiffness factor: eps N^2, not eps N^4, relative round-off in the low
         // modes.
-        let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &fe.mass())?;
+        let mass = FeMatrices::new(plant).mass();
+        let (vals, vecs) = factored_symmetric(&stiffness_factor(plant, true), &mass)?;
         // The rigid mode has lambda ~ 0: skip the one smallest eigenvalue.
         return Ok(vals
             .iter()
@@ -426,10 +426,10 @@ pub fn closed_loop_poles_by(
     want: usize,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Vec<Complex<f64>>, SolverError> {
-    let fe = FeMatrices::new(plant);
     let p = match loop_t {
         LoopT::Reaction => energy_pencil(plant, PencilKind::ClosedLoop(law)),
         LoopT::ShapeDerivatives(..) => {
+            let fe = FeMatrices::new(plant);
             let (a, e, dim) = pencil_triplets(&fe, law, loop_t);
             Pencil {
                 a,

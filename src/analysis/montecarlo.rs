@@ -5,6 +5,7 @@
 //! ([`crate::scenario::uncertainty::draw`]), so the study's results do not depend on how
 //! its samples are split across threads, processes or machines.
 
+use super::gains::with_value;
 use super::modes::{closed_loop_poles_by, LoopT, Method, SLOWEST};
 use super::AnalysisError;
 use crate::control::Verdict;
@@ -47,27 +48,6 @@ pub struct Sample {
     pub outcome: Result<SampleRun, String>,
 }
 
-/// The scenario text with `table.key` (dotted for a law table) set to `v`.
-pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, AnalysisError> {
-    let input = AnalysisError::Input;
-    let mut doc: toml::Value =
-        toml::from_str(text).map_err(|e| input(format!("the scenario is not valid TOML: {e}")))?;
-    let mut node = doc
-        .get_mut(table)
-        .ok_or_else(|| input(format!("the scenario has no [{table}] table")))?;
-    let parts: Vec<&str> = key.split('.').collect();
-    for p in &parts[..parts.len() - 1] {
-        node = node
-            .get_mut(*p)
-            .ok_or_else(|| input(format!("the scenario has no [{table}.{p}] table")))?;
-    }
-    let t = node
-        .as_table_mut()
-        .ok_or_else(|| input(format!("`{table}.{key}` is not a key of a table")))?;
-    t.insert(parts[parts.len() - 1].to_string(), toml::Value::Float(v));
-    toml::to_string(&doc).map_err(|e| input(e.to_string()))
-}
-
 /// The sample scenario for `values`, validated; a broken rule gives the validation's
 /// message as the rejection.
 pub fn sample_scenario(
@@ -78,7 +58,8 @@ pub fn sample_scenario(
 ) -> Result<Result<Scenario, String>, AnalysisError> {
     let mut text = base.text.clone();
     for (k, &v) in base.uncertainty.iter().zip(values) {
-        text = with_value(&text, k.table, &k.key, v)?;
+        text = with_value(&text, k.table, &k.key, v)
+            .map_err(|e| AnalysisError::Input(format!("`uncertainty.{}`: {e}", k.key)))?;
     }
     let source = format!("{} sample {index}", base.name);
     Ok(Scenario::parse(&text, &source, &base.name, ov).map_err(|e| e.to_string()))
