@@ -18,11 +18,12 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 command -v h5diff >/dev/null || { echo "bitwise.sh: h5diff not found (apt-get install hdf5-tools)" >&2; exit 2; }
 mkdir -p "$work/old" "$work/new"
 
-# The geometrically exact and softening models, the prescribed hub motion and the sampled
-# implementations are new (no older binary runs their scenarios).
+# The geometrically exact and softening models, the prescribed hub motion, the sampled
+# implementations and [uncertainty] are new (no older binary runs their scenarios). The
+# Monte Carlo scenario without its table is fig4, which is compared.
 scenarios=()
 for f in "$here"/data/scenarios/*.toml; do
-  grep -qE '^model = "(nonlinear|linear_softening)"|^kind = "prescribed"|^\[implementation\]' "$f" || scenarios+=("$f")
+  grep -qE '^model = "(nonlinear|linear_softening)"|^kind = "prescribed"|^\[implementation\]|^\[uncertainty\]' "$f" || scenarios+=("$f")
 done
 cases=()
 for sc in default "${scenarios[@]}"; do
