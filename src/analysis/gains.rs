@@ -81,25 +81,25 @@ pub struct GainRun {
 /// Runs every variant, in parallel; one result per variant, in order. Variants whose
 /// stability condition fails still run: the sweep reports their certificates.
 pub fn sweep(variants: &[Scenario]) -> Vec<Result<GainRun, AnalysisError>> {
-    variants
-        .par_iter()
-        .map(|sc| {
-            let cert = sc.law.controller().certificate();
-            let mut sim = sc.simulation()?;
-            let mut rec = Recorder::every(10);
-            let s = sim.run(&mut [&mut rec])?;
-            let verdict = match cert.verdict {
-                Verdict::Holds => "holds",
-                Verdict::Fails => "FAILS",
-                Verdict::NotCertified => "not certified",
-            };
-            Ok(GainRun {
-                certificate: format!("{} {verdict}", cert.condition),
-                final_theta: s.final_theta,
-                peak_tau: s.peak_tau,
-                lyapunov_ratio: s.m_end / s.m0,
-                decay_rate: fitted_rate(&rec),
-            })
-        })
-        .collect()
+    variants.par_iter().map(run_variant).collect()
+}
+
+/// Runs one variant of a sweep.
+pub fn run_variant(sc: &Scenario) -> Result<GainRun, AnalysisError> {
+    let cert = sc.law.controller().certificate();
+    let mut sim = sc.simulation()?;
+    let mut rec = Recorder::every(10);
+    let s = sim.run(&mut [&mut rec])?;
+    let verdict = match cert.verdict {
+        Verdict::Holds => "holds",
+        Verdict::Fails => "FAILS",
+        Verdict::NotCertified => "not certified",
+    };
+    Ok(GainRun {
+        certificate: format!("{} {verdict}", cert.condition),
+        final_theta: s.final_theta,
+        peak_tau: s.peak_tau,
+        lyapunov_ratio: s.m_end / s.m0,
+        decay_rate: fitted_rate(&rec),
+    })
 }

@@ -132,19 +132,30 @@ pub fn study(
         .collect::<Vec<u64>>()
         .par_iter()
         .map(|&index| {
-            let values = draw(&base.uncertainty, seed, index);
-            let outcome = match sample_scenario(base, &values, index, ov)? {
-                Ok(sc) => Ok(run_sample(&sc)?),
-                Err(why) => Err(why),
-            };
+            let s = sample(base, seed, index, ov);
             done();
-            Ok(Sample {
-                index,
-                values,
-                outcome,
-            })
+            s
         })
         .collect()
+}
+
+/// Sample `index` of the seed: drawn, validated and, unless rejected, run.
+pub fn sample(
+    base: &Scenario,
+    seed: u64,
+    index: u64,
+    ov: &Overrides,
+) -> Result<Sample, AnalysisError> {
+    let values = draw(&base.uncertainty, seed, index);
+    let outcome = match sample_scenario(base, &values, index, ov)? {
+        Ok(sc) => Ok(run_sample(&sc)?),
+        Err(why) => Err(why),
+    };
+    Ok(Sample {
+        index,
+        values,
+        outcome,
+    })
 }
 
 /// The study's summary: shares and quantiles over the samples that ran.

@@ -33,13 +33,14 @@
 //! `(x, xi, c_{k-1}[, c_{k-2}])` moves by one matrix; its eigenvalues are the sampled poles.
 //! Saturation, quantization and noise are left out: the analysis is of the linear loop.
 
-use super::gains::{sweep, GainRun};
+use super::gains::{run_variant, GainRun};
 use super::modes::{stiffness_factor, FeMatrices};
 use super::AnalysisError;
 use crate::control::{Controller, DiscreteLaw, Discretization};
 use crate::plant::Plant;
 use crate::scenario::{Overrides, PlantModel, Scenario};
 use nalgebra::{Complex, DMatrix};
+use rayon::prelude::*;
 
 /// Largest mesh the dense analysis takes.
 pub const MAX_ELEMENTS: usize = 512;
@@ -303,7 +304,6 @@ pub fn stability_limit(
     lo: f64,
     hi: f64,
 ) -> StabilityLimit {
-    use rayon::prelude::*;
     let rho = |ts: f64| spectral_radius(mp, ctrl, ts, delay, how);
     let mut scan = Vec::new();
     let mut bracket = None;
@@ -386,8 +386,56 @@ pub fn with_period(text: &str, ts: f64) -> Result<String, AnalysisError> {
     toml::to_string(&doc).map_err(|e| AnalysisError::Input(e.to_string()))
 }
 
-/// Runs `study sampling` on `sc` (whose source is named `source`) at `periods`, each a
-/// multiple of the step for its run.
+/// The variant of `sc` sampled at `ts`, parsed and validated.
+pub fn variant(
+    sc: &Scenario,
+    source: &str,
+    ts: f64,
+    ov: &Overrides,
+) -> Result<Scenario, AnalysisError> {
+    let text = with_period(&sc.text, ts)?;
+    Ok(Scenario::parse(
+        &text,
+        &format!("{source} with implementation.sample_period = {ts}"),
+        &sc.name,
+        ov,
+    )?)
+}
+
+/// One period of `study sampling`: the exact spectral radius of `sc` sampled at `ts` and
+/// the simulation of `variant` (that scenario, from [`variant`]).
+pub fn row(
+    sc: &Scenario,
+    mp: &ModalPlant,
+    variant: &Scenario,
+    ts: f64,
+) -> Result<SamplingRow, AnalysisError> {
+    let (delay, how) = settings(sc);
+    let rho = spectral_radius(mp, sc.law.controller().as_ref(), ts, delay, how);
+    Ok(SamplingRow {
+        period: ts,
+        spectral_radius: rho,
+        predicted_rate: -2.0 * rho.ln() / ts,
+        run: run_variant(variant)?,
+    })
+}
+
+/// The largest stable period of `sc`, scanned up to the longest of `periods`.
+pub fn limit(sc: &Scenario, mp: &ModalPlant, periods: &[f64]) -> StabilityLimit {
+    let (delay, how) = settings(sc);
+    let hi = periods.iter().copied().fold(0.0, f64::max);
+    stability_limit(
+        mp,
+        sc.law.controller().as_ref(),
+        delay,
+        how,
+        delay,
+        hi.max(delay),
+    )
+}
+
+/// `study sampling` in this process: the spectral radius and a simulation at each period
+/// (in parallel), and the largest stable period.
 pub fn study(
     sc: &Scenario,
     source: &str,
@@ -396,35 +444,18 @@ pub fn study(
 ) -> Result<SamplingStudy, AnalysisError> {
     let mp = modal_plant(sc)?;
     let (delay, how) = settings(sc);
-    let ctrl = sc.law.controller();
     let variants = periods
         .iter()
-        .map(|&ts| {
-            let text = with_period(&sc.text, ts)?;
-            Ok(Scenario::parse(
-                &text,
-                &format!("{source} with implementation.sample_period = {ts}"),
-                &sc.name,
-                ov,
-            )?)
-        })
+        .map(|&ts| variant(sc, source, ts, ov))
         .collect::<Result<Vec<_>, AnalysisError>>()?;
-    let runs = sweep(&variants);
-    let mut rows = Vec::with_capacity(periods.len());
-    for (&ts, run) in periods.iter().zip(runs) {
-        let rho = spectral_radius(&mp, ctrl.as_ref(), ts, delay, how);
-        rows.push(SamplingRow {
-            period: ts,
-            spectral_radius: rho,
-            predicted_rate: -2.0 * rho.ln() / ts,
-            run: run?,
-        });
-    }
-    let hi = periods.iter().copied().fold(0.0, f64::max);
-    let limit = stability_limit(&mp, ctrl.as_ref(), delay, how, delay, hi.max(delay));
+    let rows = periods
+        .par_iter()
+        .zip(&variants)
+        .map(|(&ts, v)| row(sc, &mp, v, ts))
+        .collect::<Result<Vec<_>, AnalysisError>>()?;
     Ok(SamplingStudy {
         rows,
-        limit,
+        limit: limit(sc, &mp, periods),
         delay,
         discretization: how,
     })

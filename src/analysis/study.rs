@@ -95,9 +95,136 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
 
-/// Runs the study. `values` are element counts (mesh) or time steps (dt), in refinement
-/// order; the scenario text is parsed once per level with that override. `watch` makes
-/// one more observer for each level's run (the CLI's progress bar).
+/// A study's levels, parsed and checked, before any is run: each level runs on its own
+/// ([`Levels::run`]), in any process, and [`Levels::finish`] makes the study from their
+/// signals alone, so a study run in shards is the study run whole.
+pub struct Levels {
+    pub kind: StudyKind,
+    pub scenarios: Vec<Scenario>,
+    /// Every `strides[i]`-th step of level `i` is a common sample time (every step of the
+    /// coarsest dt).
+    pub strides: Vec<u64>,
+}
+
+/// One level's recorded signals ([`STUDY_SIGNALS`], at the common sample times) and cost.
+#[derive(Debug, Clone)]
+pub struct LevelRun {
+    pub signals: Vec<Vec<f64>>,
+    pub cost: LevelCost,
+}
+
+impl Levels {
+    /// Parses the levels. `values` are element counts (mesh) or time steps (dt), in
+    /// refinement order; the scenario text is parsed once per level with that override.
+    pub fn new(
+        text: &str,
+        source: &str,
+        name: &str,
+        kind: StudyKind,
+        values: &[f64],
+        base: &Overrides,
+    ) -> Result<Self, AnalysisError> {
+        if values.len() < 2 {
+            return Err(AnalysisError::Input(format!(
+                "a {} study needs at least 2 levels, got {}",
+                kind.name(),
+                values.len()
+            )));
+        }
+        let refines = values.windows(2).all(|w| match kind {
+            StudyKind::Mesh => w[1] > w[0],
+            StudyKind::Dt => w[1] < w[0],
+        });
+        if !refines {
+            return Err(AnalysisError::Input(format!(
+                "the levels {values:?} must refine strictly ({})",
+                match kind {
+                    StudyKind::Mesh => "increasing element counts",
+                    StudyKind::Dt => "decreasing time steps",
+                }
+            )));
+        }
+        let scenarios: Vec<Scenario> = values
+            .iter()
+            .map(|&v| {
+                let mut ov = base.clone();
+                match kind {
+                    StudyKind::Mesh => ov.elements = Some(v as i64),
+                    StudyKind::Dt => ov.dt = Some(v),
+                }
+                Scenario::parse(text, source, name, &ov)
+            })
+            .collect::<Result<_, _>>()?;
+        let coarse_dt = scenarios.iter().map(|s| s.config.dt).fold(0.0, f64::max);
+        let strides: Vec<u64> = scenarios
+            .iter()
+            .map(|s| (coarse_dt / s.config.dt).round() as u64)
+            .collect();
+        for (s, k) in scenarios.iter().zip(&strides) {
+            let err = (*k as f64 * s.config.dt - coarse_dt).abs();
+            if err > 1e-9 * coarse_dt {
+                return Err(AnalysisError::Input(format!(
+                    "time step {} does not divide the coarsest step {coarse_dt}: the levels must share their sample times",
+                    s.config.dt
+                )));
+            }
+        }
+        Ok(Self {
+            kind,
+            scenarios,
+            strides,
+        })
+    }
+
+    /// Runs level `i`, with `extra` observing it (a progress bar).
+    pub fn run(&self, i: usize, extra: &mut dyn Observer) -> Result<LevelRun, SimError> {
+        let sc = &self.scenarios[i];
+        let start = Instant::now();
+        let mut sim = sc.simulation()?;
+        let mut rec = Recorder::every(self.strides[i]);
+        let s = sim.run(&mut [&mut rec, extra])?;
+        Ok(LevelRun {
+            signals: STUDY_SIGNALS
+                .iter()
+                .map(|(_, path, _)| rec.signal(path).to_vec())
+                .collect(),
+            cost: LevelCost {
+                elements: sc.elements,
+                dt: sc.config.dt,
+                steps: s.steps,
+                wall_seconds: start.elapsed().as_secs_f64(),
+            },
+        })
+    }
+
+    /// The study from every level's run, in level order.
+    pub fn finish(&self, runs: Vec<LevelRun>) -> Study {
+        let len = runs
+            .iter()
+            .flat_map(|r| r.signals.iter().map(|s| s.len()))
+            .min()
+            .unwrap_or(0);
+        let levels: Vec<LevelCost> = runs.iter().map(|r| r.cost.clone()).collect();
+        let signals = STUDY_SIGNALS
+            .iter()
+            .enumerate()
+            .map(|(k, (sig, _, _))| {
+                let f: Vec<&[f64]> = runs.iter().map(|r| &r.signals[k][..len]).collect();
+                analyse(sig, &f, self.kind, &levels)
+            })
+            .collect();
+        Study {
+            kind: self.kind,
+            scenario: self.scenarios[0].name.clone(),
+            levels,
+            signals,
+            t_end: self.scenarios[0].config.t_end,
+        }
+    }
+}
+
+/// Runs a whole study in this process, its levels in parallel. `watch` makes one more
+/// observer for each level's run (the CLI's progress bar).
 pub fn run_study(
     text: &str,
     source: &str,
@@ -107,94 +234,12 @@ pub fn run_study(
     base: &Overrides,
     watch: &(dyn Fn() -> Box<dyn Observer> + Sync),
 ) -> Result<Study, AnalysisError> {
-    if values.len() < 2 {
-        return Err(AnalysisError::Input(format!(
-            "a {} study needs at least 2 levels, got {}",
-            kind.name(),
-            values.len()
-        )));
-    }
-    let refines = values.windows(2).all(|w| match kind {
-        StudyKind::Mesh => w[1] > w[0],
-        StudyKind::Dt => w[1] < w[0],
-    });
-    if !refines {
-        return Err(AnalysisError::Input(format!(
-            "the levels {values:?} must refine strictly ({})",
-            match kind {
-                StudyKind::Mesh => "increasing element counts",
-                StudyKind::Dt => "decreasing time steps",
-            }
-        )));
-    }
-    let scenarios: Vec<Scenario> = values
-        .iter()
-        .map(|&v| {
-            let mut ov = base.clone();
-            match kind {
-                StudyKind::Mesh => ov.elements = Some(v as i64),
-                StudyKind::Dt => ov.dt = Some(v),
-            }
-            Scenario::parse(text, source, name, &ov)
-        })
+    let levels = Levels::new(text, source, name, kind, values, base)?;
+    let runs: Vec<LevelRun> = (0..values.len())
+        .into_par_iter()
+        .map(|i| levels.run(i, watch().as_mut()))
         .collect::<Result<_, _>>()?;
-    // Common sample times: every step of the coarsest dt.
-    let coarse_dt = scenarios.iter().map(|s| s.config.dt).fold(0.0, f64::max);
-    let strides: Vec<u64> = scenarios
-        .iter()
-        .map(|s| (coarse_dt / s.config.dt).round() as u64)
-        .collect();
-    for (s, k) in scenarios.iter().zip(&strides) {
-        let err = (*k as f64 * s.config.dt - coarse_dt).abs();
-        if err > 1e-9 * coarse_dt {
-            return Err(AnalysisError::Input(format!(
-                "time step {} does not divide the coarsest step {coarse_dt}: the levels must share their sample times",
-                s.config.dt
-            )));
-        }
-    }
-    let runs: Vec<Result<(Recorder, LevelCost), SimError>> = scenarios
-        .par_iter()
-        .zip(strides.par_iter())
-        .map(|(sc, &k)| {
-            let start = Instant::now();
-            let mut sim = sc.simulation()?;
-            let mut rec = Recorder::every(k);
-            let mut extra = watch();
-            let s = sim.run(&mut [&mut rec, extra.as_mut()])?;
-            Ok((
-                rec,
-                LevelCost {
-                    elements: sc.elements,
-                    dt: sc.config.dt,
-                    steps: s.steps,
-                    wall_seconds: start.elapsed().as_secs_f64(),
-                },
-            ))
-        })
-        .collect();
-    let mut recs = Vec::new();
-    let mut levels = Vec::new();
-    for r in runs {
-        let (rec, cost) = r?;
-        recs.push(rec);
-        levels.push(cost);
-    }
-    let len = recs.iter().map(|r| r.len()).min().unwrap_or(0);
-    let signals = STUDY_SIGNALS
-        .iter()
-        .map(|(sig, path, _)| {
-            let f: Vec<&[f64]> = recs.iter().map(|r| &r.signal(path)[..len]).collect();
-            analyse(sig, &f, kind, &levels)
-        })
-        .collect();
-    Ok(Study {
-        kind,
-        scenario: scenarios[0].name.clone(),
-        levels,
-        signals,
-        t_end: scenarios[0].config.t_end,
-    })
+    Ok(levels.finish(runs))
 }
 
 fn analyse(name: &'static str, f: &[&[f64]], kind: StudyKind, levels: &[LevelCost]) -> SignalStudy {

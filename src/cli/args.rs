@@ -178,6 +178,11 @@ pub struct MonteCarloArgs {
     /// No progress bar (it shows only on a terminal, after a second).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
+    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
+    /// joins the N shard files into the study's file.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Options of `study sampling`.
@@ -201,6 +206,14 @@ pub struct SamplingArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
+    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
+    /// joins the N shard files into the study's file.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Options of `study gains`.
@@ -227,6 +240,14 @@ pub struct GainArgs {
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
+    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
+    /// joins the N shard files into the study's file.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Options of `study decay`.
@@ -247,6 +268,14 @@ pub struct DecayArgs {
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
+    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
+    /// joins the N shard files into the study's file.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Options of `study`.
@@ -276,6 +305,11 @@ pub struct StudyArgs {
     /// No progress bar (it shows only on a terminal, after a second).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
+    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
+    /// joins the N shard files into the study's file.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Options of `modes`.
@@ -370,6 +404,19 @@ pub struct ExportArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Options of `merge`.
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// The study's file to write (its PNG goes next to it, as for the study run whole).
+    pub out: PathBuf,
+    /// The shard files (`study ... --shard I/N`), all N of them, in any order.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
 }

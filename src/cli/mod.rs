@@ -69,6 +69,10 @@ pub enum Command {
         #[command(subcommand)]
         kind: StudyCommand,
     },
+    /// Join the shard files of a study run with `--shard I/N` into the study's file, equal
+    /// to the study run whole apart from wall-clock times; refuses shards of different
+    /// studies, a shard given twice and a missing one.
+    Merge(MergeArgs),
     /// The paper's truncated exact-modes model against the converged FE model: maximum
     /// errors of theta, thetadot, M0, S0, tau and M for each number of modes.
     CompareModal(CompareArgs),
@@ -103,6 +107,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Run { scenario, opts }) => run::run_scenario(Some(&scenario), &opts),
         Some(Command::Modes(args)) => modes::run(&args),
         Some(Command::Study { kind }) => study::run(&kind),
+        Some(Command::Merge(args)) => study::merge(&args),
         Some(Command::CompareModal(args)) => compare::run(&args),
         Some(Command::CompareModels(args)) => models::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),

@@ -29,11 +29,16 @@ pub struct Progress {
 impl Progress {
     /// A bar over `total_steps`, labelled `label`; off when `quiet` or not on a terminal.
     pub fn new(total_steps: u64, label: &str, quiet: bool) -> Self {
+        Self::counting(total_steps, label, "steps", quiet)
+    }
+
+    /// A bar over `total` of `units` (steps, samples, variants).
+    pub fn counting(total: u64, label: &str, units: &str, quiet: bool) -> Self {
         let enabled = !quiet && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
-        let bar = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::hidden());
-        let style = ProgressStyle::with_template(
-            "{msg} [{bar:40}] {percent:>3}%  {human_pos}/{human_len} steps  eta {eta}",
-        )
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+        let style = ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{percent:>3}}%  {{human_pos}}/{{human_len}} {units}  eta {{eta}}"
+        ))
         .expect("a valid template")
         .progress_chars("=> ");
         bar.set_style(style);

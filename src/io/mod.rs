@@ -5,6 +5,7 @@
 mod hdf5_writer;
 mod reader;
 pub mod sidecar;
+pub mod shards;
 mod tables;
 
 pub use hdf5_writer::{Hdf5Writer, OutputError};

@@ -114,7 +114,7 @@ pub enum ScenarioError {
 }
 
 /// Command-line overrides of scenario keys.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Overrides {
     pub elements: Option<i64>,
     pub dt: Option<f64>,
