@@ -18,7 +18,11 @@ fn contents(path: &Path, skip: &[&str]) -> Vec<(String, Vec<u64>, String)> {
             }
             if let Ok(ds) = g.dataset(&name) {
                 let v: Vec<f64> = ds.read_raw().unwrap();
-                out.push((p.clone(), v.iter().map(|x| x.to_bits()).collect(), attrs(&ds)));
+                out.push((
+                    p.clone(),
+                    v.iter().map(|x| x.to_bits()).collect(),
+                    attrs(&ds),
+                ));
             } else {
                 let sub = g.group(&name).unwrap();
                 out.push((p.clone(), vec![], attrs(&sub)));
@@ -36,7 +40,10 @@ fn contents(path: &Path, skip: &[&str]) -> Vec<(String, Vec<u64>, String)> {
                 let v = a
                     .read_scalar::<hdf5::types::VarLenUnicode>()
                     .map(|s| s.to_string())
-                    .or_else(|_| a.read_scalar::<f64>().map(|x| format!("{:016x}", x.to_bits())))
+                    .or_else(|_| {
+                        a.read_scalar::<f64>()
+                            .map(|x| format!("{:016x}", x.to_bits()))
+                    })
                     .unwrap();
                 format!("{n}={v};")
             })
@@ -88,7 +95,10 @@ fn whole_equals_merged(dir: &Path, name: &str, args: &[&str], n: usize, skip: &[
     if png.exists() {
         let merged_png = dir.join(format!("{name}-merged.png"));
         if skip.is_empty() {
-            assert_eq!(std::fs::read(png).unwrap(), std::fs::read(merged_png).unwrap());
+            assert_eq!(
+                std::fs::read(png).unwrap(),
+                std::fs::read(merged_png).unwrap()
+            );
         } else {
             assert!(merged_png.exists());
         }
@@ -102,8 +112,17 @@ fn every_study_merged_from_shards_equals_the_study_run_whole() {
     let (pd, mc) = (scenario("fig4_pd.toml"), scenario("fig4_montecarlo.toml"));
     let (filt, sampled) = (scenario("fig5_filter.toml"), scenario("fig4_sampled.toml"));
     let mc_args = [
-        "study", "montecarlo", &mc, "--samples", "30", "--seed", "11", "--elements", "8",
-        "--t-end", "2",
+        "study",
+        "montecarlo",
+        &mc,
+        "--samples",
+        "30",
+        "--seed",
+        "11",
+        "--elements",
+        "8",
+        "--t-end",
+        "2",
     ];
     // More shards than fit evenly, and the Monte Carlo's file to the byte.
     whole_equals_merged(d, "mc", &mc_args, 4, &[]);
@@ -114,20 +133,51 @@ fn every_study_merged_from_shards_equals_the_study_run_whole() {
     let mesh = ["study", "mesh", &pd, "--elements", "4,8,16", "--t-end", "1"];
     whole_equals_merged(d, "mesh", &mesh, 2, &["/cost"]);
     let dt = [
-        "study", "dt", &pd, "--dt", "0.004,0.002,0.001", "--elements", "8", "--t-end", "1",
+        "study",
+        "dt",
+        &pd,
+        "--dt",
+        "0.004,0.002,0.001",
+        "--elements",
+        "8",
+        "--t-end",
+        "1",
     ];
     whole_equals_merged(d, "dt", &dt, 3, &["/cost"]);
     let gains = [
-        "study", "gains", &pd, "--key", "k", "--values", "0.3,0.55,1", "--elements", "8",
-        "--t-end", "2",
+        "study",
+        "gains",
+        &pd,
+        "--key",
+        "k",
+        "--values",
+        "0.3,0.55,1",
+        "--elements",
+        "8",
+        "--t-end",
+        "2",
     ];
     whole_equals_merged(d, "gains", &gains, 2, &[]);
     let decay = [
-        "study", "decay", &pd, &filt, "--elements", "8", "--t-end", "2",
+        "study",
+        "decay",
+        &pd,
+        &filt,
+        "--elements",
+        "8",
+        "--t-end",
+        "2",
     ];
     whole_equals_merged(d, "decay", &decay, 2, &[]);
     let sampling = [
-        "study", "sampling", &sampled, "--periods", "0.01,0.02", "--elements", "8", "--t-end",
+        "study",
+        "sampling",
+        &sampled,
+        "--periods",
+        "0.01,0.02",
+        "--elements",
+        "8",
+        "--t-end",
         "2",
     ];
     whole_equals_merged(d, "sampling", &sampling, 3, &[]);
@@ -140,8 +190,22 @@ fn mc_shard(dir: &Path, seed: &str, spec: &str, out: &str) {
     succeeded(&slewlab(
         dir,
         &[
-            "study", "montecarlo", &mc, "--samples", "6", "--seed", seed, "--elements", "4",
-            "--t-end", "0.5", "--shard", spec, "--out", out, "-q",
+            "study",
+            "montecarlo",
+            &mc,
+            "--samples",
+            "6",
+            "--seed",
+            seed,
+            "--elements",
+            "4",
+            "--t-end",
+            "0.5",
+            "--shard",
+            spec,
+            "--out",
+            out,
+            "-q",
         ],
     ));
 }
@@ -167,7 +231,10 @@ fn merge_refuses_other_studies_duplicates_and_missing_shards() {
         assert!(!d.join("out.h5").exists());
     };
     refused(&["a0.h5", "a1.h5"], &["missing: 2/3"]);
-    refused(&["a0.h5", "a1.h5", "a1.h5", "a2.h5"], &["1/3 is given twice"]);
+    refused(
+        &["a0.h5", "a1.h5", "a1.h5", "a2.h5"],
+        &["1/3 is given twice"],
+    );
     refused(
         &["a0.h5", "a1.h5", "b2.h5"],
         &["b2.h5", "a0.h5", "they differ in seed"],
@@ -179,13 +246,26 @@ fn merge_refuses_other_studies_duplicates_and_missing_shards() {
     // An existing output is not clobbered without --force.
     let r = slewlab(d, &["merge", "out.h5", "a2.h5", "a0.h5", "a1.h5"]);
     assert_eq!(r.status.code(), Some(2));
-    succeeded(&slewlab(d, &["merge", "out.h5", "a2.h5", "a0.h5", "a1.h5", "--force"]));
+    succeeded(&slewlab(
+        d,
+        &["merge", "out.h5", "a2.h5", "a0.h5", "a1.h5", "--force"],
+    ));
     // A bad --shard is named before any work.
     let mc = scenario("fig4_montecarlo.toml");
     for bad in ["3/3", "x", "1/0"] {
         let r = slewlab(
             d,
-            &["study", "montecarlo", &mc, "--samples", "2", "--seed", "1", "--shard", bad],
+            &[
+                "study",
+                "montecarlo",
+                &mc,
+                "--samples",
+                "2",
+                "--seed",
+                "1",
+                "--shard",
+                bad,
+            ],
         );
         let err = String::from_utf8_lossy(&r.stderr).to_string();
         assert_eq!(r.status.code(), Some(2), "{err}");
@@ -203,22 +283,37 @@ fn an_interrupted_study_resumes_from_its_journal_to_the_bit() {
     let mc = scenario("fig4_montecarlo.toml");
     let args = |out: &'static str| -> Vec<String> {
         [
-            "study", "montecarlo", &mc, "--samples", "200", "--seed", "3", "--elements", "16",
-            "--t-end", "5", "--out", out, "-q",
+            "study",
+            "montecarlo",
+            &mc,
+            "--samples",
+            "200",
+            "--seed",
+            "3",
+            "--elements",
+            "16",
+            "--t-end",
+            "5",
+            "--out",
+            out,
+            "-q",
         ]
         .iter()
         .map(|s| s.to_string())
         .collect()
     };
     let whole = args("whole.h5");
-    succeeded(&slewlab(d, &whole.iter().map(|s| s.as_str()).collect::<Vec<_>>()));
+    succeeded(&slewlab(
+        d,
+        &whole.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+    ));
     let journal = d.join("cut.h5.journal");
     let lines = || {
         std::fs::read_to_string(&journal)
             .map(|t| t.lines().count())
             .unwrap_or(0)
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
         .args(args("cut.h5"))
         .current_dir(d)
         .stdout(Stdio::null())
@@ -238,14 +333,23 @@ fn an_interrupted_study_resumes_from_its_journal_to_the_bit() {
     assert!(!d.join("cut.h5").exists());
     let kept = lines() - 1;
     assert!((5..200).contains(&kept), "{kept} samples in the journal");
-    let again = slewlab(d, &args("cut.h5").iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    let again = slewlab(
+        d,
+        &args("cut.h5")
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>(),
+    );
     let note = String::from_utf8_lossy(&again.stderr).to_string();
     succeeded(&again);
     assert!(
         note.contains(&format!("resuming: {kept} of the 200 variants")),
         "{note}"
     );
-    assert!(!journal.exists(), "the journal goes once the file is complete");
+    assert!(
+        !journal.exists(),
+        "the journal goes once the file is complete"
+    );
     assert_eq!(
         std::fs::read(d.join("whole.h5")).unwrap(),
         std::fs::read(d.join("cut.h5")).unwrap()

@@ -4,8 +4,8 @@
 
 mod hdf5_writer;
 mod reader;
-pub mod sidecar;
 pub mod shards;
+pub mod sidecar;
 mod tables;
 
 pub use hdf5_writer::{Hdf5Writer, OutputError};

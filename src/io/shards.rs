@@ -264,7 +264,8 @@ pub fn read_shard(path: &Path) -> Result<ShardFile, ReadError> {
         variants: root
             .attr("variants")
             .and_then(|a| a.read_scalar::<f64>())
-            .map_err(|_| kind("it has no root attribute `variants`".into()))? as u64,
+            .map_err(|_| kind("it has no root attribute `variants`".into()))?
+            as u64,
     };
     let mut records = Vec::new();
     let bad = |e: hdf5::Error| kind(format!("its variants cannot be read: {}", hdf5_reason(&e)));
@@ -276,7 +277,10 @@ pub fn read_shard(path: &Path) -> Result<ShardFile, ReadError> {
         let v = g.group(&name).map_err(bad)?;
         let mut r = Record::new(index);
         for ds in v.member_names().map_err(bad)? {
-            let x = v.dataset(&ds).and_then(|d| d.read_raw::<f64>()).map_err(bad)?;
+            let x = v
+                .dataset(&ds)
+                .and_then(|d| d.read_raw::<f64>())
+                .map_err(bad)?;
             r.nums.insert(ds.replace(':', "/"), x);
         }
         for a in v.attr_names().map_err(bad)? {
@@ -436,9 +440,12 @@ mod tests {
 
     fn record(i: u64) -> Record {
         let mut r = Record::new(i);
-        r.put("x", vec![0.1 * i as f64, f64::NAN, -0.0, f64::INFINITY, 1e-310])
-            .put1("cost/y", std::f64::consts::PI)
-            .text("why", "a \"quoted\"\nline");
+        r.put(
+            "x",
+            vec![0.1 * i as f64, f64::NAN, -0.0, f64::INFINITY, 1e-310],
+        )
+        .put1("cost/y", std::f64::consts::PI)
+        .text("why", "a \"quoted\"\nline");
         r
     }
 
@@ -506,7 +513,10 @@ mod tests {
         let recs = vec![record(2), record(6)];
         write_shard(&p, false, &meta, shard, &recs).unwrap();
         let s = read_shard(&p).unwrap();
-        assert_eq!((s.meta.clone(), s.shard, s.id.clone()), (meta.clone(), shard, meta.id()));
+        assert_eq!(
+            (s.meta.clone(), s.shard, s.id.clone()),
+            (meta.clone(), shard, meta.id())
+        );
         assert!(s.records.iter().zip(&recs).all(|(a, b)| same(a, b)));
         assert!(matches!(
             write_shard(&p, false, &meta, shard, &recs),

@@ -144,18 +144,16 @@ impl Def for Convergence {
             rec.put(name, s);
         }
         let c = &r.cost;
-        for (k, x) in COST.iter().zip([c.elements as f64, c.dt, c.steps as f64, c.wall_seconds]) {
+        for (k, x) in COST
+            .iter()
+            .zip([c.elements as f64, c.dt, c.steps as f64, c.wall_seconds])
+        {
             rec.put1(&format!("cost/{k}"), x);
         }
         Ok(rec)
     }
 
-    fn assemble(
-        &self,
-        records: &[Record],
-        out: &Path,
-        png: Option<&Path>,
-    ) -> Result<(), CliError> {
+    fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>) -> Result<(), CliError> {
         let runs = records
             .iter()
             .map(|r| LevelRun {

@@ -79,8 +79,7 @@ pub(super) trait Def: Sync {
     fn run(&self, v: u64, progress: &Progress) -> Result<Record, CliError>;
     /// Prints the study's table and writes its file (and PNG) from all its records, in
     /// variant order.
-    fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>)
-        -> Result<(), CliError>;
+    fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>) -> Result<(), CliError>;
 }
 
 /// The options every study shares.

@@ -120,12 +120,7 @@ impl Def for MonteCarlo {
         Ok(to_record(&s))
     }
 
-    fn assemble(
-        &self,
-        records: &[Record],
-        out: &Path,
-        png: Option<&Path>,
-    ) -> Result<(), CliError> {
+    fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>) -> Result<(), CliError> {
         let base = &self.base;
         let samples: Vec<Sample> = records.iter().map(from_record).collect();
         println!(

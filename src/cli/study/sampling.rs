@@ -106,12 +106,7 @@ impl Def for Sampling {
         Ok(rec)
     }
 
-    fn assemble(
-        &self,
-        records: &[Record],
-        out: &Path,
-        png: Option<&Path>,
-    ) -> Result<(), CliError> {
+    fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>) -> Result<(), CliError> {
         let (scan, rows) = records.split_first().expect("the scan and the periods");
         let (delay, how) = settings(&self.sc);
         let sc = &self.sc;

@@ -232,7 +232,9 @@ impl Def for Decays {
 
     fn run(&self, v: u64, _: &Progress) -> Result<Record, CliError> {
         let d = decay(&self.scenarios[v as usize])?;
-        let flex = d.first_flexible.unwrap_or(nalgebra::Complex::new(f64::NAN, f64::NAN));
+        let flex = d
+            .first_flexible
+            .unwrap_or(nalgebra::Complex::new(f64::NAN, f64::NAN));
         let mut rec = Record::new(v);
         rec.text("kind", d.kind)
             .put1("fitted_rate", d.fitted_rate)
