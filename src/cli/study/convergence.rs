@@ -2,7 +2,7 @@
 //! signals at the common sample times and its cost; the errors, orders and floor are made
 //! from all of them at assembly ([`crate::analysis::study::Levels::finish`]).
 
-use super::{execute, list, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, list, plan_text, sources_text, Common, Def, Named};
 use crate::analysis::study::{LevelCost, LevelRun, Levels, StudyKind, STUDY_SIGNALS};
 use crate::cli::args::StudyArgs;
 use crate::cli::input::{load, CliError};

@@ -2,7 +2,7 @@
 //! that they are one study's (the same study id: version, kind, options and scenario text),
 //! that every shard is there once, and that each holds exactly its slice.
 
-use super::from_plan;
+use super::plans::from_plan;
 use crate::cli::args::MergeArgs;
 use crate::cli::input::{png_beside, CliError};
 use crate::io::shards::{read_shard, ShardFile};

@@ -2,115 +2,25 @@
 //! HDF5 files and PNGs of the studies in [`crate::analysis`], run whole, in shards, or
 //! resumed.
 //!
-//! Every study is a list of variants ([`Def`]): a level, a gain value, a scenario, a period
-//! or a sample. The driver ([`execute`]) runs the variants of its slice in parallel, appends
-//! each finished one to the journal beside the output ([`crate::io::shards::Journal`]), and
-//! then either writes a shard file (`--shard I/N`) or assembles the study's file from the
-//! records. `merge` assembles the same file from the shard files, with the same code, so a
+//! Every study is a list of variants (`driver::Def`): a level, a gain value, a scenario, a
+//! period or a sample. The driver (`driver::execute`) runs the variants of its slice in
+//! parallel, appends each finished one to the journal beside the output
+//! ([`crate::io::shards::Journal`]), and then either writes a shard file (`--shard I/N`) or
+//! assembles the study's file from the records. `merge` assembles the same file from the shard files, with the same code, so a
 //! merged study equals the study run whole, bit for bit, apart from its wall-clock times.
 
 mod convergence;
+mod driver;
 mod merge;
 mod montecarlo;
+mod plans;
 mod sampling;
 mod sweeps;
 
 pub use merge::merge;
 
 use super::args::StudyCommand;
-use super::input::{png_beside, CliError};
-use super::progress::Progress;
-use crate::io::shards::{write_shard, Journal, JournalError, Record, Shard, StudyMeta};
-use crate::io::OutputError;
-use rayon::prelude::*;
-use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-
-impl From<JournalError> for CliError {
-    fn from(e: JournalError) -> Self {
-        match e {
-            JournalError::Other { .. } | JournalError::Create { .. } => {
-                CliError::Input(e.to_string())
-            }
-            JournalError::Io { .. } => CliError::Run(e.to_string()),
-        }
-    }
-}
-
-/// A scenario as a study plan holds it: its name and its whole text, so `merge` can
-/// rebuild the study from a shard file alone.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub(super) struct Named {
-    pub name: String,
-    pub text: String,
-}
-
-impl Named {
-    fn of(sc: &crate::scenario::Scenario) -> Self {
-        Self {
-            name: sc.name.clone(),
-            text: sc.text.clone(),
-        }
-    }
-}
-
-/// A study as a list of variants.
-pub(super) trait Def: Sync {
-    /// What identifies it; `plan` is the JSON its `from_plan` reads back.
-    fn meta(&self) -> &StudyMeta;
-    /// The output's default name.
-    fn default_out(&self) -> PathBuf;
-    /// Whether its output has a PNG beside it.
-    fn has_png(&self) -> bool {
-        true
-    }
-    /// Whether the progress bar counts time steps, which a variant's run ticks itself
-    /// (through `Progress::ticker`), rather than finished variants.
-    fn counts_steps(&self) -> bool {
-        false
-    }
-    /// Variant `v`'s share of the bar: its steps, or 1.
-    fn weight(&self, _v: u64) -> u64 {
-        1
-    }
-    /// Runs variant `v`.
-    fn run(&self, v: u64, progress: &Progress) -> Result<Record, CliError>;
-    /// Prints the study's table and writes its file (and PNG) from all its records, in
-    /// variant order.
-    fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>) -> Result<(), CliError>;
-}
-
-/// The options every study shares.
-pub(super) struct Common {
-    pub out: Option<PathBuf>,
-    pub force: bool,
-    pub quiet: bool,
-    /// `--shard`, checked; `None` runs the whole study.
-    pub shard: Option<Shard>,
-}
-
-impl Common {
-    /// The options, with `--shard` checked before any work.
-    pub fn new(
-        out: &Option<PathBuf>,
-        force: bool,
-        quiet: bool,
-        shard: &Option<String>,
-    ) -> Result<Self, CliError> {
-        Ok(Self {
-            out: out.clone(),
-            force,
-            quiet,
-            shard: shard
-                .as_deref()
-                .map(Shard::parse)
-                .transpose()
-                .map_err(CliError::Input)?,
-        })
-    }
-}
+use super::input::CliError;
 
 pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
     match cmd {
@@ -121,173 +31,4 @@ pub fn run(cmd: &StudyCommand) -> Result<(), CliError> {
         StudyCommand::Sampling(a) => sampling::run(a),
         StudyCommand::Montecarlo(a) => montecarlo::run(a),
     }
-}
-
-/// The study of a shard file's `kind` and `plan`.
-pub(super) fn from_plan(meta: &StudyMeta) -> Result<Box<dyn Def>, CliError> {
-    use crate::analysis::study::StudyKind;
-    let plan = &meta.plan;
-    let sources: Vec<String> = meta.sources.lines().map(str::to_string).collect();
-    Ok(match meta.kind.as_str() {
-        "mesh" => Box::new(convergence::Convergence::from_plan(
-            StudyKind::Mesh,
-            json(plan)?,
-            &sources,
-        )?),
-        "dt" => Box::new(convergence::Convergence::from_plan(
-            StudyKind::Dt,
-            json(plan)?,
-            &sources,
-        )?),
-        "gains" => Box::new(sweeps::Gains::from_plan(json(plan)?, &sources)?),
-        "decay" => Box::new(sweeps::Decays::from_plan(json(plan)?, &sources)?),
-        "sampling" => Box::new(sampling::Sampling::from_plan(json(plan)?, &sources)?),
-        "montecarlo" => Box::new(montecarlo::MonteCarlo::from_plan(json(plan)?, &sources)?),
-        k => {
-            return Err(CliError::Input(format!(
-                "`shard_of` = {k}: not a study this slewlab knows"
-            )))
-        }
-    })
-}
-
-fn json<T: serde::de::DeserializeOwned>(plan: &str) -> Result<T, CliError> {
-    serde_json::from_str(plan)
-        .map_err(|e| CliError::Input(format!("a shard file's `plan` cannot be read: {e}")))
-}
-
-/// `NAME.h5` as the shard file `NAME.shard-I-of-N.h5`.
-fn shard_name(out: &Path, shard: Shard) -> PathBuf {
-    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("study");
-    out.with_file_name(format!(
-        "{stem}.shard-{}-of-{}.h5",
-        shard.index, shard.count
-    ))
-}
-
-/// Runs a study's slice (the whole study without `--shard`): the variants its journal does
-/// not hold, in parallel, each appended to the journal as it finishes; then the shard file,
-/// or the study's file.
-pub(super) fn execute(def: &dyn Def, c: Common) -> Result<(), CliError> {
-    let meta = def.meta();
-    let shard = c.shard.unwrap_or(Shard::WHOLE);
-    let sharded = c.shard.is_some();
-    let out = match c.out {
-        Some(o) => o,
-        None if sharded => shard_name(&def.default_out(), shard),
-        None => def.default_out(),
-    };
-    if out.exists() && !c.force {
-        return Err(OutputError::Exists(out).into());
-    }
-    let png = if !sharded && def.has_png() {
-        Some(png_beside(&out, c.force)?)
-    } else {
-        None
-    };
-    let (journal, mut records) = Journal::open(&out, meta, shard, c.force)?;
-    let mine = shard.variants(meta.variants);
-    if !records.is_empty() {
-        eprintln!(
-            "resuming: {} of the {} variants{} already finished in {}",
-            records.len(),
-            mine.len(),
-            if sharded {
-                format!(" of shard {shard}")
-            } else {
-                String::new()
-            },
-            journal.path().display()
-        );
-    }
-    let done: BTreeSet<u64> = records.iter().map(|r| r.index).collect();
-    let todo: Vec<u64> = mine.into_iter().filter(|v| !done.contains(v)).collect();
-    let total = todo.iter().map(|&v| def.weight(v)).sum();
-    let label = format!(
-        "study {}{}",
-        meta.kind,
-        if sharded {
-            format!(" shard {shard}")
-        } else {
-            String::new()
-        }
-    );
-    let units = if def.counts_steps() {
-        "steps"
-    } else {
-        "variants"
-    };
-    let progress = Progress::counting(total, &label, units, c.quiet);
-    let stop = stop_on_signals()?;
-    let fresh = todo
-        .par_iter()
-        .map(|&v| {
-            if stop.load(Ordering::Relaxed) {
-                return Err(CliError::Interrupted(format!(
-                    "interrupted: the finished variants are in {}; run the same command again to go on from there",
-                    journal.path().display()
-                )));
-            }
-            let r = def.run(v, &progress)?;
-            if !def.counts_steps() {
-                progress.inc(1);
-            }
-            journal.append(&r)?;
-            Ok(r)
-        })
-        .collect::<Result<Vec<Record>, CliError>>();
-    progress.finish();
-    records.extend(fresh?);
-    records.sort_by_key(|r| r.index);
-    if sharded {
-        let p = write_shard(&out, c.force, meta, shard, &records)?;
-        println!(
-            "wrote shard {shard} of {} study {} ({} of its {} variants) to {}; merge all {} with `slewlab merge OUT.h5 SHARD.h5...`",
-            meta.kind,
-            meta.id(),
-            records.len(),
-            meta.variants,
-            p.display(),
-            shard.count
-        );
-    } else {
-        def.assemble(&records, &out, png.as_deref())?;
-    }
-    journal.remove();
-    Ok(())
-}
-
-/// SIGINT and SIGTERM (Slurm's time limit) stop new variants from starting; those running
-/// finish into the journal. A second signal ends the process at once.
-fn stop_on_signals() -> Result<Arc<AtomicBool>, CliError> {
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))
-            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
-            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
-    }
-    Ok(stop)
-}
-
-pub(super) fn list(key: &str, text: &str) -> Result<Vec<f64>, CliError> {
-    text.split(',')
-        .map(|v| {
-            v.trim().parse::<f64>().map_err(|_| {
-                CliError::Input(format!(
-                    "`{key}` = {text}: `{}` is not a number (give a comma-separated list)",
-                    v.trim()
-                ))
-            })
-        })
-        .collect()
-}
-
-/// The plan's JSON (field order is the struct's, so it is canonical).
-pub(super) fn plan_text<T: serde::Serialize>(plan: &T) -> String {
-    serde_json::to_string(plan).expect("a plan serializes")
-}
-
-/// The sources as `meta.sources` keeps them, a line each.
-pub(super) fn sources_text(sources: &[String]) -> String {
-    sources.join("\n")
 }

@@ -1,7 +1,7 @@
 //! `study montecarlo`: a variant per sample. Sample `i` draws from stream `i` of the seed,
 //! so which shard or thread runs it does not change it.
 
-use super::{execute, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, plan_text, sources_text, Common, Def, Named};
 use crate::analysis::montecarlo::{metric, sample, summarize, Sample, SampleRun, METRICS};
 use crate::cli::args::MonteCarloArgs;
 use crate::cli::input::{load, CliError};

@@ -1,7 +1,7 @@
 //! `study sampling`: variant 0 is the scan for the largest stable period, variants 1 to P
 //! the periods, each an exact spectral radius and a simulation.
 
-use super::{execute, list, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, list, plan_text, sources_text, Common, Def, Named};
 use crate::analysis::sampled::{limit, modal_plant, row, settings, variant, ModalPlant};
 use crate::cli::args::SamplingArgs;
 use crate::cli::input::{load, CliError};

@@ -1,7 +1,7 @@
 //! `study gains` (a variant per value of the swept law key) and `study decay` (a variant
 //! per scenario file).
 
-use super::{execute, list, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, list, plan_text, sources_text, Common, Def, Named};
 use crate::analysis::decay::decay;
 use crate::analysis::gains::{run_variant, variants};
 use crate::cli::args::{DecayArgs, GainArgs};
