@@ -274,14 +274,14 @@ fn merge_refuses_other_studies_duplicates_and_missing_shards() {
     }
 }
 
-/// SIGINT once the journal holds a few samples; the re-run skips them and the file equals
-/// the uninterrupted study's to the byte.
+/// SIGINT, then SIGKILL, once the journal holds a few samples; each re-run skips what its
+/// journal holds and its file equals the uninterrupted study's to the byte.
 #[test]
 fn an_interrupted_study_resumes_from_its_journal_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let mc = scenario("fig4_montecarlo.toml");
-    let args = |out: &'static str| -> Vec<String> {
+    let args = |out: &str| -> Vec<String> {
         [
             "study",
             "montecarlo",
@@ -302,56 +302,63 @@ fn an_interrupted_study_resumes_from_its_journal_to_the_bit() {
         .map(|s| s.to_string())
         .collect()
     };
-    let whole = args("whole.h5");
-    succeeded(&slewlab(
-        d,
-        &whole.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
-    ));
-    let journal = d.join("cut.h5.journal");
-    let lines = || {
-        std::fs::read_to_string(&journal)
-            .map(|t| t.lines().count())
-            .unwrap_or(0)
-    };
-    let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args(args("cut.h5"))
-        .current_dir(d)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = std::time::Instant::now();
-    while lines() < 6 && start.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(5));
+    let run = |out: &str| slewlab(d, &args(out).iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    succeeded(&run("whole.h5"));
+    let whole = std::fs::read(d.join("whole.h5")).unwrap();
+    for sig in ["INT", "KILL"] {
+        let out = format!("cut-{sig}.h5");
+        let journal = d.join(format!("{out}.journal"));
+        let lines = || {
+            std::fs::read_to_string(&journal)
+                .map(|t| t.lines().count())
+                .unwrap_or(0)
+        };
+        let child = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+            .args(args(&out))
+            .current_dir(d)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        while lines() < 6 && start.elapsed().as_secs() < 60 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let pid = child.id().to_string();
+        Command::new("kill")
+            .args([&format!("-{sig}"), &pid])
+            .status()
+            .unwrap();
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        if sig == "INT" {
+            // The running samples finish into the journal; the process says where it is.
+            assert_eq!(o.status.code(), Some(130), "{err}");
+            assert!(err.contains(&format!("{out}.journal")), "{err}");
+        }
+        assert!(!d.join(&out).exists(), "{sig}: no output from a cut study");
+        let held = lines() - 1;
+        let again = run(&out);
+        let note = String::from_utf8_lossy(&again.stderr).to_string();
+        succeeded(&again);
+        // After SIGKILL the last line may be torn, and is dropped.
+        let kept: usize = note
+            .split("resuming: ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|k| k.parse().ok())
+            .unwrap_or_else(|| panic!("{sig}: no resume note: {note}"));
+        assert!(
+            (5..200).contains(&kept) && (held - 1..=held).contains(&kept),
+            "{sig}: resumed {kept} of the {held} lines of the journal"
+        );
+        assert!(
+            !journal.exists(),
+            "the journal goes once the file is complete"
+        );
+        assert!(
+            std::fs::read(d.join(&out)).unwrap() == whole,
+            "{sig}: the resumed file differs"
+        );
     }
-    let pid = child.id().to_string();
-    Command::new("kill").args(["-INT", &pid]).status().unwrap();
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(err.contains("cut.h5.journal"), "{err}");
-    assert!(!d.join("cut.h5").exists());
-    let kept = lines() - 1;
-    assert!((5..200).contains(&kept), "{kept} samples in the journal");
-    let again = slewlab(
-        d,
-        &args("cut.h5")
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>(),
-    );
-    let note = String::from_utf8_lossy(&again.stderr).to_string();
-    succeeded(&again);
-    assert!(
-        note.contains(&format!("resuming: {kept} of the 200 variants")),
-        "{note}"
-    );
-    assert!(
-        !journal.exists(),
-        "the journal goes once the file is complete"
-    );
-    assert_eq!(
-        std::fs::read(d.join("whole.h5")).unwrap(),
-        std::fs::read(d.join("cut.h5")).unwrap()
-    );
 }
