@@ -1,4 +1,6 @@
-//! Convergence studies: one scenario at several meshes or time steps, run in parallel.
+//! Convergence studies: one scenario at several meshes or time steps. Each level runs on
+//! its own ([`Levels::run`]: in parallel, or in shards by the CLI's study driver), and the
+//! study is made from their signals ([`Levels::finish`]).
 //!
 //! The floor comes first: it is where the differences between consecutive levels stop
 //! falling at the order they had (they fall at less than half the best order seen so far,
@@ -13,7 +15,6 @@ use super::AnalysisError;
 use crate::scenario::{Overrides, Scenario};
 use crate::sim::record::Recorder;
 use crate::sim::{Observer, SimError};
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// What is refined.
@@ -221,25 +222,6 @@ impl Levels {
             t_end: self.scenarios[0].config.t_end,
         }
     }
-}
-
-/// Runs a whole study in this process, its levels in parallel. `watch` makes one more
-/// observer for each level's run (the CLI's progress bar).
-pub fn run_study(
-    text: &str,
-    source: &str,
-    name: &str,
-    kind: StudyKind,
-    values: &[f64],
-    base: &Overrides,
-    watch: &(dyn Fn() -> Box<dyn Observer> + Sync),
-) -> Result<Study, AnalysisError> {
-    let levels = Levels::new(text, source, name, kind, values, base)?;
-    let runs: Vec<LevelRun> = (0..values.len())
-        .into_par_iter()
-        .map(|i| levels.run(i, watch().as_mut()))
-        .collect::<Result<_, _>>()?;
-    Ok(levels.finish(runs))
 }
 
 fn analyse(name: &'static str, f: &[&[f64]], kind: StudyKind, levels: &[LevelCost]) -> SignalStudy {

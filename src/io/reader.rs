@@ -40,17 +40,22 @@ pub struct H5File {
     file: hdf5::File,
 }
 
+/// Opens an HDF5 file read-only; a missing file or one that is not HDF5 is named.
+pub(crate) fn open_read(path: &Path) -> Result<hdf5::File, ReadError> {
+    hdf5::File::open(path).map_err(|e| ReadError::Open {
+        path: path.to_path_buf(),
+        reason: if path.exists() {
+            hdf5_reason(&e)
+        } else {
+            "no such file".into()
+        },
+    })
+}
+
 impl H5File {
     /// Opens `path` read-only and checks that slewlab wrote it.
     pub fn open(path: &Path) -> Result<Self, ReadError> {
-        let file = hdf5::File::open(path).map_err(|e| ReadError::Open {
-            path: path.to_path_buf(),
-            reason: if path.exists() {
-                hdf5_reason(&e)
-            } else {
-                "no such file".into()
-            },
-        })?;
+        let file = open_read(path)?;
         let f = Self {
             path: path.to_path_buf(),
             file,

@@ -8,7 +8,7 @@
 //! HDF5 stores f64 as it is, and the journal writes each as the hex of its bits.
 
 use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr, OutputError};
-use super::reader::ReadError;
+use super::reader::{open_read, ReadError};
 use hdf5::types::VarLenUnicode;
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
@@ -231,14 +231,7 @@ pub fn write_shard(
 
 /// Reads a shard file; one that is not HDF5, or not a slewlab shard, is named as such.
 pub fn read_shard(path: &Path) -> Result<ShardFile, ReadError> {
-    let file = hdf5::File::open(path).map_err(|e| ReadError::Open {
-        path: path.to_path_buf(),
-        reason: if path.exists() {
-            hdf5_reason(&e)
-        } else {
-            "no such file".into()
-        },
-    })?;
+    let file = open_read(path)?;
     let kind = |reason: String| ReadError::Kind {
         path: path.to_path_buf(),
         what: "shard file",
