@@ -94,8 +94,16 @@ pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
             )));
         }
     }
+    if first.version != env!("CARGO_PKG_VERSION") {
+        return Err(CliError::Input(format!(
+            "{} was written by slewlab {}, this is slewlab {}: merge with the slewlab that ran the shards",
+            first.path.display(),
+            first.version,
+            env!("CARGO_PKG_VERSION")
+        )));
+    }
     let def = from_plan(&first.meta)?;
-    if def.meta().plan != first.meta.plan {
+    if def.meta().plan != first.meta.plan || def.meta().id() != first.id {
         return Err(CliError::Run(format!(
             "the plan of {} does not read back to itself; this slewlab cannot rebuild its study",
             first.path.display()
@@ -118,7 +126,7 @@ pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
     def.assemble(&records, &a.out, png.as_deref())
 }
 
-/// Which of two plans' entries differ, as ` (they differ in seed, samples)`.
+/// Which of two plans' entries differ, as `; they differ in seed, samples`.
 fn differences(a: &str, b: &str) -> String {
     let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) =
         (serde_json::from_str(a), serde_json::from_str(b))
