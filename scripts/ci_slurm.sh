@@ -51,7 +51,7 @@ chmod 400 "$t/munge/munge.key"
 munged --force --socket="$t/munge/socket" --key-file="$t/munge/munge.key" \
   --pid-file="$t/munged.pid" --log-file="$t/munged.log" --seed-file="$t/munge/seed"
 
-host=$(hostname -s)
+host=$(uname -n | cut -d. -f1)
 node=$(slurmd -C | head -1 | sed -E 's/^NodeName=[^ ]+ //')
 cat >"$t/slurm.conf" <<EOF
 ClusterName=slewlab-ci
