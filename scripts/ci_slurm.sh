@@ -4,7 +4,8 @@
 # 1000-sample Monte Carlo of fig4 (EI and eta +-10%, I_r +-5%) as a 4-task job array plus
 # the dependent merge job (scripts/slurm/submit.sh), and the merged file checked against
 # the same study run whole: byte for byte (the Monte Carlo's file holds no wall times).
-# The daemons it started are stopped by their pid files, whatever happens.
+# Then a task cancelled part-way and submitted again resumes from its journal, and the merge
+# is checked again. The daemons it started are stopped by their pid files, whatever happens.
 #
 #   scripts/ci_slurm.sh [SLEWLAB_BINARY] [SAMPLES]
 #
@@ -117,6 +118,41 @@ cmp merged.h5 whole.h5 || fail "the merged file differs from the unsharded run"
 cmp merged.png whole.png || fail "the merged PNG differs from the unsharded run's"
 grep -h "^ran\|most sensitive" whole.out
 echo "ci_slurm.sh: $samples samples as 4 Slurm array tasks and a merge job: merged.h5 equals the unsharded run byte for byte"
+
+# A task cancelled part-way (scancel sends SIGTERM, as a time limit does) and submitted again
+# alone, as scripts/slurm/README.md says, resumes from its journal.
+wait_jobs() {
+  for _ in $(seq 600); do
+    [ -z "$(squeue -h -j "$1" 2>/dev/null)" ] && return 0
+    sleep 0.5
+  done
+  fail "job $1 still queued after 300 s"
+}
+small=(study montecarlo "$sc" --samples 200 --seed 21)
+"$bin" "${small[@]}" --out whole2.h5 --quiet >/dev/null
+mkdir -p cut
+jid=$(SLEWLAB=$bin sbatch --parsable --array=0-1 --cpus-per-task=1 --output=cut/slurm-%A_%a.out \
+  "$here/scripts/slurm/study.sbatch" cut "${small[@]}")
+jid=${jid%%;*}
+journal=cut/shard-1-of-2.h5.journal
+for _ in $(seq 600); do
+  [ -f "$journal" ] && [ "$(wc -l <"$journal")" -ge 6 ] && break
+  sleep 0.1
+done
+scancel "${jid}_1"
+wait_jobs "$jid"
+[ -f cut/shard-1-of-2.h5 ] && fail "task 1 finished before it was cancelled"
+held=$(($(wc -l <"$journal") - 1))
+again=$(SLEWLAB=$bin sbatch --parsable --array=1 --cpus-per-task=1 --export=ALL,SHARDS=2 \
+  --output=cut/slurm-%A_%a.out "$here/scripts/slurm/study.sbatch" cut "${small[@]}")
+again=${again%%;*}
+wait_jobs "$again"
+grep -q "resuming: $held of the 100 variants of shard 1/2" "cut/slurm-${again}_1.out" ||
+  { cat "cut/slurm-${again}_1.out" >&2; fail "the re-submitted task did not resume from its $held samples"; }
+m=$(SLEWLAB=$bin sbatch --parsable --output=cut/merge-%j.out "$here/scripts/slurm/merge.sbatch" cut 2 merged2.h5)
+wait_jobs "${m%%;*}"
+cmp merged2.h5 whole2.h5 || { cat cut/*.out >&2; fail "the resumed shard's merge differs from the unsharded run"; }
+echo "ci_slurm.sh: a task cancelled after $held of its 100 samples and submitted again resumed; the merge equals the unsharded run byte for byte"
 trap - EXIT
 stop
 rm -rf "$t"
