@@ -517,6 +517,24 @@ mod tests {
         ));
     }
 
+    proptest::proptest! {
+        /// The N slices of any study hold each variant exactly once, and `owns` agrees.
+        #[test]
+        fn the_slices_partition_the_variants(total in 0u64..300, count in 1u64..40) {
+            let mut seen = vec![0u32; total as usize];
+            for index in 0..count {
+                let s = Shard { index, count };
+                for v in s.variants(total) {
+                    proptest::prop_assert!(s.owns(v));
+                    seen[v as usize] += 1;
+                }
+                let parsed = Shard::parse(&s.to_string());
+                proptest::prop_assert_eq!(parsed, Ok(s));
+            }
+            proptest::prop_assert!(seen.iter().all(|&k| k == 1));
+        }
+    }
+
     #[test]
     fn shards_are_round_robin_slices_and_bad_specs_are_named() {
         let s = Shard::parse("1/4").unwrap();
