@@ -1,5 +1,5 @@
-//! Gain sweeps: one law parameter over a list of values, the variants run in parallel
-//! (rayon) (`slewlab study gains`). Each variant is the scenario file with `[law].KEY`
+//! Gain sweeps: one law parameter over a list of values (`slewlab study gains`, whose
+//! driver runs the variants in parallel or in shards). Each variant is the scenario file with `[law].KEY`
 //! replaced, parsed and validated like any scenario, so a bad value gets the usual error
 //! with its key.
 
@@ -8,7 +8,6 @@ use super::AnalysisError;
 use crate::control::Verdict;
 use crate::scenario::{Overrides, Scenario};
 use crate::sim::record::Recorder;
-use rayon::prelude::*;
 
 /// The scenario text with `table.key` (dotted for a key of a sub-table, e.g.
 /// `law.filter.D`) set to `v`; the key must be there already. The error says what is
@@ -78,13 +77,8 @@ pub struct GainRun {
     pub decay_rate: f64,
 }
 
-/// Runs every variant, in parallel; one result per variant, in order. Variants whose
-/// stability condition fails still run: the sweep reports their certificates.
-pub fn sweep(variants: &[Scenario]) -> Vec<Result<GainRun, AnalysisError>> {
-    variants.par_iter().map(run_variant).collect()
-}
-
-/// Runs one variant of a sweep.
+/// Runs one variant of a sweep (`study gains` runs them in parallel, or in shards). A
+/// variant whose stability condition fails still runs: the sweep reports its certificate.
 pub fn run_variant(sc: &Scenario) -> Result<GainRun, AnalysisError> {
     let cert = sc.law.controller().certificate();
     let mut sim = sc.simulation()?;

@@ -359,16 +359,6 @@ pub struct SamplingRow {
     pub run: GainRun,
 }
 
-/// `study sampling`: the spectral radius and a simulation at each period, and the largest
-/// stable period.
-#[derive(Debug, Clone)]
-pub struct SamplingStudy {
-    pub rows: Vec<SamplingRow>,
-    pub limit: StabilityLimit,
-    pub delay: f64,
-    pub discretization: Discretization,
-}
-
 /// The scenario text with `[implementation].sample_period = ts` (the table made if absent).
 pub fn with_period(text: &str, ts: f64) -> Result<String, AnalysisError> {
     let mut doc: toml::Value = toml::from_str(text)
@@ -432,33 +422,6 @@ pub fn limit(sc: &Scenario, mp: &ModalPlant, periods: &[f64]) -> StabilityLimit 
         delay,
         hi.max(delay),
     )
-}
-
-/// `study sampling` in this process: the spectral radius and a simulation at each period
-/// (in parallel), and the largest stable period.
-pub fn study(
-    sc: &Scenario,
-    source: &str,
-    periods: &[f64],
-    ov: &Overrides,
-) -> Result<SamplingStudy, AnalysisError> {
-    let mp = modal_plant(sc)?;
-    let (delay, how) = settings(sc);
-    let variants = periods
-        .iter()
-        .map(|&ts| variant(sc, source, ts, ov))
-        .collect::<Result<Vec<_>, AnalysisError>>()?;
-    let rows = periods
-        .par_iter()
-        .zip(&variants)
-        .map(|(&ts, v)| row(sc, &mp, v, ts))
-        .collect::<Result<Vec<_>, AnalysisError>>()?;
-    Ok(SamplingStudy {
-        rows,
-        limit: limit(sc, &mp, periods),
-        delay,
-        discretization: how,
-    })
 }
 
 /// A scenario's sampled loop at one period: the law, its discretization and delay from
