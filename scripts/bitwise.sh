@@ -94,6 +94,9 @@ analyses=(
   "gains|study gains $fig4 --key k --values 0.3,0.55,1 --t-end 3"
   "decay|study decay $fig4 $here/data/scenarios/fig5_filter.toml --elements 16 --t-end 4"
   "mesh|study mesh $fig4 --elements 8,16,32 --t-end 2 --quiet"
+  "dt|study dt $fig4 --dt 0.004,0.002,0.001 --elements 8 --t-end 1 --quiet"
+  "sampling|study sampling $here/data/scenarios/fig4_sampled.toml --periods 0.01,0.02 --elements 8 --t-end 2"
+  "montecarlo|study montecarlo $here/data/scenarios/fig4_montecarlo.toml --samples 20 --seed 3 --elements 8 --t-end 2 --quiet"
 )
 for a in "${analyses[@]}"; do
   IFS='|' read -r name cmd <<<"$a"
@@ -105,15 +108,18 @@ for a in "${analyses[@]}"; do
     "$bin" $cmd "${out[@]}" >"$work/$side/$name.out" 2>&1 || echo "exit $?" >>"$work/$side/$name.out"
     sed -i -E -e "s#$work/$side/#$work/SIDE/#g" -e '/^ *(elements|dt) .*steps\/s/d' "$work/$side/$name.out"
   done
-  if [ "$name" = mesh ]; then
+  if [ "$name" = mesh ] || [ "$name" = dt ]; then
     # The cost columns are wall-clock: compare the errors and orders only.
     for side in old new; do awk '{print $1, $2, $3, $4, $5}' "$work/$side/$name.out" >"$work/$side/$name.cols"; done
     cmp -s "$work/old/$name.cols" "$work/new/$name.cols" || { echo "DIFFERENT: $name"; diff "$work/old/$name.out" "$work/new/$name.out" | head; exit 1; }
   else
     cmp -s "$work/old/$name.out" "$work/new/$name.out" || { echo "DIFFERENT: $name"; diff "$work/old/$name.out" "$work/new/$name.out" | head; exit 1; }
   fi
-  if [ -f "$work/old/$name.h5" ] && [ "$name" != mesh ]; then
-    h5diff "$work/old/$name.h5" "$work/new/$name.h5" >/dev/null || { echo "DIFFERENT: $name.h5"; exit 1; }
+  if [ -f "$work/old/$name.h5" ]; then
+    # A convergence study's costs are wall-clock times.
+    skip=()
+    case $name in mesh | dt) skip=(--exclude-path /cost) ;; esac
+    h5diff "${skip[@]}" "$work/old/$name.h5" "$work/new/$name.h5" >/dev/null || { echo "DIFFERENT: $name.h5"; exit 1; }
   fi
   echo "same: $name"
 done

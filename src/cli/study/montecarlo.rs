@@ -124,7 +124,7 @@ impl Def for MonteCarlo {
         let base = &self.base;
         let samples: Vec<Sample> = records.iter().map(from_record).collect();
         println!(
-            "Monte Carlo of {}: {} samples, seed {}, {} elements, to t = {} s",
+            "Monte Carlo of {}: {} samples, seed {}, {} elements, to t = {} s (in parallel)",
             base.name, self.plan.samples, self.plan.seed, base.elements, base.config.t_end
         );
         for u in &base.uncertainty {
