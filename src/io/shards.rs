@@ -220,7 +220,11 @@ pub fn write_shard(
         }
         Ok(())
     })()
-    .map_err(w)?;
+    .map_err(|e| {
+        // A shard that could not be written whole leaves nothing that could pass for one.
+        let _ = std::fs::remove_file(&partial);
+        w(e)
+    })?;
     drop(file);
     std::fs::rename(&partial, path).map_err(|e| OutputError::Write {
         path: path.to_path_buf(),
