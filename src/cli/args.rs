@@ -172,17 +172,8 @@ pub struct MonteCarloArgs {
     /// Output HDF5 file [default: slewlab-study-montecarlo-NAME.h5]; the PNG goes next to it.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
-    /// No progress bar (it shows only on a terminal, after a second).
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
-    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
-    /// joins the N shard files into the study's file.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[command(flatten)]
+    pub run: StudyRun,
 }
 
 /// Options of `study sampling`.
@@ -203,17 +194,8 @@ pub struct SamplingArgs {
     /// Output HDF5 file [default: slewlab-study-sampling-NAME.h5]; the PNG goes next to it.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
-    /// No progress bar (it shows only on a terminal, after a second).
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
-    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
-    /// joins the N shard files into the study's file.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[command(flatten)]
+    pub run: StudyRun,
 }
 
 /// Options of `study gains`.
@@ -237,17 +219,8 @@ pub struct GainArgs {
     /// Output HDF5 file [default: slewlab-study-gains-NAME.h5].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Overwrite an existing output file.
-    #[arg(long)]
-    pub force: bool,
-    /// No progress bar (it shows only on a terminal, after a second).
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
-    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
-    /// joins the N shard files into the study's file.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[command(flatten)]
+    pub run: StudyRun,
 }
 
 /// Options of `study decay`.
@@ -265,17 +238,8 @@ pub struct DecayArgs {
     /// Output HDF5 file [default: slewlab-study-decay.h5].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Overwrite an existing output file.
-    #[arg(long)]
-    pub force: bool,
-    /// No progress bar (it shows only on a terminal, after a second).
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
-    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
-    /// joins the N shard files into the study's file.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[command(flatten)]
+    pub run: StudyRun,
 }
 
 /// Options of `study`.
@@ -299,17 +263,8 @@ pub struct StudyArgs {
     /// Output HDF5 file [default: slewlab-study-KIND-NAME.h5]; the PNG goes next to it.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
-    /// No progress bar (it shows only on a terminal, after a second).
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
-    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
-    /// joins the N shard files into the study's file.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[command(flatten)]
+    pub run: StudyRun,
 }
 
 /// Options of `modes`.
@@ -419,4 +374,22 @@ pub struct MergeArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+}
+
+/// What every study takes besides its own options: no clobbering, the progress bar, the
+/// shard.
+#[derive(Args, Debug, Clone)]
+pub struct StudyRun {
+    /// Overwrite existing output files (and start over from a journal of another study
+    /// beside them).
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar (it shows only on a terminal, after a second).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Run only slice I of N of the study's variants (0 <= I < N, e.g. a Slurm array
+    /// index) and write a shard file [default: NAME.shard-I-of-N.h5]; `slewlab merge`
+    /// joins the N shard files into the study's file.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }

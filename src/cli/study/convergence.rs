@@ -2,7 +2,7 @@
 //! signals at the common sample times and its cost; the errors, orders and floor are made
 //! from all of them at assembly ([`crate::analysis::study::Levels::finish`]).
 
-use super::driver::{execute, list, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, list, meta, Common, Def, Named};
 use crate::analysis::study::{LevelCost, LevelRun, Levels, StudyKind, STUDY_SIGNALS};
 use crate::cli::args::StudyArgs;
 use crate::cli::input::{load, CliError};
@@ -37,12 +37,7 @@ impl Convergence {
             &plan.base,
         )?;
         Ok(Self {
-            meta: StudyMeta {
-                kind: kind.name().into(),
-                plan: plan_text(&plan),
-                sources: sources_text(sources),
-                variants: plan.values.len() as u64,
-            },
+            meta: meta(kind.name(), &plan, sources, plan.values.len() as u64),
             levels,
         })
     }
@@ -53,7 +48,7 @@ impl Convergence {
 }
 
 pub(super) fn run(kind: StudyKind, a: &StudyArgs) -> Result<(), CliError> {
-    let common = Common::new(&a.out, a.force, a.quiet, &a.shard)?;
+    let common = Common::new(&a.out, &a.run)?;
     let mut base = Overrides {
         t_end: a.t_end,
         integrator: a.integrator.clone(),

@@ -1,6 +1,7 @@
 //! The study driver: a study as a list of variants ([`Def`]), run by [`execute`] in
 //! parallel, its slice only with `--shard`, each finished variant appended to the journal.
 
+use crate::cli::args::StudyRun;
 use crate::cli::input::{png_beside, CliError};
 use crate::cli::progress::Progress;
 use crate::io::shards::{write_shard, Journal, JournalError, Record, Shard, StudyMeta};
@@ -76,22 +77,34 @@ pub(super) struct Common {
 
 impl Common {
     /// The options, with `--shard` checked before any work.
-    pub fn new(
-        out: &Option<PathBuf>,
-        force: bool,
-        quiet: bool,
-        shard: &Option<String>,
-    ) -> Result<Self, CliError> {
+    pub fn new(out: &Option<PathBuf>, run: &StudyRun) -> Result<Self, CliError> {
         Ok(Self {
             out: out.clone(),
-            force,
-            quiet,
-            shard: shard
+            force: run.force,
+            quiet: run.quiet,
+            shard: run
+                .shard
                 .as_deref()
                 .map(Shard::parse)
                 .transpose()
                 .map_err(CliError::Input)?,
         })
+    }
+}
+
+/// A study's identity: its kind, its plan as JSON (field order is the struct's, so it is
+/// canonical), the sources, a line each, and the number of variants.
+pub(super) fn meta<T: serde::Serialize>(
+    kind: &str,
+    plan: &T,
+    sources: &[String],
+    variants: u64,
+) -> StudyMeta {
+    StudyMeta {
+        kind: kind.into(),
+        plan: serde_json::to_string(plan).expect("a plan serializes"),
+        sources: sources.join("\n"),
+        variants,
     }
 }
 
@@ -219,14 +232,4 @@ pub(super) fn list(key: &str, text: &str) -> Result<Vec<f64>, CliError> {
             })
         })
         .collect()
-}
-
-/// The plan's JSON (field order is the struct's, so it is canonical).
-pub(super) fn plan_text<T: serde::Serialize>(plan: &T) -> String {
-    serde_json::to_string(plan).expect("a plan serializes")
-}
-
-/// The sources as `meta.sources` keeps them, a line each.
-pub(super) fn sources_text(sources: &[String]) -> String {
-    sources.join("\n")
 }

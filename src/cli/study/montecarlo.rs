@@ -1,7 +1,7 @@
 //! `study montecarlo`: a variant per sample. Sample `i` draws from stream `i` of the seed,
 //! so which shard or thread runs it does not change it.
 
-use super::driver::{execute, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, meta, Common, Def, Named};
 use crate::analysis::montecarlo::{metric, sample, summarize, Sample, SampleRun, METRICS};
 use crate::cli::args::MonteCarloArgs;
 use crate::cli::input::{load, CliError};
@@ -35,12 +35,7 @@ impl MonteCarlo {
             )));
         }
         Ok(Self {
-            meta: StudyMeta {
-                kind: "montecarlo".into(),
-                plan: plan_text(&plan),
-                sources: sources_text(sources),
-                variants: plan.samples,
-            },
+            meta: meta("montecarlo", &plan, sources, plan.samples),
             plan,
             base,
         })
@@ -48,7 +43,7 @@ impl MonteCarlo {
 }
 
 pub(super) fn run(a: &MonteCarloArgs) -> Result<(), CliError> {
-    let common = Common::new(&a.out, a.force, a.quiet, &a.shard)?;
+    let common = Common::new(&a.out, &a.run)?;
     let ov = Overrides {
         elements: a.elements,
         dt: a.dt,

@@ -1,7 +1,7 @@
 //! `study sampling`: variant 0 is the scan for the largest stable period, variants 1 to P
 //! the periods, each an exact spectral radius and a simulation.
 
-use super::driver::{execute, list, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, list, meta, Common, Def, Named};
 use crate::analysis::sampled::{limit, modal_plant, row, settings, variant, ModalPlant};
 use crate::cli::args::SamplingArgs;
 use crate::cli::input::{load, CliError};
@@ -37,12 +37,7 @@ impl Sampling {
             .map(|&ts| variant(&sc, &source, ts, &plan.ov))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
-            meta: StudyMeta {
-                kind: "sampling".into(),
-                plan: plan_text(&plan),
-                sources: sources_text(sources),
-                variants: 1 + plan.periods.len() as u64,
-            },
+            meta: meta("sampling", &plan, sources, 1 + plan.periods.len() as u64),
             periods: plan.periods,
             sc,
             mp,
@@ -52,7 +47,7 @@ impl Sampling {
 }
 
 pub(super) fn run(a: &SamplingArgs) -> Result<(), CliError> {
-    let common = Common::new(&a.out, a.force, a.quiet, &a.shard)?;
+    let common = Common::new(&a.out, &a.run)?;
     let periods = list("--periods", &a.periods)?;
     if let Some(bad) = periods.iter().find(|p| !(p.is_finite() && **p > 0.0)) {
         return Err(CliError::Input(format!(

@@ -1,7 +1,7 @@
 //! `study gains` (a variant per value of the swept law key) and `study decay` (a variant
 //! per scenario file).
 
-use super::driver::{execute, list, plan_text, sources_text, Common, Def, Named};
+use super::driver::{execute, list, meta, Common, Def, Named};
 use crate::analysis::decay::decay;
 use crate::analysis::gains::{run_variant, variants};
 use crate::cli::args::{DecayArgs, GainArgs};
@@ -33,12 +33,7 @@ impl Gains {
         let base = Scenario::parse(&plan.scenario.text, &source, &plan.scenario.name, &plan.ov)?;
         let variants = variants(&base, &source, &plan.key, &plan.values, &plan.ov)?;
         Ok(Self {
-            meta: StudyMeta {
-                kind: "gains".into(),
-                plan: plan_text(&plan),
-                sources: sources_text(sources),
-                variants: plan.values.len() as u64,
-            },
+            meta: meta("gains", &plan, sources, plan.values.len() as u64),
             plan,
             base,
             variants,
@@ -48,7 +43,7 @@ impl Gains {
 
 /// `study gains`: the sweep's table and HDF5 file.
 pub(super) fn run_gains(a: &GainArgs) -> Result<(), CliError> {
-    let common = Common::new(&a.out, a.force, a.quiet, &a.shard)?;
+    let common = Common::new(&a.out, &a.run)?;
     let values = list("--values", &a.values)?;
     let ov = Overrides {
         elements: a.elements,
@@ -157,12 +152,7 @@ impl Decays {
             })
             .collect::<Result<Vec<_>, CliError>>()?;
         Ok(Self {
-            meta: StudyMeta {
-                kind: "decay".into(),
-                plan: plan_text(&plan),
-                sources: sources_text(sources),
-                variants: plan.scenarios.len() as u64,
-            },
+            meta: meta("decay", &plan, sources, plan.scenarios.len() as u64),
             scenarios,
         })
     }
@@ -170,7 +160,7 @@ impl Decays {
 
 /// `study decay`: a row per scenario.
 pub(super) fn run_decay(a: &DecayArgs) -> Result<(), CliError> {
-    let common = Common::new(&a.out, a.force, a.quiet, &a.shard)?;
+    let common = Common::new(&a.out, &a.run)?;
     let ov = Overrides {
         elements: a.elements,
         t_end: a.t_end,
