@@ -45,6 +45,45 @@ impl SymBand {
         }
     }
 
+    /// The number of negative eigenvalues (Sylvester's law of inertia), from the signs of
+    /// `D` in `A = L D L^T`, factored without pivoting in O(n kd^2). A zero pivot (a
+    /// singular leading block: the shift sits on an eigenvalue, to round-off) is an error,
+    /// for the caller to move the shift.
+    pub fn negative_count(&self) -> Result<usize, crate::SolverError> {
+        let (n, kd) = (self.n, self.kd);
+        // l[i * kd + (i - j - 1)] = L[i, j] for i - kd <= j < i.
+        let mut l = vec![0.0; n * kd.max(1)];
+        let mut d = vec![0.0; n];
+        let mut negative = 0;
+        for i in 0..n {
+            let lo = i.saturating_sub(kd);
+            for j in lo..i {
+                let mut v = self.get(j, i);
+                for k in lo.max(j.saturating_sub(kd))..j {
+                    v -= l[i * kd + (i - k - 1)] * l[j * kd + (j - k - 1)] * d[k];
+                }
+                l[i * kd + (i - j - 1)] = v / d[j];
+            }
+            let mut v = self.get(i, i);
+            for k in lo..i {
+                let lik = l[i * kd + (i - k - 1)];
+                v -= lik * lik * d[k];
+            }
+            if !(v != 0.0) || !v.is_finite() {
+                return Err(crate::SolverError::Factorization {
+                    what: "the inertia count (L D L^T)",
+                    n,
+                    reason: format!("pivot {i} is {v:e}: the shift is an eigenvalue"),
+                });
+            }
+            d[i] = v;
+            if v < 0.0 {
+                negative += 1;
+            }
+        }
+        Ok(negative)
+    }
+
     /// Adds `v` to entry (i, j) and, by symmetry, (j, i).
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
@@ -236,6 +275,26 @@ mod tests {
             }
             let b: f64 = (0..10).map(|i| (0..10).map(|j| x[i] * d[i][j] * y[j]).sum::<f64>()).sum();
             prop_assert!((a.bilinear(&x, &y) - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn negative_count_is_the_number_of_eigenvalues_below_the_shift() {
+        // The second-difference matrix, eigenvalues 2 - 2 cos(k pi / (n + 1)), shifted;
+        // stored with kd = 3 so that the band's structural zeros are crossed too.
+        let n = 40;
+        for sigma in [0.001, 0.5, 1.3, 2.0 + 1e-3, 3.9, 4.5] {
+            let mut a = SymBand::zeros(n, 3);
+            for i in 0..n {
+                a.add(i, i, 2.0 - sigma);
+                if i + 1 < n {
+                    a.add(i, i + 1, -1.0);
+                }
+            }
+            let want = (1..=n)
+                .filter(|&k| 2.0 - 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < sigma)
+                .count();
+            assert_eq!(a.negative_count().unwrap(), want, "sigma {sigma}");
         }
     }
 }

@@ -17,36 +17,60 @@
 //! factor a 24,578-unknown pencil that this factors in milliseconds).
 
 use crate::SolverError;
-use nalgebra::DMatrix;
+use nalgebra::{Complex, ComplexField, DMatrix};
+
+/// The scalars the band LU works in: `f64` for shift-invert at a real shift, and
+/// `Complex<f64>` for the pencil at a complex point (the determinant's argument along a
+/// contour, `slewlab` counting its poles). The pivot is chosen by `|re| + |im|`, as
+/// LAPACK's complex `gbtrf` does; for `f64` that is `|x|`, so the real path is unchanged.
+pub trait BandScalar:
+    ComplexField<RealField = f64> + Copy + std::iter::Sum + std::ops::SubAssign + From<f64>
+{
+    /// As a complex number, for the log-determinant.
+    fn to_complex(self) -> Complex<f64>;
+}
+
+impl BandScalar for f64 {
+    fn to_complex(self) -> Complex<f64> {
+        Complex::new(self, 0.0)
+    }
+}
+
+impl BandScalar for Complex<f64> {
+    fn to_complex(self) -> Complex<f64> {
+        self
+    }
+}
 
 /// A banded matrix factored by LU with partial pivoting.
 #[derive(Debug, Clone)]
-pub struct BandLu {
+pub struct BandLu<T = f64> {
     n: usize,
     kl: usize,
     ku: usize,
     /// The multipliers of column `k`, `L[k + 1 + i, k]` at `k kl + i` (as made at step
     /// `k`: later interchanges do not move them, as in LAPACK's `gbtrf`).
-    l: Vec<f64>,
+    l: Vec<T>,
     /// Row `k` of `U` at `k w`, `w = kl + ku + 1`: `1 / U[k, k]`, then `U[k, k + d]`.
-    u: Vec<f64>,
+    u: Vec<T>,
     piv: Vec<usize>,
 }
 
-impl BandLu {
+impl<T: BandScalar> BandLu<T> {
     /// Factors the `n x n` matrix given by entries within `kl` sub- and `ku`
     /// superdiagonals (duplicates add up).
     pub fn from_entries(
         n: usize,
         kl: usize,
         ku: usize,
-        entries: impl IntoIterator<Item = (usize, usize, f64)>,
+        entries: impl IntoIterator<Item = (usize, usize, T)>,
     ) -> Result<Self, SolverError> {
+        let zero = T::zero();
         // Working storage: row i holds columns i - kl ..= i + kl + ku, room for the fill
         // that the interchanges bring into U.
         let wd = 2 * kl + ku + 1;
         let at = |i: usize, j: usize| i * wd + (j + kl - i);
-        let mut a = vec![0.0; n * wd];
+        let mut a = vec![zero; n * wd];
         for (i, j, v) in entries {
             assert!(
                 i < n && j < n && i <= j + kl && j <= i + ku,
@@ -59,9 +83,9 @@ impl BandLu {
             let last = (k + kl).min(n - 1);
             let right = (k + kl + ku).min(n - 1);
             let mut p = k;
-            let mut big = a[at(k, k)].abs();
+            let mut big = a[at(k, k)].norm1();
             for r in k + 1..=last {
-                let v = a[at(r, k)].abs();
+                let v = a[at(r, k)].norm1();
                 if v > big {
                     (big, p) = (v, r);
                 }
@@ -80,22 +104,23 @@ impl BandLu {
                 }
             }
             let kk = at(k, k);
-            let inv = 1.0 / a[kk];
+            let inv = T::one() / a[kk];
             a[kk] = inv;
             for r in k + 1..=last {
                 let rk = at(r, k);
                 let l = a[rk] * inv;
                 a[rk] = l;
-                if l != 0.0 {
+                if l != zero {
                     for d in 1..=right - k {
-                        a[rk + d] -= l * a[kk + d];
+                        let u = a[kk + d];
+                        a[rk + d] -= l * u;
                     }
                 }
             }
         }
         // Split into contiguous columns of L and rows of U for the sweeps.
         let w = kl + ku + 1;
-        let (mut l, mut u) = (vec![0.0; n * kl], vec![0.0; n * w]);
+        let (mut l, mut u) = (vec![zero; n * kl], vec![zero; n * w]);
         for k in 0..n {
             for i in 0..kl.min(n - 1 - k) {
                 l[k * kl + i] = a[at(k + 1 + i, k)];
@@ -119,8 +144,17 @@ impl BandLu {
         self.n
     }
 
+    /// `ln det A`, as a complex number whose imaginary part is the argument (not reduced
+    /// to one turn): the pivots' logarithms, plus `i pi` for each row interchange.
+    pub fn log_det(&self) -> Complex<f64> {
+        let w = self.kl + self.ku + 1;
+        let swaps = self.piv.iter().enumerate().filter(|(k, p)| k != *p).count();
+        let pivots: Complex<f64> = (0..self.n).map(|k| -self.u[k * w].to_complex().ln()).sum();
+        pivots + Complex::new(0.0, std::f64::consts::PI * (swaps % 2) as f64)
+    }
+
     /// Overwrites `b` with the solution of `A x = b`. Allocates nothing.
-    pub fn solve_in_place(&self, b: &mut [f64]) {
+    pub fn solve_in_place(&self, b: &mut [T]) {
         let (n, kl) = (self.n, self.kl);
         assert_eq!(b.len(), n);
         if n == 0 {
@@ -133,10 +167,10 @@ impl BandLu {
             }
             let (head, tail) = b.split_at_mut(k + 1);
             let bk = head[k];
-            if bk != 0.0 {
+            if bk != T::zero() {
                 let l = &self.l[k * kl..(k + 1) * kl];
                 for (x, li) in tail.iter_mut().zip(l) {
-                    *x -= li * bk;
+                    *x -= *li * bk;
                 }
             }
         }
@@ -144,7 +178,7 @@ impl BandLu {
         for k in (0..n).rev() {
             let row = &self.u[k * w..(k + 1) * w];
             let (head, tail) = b.split_at_mut(k + 1);
-            let s: f64 = row[1..].iter().zip(tail.iter()).map(|(u, x)| u * x).sum();
+            let s: T = row[1..].iter().zip(tail.iter()).map(|(u, x)| *u * *x).sum();
             head[k] = (head[k] - s) * row[0];
         }
     }
@@ -159,27 +193,27 @@ enum Slot {
 
 /// A sparse system reordered into a pivoted band and a dense border, factored once.
 #[derive(Debug, Clone)]
-pub struct PivotedBordered {
+pub struct PivotedBordered<T: BandScalar = f64> {
     n: usize,
     slot: Vec<Slot>,
-    band: BandLu,
+    band: BandLu<T>,
     /// `W = B^-1 E`, one column per border unknown.
-    w: Vec<Vec<f64>>,
+    w: Vec<Vec<T>>,
     /// The border rows of `F`, over the band's positions.
-    f: Vec<Vec<f64>>,
+    f: Vec<Vec<T>>,
     /// The Schur complement `G - F W`, factored.
-    schur: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-    band_rhs: Vec<f64>,
-    border_rhs: nalgebra::DVector<f64>,
+    schur: nalgebra::LU<T, nalgebra::Dyn, nalgebra::Dyn>,
+    band_rhs: Vec<T>,
+    border_rhs: nalgebra::DVector<T>,
 }
 
-impl PivotedBordered {
+impl<T: BandScalar> PivotedBordered<T> {
     /// Factors the `n x n` system given by `entries` (duplicates add up). `band_order`
     /// lists the unknowns that form the band, in band order; `border` the rest. The
     /// bandwidths follow from the entries: the ordering is what keeps them small.
     pub fn from_triplets(
         n: usize,
-        entries: &[(usize, usize, f64)],
+        entries: &[(usize, usize, T)],
         band_order: &[usize],
         border: &[usize],
     ) -> Result<Self, SolverError> {
@@ -205,8 +239,9 @@ impl PivotedBordered {
                 ku = ku.max(q.saturating_sub(p));
             }
         }
-        let mut e = vec![vec![0.0; nb]; mb];
-        let mut f = vec![vec![0.0; nb]; mb];
+        let zero = T::zero();
+        let mut e = vec![vec![zero; nb]; mb];
+        let mut f = vec![vec![zero; nb]; mb];
         let mut g = DMatrix::zeros(mb, mb);
         let mut inner = Vec::with_capacity(entries.len());
         for &(i, j, v) in entries {
@@ -224,7 +259,7 @@ impl PivotedBordered {
         let w = e;
         for r in 0..mb {
             for c in 0..mb {
-                let fw: f64 = f[r].iter().zip(&w[c]).map(|(a, b)| a * b).sum();
+                let fw: T = f[r].iter().zip(&w[c]).map(|(a, b)| *a * *b).sum();
                 g[(r, c)] -= fw;
             }
         }
@@ -243,18 +278,25 @@ impl PivotedBordered {
             w,
             f,
             schur,
-            band_rhs: vec![0.0; nb],
+            band_rhs: vec![zero; nb],
             border_rhs: nalgebra::DVector::zeros(mb),
         })
     }
 
-    /// Dimension.
-    pub fn n(&self) -> usize {
-        self.n
+    /// `ln det` of the whole system, as [`BandLu::log_det`]: the band's plus the Schur
+    /// complement's. The reordering into band and border permutes rows and columns alike,
+    /// so it leaves the determinant as it was.
+    pub fn log_det(&self) -> Complex<f64> {
+        let schur = if self.w.is_empty() {
+            Complex::new(0.0, 0.0)
+        } else {
+            self.schur.determinant().to_complex().ln()
+        };
+        self.band.log_det() + schur
     }
 
     /// Overwrites `rhs` with the solution. Allocates nothing.
-    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+    pub fn solve_in_place(&mut self, rhs: &mut [T]) {
         assert_eq!(rhs.len(), self.n);
         for (i, s) in self.slot.iter().enumerate() {
             match *s {
@@ -264,7 +306,7 @@ impl PivotedBordered {
         }
         self.band.solve_in_place(&mut self.band_rhs);
         for (b, row) in self.f.iter().enumerate() {
-            let fy: f64 = row.iter().zip(&self.band_rhs).map(|(a, y)| a * y).sum();
+            let fy: T = row.iter().zip(&self.band_rhs).map(|(a, y)| *a * *y).sum();
             self.border_rhs[b] -= fy;
         }
         if !self.w.is_empty() {
@@ -273,7 +315,7 @@ impl PivotedBordered {
         for (c, col) in self.w.iter().enumerate() {
             let x = self.border_rhs[c];
             for (y, wv) in self.band_rhs.iter_mut().zip(col) {
-                *y -= wv * x;
+                *y -= *wv * x;
             }
         }
         for (i, s) in self.slot.iter().enumerate() {
@@ -381,6 +423,52 @@ mod tests {
                 want[i]
             );
         }
+    }
+
+    #[test]
+    fn log_det_matches_a_dense_determinant_real_and_complex() {
+        // The bordered matrix of the test above, and the same shifted by i s on the
+        // diagonal: the log-determinant's real part and its argument (mod 2 pi).
+        let nb = 30;
+        let n = nb + 2;
+        let perm: Vec<usize> = (0..nb).map(|p| (p * 7) % nb + 2).collect();
+        let mut e = Vec::new();
+        for p in 0..nb {
+            e.push((perm[p], perm[p], if p % 3 == 0 { 0.0 } else { 3.0 }));
+            if p + 1 < nb {
+                e.push((perm[p], perm[p + 1], 1.5));
+                e.push((perm[p + 1], perm[p], -1.0));
+            }
+            e.push((0, perm[p], 0.1 * (p as f64).sin()));
+            e.push((perm[p], 1, 0.2));
+        }
+        e.extend([(0, 0, 2.0), (1, 1, -3.0), (0, 1, 0.5), (1, 0, 0.7)]);
+        let shift = Complex::new(0.3, 0.8);
+        let ce: Vec<(usize, usize, Complex<f64>)> = e
+            .iter()
+            .map(|&(i, j, v)| (i, j, Complex::new(v, 0.0)))
+            .chain((0..n).map(|i| (i, i, -shift)))
+            .collect();
+        let mut dense = DMatrix::<Complex<f64>>::zeros(n, n);
+        for &(i, j, v) in &ce {
+            dense[(i, j)] += v;
+        }
+        let want = dense.lu().determinant().ln();
+        let got = PivotedBordered::from_triplets(n, &ce, &perm, &[0, 1])
+            .unwrap()
+            .log_det();
+        let turns = (got.im - want.im) / std::f64::consts::TAU;
+        assert!((got.re - want.re).abs() < 1e-12 * want.re.abs().max(1.0), "{got} {want}");
+        assert!((turns - turns.round()).abs() < 1e-12, "{got} {want}");
+        let mut real = DMatrix::<f64>::zeros(n, n);
+        for &(i, j, v) in &e {
+            real[(i, j)] += v;
+        }
+        let det = real.lu().determinant();
+        let got = PivotedBordered::from_triplets(n, &e, &perm, &[0, 1])
+            .unwrap()
+            .log_det();
+        assert!((got.exp().re - det).abs() < 1e-10 * det.abs(), "{} vs {det}", got.exp());
     }
 
     #[test]

@@ -13,8 +13,10 @@
 //!   complement for the hub and controller unknowns, O(n) per solve; for bands of 2 x 2
 //!   blocks (the Newmark steps) a twisted factorization instead (`twisted`), whose two
 //!   chains run in the two lanes of one register.
-//! - [`gband`]: banded LU with partial pivoting plus a dense border, for the shift-invert
-//!   solves of indefinite pencils, O(n) a solve.
+//! - [`gband`]: banded LU with partial pivoting plus a dense border, real or complex, for the shift-invert
+//!   solves of indefinite pencils and their determinants, O(n) a solve.
+//! - [`count`]: the eigenvalues of a pencil right of a line, counted by the argument
+//!   principle from determinants.
 //! - [`sparse`]: a sparse LU built on faer, factored once and solved many times without
 //!   allocating (the symbolic and numeric factorizations are kept).
 //! - [`planar`]: geometrically exact planar beams on Hermite cubics (4 DOFs a node), with
@@ -47,6 +49,7 @@ pub mod arnoldi;
 pub mod band;
 pub mod bordered;
 pub mod collocation;
+pub mod count;
 pub mod csym;
 pub mod eigen;
 mod fma;

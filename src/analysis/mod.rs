@@ -11,6 +11,8 @@
 //! - [`study`]: mesh and time-step convergence studies, with observed orders and the floor;
 //! - [`decay`]: the measured and predicted decay of the monitored function;
 //! - [`gains`]: gain sweeps;
+//! - [`design`]: certified law design, a search over gains with the decay rate certified by
+//!   counting and an active-set polish at coalescing poles;
 //! - [`montecarlo`]: Monte Carlo robustness over the scenario's `[uncertainty]`;
 //! - [`bench`](mod@bench): the cost of a step at a mesh size;
 //! - [`models`]: the three plant models on one scenario, and how their differences scale;
@@ -22,6 +24,7 @@
 pub mod bench;
 pub mod compare;
 pub mod decay;
+pub mod design;
 pub mod exact;
 pub mod export;
 pub mod gains;

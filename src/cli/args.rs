@@ -223,6 +223,54 @@ pub struct GainArgs {
     pub run: StudyRun,
 }
 
+/// Options of `design`.
+#[derive(Args, Debug, Clone)]
+pub struct DesignArgs {
+    /// Scenario file (TOML) whose law is designed.
+    pub scenario: PathBuf,
+    /// A `[law]` key and its box, KEY=LOW..HIGH (dotted for a law table, e.g.
+    /// `filter.D=0.1..2`); repeat for each key varied.
+    #[arg(long, required = true, allow_hyphen_values = true)]
+    pub vary: Vec<String>,
+    /// What to minimize: a sum of [WEIGHT*]METRIC terms, METRIC one of decay_rate
+    /// (maximized: it enters with a minus sign), settling_time, peak_torque, ise, tip_ise;
+    /// e.g. 'settling_time + 2*peak_torque'.
+    #[arg(long, allow_hyphen_values = true)]
+    pub objective: String,
+    /// A bound, 'METRIC <= VALUE' or 'METRIC >= VALUE'; repeat for several. A point that
+    /// breaks one is infeasible.
+    #[arg(long, allow_hyphen_values = true)]
+    pub constraint: Vec<String>,
+    /// nelder-mead (in coordinates mapped onto the box) or swarm (argmin's particle swarm).
+    #[arg(long, default_value = "nelder-mead")]
+    pub optimizer: String,
+    /// Evaluations for the search, shared among the starts (the polish adds a few).
+    #[arg(long, default_value_t = 300)]
+    pub budget: usize,
+    /// Independent starts, run in parallel: the scenario's own gains, then uniform draws.
+    #[arg(long, default_value_t = 2)]
+    pub multistart: usize,
+    /// Seed of the starts' draws and of the swarm: the same seed gives the same design.
+    #[arg(long, default_value_t = 2026)]
+    pub seed: u64,
+    /// Skip the active-set polish of a decay-rate design.
+    #[arg(long)]
+    pub no_polish: bool,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// The designed scenario [default: NAME.designed.toml]; its HDF5 history and PNG go
+    /// beside it (same stem).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
 /// Options of `study decay`.
 #[derive(Args, Debug, Clone)]
 pub struct DecayArgs {

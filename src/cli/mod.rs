@@ -6,6 +6,7 @@
 //! - `modes`, `compare`, `models`, `study` (`mesh`, `dt`, `decay`, `gains`), `bench`: the
 //!   analyses of [`crate::analysis`], formatted;
 //! - `plot`: `plot` and `figures`;
+//! - `design`: the certified law design of [`crate::analysis::design`];
 //! - [`progress`]: the progress bar, an observer of the loop.
 //!
 //! Exit status: 0 on success, 2 for bad input (scenario, flags, an output path that
@@ -16,6 +17,7 @@
 mod args;
 mod bench;
 mod compare;
+mod design;
 mod export;
 mod input;
 mod models;
@@ -98,6 +100,11 @@ pub enum Command {
     /// Regenerate the paper's Figs. 4-9: run the six embedded scenarios in parallel and
     /// write each one's HDF5 file and figures (figN_*.h5, figN_*.png, figN_*_lyapunov.png).
     Figures(FiguresArgs),
+    /// Design a law: search the `--vary` keys' box for the best `--objective` among the
+    /// points whose certificate holds (Theorem 1 and the law's conditions, and for
+    /// decay_rate a count of the poles), with an active-set polish at coalescing poles;
+    /// writes the designed scenario, the HDF5 history of every evaluation and PNGs.
+    Design(DesignArgs),
 }
 
 /// Runs the CLI with parsed arguments.
@@ -115,6 +122,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Figures(args)) => plot::figures(&args),
         Some(Command::Resume(args)) => run::resume(&args),
         Some(Command::ExportSs(args)) => export::run(&args),
+        Some(Command::Design(args)) => design::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,530 @@
+//! `slewlab design`: the certified search of [`crate::analysis::design`], its designed
+//! scenario (the input with the law's keys replaced at full precision, and a comment block
+//! saying how it was found), the HDF5 history of every evaluation, the PNGs, and the table
+//! comparing the initial and the designed law.
+
+use super::args::DesignArgs;
+use super::input::{load, png_beside, CliError};
+use super::progress::Progress;
+use crate::analysis::design::{
+    fragility, search, Constraint, Evaluation, Metric, Objective, Optimizer, Options, Outcome,
+    Problem, Status, Var, METRICS,
+};
+use crate::io::{OutputError, TableFile};
+use crate::plot::{lines, Series};
+use crate::scenario::Overrides;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Instant;
+
+pub fn run(a: &DesignArgs) -> Result<(), CliError> {
+    let vars = a
+        .vary
+        .iter()
+        .map(|s| Var::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::Input)?;
+    let objective = Objective::parse(&a.objective).map_err(CliError::Input)?;
+    let constraints = a
+        .constraint
+        .iter()
+        .map(|s| Constraint::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::Input)?;
+    let optimizer = Optimizer::parse(&a.optimizer).map_err(CliError::Input)?;
+    if a.budget < 1 || a.multistart < 1 {
+        return Err(CliError::Input(format!(
+            "`--budget` = {} and `--multistart` = {}: both must be at least 1",
+            a.budget, a.multistart
+        )));
+    }
+    let ov = Overrides {
+        elements: a.elements,
+        ..Default::default()
+    };
+    let base = load(Some(&a.scenario), &ov)?;
+    let source = a.scenario.display().to_string();
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.designed.toml", base.name)));
+    let h5 = out.with_extension("h5");
+    for p in [&out, &h5] {
+        if p.exists() && !a.force {
+            return Err(OutputError::Exists(p.clone()).into());
+        }
+    }
+    let png = png_beside(&out, a.force)?;
+    let problem = Problem::new(base, &source, vars, objective, constraints, ov)?;
+    let opts = Options {
+        optimizer,
+        budget: a.budget,
+        multistart: a.multistart,
+        seed: a.seed,
+        polish: !a.no_polish,
+    };
+    let progress = Progress::counting(a.budget as u64, "design", "evaluations", a.quiet);
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
+            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
+    }
+    let t0 = Instant::now();
+    let outcome = search(&problem, &opts, &stop, &|n| progress.set_position(n as u64));
+    progress.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    let Some(best) = outcome.best.clone() else {
+        let why: Vec<String> = outcome.history.iter().take(3).map(|e| e.why.clone()).collect();
+        return Err(CliError::Run(format!(
+            "no feasible point in {} evaluations; the first were infeasible because: {}",
+            outcome.history.len(),
+            why.join("; ")
+        )));
+    };
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let report = Report::new(&problem, &outcome, &best);
+    print_table(&problem, &outcome, &best, &report, wall);
+    let text = designed_text(&problem, &best, &report, &command)?;
+    write_new(&out, &text, a.force)?;
+    write_history(&h5, a.force, &problem, &outcome, &text)?;
+    draw(&png, &problem, &outcome).map_err(|e| CliError::Run(e.to_string()))?;
+    println!("wrote {}, {} and {}", out.display(), h5.display(), png.display());
+    if outcome.interrupted {
+        return Err(CliError::Interrupted(format!(
+            "interrupted after {} evaluations: {} holds the best point so far",
+            outcome.history.len(),
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// What the comment block and the table say of the best point.
+struct Report {
+    active_bounds: Vec<String>,
+    active_constraints: Vec<String>,
+    certificate: String,
+    decay: String,
+    polish: String,
+    fragility: Vec<(f64, f64)>,
+}
+
+impl Report {
+    fn new(problem: &Problem, outcome: &Outcome, best: &Evaluation) -> Self {
+        let active_bounds = problem
+            .vars
+            .iter()
+            .zip(&best.params)
+            .filter_map(|(v, &x)| {
+                let tol = 1e-9 * (v.hi - v.lo);
+                if (x - v.lo).abs() <= tol {
+                    Some(format!("{} at its lower bound {}", v.key, v.lo))
+                } else if (x - v.hi).abs() <= tol {
+                    Some(format!("{} at its upper bound {}", v.key, v.hi))
+                } else {
+                    None
+                }
+            })
+            .collect();
+        let active_constraints = problem
+            .constraints
+            .iter()
+            .filter(|c| {
+                let v = best.metrics.get(c.metric);
+                (v - c.bound).abs() <= 1e-3 * c.bound.abs().max(1e-9)
+            })
+            .map(|c| c.text.clone())
+            .collect();
+        let certificate = problem
+            .scenario_at(&best.params)
+            .map(|s| {
+                let c = s.law.controller().certificate();
+                format!("{} holds: {}", c.condition, c.detail)
+            })
+            .unwrap_or_default();
+        let decay = match &best.decay {
+            Some(d) => match d.margin {
+                Some(m) => format!(
+                    "no closed-loop pole right of Re s = {:.12} (-decay rate x (1 - {m:e})), counted by the argument principle in {} determinants",
+                    -d.alpha * (1.0 - m),
+                    d.points
+                ),
+                None => "not certified by counting".into(),
+            },
+            None => "not evaluated (the objective does not use it)".into(),
+        };
+        let names: Vec<String> = problem.vars.iter().map(|v| v.key.clone()).collect();
+        let polish = match &outcome.polish {
+            Some(p) => match &p.adopted {
+                Some(c) => format!(
+                    "{}: s0 = {:.15}{}; the conditions hold to {:.1e} of Phi's scale, Newton's last relative step {:.1e}",
+                    c.structure.describe(&names),
+                    c.s0,
+                    if c.omegas.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            ", pairs at +-{}",
+                            c.omegas.iter().map(|w| format!("{w:.9}i")).collect::<Vec<_>>().join(", +-")
+                        )
+                    },
+                    c.residual,
+                    c.step
+                ),
+                None => format!("not adopted: {}", p.note),
+            },
+            None => "not run (only for a decay_rate objective, uninterrupted)".into(),
+        };
+        let fragility = if problem.objective.terms.iter().any(|t| t.1 == Metric::DecayRate) {
+            let alpha = best.metrics.get(Metric::DecayRate);
+            [1e-6, 1e-3]
+                .iter()
+                .map(|&r| (r, fragility(problem, &best.params, alpha, r)))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Self {
+            active_bounds,
+            active_constraints,
+            certificate,
+            decay,
+            polish,
+            fragility,
+        }
+    }
+}
+
+fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Report, wall: f64) {
+    let init = &outcome.initial;
+    let polished = outcome.history.iter().filter(|e| e.phase == "polish").count();
+    println!(
+        "design of {} ({}): objective {} over {} (box), {} evaluations{} in {:.2} s",
+        problem.base.name,
+        problem.base.law.controller().equation(),
+        problem.objective.text,
+        problem
+            .vars
+            .iter()
+            .map(|v| format!("{} in [{}, {}]", v.key, v.lo, v.hi))
+            .collect::<Vec<_>>()
+            .join(", "),
+        outcome.history.len() - polished,
+        if polished > 0 {
+            format!(" + {polished} for the polish")
+        } else {
+            String::new()
+        },
+        wall
+    );
+    println!("{:>16} {:>24} {:>24}", "", "initial", "designed");
+    for (v, (a, b)) in problem.vars.iter().zip(init.params.iter().zip(&best.params)) {
+        println!("{:>16} {:>24} {:>24}", v.key, format!("{a}"), format!("{b}"));
+    }
+    let show = |e: &Evaluation, m: Metric| {
+        let v = e.metrics.get(m);
+        if v.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{v:.10}")
+        }
+    };
+    for m in METRICS {
+        if problem.objective.terms.iter().any(|t| t.1 == m) || problem.constraints.iter().any(|c| c.metric == m) {
+            println!("{:>16} {:>24} {:>24}", m.name(), show(init, m), show(best, m));
+        }
+    }
+    let obj = |e: &Evaluation| {
+        if e.feasible() {
+            format!("{:.10}", e.objective)
+        } else {
+            "infeasible".into()
+        }
+    };
+    println!("{:>16} {:>24} {:>24}", "minimized", obj(init), obj(best));
+    if !init.feasible() {
+        println!("initial point infeasible: {}", init.why);
+    }
+    println!("certificate: {}", r.certificate);
+    println!("decay rate: {}", r.decay);
+    println!("polish: {}", r.polish);
+    for (rel, lost) in &r.fragility {
+        println!("fragility: gains x (1 + {rel:e}) lose {lost:.3e} 1/s of decay rate");
+    }
+    if !r.active_bounds.is_empty() {
+        println!("active bounds: {}", r.active_bounds.join("; "));
+    }
+    if !r.active_constraints.is_empty() {
+        println!("active constraints: {}", r.active_constraints.join("; "));
+    }
+    let infeasible = outcome.history.iter().filter(|e| !e.feasible()).count();
+    println!(
+        "{infeasible} of the {} evaluations infeasible (their reasons are in the HDF5 history)",
+        outcome.history.len()
+    );
+}
+
+/// The designed scenario: the comment block, then the input with the varied keys' values
+/// replaced in place (comments kept), written with Rust's shortest round-trip formatting so
+/// that the file gives back the very same binary64 gains.
+fn designed_text(problem: &Problem, best: &Evaluation, r: &Report, command: &str) -> Result<String, CliError> {
+    let mut body = problem.base.text.clone();
+    for (v, &x) in problem.vars.iter().zip(&best.params) {
+        body = replace_key(&body, &v.key, x).map_or_else(
+            || crate::analysis::gains::with_value(&body, "law", &v.key, x).map_err(CliError::Run),
+            Ok,
+        )?;
+    }
+    // The values must come back to the bit.
+    let doc: toml::Value = toml::from_str(&body).map_err(|e| CliError::Run(format!("designed scenario: {e}")))?;
+    for (v, &x) in problem.vars.iter().zip(&best.params) {
+        let mut node = doc.get("law");
+        for part in v.key.split('.') {
+            node = node.and_then(|n| n.get(part));
+        }
+        if node.and_then(|n| n.as_float()).map(f64::to_bits) != Some(x.to_bits()) {
+            return Err(CliError::Run(format!("designed scenario: law.{} does not read back as {x:?}", v.key)));
+        }
+    }
+    let mut head = String::new();
+    let mut line = |s: String| {
+        head.push_str("# ");
+        head.push_str(&s);
+        head.push('\n');
+    };
+    line(format!("Designed by slewlab {} `design`.", env!("CARGO_PKG_VERSION")));
+    line(format!("command: {command}"));
+    line(format!(
+        "objective: {} = {:.15} (minimized; decay_rate enters with a minus sign)",
+        problem.objective.text, best.objective
+    ));
+    for m in METRICS {
+        let v = best.metrics.get(m);
+        if !v.is_nan() {
+            line(format!("  {} = {v:.15} {}", m.name(), m.units()));
+        }
+    }
+    line(format!(
+        "varied: {}",
+        problem
+            .vars
+            .iter()
+            .zip(&best.params)
+            .map(|(v, x)| format!("law.{} = {x:?} in [{}, {}]", v.key, v.lo, v.hi))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    line(format!(
+        "active bounds: {}",
+        if r.active_bounds.is_empty() { "none".into() } else { r.active_bounds.join("; ") }
+    ));
+    line(format!(
+        "constraints: {}; active: {}",
+        if problem.constraints.is_empty() {
+            "none".to_string()
+        } else {
+            problem.constraints.iter().map(|c| c.text.clone()).collect::<Vec<_>>().join(", ")
+        },
+        if r.active_constraints.is_empty() { "none".into() } else { r.active_constraints.join(", ") }
+    ));
+    line(format!("certificate: {}", r.certificate));
+    line(format!("decay rate: {}", r.decay));
+    line(format!("polish: {}", r.polish));
+    for (rel, lost) in &r.fragility {
+        line(format!("fragility: gains x (1 + {rel:e}) lose {lost:.3e} 1/s of decay rate"));
+    }
+    line("The gains are written in full (shortest round-trip) precision: at coalescing poles".into());
+    line("the decay rate falls like |gain error|^(1/multiplicity), so do not round them.".into());
+    head.push('\n');
+    Ok(head + &body)
+}
+
+/// `text` with `[law]`'s `key` (dotted: `[law.TABLE]`'s) set to `x` in place, keeping the
+/// line's comment; `None` where the key is not written as a plain `key = value` line.
+fn replace_key(text: &str, key: &str, x: f64) -> Option<String> {
+    let (table, name) = match key.rsplit_once('.') {
+        Some((t, n)) => (format!("law.{t}"), n),
+        None => ("law".to_string(), key),
+    };
+    let mut current = String::new();
+    let mut done = false;
+    let mut out = String::with_capacity(text.len() + 32);
+    for l in text.split_inclusive('\n') {
+        let t = l.trim();
+        if t.starts_with('[') {
+            current = t.trim_start_matches('[').split(']').next().unwrap_or("").replace(' ', "");
+        }
+        if !done && current == table {
+            if let Some((lhs, rhs)) = l.split_once('=') {
+                if lhs.trim() == name && !t.starts_with('#') {
+                    let comment = rhs.find('#').map(|i| &rhs[i..]).unwrap_or("");
+                    let comment = comment.trim_end_matches(['\n', '\r']);
+                    let newline = if l.ends_with('\n') { "\n" } else { "" };
+                    let sep = if comment.is_empty() { "" } else { "   " };
+                    out.push_str(&format!("{lhs}= {x:?}{sep}{comment}{newline}"));
+                    done = true;
+                    continue;
+                }
+            }
+        }
+        out.push_str(l);
+    }
+    done.then_some(out)
+}
+
+fn write_new(path: &Path, text: &str, force: bool) -> Result<(), CliError> {
+    if path.exists() && !force {
+        return Err(OutputError::Exists(path.to_path_buf()).into());
+    }
+    let tmp = path.with_extension("toml.partial");
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            CliError::Output(OutputError::Write {
+                path: path.to_path_buf(),
+                reason: e.to_string(),
+            })
+        })
+}
+
+fn write_history(
+    path: &Path,
+    force: bool,
+    problem: &Problem,
+    outcome: &Outcome,
+    designed: &str,
+) -> Result<(), CliError> {
+    let h = &outcome.history;
+    let t = TableFile::create(path, force)?;
+    t.attr("/", "software", "slewlab")?;
+    t.attr("/", "kind", "design")?;
+    t.attr("/", "scenario", &problem.base.text)?;
+    t.attr("/", "designed", designed)?;
+    t.attr("/", "objective", &problem.objective.text)?;
+    t.attr(
+        "/",
+        "constraints",
+        &problem.constraints.iter().map(|c| c.text.clone()).collect::<Vec<_>>().join("\n"),
+    )?;
+    for v in &problem.vars {
+        let col: Vec<f64> = h
+            .iter()
+            .map(|e| e.params[problem.vars.iter().position(|w| w.key == v.key).unwrap()])
+            .collect();
+        let path = format!("evaluations/params/{}", v.key);
+        t.dataset(&path, &col, "law units", &format!("law.{} at each evaluation", v.key))?;
+        t.num(&path, "low", v.lo)?;
+        t.num(&path, "high", v.hi)?;
+    }
+    let col = |f: &dyn Fn(&Evaluation) -> f64| h.iter().map(f).collect::<Vec<f64>>();
+    t.dataset(
+        "evaluations/objective",
+        &col(&|e| e.objective),
+        "1",
+        "the value minimized (NaN where infeasible)",
+    )?;
+    t.dataset(
+        "evaluations/feasible",
+        &col(&|e| f64::from(u8::from(e.feasible()))),
+        "1",
+        "1 where every certificate and constraint holds",
+    )?;
+    t.dataset(
+        "evaluations/status",
+        &col(&|e| e.status.code()),
+        "1",
+        "0 feasible, 1 invalid scenario or failed run, 2 law certificate fails, 3 decay rate not certified by counting, 4 a constraint violated",
+    )?;
+    t.dataset(
+        "evaluations/start",
+        &col(&|e| if e.start == usize::MAX { -1.0 } else { e.start as f64 }),
+        "1",
+        "the multistart index (-1: the polish)",
+    )?;
+    t.dataset(
+        "evaluations/certified_margin",
+        &col(&|e| e.decay.as_ref().and_then(|d| d.margin).unwrap_or(f64::NAN)),
+        "1",
+        "delta of the counting certificate, no pole right of -decay_rate (1 - delta); NaN where not counted",
+    )?;
+    for m in METRICS {
+        t.dataset(
+            &format!("evaluations/{}", m.name()),
+            &col(&|e| e.metrics.get(m)),
+            m.units(),
+            &format!("{} at each evaluation (NaN where not computed)", m.name()),
+        )?;
+    }
+    let why: Vec<String> = h
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.status != Status::Feasible)
+        .map(|(i, e)| format!("{i}: {}", e.why))
+        .collect();
+    t.attr("evaluations", "why", &why.join("\n"))?;
+    t.finish()?;
+    Ok(())
+}
+
+/// The best value so far against the evaluation count; for two gains, a second PNG of the
+/// points evaluated and the path of the best.
+fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::plot::PlotError> {
+    let mut best = f64::INFINITY;
+    let mut path = Vec::new();
+    let mut conv = Vec::new();
+    for (i, e) in outcome.history.iter().enumerate() {
+        if e.feasible() && e.objective < best {
+            best = e.objective;
+            path.push((e.params.clone(), i));
+        }
+        if best.is_finite() {
+            conv.push((i as f64, best));
+        }
+    }
+    let all: Vec<(f64, f64)> = outcome
+        .history
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.feasible())
+        .map(|(i, e)| (i as f64, e.objective))
+        .collect();
+    lines(
+        png,
+        &format!("design of {}: {}", problem.base.name, problem.objective.text),
+        "evaluation",
+        "minimized objective",
+        &[Series { name: "best so far".into(), points: conv }],
+        &[Series { name: "feasible evaluations".into(), points: all }],
+    )?;
+    if problem.vars.len() == 2 {
+        let land = png.with_file_name(format!(
+            "{}_path.png",
+            png.file_stem().and_then(|s| s.to_str()).unwrap_or("design")
+        ));
+        let pts = |ok: bool| -> Vec<(f64, f64)> {
+            outcome
+                .history
+                .iter()
+                .filter(|e| e.feasible() == ok)
+                .map(|e| (e.params[0], e.params[1]))
+                .collect()
+        };
+        lines(
+            &land,
+            &format!("design of {}: evaluated points and the path of the best", problem.base.name),
+            &problem.vars[0].key,
+            &problem.vars[1].key,
+            &[Series {
+                name: "path of the best".into(),
+                points: path.iter().map(|(p, _)| (p[0], p[1])).collect(),
+            }],
+            &[
+                Series { name: "feasible".into(), points: pts(true) },
+                Series { name: "infeasible".into(), points: pts(false) },
+            ],
+        )?;
+    }
+    Ok(())
+}
