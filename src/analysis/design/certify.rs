@@ -28,7 +28,7 @@
 //! 1e-9.
 
 use crate::analysis::modes::{closed_loop_poles_by, Method, SLOWEST};
-use super::coalesce::{phi_taylor, RootTorque};
+use super::coalesce::RootTorque;
 use crate::analysis::pencil::LoopT;
 use crate::control::LinearLaw;
 use crate::plant::Plant;
@@ -47,16 +47,9 @@ pub fn poles_right_of(plant: &Plant, law: &LinearLaw, x0: f64) -> Result<RightCo
     let rt = RootTorque::new(plant);
     let clamped = clamped_right_of(&rt, plant.damp_mass(), plant.damp_stiff(), x0)?;
     let ns = law.n_states();
-    let a_law = nalgebra::DMatrix::from_fn(ns, ns, |i, j| Complex::new(law.a[i * ns + j], 0.0));
     let mut log_phi = |s: Complex<f64>| -> Result<Complex<f64>, SolverError> {
-        let z = rt.taylor(s, 0)?;
-        let phi = phi_taylor(law, &z, rt.ir(), s)[0];
-        let det = if ns == 0 {
-            Complex::new(1.0, 0.0)
-        } else {
-            (nalgebra::DMatrix::from_diagonal_element(ns, ns, s) - &a_law).determinant()
-        };
-        Ok((phi * det).ln())
+        let z = rt.taylor(s, 0)?[0];
+        Ok(phi_hat(law, z, rt.ir(), s).ln())
     };
     // The scale of the slow poles: the first cantilever frequency.
     let pp = &plant.params;
@@ -74,6 +67,36 @@ pub fn poles_right_of(plant: &Plant, law: &LinearLaw, x0: f64) -> Result<RightCo
         right: right as usize,
         ..c
     })
+}
+
+/// `Phi(s) det(s - A_law)`, finite at the law's own poles: each `det(s - A) K_x(s)` is the
+/// bordered determinant `det [[s - A, -b_x], [c^T, d_x]]`, with no inverse.
+fn phi_hat(law: &LinearLaw, z: Complex<f64>, ir: f64, s: Complex<f64>) -> Complex<f64> {
+    let ns = law.n_states();
+    let c = Complex::new;
+    let bordered = |b: &[f64], d: f64| {
+        let m = nalgebra::DMatrix::from_fn(ns + 1, ns + 1, |i, j| match (i < ns, j < ns) {
+            (true, true) => {
+                let v = c(-law.a[i * ns + j], 0.0);
+                if i == j {
+                    v + s
+                } else {
+                    v
+                }
+            }
+            (true, false) => c(-b[i], 0.0),
+            (false, true) => c(law.c[j], 0.0),
+            (false, false) => c(d, 0.0),
+        });
+        m.determinant()
+    };
+    let det = bordered(&vec![0.0; ns], 1.0);
+    let (nt, nr, nz) = (
+        bordered(&law.b_theta, law.d_theta),
+        bordered(&law.b_rate, law.d_rate),
+        bordered(&law.b_t, law.d_t),
+    );
+    det * (s * s * ir + z) - nt - s * nr - nz * z
 }
 
 /// The clamped beam's poles with `Re s > x0`, exactly: its damping is `C = alpha M + beta K`,

@@ -1,0 +1,219 @@
+//! `slewlab design` (issue 27): the pole count against every eigenvalue, a plant whose
+//! optimum is known in closed form, the designs of Eq. 71 and Eq. 72 against the
+//! independent optima of `data/reference/design_fig4.toml`, the torque at t = 0+, and a
+//! proptest that an uncertified point is never returned and that a seed fixes the answer.
+
+use proptest::prelude::*;
+use slewlab::analysis::design::certify::poles_right_of;
+use slewlab::analysis::design::{
+    run_metrics, search, Constraint, Metric, Objective, Optimizer, Options, Outcome, Problem,
+    Var,
+};
+use slewlab::analysis::modes::{closed_loop_poles_by, Method};
+use slewlab::analysis::pencil::LoopT;
+use slewlab::control::Verdict;
+use slewlab::scenario::{Overrides, Scenario};
+use std::sync::atomic::AtomicBool;
+
+fn root() -> String {
+    env!("CARGO_MANIFEST_DIR").to_string()
+}
+
+fn scenario_text(name: &str) -> String {
+    std::fs::read_to_string(format!("{}/data/scenarios/{name}.toml", root())).unwrap()
+}
+
+fn parse(text: &str, elements: Option<i64>) -> Scenario {
+    let ov = Overrides {
+        elements,
+        ..Default::default()
+    };
+    Scenario::parse(text, "test", "test", &ov).unwrap()
+}
+
+fn problem(text: &str, elements: Option<i64>, vars: &[(&str, f64, f64)], objective: &str, constraints: &[&str]) -> Problem {
+    let ov = Overrides {
+        elements,
+        ..Default::default()
+    };
+    let sc = Scenario::parse(text, "test", "test", &ov).unwrap();
+    Problem::new(
+        sc,
+        "test",
+        vars.iter()
+            .map(|&(k, lo, hi)| Var {
+                key: k.into(),
+                lo,
+                hi,
+            })
+            .collect(),
+        Objective::parse(objective).unwrap(),
+        constraints.iter().map(|c| Constraint::parse(c).unwrap()).collect(),
+        ov,
+    )
+    .unwrap()
+}
+
+fn run(p: &Problem, budget: usize, multistart: usize, seed: u64, polish: bool) -> Outcome {
+    let opts = Options {
+        optimizer: Optimizer::NelderMead,
+        budget,
+        multistart,
+        seed,
+        polish,
+    };
+    search(p, &opts, &AtomicBool::new(false), &|_| {})
+}
+
+#[test]
+fn the_pole_count_equals_the_count_of_every_eigenvalue() {
+    // Every pole by the dense eigensolver, against the argument-principle count, right of
+    // lines through the slow poles, the Kelvin-Voigt cluster near -1/eta = -200 and the
+    // fast overdamped poles.
+    for name in ["fig4_pd", "fig5_filter", "fig6_observer", "fig9_integral_force"] {
+        let text = scenario_text(name);
+        for n in [4, 16] {
+            let sc = parse(&text, Some(n));
+            let (plant, law) = (sc.plant(), sc.law.controller().law());
+            let all = closed_loop_poles_by(&plant, &law, LoopT::Reaction, Method::Dense, 20, &mut |_| {}).unwrap();
+            for x0 in [5.0, 0.0, -0.05, -0.13, -0.5, -0.7, -1.5, -30.0, -199.0, -350.0, -1e4] {
+                if all.iter().any(|s| (s.re - x0).abs() < 1e-6) {
+                    continue;
+                }
+                let want = all.iter().filter(|s| s.re > x0).count();
+                let got = poles_right_of(&plant, &law, x0).unwrap();
+                assert_eq!(got.right, want, "{name}, N = {n}, x0 = {x0}: {got:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_nearly_rigid_beam_has_the_closed_form_optimum_a_double_root_at_the_gain_bound() {
+    // A light, stiff beam: with T = I_beam thetaddot, Eq. 71 closes as
+    // J thetaddot + k thetadot + c theta = 0, J = a I_r + b I_beam. For c <= c_max the fastest
+    // decay is the double root at k = 2 sqrt(c_max J), alpha = sqrt(c_max / J). The beam's own
+    // poles decay at eta omega^2 / 2 (about 300 1/s here) and its flexibility moves the
+    // optimum by about (alpha / omega_1)^2 = 2e-5 relative.
+    let text = scenario_text("fig4_pd")
+        .replace("EI = 0.045", "EI = 1.0")
+        .replace("rhoA = 0.2 ", "rhoA = 1e-4 ");
+    let p = problem(&text, Some(8), &[("c", 0.01, 0.5), ("k", 0.01, 3.0)], "decay_rate", &[]);
+    let o = run(&p, 120, 2, 7, true);
+    let best = o.best.unwrap();
+    let pl = p.base.plant();
+    let j = 1.0 * pl.params.ir + 21.0 * pl.i_beam;
+    let (alpha, k) = ((0.5 / j).sqrt(), 2.0 * (0.5 * j).sqrt());
+    let got = best.metrics.get(Metric::DecayRate);
+    assert!((got - alpha).abs() < 1e-4 * alpha, "alpha {got} vs {alpha}");
+    assert_eq!(best.params[0], 0.5, "c at its bound");
+    assert!((best.params[1] - k).abs() < 1e-3 * k, "k {} vs {k}", best.params[1]);
+    let pol = o.polish.unwrap().adopted.expect("the polish solves the double root");
+    assert_eq!((pol.structure.real, pol.structure.pairs), (2, 0));
+    // The eigensolver stalls at a double root (eps^(1/2)); the polish reaches it.
+    assert!(best.decay.unwrap().margin.is_some());
+}
+
+/// `[table]`'s `key` of the reference file.
+fn reference(table: &str, key: &str) -> f64 {
+    let text = std::fs::read_to_string(format!("{}/data/reference/design_fig4.toml", root())).unwrap();
+    let doc: toml::Value = toml::from_str(&text).unwrap();
+    doc[table][key].as_float().unwrap()
+}
+
+#[test]
+fn eq71_and_eq72_designs_match_the_independent_optima() {
+    let fig4 = scenario_text("fig4_pd");
+    let fig5 = scenario_text("fig5_filter");
+    let cases: [(&str, &str, Vec<(&str, f64, f64)>, f64); 3] = [
+        ("eq71_ck", &fig4, vec![("c", 0.01, 3.0), ("k", 0.01, 3.0)], 1e-3),
+        ("eq71_ckb", &fig4, vec![("c", 0.01, 3.0), ("k", 0.01, 3.0), ("b", 1.0, 60.0)], 1e-2),
+        ("eq72_ck1t", &fig5, vec![("c", 0.01, 3.0), ("k1", 0.01, 3.0), ("T", 0.01, 5.0)], 1e-2),
+    ];
+    for (table, text, vars, tol) in cases {
+        let p = problem(text, None, &vars, "decay_rate", &[]);
+        let o = run(&p, 300, 2, 2026, true);
+        let best = o.best.expect("a feasible design");
+        let got = best.metrics.get(Metric::DecayRate);
+        let want = reference(table, "alpha");
+        let rel = (got - want).abs() / want;
+        assert!(rel < tol, "{table}: alpha {got} vs {want} ({rel:.1e})");
+        // The polish reaches the coalescence: well inside the issue's tolerance.
+        assert!(rel < 1e-6, "{table}: alpha {got} vs {want} ({rel:.1e}): the polish missed");
+        for (i, (k, _, _)) in vars.iter().enumerate() {
+            let w = reference(table, k);
+            assert!((best.params[i] - w).abs() < 1e-5 * w.abs(), "{table}: {k} = {} vs {w}", best.params[i]);
+        }
+        assert!(best.decay.as_ref().unwrap().margin.is_some(), "{table}: certified");
+    }
+}
+
+#[test]
+fn eq71_torque_at_the_start_is_c_theta0_over_a_up_to_the_fe_feedthrough() {
+    // At t = 0+ the beam is at rest and undeformed: tau = -(c theta0 + (b - a) T(0+)) / a,
+    // and T(0+) is the FE model's instantaneous root inertia times thetaddot(0+), O(h).
+    // So peak |tau| tends to c |theta0| / a as the mesh is refined, at first order.
+    let text = scenario_text("fig4_pd")
+        .replace("t_end = 30.0", "t_end = 0.05")
+        .replace("grading = 0.25", "grading = 1.0");
+    let sc0 = parse(&text, Some(8));
+    let want = 0.3 * sc0.initial.theta.abs() / 1.0;
+    let err: Vec<f64> = [8, 16, 32]
+        .iter()
+        .map(|&n| {
+            let m = run_metrics(&parse(&text, Some(n))).unwrap();
+            (m.get(Metric::PeakTorque) - want).abs() / want
+        })
+        .collect();
+    for w in err.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(order > 0.8 && order < 1.5, "{err:?}: observed order {order}");
+    }
+    assert!(err[2] < 0.05, "{err:?}");
+}
+
+#[test]
+fn objectives_constraints_and_boxes_parse_or_name_the_rule() {
+    let o = Objective::parse("settling_time + 2*peak_torque - 1e-3*ise").unwrap();
+    assert_eq!(o.terms, vec![(1.0, Metric::SettlingTime), (2.0, Metric::PeakTorque), (-1e-3, Metric::Ise)]);
+    assert!(Objective::parse("decay_rat").unwrap_err().contains("decay_rate"));
+    let c = Constraint::parse("peak_torque <= 0.5").unwrap();
+    assert!(c.upper && c.bound == 0.5 && c.metric == Metric::PeakTorque);
+    assert!(Constraint::parse("phase_margin >= 30").unwrap_err().contains("does not evaluate yet"));
+    assert!(Var::parse("k=3..1").unwrap_err().contains("not below"));
+    assert_eq!(Var::parse("law.filter.D=0.1..2").unwrap().key, "filter.D");
+}
+
+#[test]
+fn a_torque_limit_is_a_constraint_the_design_keeps() {
+    // Peak |tau| is c |theta0| / a at the start: c <= 0.5 / (pi/3) keeps it under 0.5.
+    let text = scenario_text("fig4_pd").replace("t_end = 30.0", "t_end = 20.0");
+    let p = problem(&text, Some(8), &[("c", 0.01, 3.0), ("k", 0.01, 3.0)], "decay_rate", &["peak_torque <= 0.5"]);
+    let o = run(&p, 60, 2, 3, true);
+    let best = o.best.unwrap();
+    assert!(best.metrics.get(Metric::PeakTorque) <= 0.5);
+    assert!(o.history.iter().any(|e| !e.feasible() && e.why.contains("peak_torque <= 0.5")));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(6))]
+    /// Boxes that cross the certified set's boundary (k < 0 fails Eq. 7; k1 < 0 is no
+    /// positive-real filter): the answer is always certified, and a seed repeats it to the bit.
+    #[test]
+    fn never_an_uncertified_optimum_and_the_seed_fixes_the_answer(
+        k_lo in -1.0f64..-0.01, k_hi in 0.05f64..1.5, c_hi in 0.1f64..1.0, seed in 0u64..1000, filter in proptest::bool::ANY,
+    ) {
+        let (text, key) = if filter { (scenario_text("fig5_filter"), "k1") } else { (scenario_text("fig4_pd"), "k") };
+        let p = problem(&text, Some(6), &[("c", 0.01, c_hi), (key, k_lo, k_hi)], "decay_rate", &[]);
+        let a = run(&p, 40, 2, seed, false);
+        let b = run(&p, 40, 2, seed, false);
+        let best = a.best.clone().expect("a feasible point");
+        prop_assert!(best.params[1] > 0.0, "{:?}", best.params);
+        let sc = p.scenario_at(&best.params).unwrap();
+        prop_assert_eq!(sc.law.controller().certificate().verdict, Verdict::Holds);
+        prop_assert!(best.decay.as_ref().unwrap().margin.is_some());
+        let bb = b.best.unwrap();
+        prop_assert_eq!(best.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), bb.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        prop_assert_eq!(a.history.len(), b.history.len());
+    }
+}
