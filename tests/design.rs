@@ -217,3 +217,71 @@ proptest! {
         prop_assert_eq!(a.history.len(), b.history.len());
     }
 }
+
+fn ref_loop() -> toml::Value {
+    let text = std::fs::read_to_string(format!("{}/data/reference/loop_fig4.toml", root())).unwrap();
+    toml::from_str(&text).unwrap()
+}
+
+fn floats(v: &toml::Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_float().unwrap()).collect()
+}
+
+#[test]
+fn fig4_margins_match_the_exact_continuum_loop() {
+    use slewlab::analysis::margins::Loop;
+    let sc = parse(&scenario_text("fig4_pd"), None);
+    let ctrl = sc.law.controller();
+    let lp = Loop::new(&sc.plant(), ctrl.law(), ctrl.weights()).unwrap();
+    let m = lp.margins(1e-2, 1e3, 2000).unwrap();
+    let r = ref_loop();
+    let (wc, pm) = (floats(&r["gain_crossovers_rad_s"]), floats(&r["phase_margins_deg"]));
+    assert_eq!(m.crossovers.len(), wc.len(), "{m:?}");
+    // Measured at 64 elements: 1e-7 relative (the FE discretization); the issue asks 1e-4.
+    let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-6 * b.abs(), "{what}: {a} vs {b}");
+    for (c, (w, p)) in m.crossovers.iter().zip(wc.iter().zip(&pm)) {
+        close(c.omega, *w, "crossover");
+        close(c.phase_margin_deg, *p, "phase margin");
+    }
+    close(m.modulus_margin, r["modulus_margin"].as_float().unwrap(), "modulus margin");
+    close(m.delay_margin, r["delay_margin_s"].as_float().unwrap(), "delay margin");
+    assert!(m.phase_crossovers.is_empty() && m.gain_margin_upper.is_infinite());
+}
+
+#[test]
+fn the_loops_transfers_equal_a_direct_complex_solve_of_the_fe_equations() {
+    // The Taylor-series path (the beam's Schur complement) against a dense complex solve of
+    // (s^2 M + s C + K) X = e_0 tau over X = (theta, q), with T = tau - I_r s^2 theta; and
+    // both against the continuum at 1 rad/s.
+    use nalgebra::{Complex, DMatrix, DVector};
+    use slewlab::analysis::margins::Loop;
+    use slewlab::analysis::pencil::FeMatrices;
+    let sc = parse(&scenario_text("fig4_pd"), Some(32));
+    let ctrl = sc.law.controller();
+    let plant = sc.plant();
+    let lp = Loop::new(&plant, ctrl.law(), ctrl.weights()).unwrap();
+    let fe = FeMatrices::new(&plant);
+    for w in [0.3, 1.0, 7.0, 60.0] {
+        let s = Complex::new(0.0, w);
+        let mut d = DMatrix::<Complex<f64>>::zeros(fe.n(), fe.n());
+        for (t, f) in [(&fe.m, s * s), (&fe.c, s), (&fe.k, Complex::new(1.0, 0.0))] {
+            for &(i, j, v) in t.iter() {
+                d[(i, j)] += f * v;
+            }
+        }
+        let mut e0 = DVector::zeros(fe.n());
+        e0[0] = Complex::new(1.0, 0.0);
+        let x = d.lu().solve(&e0).unwrap();
+        let (g, gt) = (x[0], Complex::new(1.0, 0.0) - s * s * fe.ir * x[0]);
+        let r = lp.at(s).unwrap();
+        assert!((r.g_theta - g).norm() < 1e-10 * g.norm(), "{w}: {} vs {g}", r.g_theta);
+        assert!((r.g_t - gt).norm() < 1e-10 * gt.norm(), "{w}: {} vs {gt}", r.g_t);
+    }
+    let r = lp.at(Complex::new(0.0, 1.0)).unwrap();
+    let exact = ref_loop();
+    let (g, gt) = (floats(&exact["g_theta_at_1"]), floats(&exact["g_t_at_1"]));
+    let g = Complex::new(g[0], g[1]);
+    let gt = Complex::new(gt[0], gt[1]);
+    assert!((r.g_theta - g).norm() < 1e-7 * g.norm(), "{} vs {g}", r.g_theta);
+    assert!((r.g_t - gt).norm() < 1e-7 * gt.norm(), "{} vs {gt}", r.g_t);
+}

@@ -17,6 +17,7 @@
 //! - [`bench`](mod@bench): the cost of a step at a mesh size;
 //! - [`models`]: the three plant models on one scenario, and how their differences scale;
 //! - [`export`]: the FE model's open-loop state space and the law's blocks, for other tools;
+//! - [`margins`]: the loop broken at the torque input, its transfers and margins;
 //! - [`sampled`]: the sampled closed loop's exact poles and its largest stable period;
 //! - [`spin`]: the frequencies of a spinning beam about its steady state (models with
 //!   centrifugal effects).
@@ -28,6 +29,7 @@ pub mod design;
 pub mod exact;
 pub mod export;
 pub mod gains;
+pub mod margins;
 pub mod modal;
 pub mod models;
 pub mod modes;

@@ -223,6 +223,32 @@ pub struct GainArgs {
     pub run: StudyRun,
 }
 
+/// Options of `loop`.
+#[derive(Args, Debug, Clone)]
+pub struct LoopArgs {
+    /// Scenario file (TOML) with a linear, continuous law.
+    pub scenario: PathBuf,
+    /// The frequency range, LOW..HIGH in rad/s.
+    #[arg(long, default_value = None)]
+    pub omega: Option<String>,
+    /// Frequencies on the grid (log-spaced) that bracket the crossovers.
+    #[arg(long, default_value_t = 2000)]
+    pub points: usize,
+    /// Number of beam elements (overrides mesh.elements).
+    #[arg(long)]
+    pub elements: Option<i64>,
+    /// Print the margins as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Output HDF5 file [default: slewlab-loop-NAME.h5]; the PNGs go beside it
+    /// (STEM_bode.png, STEM_phase.png, STEM_nyquist.png).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
 /// Options of `design`.
 #[derive(Args, Debug, Clone)]
 pub struct DesignArgs {
@@ -256,6 +282,18 @@ pub struct DesignArgs {
     /// Skip the active-set polish of a decay-rate design.
     #[arg(long)]
     pub no_polish: bool,
+    /// Evaluate each point over the scenario's `[uncertainty]` samples, the same draws at
+    /// every point: `worst` (the least decay rate, the largest of the other metrics) or
+    /// `q95` (the 95% quantile in the bad direction).
+    #[arg(long)]
+    pub robust: Option<String>,
+    /// Samples of a robust design.
+    #[arg(long, default_value_t = 16)]
+    pub samples: usize,
+    /// Seed of the robust samples' draws [default: --seed]; sample i comes from ChaCha20
+    /// stream i, as in `study montecarlo`.
+    #[arg(long)]
+    pub sample_seed: Option<u64>,
     /// Number of beam elements (overrides mesh.elements).
     #[arg(long)]
     pub elements: Option<i64>,

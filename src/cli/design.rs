@@ -7,7 +7,7 @@ use super::args::DesignArgs;
 use super::input::{load, png_beside, CliError};
 use super::progress::Progress;
 use crate::analysis::design::{
-    fragility, search, Constraint, Evaluation, Metric, Objective, Optimizer, Options, Outcome,
+    fragility, search, Aggregate, Constraint, Evaluation, Metric, Objective, Optimizer, Options, Outcome,
     Problem, Status, Var, METRICS,
 };
 use crate::io::{OutputError, TableFile};
@@ -56,7 +56,11 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         }
     }
     let png = png_beside(&out, a.force)?;
-    let problem = Problem::new(base, &source, vars, objective, constraints, ov)?;
+    let mut problem = Problem::new(base, &source, vars, objective, constraints, ov)?;
+    if let Some(r) = &a.robust {
+        let agg = Aggregate::parse(r).map_err(CliError::Input)?;
+        problem = problem.robust(agg, a.samples, a.sample_seed.unwrap_or(a.seed))?;
+    }
     let opts = Options {
         optimizer,
         budget: a.budget,
@@ -219,6 +223,14 @@ fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Repo
         },
         wall
     );
+    if let Some(r) = &problem.robust {
+        println!(
+            "robust: every metric the {} over {} samples of [uncertainty] (seed {})",
+            r.aggregate.name(),
+            r.samples.len(),
+            r.seed
+        );
+    }
     println!("{:>16} {:>24} {:>24}", "", "initial", "designed");
     for (v, (a, b)) in problem.vars.iter().zip(init.params.iter().zip(&best.params)) {
         println!("{:>16} {:>24} {:>24}", v.key, format!("{a}"), format!("{b}"));
@@ -305,6 +317,14 @@ fn designed_text(problem: &Problem, best: &Evaluation, r: &Report, command: &str
         if !v.is_nan() {
             line(format!("  {} = {v:.15} {}", m.name(), m.units()));
         }
+    }
+    if let Some(rb) = &problem.robust {
+        line(format!(
+            "robust: each metric the {} over {} samples of [uncertainty], seed {}",
+            rb.aggregate.name(),
+            rb.samples.len(),
+            rb.seed
+        ));
     }
     line(format!(
         "varied: {}",

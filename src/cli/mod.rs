@@ -6,7 +6,8 @@
 //! - `modes`, `compare`, `models`, `study` (`mesh`, `dt`, `decay`, `gains`), `bench`: the
 //!   analyses of [`crate::analysis`], formatted;
 //! - `plot`: `plot` and `figures`;
-//! - `design`: the certified law design of [`crate::analysis::design`];
+//! - `design`: the certified law design of [`crate::analysis::design`]; `loops`: `loop`,
+//!   the frequency response and margins of [`crate::analysis::margins`];
 //! - [`progress`]: the progress bar, an observer of the loop.
 //!
 //! Exit status: 0 on success, 2 for bad input (scenario, flags, an output path that
@@ -20,6 +21,7 @@ mod compare;
 mod design;
 mod export;
 mod input;
+mod loops;
 mod models;
 mod modes;
 mod plot;
@@ -105,6 +107,11 @@ pub enum Command {
     /// decay_rate a count of the poles), with an active-set polish at coalescing poles;
     /// writes the designed scenario, the HDF5 history of every evaluation and PNGs.
     Design(DesignArgs),
+    /// The loop broken at the torque input on the FE model: the transfers theta/tau and
+    /// T/tau, L(s), every gain crossover with its phase margin, the modulus, delay and gain
+    /// margins refined by root-finding, and the positive-realness checks; table or JSON,
+    /// HDF5, and Bode and Nyquist PNGs.
+    Loop(LoopArgs),
 }
 
 /// Runs the CLI with parsed arguments.
@@ -123,6 +130,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::Resume(args)) => run::resume(&args),
         Some(Command::ExportSs(args)) => export::run(&args),
         Some(Command::Design(args)) => design::run(&args),
+        Some(Command::Loop(args)) => loops::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

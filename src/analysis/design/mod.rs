@@ -281,6 +281,56 @@ impl Constraint {
     }
 }
 
+/// How a robust design aggregates a metric over the `[uncertainty]` samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Aggregate {
+    /// The worst sample: the least decay rate, the largest of the others.
+    Worst,
+    /// The 95% quantile in the bad direction (nearest rank): the 5% quantile of the decay
+    /// rate, the 95% of the others. With 20 samples or fewer it is the worst.
+    Q95,
+}
+
+impl Aggregate {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "worst" => Ok(Self::Worst),
+            "q95" => Ok(Self::Q95),
+            _ => Err(format!("`--robust` = {s}: the choices are worst and q95")),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Worst => "worst",
+            Self::Q95 => "q95",
+        }
+    }
+    /// The aggregate of `v` for a metric entering with `sense` (see [`Metric`]); NaN if
+    /// any is.
+    fn of(self, v: &mut [f64], sense: f64) -> f64 {
+        if v.iter().any(|x| x.is_nan()) {
+            return f64::NAN;
+        }
+        // Sorted from best to worst.
+        v.sort_by(|a, b| (sense * a).total_cmp(&(sense * b)));
+        let n = v.len();
+        match self {
+            Self::Worst => v[n - 1],
+            Self::Q95 => v[((0.95 * n as f64).ceil() as usize).clamp(1, n) - 1],
+        }
+    }
+}
+
+/// The samples a robust design evaluates every point on: the same draws at every point,
+/// so that the optimizer sees a deterministic function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robustness {
+    pub aggregate: Aggregate,
+    pub seed: u64,
+    /// One value per `[uncertainty]` key, per sample.
+    pub samples: Vec<Vec<f64>>,
+}
+
 /// A point's metrics; NaN where not computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics([f64; 5]);
@@ -335,8 +385,11 @@ pub struct Evaluation {
     pub objective: f64,
     pub status: Status,
     pub why: String,
-    /// The decay rate's certificate, where counted.
+    /// The decay rate's certificate, where counted (for a robust design, the worst
+    /// sample's).
     pub decay: Option<DecayRate>,
+    /// A robust design's decay rate per sample.
+    pub sample_decays: Vec<DecayRate>,
     /// Which start (multistart index) and which phase (`search` or `polish`).
     pub start: usize,
     pub phase: &'static str,
@@ -359,9 +412,62 @@ pub struct Problem {
     pub objective: Objective,
     pub constraints: Vec<Constraint>,
     pub ov: Overrides,
+    /// Evaluate over the `[uncertainty]` samples, aggregated ([`Problem::robust`]).
+    pub robust: Option<Robustness>,
 }
 
 impl Problem {
+    /// Evaluates every point over `samples` draws of the scenario's `[uncertainty]` (sample
+    /// `i` from ChaCha20 stream `i` of `seed`, as `study montecarlo` draws them), each
+    /// metric aggregated by `aggregate`.
+    pub fn robust(mut self, aggregate: Aggregate, samples: usize, seed: u64) -> Result<Self, AnalysisError> {
+        let keys = &self.base.uncertainty;
+        if keys.is_empty() {
+            return Err(AnalysisError::Input(format!(
+                "`--robust`: {} has no [uncertainty] table to draw samples from",
+                self.source
+            )));
+        }
+        if samples < 1 {
+            return Err(AnalysisError::Input("`--samples` = 0: a robust design needs at least 1".into()));
+        }
+        for k in keys {
+            if k.table == "law" && self.vars.iter().any(|v| v.key == k.key) {
+                return Err(AnalysisError::Input(format!(
+                    "`--vary` {} and `[uncertainty]` {}: a key cannot be both designed and uncertain",
+                    k.key,
+                    k.path()
+                )));
+            }
+        }
+        let draws = (0..samples as u64)
+            .map(|i| crate::scenario::uncertainty::draw(keys, seed, i))
+            .collect();
+        self.robust = Some(Robustness {
+            aggregate,
+            seed,
+            samples: draws,
+        });
+        Ok(self)
+    }
+
+    /// The scenarios a point is measured on: the point itself, or its robust samples.
+    fn measured_at(&self, sc: &Scenario) -> Result<Vec<Scenario>, String> {
+        match &self.robust {
+            None => Ok(vec![sc.clone()]),
+            Some(r) => r
+                .samples
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    super::montecarlo::sample_scenario(sc, v, i as u64, &self.ov)
+                        .map_err(|e| e.to_string())?
+                        .map_err(|e| format!("sample {i}: {e}"))
+                })
+                .collect(),
+        }
+    }
+
     /// Checks that the keys exist and that the metrics apply to this scenario.
     pub fn new(
         base: Scenario,
@@ -407,6 +513,7 @@ impl Problem {
             objective,
             constraints,
             ov,
+            robust: None,
         })
     }
 
@@ -460,6 +567,49 @@ impl Problem {
             .collect()
     }
 
+    /// The metrics of one scenario (the point, or one of its robust samples), or why it is
+    /// infeasible with the optimizer's penalty.
+    fn measure(&self, sc: &Scenario) -> Result<(Metrics, Option<DecayRate>), (Status, String, f64)> {
+        let ctrl = sc.law.controller();
+        let cert = ctrl.certificate();
+        if cert.verdict != Verdict::Holds {
+            let why = format!(
+                "{} {}: {}",
+                cert.condition,
+                if cert.verdict == Verdict::Fails { "fails" } else { "not certified" },
+                cert.detail
+            );
+            return Err((Status::Uncertified, why, 1e10));
+        }
+        let mut metrics = Metrics::default();
+        let mut decay = None;
+        if self.uses(Metric::DecayRate) {
+            match decay_rate_found(&sc.plant(), &ctrl.law()) {
+                Ok((alpha, rightmost)) => {
+                    metrics.set(Metric::DecayRate, alpha);
+                    decay = Some(DecayRate {
+                        alpha,
+                        rightmost,
+                        margin: None,
+                        points: 0,
+                    });
+                }
+                Err(err) => return Err((Status::Invalid, format!("poles: {err}"), 1e12)),
+            }
+        }
+        if METRICS.iter().any(|&m| m.needs_run() && self.uses(m)) {
+            match run_metrics(sc) {
+                Ok(m) => {
+                    for k in METRICS.iter().filter(|k| k.needs_run()) {
+                        metrics.set(*k, m.get(*k));
+                    }
+                }
+                Err(err) => return Err((Status::Invalid, format!("run: {err}"), 1e12)),
+            }
+        }
+        Ok((metrics, decay))
+    }
+
     /// Evaluates `p` without the counting certificate (`decay` holds the poles found).
     pub fn evaluate_raw(&self, p: &[f64]) -> Evaluation {
         let mut e = Evaluation {
@@ -469,6 +619,7 @@ impl Problem {
             status: Status::Feasible,
             why: String::new(),
             decay: None,
+            sample_decays: Vec::new(),
             start: 0,
             phase: "search",
             penalty: 0.0,
@@ -483,35 +634,41 @@ impl Problem {
             Ok(s) => s,
             Err(why) => return fail(e, Status::Invalid, why, 1e12),
         };
-        let ctrl = sc.law.controller();
-        let cert = ctrl.certificate();
-        if cert.verdict != Verdict::Holds {
-            let why = format!("{} {}: {}", cert.condition, if cert.verdict == Verdict::Fails { "fails" } else { "not certified" }, cert.detail);
-            return fail(e, Status::Uncertified, why, 1e10);
-        }
-        if self.uses(Metric::DecayRate) {
-            match decay_rate_found(&sc.plant(), &ctrl.law()) {
-                Ok((alpha, rightmost)) => {
-                    e.metrics.set(Metric::DecayRate, alpha);
-                    e.decay = Some(DecayRate {
-                        alpha,
-                        rightmost,
-                        margin: None,
-                        points: 0,
-                    });
+        let scs = match self.measured_at(&sc) {
+            Ok(v) => v,
+            Err(why) => return fail(e, Status::Invalid, why, 1e12),
+        };
+        let measured: Vec<Result<(Metrics, Option<DecayRate>), (Status, String, f64)>> = if scs.len() > 1 {
+            scs.par_iter().map(|s| self.measure(s)).collect()
+        } else {
+            scs.iter().map(|s| self.measure(s)).collect()
+        };
+        let mut per = Vec::with_capacity(measured.len());
+        for (i, m) in measured.into_iter().enumerate() {
+            match m {
+                Ok(x) => per.push(x),
+                Err((st, why, pen)) => {
+                    let why = if self.robust.is_some() { format!("sample {i}: {why}") } else { why };
+                    return fail(e, st, why, pen);
                 }
-                Err(err) => return fail(e, Status::Invalid, format!("poles: {err}"), 1e12),
             }
         }
-        if METRICS.iter().any(|&m| m.needs_run() && self.uses(m)) {
-            match run_metrics(&sc) {
-                Ok(m) => {
-                    for k in METRICS.iter().filter(|k| k.needs_run()) {
-                        e.metrics.set(*k, m.get(*k));
-                    }
-                }
-                Err(err) => return fail(e, Status::Invalid, format!("run: {err}"), 1e12),
+        if self.robust.is_none() {
+            let (m, d) = per.pop().expect("one scenario");
+            e.metrics = m;
+            e.decay = d;
+        } else {
+            let agg = self.robust.as_ref().unwrap().aggregate;
+            for k in METRICS {
+                let mut v: Vec<f64> = per.iter().map(|(m, _)| m.get(k)).collect();
+                e.metrics.set(k, agg.of(&mut v, k.sense()));
             }
+            e.sample_decays = per.iter().filter_map(|(_, d)| d.clone()).collect();
+            e.decay = e
+                .sample_decays
+                .iter()
+                .min_by(|a, b| a.alpha.total_cmp(&b.alpha))
+                .cloned();
         }
         let violation: f64 = self
             .constraints
@@ -536,25 +693,50 @@ impl Problem {
         e
     }
 
-    /// Counts the poles right of the decay rate found at `e` (see [`certify`]); a rate
-    /// that does not certify makes `e` infeasible.
+    /// Counts the poles right of the decay rate found at `e` (see [`certify`]), for each
+    /// robust sample at its own rate; a rate that does not certify makes `e` infeasible.
     pub fn certify(&self, e: &mut Evaluation) {
         let Some(d) = e.decay.clone() else { return };
         if d.margin.is_some() || !e.feasible() {
             return;
         }
         let Ok(sc) = self.scenario_at(&e.params) else { return };
-        let c = certify(&sc.plant(), &sc.law.controller().law(), d.alpha, d.rightmost);
-        if c.margin.is_none() {
+        let Ok(scs) = self.measured_at(&sc) else { return };
+        let found: Vec<DecayRate> = if self.robust.is_some() {
+            e.sample_decays.clone()
+        } else {
+            vec![d]
+        };
+        let certs: Vec<DecayRate> = scs
+            .par_iter()
+            .zip(found)
+            .map(|(s, d)| certify(&s.plant(), &s.law.controller().law(), d.alpha, d.rightmost))
+            .collect();
+        if let Some((i, c)) = certs.iter().enumerate().find(|(_, c)| c.margin.is_none()) {
             e.status = Status::DecayUncertified;
             e.why = format!(
-                "decay rate {:.9} not certified: the count finds poles right of -alpha (1 - 1e-3)",
-                d.alpha
+                "decay rate {:.9}{} not certified: the count finds poles right of -alpha (1 - 1e-3)",
+                c.alpha,
+                if self.robust.is_some() { format!(" of sample {i}") } else { String::new() }
             );
             e.penalty = 1e9;
             e.objective = f64::NAN;
         }
-        e.decay = Some(c);
+        // The weakest margin speaks for all.
+        let worst_margin = certs.iter().map(|c| c.margin.unwrap_or(f64::NAN)).fold(0.0, f64::max);
+        let points = certs.iter().map(|c| c.points).sum();
+        e.decay = certs
+            .iter()
+            .min_by(|a, b| a.alpha.total_cmp(&b.alpha))
+            .cloned()
+            .map(|mut c| {
+                c.margin = c.margin.map(|_| worst_margin);
+                c.points = points;
+                c
+            });
+        if self.robust.is_some() {
+            e.sample_decays = certs;
+        }
     }
 
     /// `e`'s value for the optimizer.
@@ -825,7 +1007,7 @@ pub fn search(
     let decay_only = problem.objective.terms.len() == 1
         && problem.objective.terms[0].1 == Metric::DecayRate
         && problem.objective.terms[0].0 > 0.0;
-    let polish = match (&best, opts.polish && decay_only && !interrupted) {
+    let polish = match (&best, opts.polish && decay_only && !interrupted && problem.robust.is_none()) {
         (Some(b), true) => {
             let (pol, evals) = polish(problem, b);
             history.extend(evals);
