@@ -179,7 +179,11 @@ fn objectives_constraints_and_boxes_parse_or_name_the_rule() {
     assert!(Objective::parse("decay_rat").unwrap_err().contains("decay_rate"));
     let c = Constraint::parse("peak_torque <= 0.5").unwrap();
     assert!(c.upper && c.bound == 0.5 && c.metric == Metric::PeakTorque);
-    assert!(Constraint::parse("phase_margin >= 30").unwrap_err().contains("does not evaluate yet"));
+    assert_eq!(Constraint::parse("phase_margin >= 30").unwrap().metric, Metric::PhaseMargin);
+    let c = Constraint::parse("spectral_radius(0.02) <= 0.99").unwrap();
+    assert_eq!((c.metric, c.period), (Metric::SpectralRadius, Some(0.02)));
+    assert!(Constraint::parse("spectral_radius <= 0.99").is_err());
+    assert!(Objective::parse("spectral_radius(0.02)").unwrap_err().contains("constraint"));
     assert!(Var::parse("k=3..1").unwrap_err().contains("not below"));
     assert_eq!(Var::parse("law.filter.D=0.1..2").unwrap().key, "filter.D");
 }

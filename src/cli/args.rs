@@ -270,7 +270,8 @@ pub struct DesignArgs {
     /// nelder-mead (in coordinates mapped onto the box) or swarm (argmin's particle swarm).
     #[arg(long, default_value = "nelder-mead")]
     pub optimizer: String,
-    /// Evaluations for the search, shared among the starts (the polish adds a few).
+    /// Evaluations for the search, shared among the starts (the polish adds a few); 0
+    /// evaluates the scenario's own gains alone (e.g. a design on fresh robust samples).
     #[arg(long, default_value_t = 300)]
     pub budget: usize,
     /// Independent starts, run in parallel: the scenario's own gains, then uniform draws.

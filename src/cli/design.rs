@@ -33,10 +33,10 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(CliError::Input)?;
     let optimizer = Optimizer::parse(&a.optimizer).map_err(CliError::Input)?;
-    if a.budget < 1 || a.multistart < 1 {
+    if a.multistart < 1 {
         return Err(CliError::Input(format!(
-            "`--budget` = {} and `--multistart` = {}: both must be at least 1",
-            a.budget, a.multistart
+            "`--multistart` = {}: at least 1 start",
+            a.multistart
         )));
     }
     let ov = Overrides {

@@ -98,15 +98,32 @@ pub enum Metric {
     Ise,
     /// `int w_tip^2 dt` (m^2 s).
     TipIse,
+    /// The least phase margin over the gain crossovers of the loop broken at the torque
+    /// input (deg; [`crate::analysis::margins`], over [`LOOP_RANGE`]).
+    PhaseMargin,
+    /// `min |1 + L(i omega)|`.
+    ModulusMargin,
+    /// `min PM / omega_c` (s).
+    DelayMargin,
+    /// The sampled loop's spectral radius at the period of the constraint
+    /// `spectral_radius(TS)` ([`crate::analysis::sampled`]: ZOH, the scenario's delay).
+    SpectralRadius,
 }
 
+/// The frequencies (rad/s) over which the margins are sought, on 400 log-spaced points.
+pub const LOOP_RANGE: (f64, f64) = (1e-2, 1e3);
+
 /// Every metric, in the order of the history's columns.
-pub const METRICS: [Metric; 5] = [
+pub const METRICS: [Metric; 9] = [
     Metric::DecayRate,
     Metric::SettlingTime,
     Metric::PeakTorque,
     Metric::Ise,
     Metric::TipIse,
+    Metric::PhaseMargin,
+    Metric::ModulusMargin,
+    Metric::DelayMargin,
+    Metric::SpectralRadius,
 ];
 
 impl Metric {
@@ -120,6 +137,10 @@ impl Metric {
             Metric::PeakTorque => "peak_torque",
             Metric::Ise => "ise",
             Metric::TipIse => "tip_ise",
+            Metric::PhaseMargin => "phase_margin",
+            Metric::ModulusMargin => "modulus_margin",
+            Metric::DelayMargin => "delay_margin",
+            Metric::SpectralRadius => "spectral_radius",
         }
     }
     pub fn units(self) -> &'static str {
@@ -129,18 +150,24 @@ impl Metric {
             Metric::PeakTorque => "N m",
             Metric::Ise => "rad^2 s",
             Metric::TipIse => "m^2 s",
+            Metric::PhaseMargin => "deg",
+            Metric::ModulusMargin => "1",
+            Metric::DelayMargin => "s",
+            Metric::SpectralRadius => "1",
         }
     }
     /// Whether it needs a simulation (else the poles alone).
     pub fn needs_run(self) -> bool {
-        self != Metric::DecayRate
+        matches!(
+            self,
+            Metric::SettlingTime | Metric::PeakTorque | Metric::Ise | Metric::TipIse
+        )
     }
-    /// The sign it enters a minimized sum with.
+    /// The sign it enters a minimized sum with: rates and margins are maximized.
     fn sense(self) -> f64 {
-        if self == Metric::DecayRate {
-            -1.0
-        } else {
-            1.0
+        match self {
+            Metric::DecayRate | Metric::PhaseMargin | Metric::ModulusMargin | Metric::DelayMargin => -1.0,
+            _ => 1.0,
         }
     }
 }
@@ -200,6 +227,11 @@ impl Objective {
                 ),
                 None => (1.0, term.as_str()),
             };
+            if name.starts_with("spectral_radius") {
+                return Err(format!(
+                    "`--objective` = {s}: spectral_radius(TS) is a constraint's metric (`--constraint 'spectral_radius(0.02) <= 0.99'`)"
+                ));
+            }
             let m = Metric::parse(name)
                 .ok_or_else(|| format!("`--objective` = {s}: `{name}` is no metric; {rule}"))?;
             terms.push((sign * w, m));
@@ -223,6 +255,8 @@ impl Objective {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Constraint {
     pub metric: Metric,
+    /// The sample period of `spectral_radius(TS)` (s).
+    pub period: Option<f64>,
     /// `true` for `<=`, `false` for `>=`.
     pub upper: bool,
     pub bound: f64,
@@ -233,7 +267,7 @@ impl Constraint {
     /// `peak_torque <= 0.5`, `decay_rate >= 0.2`.
     pub fn parse(s: &str) -> Result<Self, String> {
         let rule = format!(
-            "a constraint is `METRIC <= VALUE` or `METRIC >= VALUE`, METRIC one of {}",
+            "a constraint is `METRIC <= VALUE` or `METRIC >= VALUE`, METRIC one of {} (spectral_radius with its period: spectral_radius(0.02))",
             known()
         );
         let (lhs, rhs, upper) = if let Some((l, r)) = s.split_once("<=") {
@@ -244,16 +278,18 @@ impl Constraint {
             return Err(format!("`--constraint` = {s}: no `<=` or `>=`; {rule}"));
         };
         let name = lhs.trim();
-        let metric = Metric::parse(name).ok_or_else(|| {
-            let later = ["spectral_radius", "phase_margin", "modulus_margin", "delay_margin"];
-            if later.iter().any(|l| name.starts_with(l)) {
-                format!(
-                    "`--constraint` = {s}: `{name}` needs the sampled-data and loop analyses, which `design` does not evaluate yet; {rule}"
-                )
-            } else {
-                format!("`--constraint` = {s}: `{name}` is no metric; {rule}")
-            }
-        })?;
+        let mut period = None;
+        let metric = if let Some(arg) = name.strip_prefix("spectral_radius(").and_then(|r| r.strip_suffix(')')) {
+            let ts = arg.trim().parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0).ok_or_else(|| {
+                format!("`--constraint` = {s}: the period `{arg}` is not a number > 0 (s); {rule}")
+            })?;
+            period = Some(ts);
+            Metric::SpectralRadius
+        } else {
+            Metric::parse(name)
+                .filter(|m| *m != Metric::SpectralRadius)
+                .ok_or_else(|| format!("`--constraint` = {s}: `{name}` is no metric; {rule}"))?
+        };
         let bound = rhs
             .trim()
             .parse::<f64>()
@@ -262,6 +298,7 @@ impl Constraint {
             .ok_or_else(|| format!("`--constraint` = {s}: `{}` is not a finite number; {rule}", rhs.trim()))?;
         Ok(Self {
             metric,
+            period,
             upper,
             bound,
             text: s.to_string(),
@@ -333,11 +370,11 @@ pub struct Robustness {
 
 /// A point's metrics; NaN where not computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Metrics([f64; 5]);
+pub struct Metrics([f64; 9]);
 
 impl Default for Metrics {
     fn default() -> Self {
-        Self([f64::NAN; 5])
+        Self([f64::NAN; 9])
     }
 }
 
@@ -496,15 +533,36 @@ impl Problem {
         let uses = |m: Metric| {
             objective.terms.iter().any(|t| t.1 == m) || constraints.iter().any(|c| c.metric == m)
         };
-        if uses(Metric::DecayRate) {
+        let periods: Vec<f64> = constraints.iter().filter_map(|c| c.period).collect();
+        if periods.windows(2).any(|w| w[0] != w[1]) {
+            return Err(AnalysisError::Input(format!(
+                "`--constraint`: spectral_radius at periods {periods:?}; give one period (one sampled loop a design)"
+            )));
+        }
+        let linear_continuous = |what: &str| -> Result<(), AnalysisError> {
             if base.model != PlantModel::Linear || base.implementation.is_some() {
                 return Err(AnalysisError::Input(format!(
-                    "`decay_rate` is the linear FE closed loop's spectral abscissa; {} is {}{}. Use a linear, continuous scenario, or objectives from the run",
+                    "`{what}` is an analysis of the linear FE model's continuous loop; {} is {}{}. Use a linear, continuous scenario, or objectives from the run",
                     source,
                     base.model.name(),
                     if base.implementation.is_some() { " with an [implementation]" } else { "" }
                 )));
             }
+            Ok(())
+        };
+        for m in [Metric::PhaseMargin, Metric::ModulusMargin, Metric::DelayMargin] {
+            if uses(m) {
+                linear_continuous(m.name())?;
+            }
+        }
+        if uses(Metric::SpectralRadius) && base.model != PlantModel::Linear {
+            return Err(AnalysisError::Input(format!(
+                "`spectral_radius` is the sampled analysis of the linear model; {source} is {}",
+                base.model.name()
+            )));
+        }
+        if uses(Metric::DecayRate) {
+            linear_continuous("decay_rate")?;
         }
         Ok(Self {
             base,
@@ -595,6 +653,28 @@ impl Problem {
                     });
                 }
                 Err(err) => return Err((Status::Invalid, format!("poles: {err}"), 1e12)),
+            }
+        }
+        if [Metric::PhaseMargin, Metric::ModulusMargin, Metric::DelayMargin].iter().any(|m| self.uses(*m)) {
+            let m = crate::analysis::margins::Loop::new(&sc.plant(), ctrl.law(), ctrl.weights())
+                .and_then(|l| l.margins(LOOP_RANGE.0, LOOP_RANGE.1, 400));
+            match m {
+                Ok(m) => {
+                    metrics.set(Metric::PhaseMargin, m.phase_margin());
+                    metrics.set(Metric::ModulusMargin, m.modulus_margin);
+                    metrics.set(Metric::DelayMargin, m.delay_margin);
+                }
+                Err(err) => return Err((Status::Invalid, format!("loop: {err}"), 1e12)),
+            }
+        }
+        if let Some(ts) = self.constraints.iter().find_map(|c| c.period) {
+            let (delay, how) = crate::analysis::sampled::settings(sc);
+            match crate::analysis::sampled::modal_plant(sc) {
+                Ok(mp) => metrics.set(
+                    Metric::SpectralRadius,
+                    crate::analysis::sampled::spectral_radius(&mp, &*ctrl, ts, delay, how),
+                ),
+                Err(err) => return Err((Status::Invalid, format!("sampled loop: {err}"), 1e12)),
             }
         }
         if METRICS.iter().any(|&m| m.needs_run() && self.uses(m)) {
@@ -971,10 +1051,14 @@ pub fn search(
     let mut initial = problem.evaluate_raw(&problem.initial());
     initial.phase = "initial";
     problem.certify(&mut initial);
-    let k = opts.multistart.max(1);
-    let per = (opts.budget / k).max(problem.vars.len() + 2);
+    // A budget of 0 evaluates the scenario's own point alone.
+    let k = if opts.budget == 0 { 0 } else { opts.multistart.max(1) };
+    let per = (opts.budget / k.max(1)).max(problem.vars.len() + 2);
     let done = AtomicUsize::new(0);
     let runs: Vec<(usize, Vec<Evaluation>)> = starts(problem, k, opts.seed)
+        .into_iter()
+        .take(k)
+        .collect::<Vec<_>>()
         .into_par_iter()
         .enumerate()
         .map(|(i, p0)| {
@@ -1167,12 +1251,8 @@ pub fn polish(problem: &Problem, b: &Evaluation) -> (Polish, Vec<Evaluation>) {
 }
 
 /// The decay rate lost when every varied gain is scaled by `1 + rel` (fragility), by the
-/// eigensolver.
+/// eigensolver (over the robust samples, aggregated, for a robust design).
 pub fn fragility(problem: &Problem, p: &[f64], alpha: f64, rel: f64) -> f64 {
     let q: Vec<f64> = p.iter().map(|x| x * (1.0 + rel)).collect();
-    match problem.scenario_at(&q) {
-        Ok(sc) => decay_rate_found(&sc.plant(), &sc.law.controller().law())
-            .map_or(f64::NAN, |(a, _)| alpha - a),
-        Err(_) => f64::NAN,
-    }
+    alpha - problem.evaluate_raw(&q).metrics.get(Metric::DecayRate)
 }
