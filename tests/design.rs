@@ -6,8 +6,7 @@
 use proptest::prelude::*;
 use slewlab::analysis::design::certify::poles_right_of;
 use slewlab::analysis::design::{
-    run_metrics, search, Constraint, Metric, Objective, Optimizer, Options, Outcome, Problem,
-    Var,
+    run_metrics, search, Constraint, Metric, Objective, Optimizer, Options, Outcome, Problem, Var,
 };
 use slewlab::analysis::modes::{closed_loop_poles_by, Method};
 use slewlab::analysis::pencil::LoopT;
@@ -31,7 +30,13 @@ fn parse(text: &str, elements: Option<i64>) -> Scenario {
     Scenario::parse(text, "test", "test", &ov).unwrap()
 }
 
-fn problem(text: &str, elements: Option<i64>, vars: &[(&str, f64, f64)], objective: &str, constraints: &[&str]) -> Problem {
+fn problem(
+    text: &str,
+    elements: Option<i64>,
+    vars: &[(&str, f64, f64)],
+    objective: &str,
+    constraints: &[&str],
+) -> Problem {
     let ov = Overrides {
         elements,
         ..Default::default()
@@ -48,7 +53,10 @@ fn problem(text: &str, elements: Option<i64>, vars: &[(&str, f64, f64)], objecti
             })
             .collect(),
         Objective::parse(objective).unwrap(),
-        constraints.iter().map(|c| Constraint::parse(c).unwrap()).collect(),
+        constraints
+            .iter()
+            .map(|c| Constraint::parse(c).unwrap())
+            .collect(),
         ov,
     )
     .unwrap()
@@ -70,13 +78,28 @@ fn the_pole_count_equals_the_count_of_every_eigenvalue() {
     // Every pole by the dense eigensolver, against the argument-principle count, right of
     // lines through the slow poles, the Kelvin-Voigt cluster near -1/eta = -200 and the
     // fast overdamped poles.
-    for name in ["fig4_pd", "fig5_filter", "fig6_observer", "fig9_integral_force"] {
+    for name in [
+        "fig4_pd",
+        "fig5_filter",
+        "fig6_observer",
+        "fig9_integral_force",
+    ] {
         let text = scenario_text(name);
         for n in [4, 16] {
             let sc = parse(&text, Some(n));
             let (plant, law) = (sc.plant(), sc.law.controller().law());
-            let all = closed_loop_poles_by(&plant, &law, LoopT::Reaction, Method::Dense, 20, &mut |_| {}).unwrap();
-            for x0 in [5.0, 0.0, -0.05, -0.13, -0.5, -0.7, -1.5, -30.0, -199.0, -350.0, -1e4] {
+            let all = closed_loop_poles_by(
+                &plant,
+                &law,
+                LoopT::Reaction,
+                Method::Dense,
+                20,
+                &mut |_| {},
+            )
+            .unwrap();
+            for x0 in [
+                5.0, 0.0, -0.05, -0.13, -0.5, -0.7, -1.5, -30.0, -199.0, -350.0, -1e4,
+            ] {
                 if all.iter().any(|s| (s.re - x0).abs() < 1e-6) {
                     continue;
                 }
@@ -98,7 +121,13 @@ fn a_nearly_rigid_beam_has_the_closed_form_optimum_a_double_root_at_the_gain_bou
     let text = scenario_text("fig4_pd")
         .replace("EI = 0.045", "EI = 1.0")
         .replace("rhoA = 0.2 ", "rhoA = 1e-4 ");
-    let p = problem(&text, Some(8), &[("c", 0.01, 0.5), ("k", 0.01, 3.0)], "decay_rate", &[]);
+    let p = problem(
+        &text,
+        Some(8),
+        &[("c", 0.01, 0.5), ("k", 0.01, 3.0)],
+        "decay_rate",
+        &[],
+    );
     let o = run(&p, 120, 2, 7, true);
     let best = o.best.unwrap();
     let pl = p.base.plant();
@@ -107,8 +136,16 @@ fn a_nearly_rigid_beam_has_the_closed_form_optimum_a_double_root_at_the_gain_bou
     let got = best.metrics.get(Metric::DecayRate);
     assert!((got - alpha).abs() < 1e-4 * alpha, "alpha {got} vs {alpha}");
     assert_eq!(best.params[0], 0.5, "c at its bound");
-    assert!((best.params[1] - k).abs() < 1e-3 * k, "k {} vs {k}", best.params[1]);
-    let pol = o.polish.unwrap().adopted.expect("the polish solves the double root");
+    assert!(
+        (best.params[1] - k).abs() < 1e-3 * k,
+        "k {} vs {k}",
+        best.params[1]
+    );
+    let pol = o
+        .polish
+        .unwrap()
+        .adopted
+        .expect("the polish solves the double root");
     assert_eq!((pol.structure.real, pol.structure.pairs), (2, 0));
     // The eigensolver stalls at a double root (eps^(1/2)); the polish reaches it.
     assert!(best.decay.unwrap().margin.is_some());
@@ -116,7 +153,8 @@ fn a_nearly_rigid_beam_has_the_closed_form_optimum_a_double_root_at_the_gain_bou
 
 /// `[table]`'s `key` of the reference file.
 fn reference(table: &str, key: &str) -> f64 {
-    let text = std::fs::read_to_string(format!("{}/data/reference/design_fig4.toml", root())).unwrap();
+    let text =
+        std::fs::read_to_string(format!("{}/data/reference/design_fig4.toml", root())).unwrap();
     let doc: toml::Value = toml::from_str(&text).unwrap();
     doc[table][key].as_float().unwrap()
 }
@@ -125,10 +163,26 @@ fn reference(table: &str, key: &str) -> f64 {
 fn eq71_and_eq72_designs_match_the_independent_optima() {
     let fig4 = scenario_text("fig4_pd");
     let fig5 = scenario_text("fig5_filter");
-    let cases: [(&str, &str, Vec<(&str, f64, f64)>, f64); 3] = [
-        ("eq71_ck", &fig4, vec![("c", 0.01, 3.0), ("k", 0.01, 3.0)], 1e-3),
-        ("eq71_ckb", &fig4, vec![("c", 0.01, 3.0), ("k", 0.01, 3.0), ("b", 1.0, 60.0)], 1e-2),
-        ("eq72_ck1t", &fig5, vec![("c", 0.01, 3.0), ("k1", 0.01, 3.0), ("T", 0.01, 5.0)], 1e-2),
+    type Case<'a> = (&'a str, &'a str, Vec<(&'a str, f64, f64)>, f64);
+    let cases: [Case; 3] = [
+        (
+            "eq71_ck",
+            &fig4,
+            vec![("c", 0.01, 3.0), ("k", 0.01, 3.0)],
+            1e-3,
+        ),
+        (
+            "eq71_ckb",
+            &fig4,
+            vec![("c", 0.01, 3.0), ("k", 0.01, 3.0), ("b", 1.0, 60.0)],
+            1e-2,
+        ),
+        (
+            "eq72_ck1t",
+            &fig5,
+            vec![("c", 0.01, 3.0), ("k1", 0.01, 3.0), ("T", 0.01, 5.0)],
+            1e-2,
+        ),
     ];
     for (table, text, vars, tol) in cases {
         let p = problem(text, None, &vars, "decay_rate", &[]);
@@ -139,12 +193,22 @@ fn eq71_and_eq72_designs_match_the_independent_optima() {
         let rel = (got - want).abs() / want;
         assert!(rel < tol, "{table}: alpha {got} vs {want} ({rel:.1e})");
         // The polish reaches the coalescence: well inside the issue's tolerance.
-        assert!(rel < 1e-6, "{table}: alpha {got} vs {want} ({rel:.1e}): the polish missed");
+        assert!(
+            rel < 1e-6,
+            "{table}: alpha {got} vs {want} ({rel:.1e}): the polish missed"
+        );
         for (i, (k, _, _)) in vars.iter().enumerate() {
             let w = reference(table, k);
-            assert!((best.params[i] - w).abs() < 1e-5 * w.abs(), "{table}: {k} = {} vs {w}", best.params[i]);
+            assert!(
+                (best.params[i] - w).abs() < 1e-5 * w.abs(),
+                "{table}: {k} = {} vs {w}",
+                best.params[i]
+            );
         }
-        assert!(best.decay.as_ref().unwrap().margin.is_some(), "{table}: certified");
+        assert!(
+            best.decay.as_ref().unwrap().margin.is_some(),
+            "{table}: certified"
+        );
     }
 }
 
@@ -167,7 +231,10 @@ fn eq71_torque_at_the_start_is_c_theta0_over_a_up_to_the_fe_feedthrough() {
         .collect();
     for w in err.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!(order > 0.8 && order < 1.5, "{err:?}: observed order {order}");
+        assert!(
+            order > 0.8 && order < 1.5,
+            "{err:?}: observed order {order}"
+        );
     }
     assert!(err[2] < 0.05, "{err:?}");
 }
@@ -175,15 +242,29 @@ fn eq71_torque_at_the_start_is_c_theta0_over_a_up_to_the_fe_feedthrough() {
 #[test]
 fn objectives_constraints_and_boxes_parse_or_name_the_rule() {
     let o = Objective::parse("settling_time + 2*peak_torque - 1e-3*ise").unwrap();
-    assert_eq!(o.terms, vec![(1.0, Metric::SettlingTime), (2.0, Metric::PeakTorque), (-1e-3, Metric::Ise)]);
-    assert!(Objective::parse("decay_rat").unwrap_err().contains("decay_rate"));
+    assert_eq!(
+        o.terms,
+        vec![
+            (1.0, Metric::SettlingTime),
+            (2.0, Metric::PeakTorque),
+            (-1e-3, Metric::Ise)
+        ]
+    );
+    assert!(Objective::parse("decay_rat")
+        .unwrap_err()
+        .contains("decay_rate"));
     let c = Constraint::parse("peak_torque <= 0.5").unwrap();
     assert!(c.upper && c.bound == 0.5 && c.metric == Metric::PeakTorque);
-    assert_eq!(Constraint::parse("phase_margin >= 30").unwrap().metric, Metric::PhaseMargin);
+    assert_eq!(
+        Constraint::parse("phase_margin >= 30").unwrap().metric,
+        Metric::PhaseMargin
+    );
     let c = Constraint::parse("spectral_radius(0.02) <= 0.99").unwrap();
     assert_eq!((c.metric, c.period), (Metric::SpectralRadius, Some(0.02)));
     assert!(Constraint::parse("spectral_radius <= 0.99").is_err());
-    assert!(Objective::parse("spectral_radius(0.02)").unwrap_err().contains("constraint"));
+    assert!(Objective::parse("spectral_radius(0.02)")
+        .unwrap_err()
+        .contains("constraint"));
     assert!(Var::parse("k=3..1").unwrap_err().contains("not below"));
     assert_eq!(Var::parse("law.filter.D=0.1..2").unwrap().key, "filter.D");
 }
@@ -192,11 +273,20 @@ fn objectives_constraints_and_boxes_parse_or_name_the_rule() {
 fn a_torque_limit_is_a_constraint_the_design_keeps() {
     // Peak |tau| is c |theta0| / a at the start: c <= 0.5 / (pi/3) keeps it under 0.5.
     let text = scenario_text("fig4_pd").replace("t_end = 30.0", "t_end = 20.0");
-    let p = problem(&text, Some(8), &[("c", 0.01, 3.0), ("k", 0.01, 3.0)], "decay_rate", &["peak_torque <= 0.5"]);
+    let p = problem(
+        &text,
+        Some(8),
+        &[("c", 0.01, 3.0), ("k", 0.01, 3.0)],
+        "decay_rate",
+        &["peak_torque <= 0.5"],
+    );
     let o = run(&p, 60, 2, 3, true);
     let best = o.best.unwrap();
     assert!(best.metrics.get(Metric::PeakTorque) <= 0.5);
-    assert!(o.history.iter().any(|e| !e.feasible() && e.why.contains("peak_torque <= 0.5")));
+    assert!(o
+        .history
+        .iter()
+        .any(|e| !e.feasible() && e.why.contains("peak_torque <= 0.5")));
 }
 
 proptest! {
@@ -223,12 +313,17 @@ proptest! {
 }
 
 fn ref_loop() -> toml::Value {
-    let text = std::fs::read_to_string(format!("{}/data/reference/loop_fig4.toml", root())).unwrap();
+    let text =
+        std::fs::read_to_string(format!("{}/data/reference/loop_fig4.toml", root())).unwrap();
     toml::from_str(&text).unwrap()
 }
 
 fn floats(v: &toml::Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_float().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_float().unwrap())
+        .collect()
 }
 
 #[test]
@@ -239,16 +334,28 @@ fn fig4_margins_match_the_exact_continuum_loop() {
     let lp = Loop::new(&sc.plant(), ctrl.law(), ctrl.weights()).unwrap();
     let m = lp.margins(1e-2, 1e3, 2000).unwrap();
     let r = ref_loop();
-    let (wc, pm) = (floats(&r["gain_crossovers_rad_s"]), floats(&r["phase_margins_deg"]));
+    let (wc, pm) = (
+        floats(&r["gain_crossovers_rad_s"]),
+        floats(&r["phase_margins_deg"]),
+    );
     assert_eq!(m.crossovers.len(), wc.len(), "{m:?}");
     // Measured at 64 elements: 1e-7 relative (the FE discretization); the issue asks 1e-4.
-    let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-6 * b.abs(), "{what}: {a} vs {b}");
+    let close =
+        |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-6 * b.abs(), "{what}: {a} vs {b}");
     for (c, (w, p)) in m.crossovers.iter().zip(wc.iter().zip(&pm)) {
         close(c.omega, *w, "crossover");
         close(c.phase_margin_deg, *p, "phase margin");
     }
-    close(m.modulus_margin, r["modulus_margin"].as_float().unwrap(), "modulus margin");
-    close(m.delay_margin, r["delay_margin_s"].as_float().unwrap(), "delay margin");
+    close(
+        m.modulus_margin,
+        r["modulus_margin"].as_float().unwrap(),
+        "modulus margin",
+    );
+    close(
+        m.delay_margin,
+        r["delay_margin_s"].as_float().unwrap(),
+        "delay margin",
+    );
     assert!(m.phase_crossovers.is_empty() && m.gain_margin_upper.is_infinite());
 }
 
@@ -278,14 +385,26 @@ fn the_loops_transfers_equal_a_direct_complex_solve_of_the_fe_equations() {
         let x = d.lu().solve(&e0).unwrap();
         let (g, gt) = (x[0], Complex::new(1.0, 0.0) - s * s * fe.ir * x[0]);
         let r = lp.at(s).unwrap();
-        assert!((r.g_theta - g).norm() < 1e-10 * g.norm(), "{w}: {} vs {g}", r.g_theta);
-        assert!((r.g_t - gt).norm() < 1e-10 * gt.norm(), "{w}: {} vs {gt}", r.g_t);
+        assert!(
+            (r.g_theta - g).norm() < 1e-10 * g.norm(),
+            "{w}: {} vs {g}",
+            r.g_theta
+        );
+        assert!(
+            (r.g_t - gt).norm() < 1e-10 * gt.norm(),
+            "{w}: {} vs {gt}",
+            r.g_t
+        );
     }
     let r = lp.at(Complex::new(0.0, 1.0)).unwrap();
     let exact = ref_loop();
     let (g, gt) = (floats(&exact["g_theta_at_1"]), floats(&exact["g_t_at_1"]));
     let g = Complex::new(g[0], g[1]);
     let gt = Complex::new(gt[0], gt[1]);
-    assert!((r.g_theta - g).norm() < 1e-7 * g.norm(), "{} vs {g}", r.g_theta);
+    assert!(
+        (r.g_theta - g).norm() < 1e-7 * g.norm(),
+        "{} vs {g}",
+        r.g_theta
+    );
     assert!((r.g_t - gt).norm() < 1e-7 * gt.norm(), "{} vs {gt}", r.g_t);
 }

@@ -292,7 +292,9 @@ mod tests {
                 }
             }
             let want = (1..=n)
-                .filter(|&k| 2.0 - 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < sigma)
+                .filter(|&k| {
+                    2.0 - 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < sigma
+                })
                 .count();
             assert_eq!(a.negative_count().unwrap(), want, "sigma {sigma}");
         }

@@ -139,10 +139,16 @@ pub fn winding_right_of(
                 )));
             }
             if points.get() > 200_000 {
-                return Err(fail("the argument did not resolve in 200,000 points".into()));
+                return Err(fail(
+                    "the argument did not resolve in 200,000 points".into(),
+                ));
             }
             let (phi_m, ln_m) = eval(mid)?;
-            let (d1, d2, d) = (wrap(phi_m - phi_a), wrap(phi_c - phi_m), wrap(phi_c - phi_a));
+            let (d1, d2, d) = (
+                wrap(phi_m - phi_a),
+                wrap(phi_c - phi_m),
+                wrap(phi_c - phi_a),
+            );
             if d1.abs() <= MAX_TURN && d2.abs() <= MAX_TURN && (d1 + d2 - d).abs() < 1e-9 {
                 total += d1 + d2;
                 history.push((mid, total - d2, ln_m));
@@ -182,7 +188,12 @@ pub fn winding_right_of(
         }
         if k > 56 {
             let end = *history.last().unwrap();
-            let back = history.iter().rev().find(|h| h.0 <= end.0 / 99.0).copied().unwrap_or(end);
+            let back = history
+                .iter()
+                .rev()
+                .find(|h| h.0 <= end.0 / 99.0)
+                .copied()
+                .unwrap_or(end);
             let slope = (end.2 - back.2) / (end.0 / back.0).ln();
             return Err(fail(format!(
                 "the argument had not settled at w = {w_b:.3e}: |det| grows as w^{slope:.3} (should be w^{degree}), \
@@ -199,7 +210,9 @@ mod tests {
     use super::*;
 
     /// `ln prod (lambda_i - s)`, the determinant of `diag(lambda) - s I`.
-    fn diag(lambda: &[Complex<f64>]) -> impl FnMut(Complex<f64>) -> Result<Complex<f64>, SolverError> + '_ {
+    fn diag(
+        lambda: &[Complex<f64>],
+    ) -> impl FnMut(Complex<f64>) -> Result<Complex<f64>, SolverError> + '_ {
         move |s| Ok(lambda.iter().map(|l| (*l - s).ln()).sum())
     }
 
@@ -219,7 +232,15 @@ mod tests {
         ];
         l.extend((1..40).map(|i| c(-1e3 * f64::from(i * i), 0.0)));
         let n = l.len();
-        for (x0, want) in [(-1.1, 6), (-1.0 + 2e-5, 3), (-1.0 - 1e-5, 6), (-0.9, 3), (-0.4, 1), (4.0, 0), (-300.0, 7)] {
+        for (x0, want) in [
+            (-1.1, 6),
+            (-1.0 + 2e-5, 3),
+            (-1.0 - 1e-5, 6),
+            (-0.9, 3),
+            (-0.4, 1),
+            (4.0, 0),
+            (-300.0, 7),
+        ] {
             let got = count_right_of(x0, n, 1.0, &mut diag(&l)).unwrap();
             assert_eq!(got.right, want, "x0 = {x0}: {got:?}");
             assert!(got.residual < 1e-3, "{got:?}");
@@ -232,7 +253,10 @@ mod tests {
         let c = Complex::new;
         let l = [c(2.0, 0.0), c(-3.0, 1.0), c(-3.0, -1.0)];
         assert_eq!(count_right_of(0.0, 3, 1.0, &mut diag(&l)).unwrap().right, 1);
-        assert_eq!(count_right_of(-3.5, 3, 1.0, &mut diag(&l)).unwrap().right, 3);
+        assert_eq!(
+            count_right_of(-3.5, 3, 1.0, &mut diag(&l)).unwrap().right,
+            3
+        );
     }
 
     #[test]

@@ -458,7 +458,10 @@ mod tests {
             .unwrap()
             .log_det();
         let turns = (got.im - want.im) / std::f64::consts::TAU;
-        assert!((got.re - want.re).abs() < 1e-12 * want.re.abs().max(1.0), "{got} {want}");
+        assert!(
+            (got.re - want.re).abs() < 1e-12 * want.re.abs().max(1.0),
+            "{got} {want}"
+        );
         assert!((turns - turns.round()).abs() < 1e-12, "{got} {want}");
         let mut real = DMatrix::<f64>::zeros(n, n);
         for &(i, j, v) in &e {
@@ -468,7 +471,11 @@ mod tests {
         let got = PivotedBordered::from_triplets(n, &e, &perm, &[0, 1])
             .unwrap()
             .log_det();
-        assert!((got.exp().re - det).abs() < 1e-10 * det.abs(), "{} vs {det}", got.exp());
+        assert!(
+            (got.exp().re - det).abs() < 1e-10 * det.abs(),
+            "{} vs {det}",
+            got.exp()
+        );
     }
 
     #[test]

@@ -114,7 +114,8 @@ impl Loop {
     pub fn new(plant: &Plant, law: LinearLaw, weights: (f64, f64)) -> Result<Self, AnalysisError> {
         if law.drive {
             return Err(AnalysisError::Input(
-                "law.kind = \"prescribed\": a prescribed motion has no feedback loop to break".into(),
+                "law.kind = \"prescribed\": a prescribed motion has no feedback loop to break"
+                    .into(),
             ));
         }
         Ok(Self {
@@ -186,9 +187,18 @@ pub fn margins_of(
             .map(|(i, l)| (i, (C64::new(1.0, 0.0) + l).norm()))
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .unwrap();
-        let (wa, wb) = (omegas[imin.saturating_sub(1)], omegas[(imin + 1).min(omegas.len() - 1)]);
-        let (modulus_omega, modulus_margin) =
-            golden(&|w: f64| l(w).map(|l| (C64::new(1.0, 0.0) + l).norm()).unwrap_or(f64::NAN), wa, wb);
+        let (wa, wb) = (
+            omegas[imin.saturating_sub(1)],
+            omegas[(imin + 1).min(omegas.len() - 1)],
+        );
+        let (modulus_omega, modulus_margin) = golden(
+            &|w: f64| {
+                l(w).map(|l| (C64::new(1.0, 0.0) + l).norm())
+                    .unwrap_or(f64::NAN)
+            },
+            wa,
+            wb,
+        );
         let delay_margin = crossovers
             .iter()
             .filter(|c| c.phase_margin_deg > 0.0)
@@ -292,20 +302,38 @@ mod tests {
         // L = 1 / (s (s + 1)): omega_c^2 = (sqrt 5 - 1) / 2, PM = 90 - atan(omega_c) deg, no
         // phase crossover; |1 + L|^2 = (u^2 - u + 1) / (u^2 + u), u = w^2, is least where
         // 2 u^2 - 2 u - 1 = 0, u = (1 + sqrt 3) / 2.
-        let m = margins_of(&|w| Ok(C64::new(1.0, 0.0) / (C64::new(0.0, w) * C64::new(1.0, w))), 1e-2, 1e2, 400).unwrap();
+        let m = margins_of(
+            &|w| Ok(C64::new(1.0, 0.0) / (C64::new(0.0, w) * C64::new(1.0, w))),
+            1e-2,
+            1e2,
+            400,
+        )
+        .unwrap();
         let wc = ((5f64.sqrt() - 1.0) / 2.0).sqrt();
         assert_eq!(m.crossovers.len(), 1);
         assert!((m.crossovers[0].omega - wc).abs() < 1e-12, "{m:?}");
         let pm = 90.0 - wc.atan().to_degrees();
-        assert!((m.crossovers[0].phase_margin_deg - pm).abs() < 1e-10, "{m:?}");
+        assert!(
+            (m.crossovers[0].phase_margin_deg - pm).abs() < 1e-10,
+            "{m:?}"
+        );
         assert!((m.delay_margin - pm.to_radians() / wc).abs() < 1e-10);
         assert!(m.gain_margin_upper.is_infinite() && m.gain_margin_lower.is_none());
         let u = 0.5 * (1.0 + 3f64.sqrt());
         let mm = ((u * u - u + 1.0) / (u * u + u)).sqrt();
-        assert!((m.modulus_margin - mm).abs() < 1e-12 && (m.modulus_omega - u.sqrt()).abs() < 1e-6, "{m:?}");
+        assert!(
+            (m.modulus_margin - mm).abs() < 1e-12 && (m.modulus_omega - u.sqrt()).abs() < 1e-6,
+            "{m:?}"
+        );
         // L = 2 / (s + 1)^3: the phase crosses -180 at omega = sqrt 3, where |L| = 2/8: gain
         // margin 4; |L| = 1 at omega^2 = 2^(2/3) - 1.
-        let m = margins_of(&|w| Ok(C64::new(2.0, 0.0) / C64::new(1.0, w).powi(3)), 1e-2, 1e2, 400).unwrap();
+        let m = margins_of(
+            &|w| Ok(C64::new(2.0, 0.0) / C64::new(1.0, w).powi(3)),
+            1e-2,
+            1e2,
+            400,
+        )
+        .unwrap();
         assert_eq!(m.phase_crossovers.len(), 1);
         assert!((m.phase_crossovers[0].0 - 3f64.sqrt()).abs() < 1e-12);
         assert!((m.gain_margin_upper - 4.0).abs() < 1e-12, "{m:?}");

@@ -7,8 +7,8 @@ use super::args::DesignArgs;
 use super::input::{load, png_beside, CliError};
 use super::progress::Progress;
 use crate::analysis::design::{
-    fragility, search, Aggregate, Constraint, Evaluation, Metric, Objective, Optimizer, Options, Outcome,
-    Problem, Status, Var, METRICS,
+    fragility, search, Aggregate, Constraint, Evaluation, Metric, Objective, Optimizer, Options,
+    Outcome, Problem, Status, Var, METRICS,
 };
 use crate::io::{OutputError, TableFile};
 use crate::plot::{lines, Series};
@@ -80,7 +80,12 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     let Some(best) = outcome.best.clone() else {
-        let why: Vec<String> = outcome.history.iter().take(3).map(|e| e.why.clone()).collect();
+        let why: Vec<String> = outcome
+            .history
+            .iter()
+            .take(3)
+            .map(|e| e.why.clone())
+            .collect();
         return Err(CliError::Run(format!(
             "no feasible point in {} evaluations; the first were infeasible because: {}",
             outcome.history.len(),
@@ -94,7 +99,12 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     write_new(&out, &text, a.force)?;
     write_history(&h5, a.force, &problem, &outcome, &text)?;
     draw(&png, &problem, &outcome).map_err(|e| CliError::Run(e.to_string()))?;
-    println!("wrote {}, {} and {}", out.display(), h5.display(), png.display());
+    println!(
+        "wrote {}, {} and {}",
+        out.display(),
+        h5.display(),
+        png.display()
+    );
     if outcome.interrupted {
         return Err(CliError::Interrupted(format!(
             "interrupted after {} evaluations: {} holds the best point so far",
@@ -181,7 +191,12 @@ impl Report {
             },
             None => "not run (only for a decay_rate objective, uninterrupted)".into(),
         };
-        let fragility = if problem.objective.terms.iter().any(|t| t.1 == Metric::DecayRate) {
+        let fragility = if problem
+            .objective
+            .terms
+            .iter()
+            .any(|t| t.1 == Metric::DecayRate)
+        {
             let alpha = best.metrics.get(Metric::DecayRate);
             [1e-6, 1e-3]
                 .iter()
@@ -203,7 +218,11 @@ impl Report {
 
 fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Report, wall: f64) {
     let init = &outcome.initial;
-    let polished = outcome.history.iter().filter(|e| e.phase == "polish").count();
+    let polished = outcome
+        .history
+        .iter()
+        .filter(|e| e.phase == "polish")
+        .count();
     println!(
         "design of {} ({}): objective {} over {} (box), {} evaluations{} in {:.2} s",
         problem.base.name,
@@ -232,8 +251,17 @@ fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Repo
         );
     }
     println!("{:>16} {:>24} {:>24}", "", "initial", "designed");
-    for (v, (a, b)) in problem.vars.iter().zip(init.params.iter().zip(&best.params)) {
-        println!("{:>16} {:>24} {:>24}", v.key, format!("{a}"), format!("{b}"));
+    for (v, (a, b)) in problem
+        .vars
+        .iter()
+        .zip(init.params.iter().zip(&best.params))
+    {
+        println!(
+            "{:>16} {:>24} {:>24}",
+            v.key,
+            format!("{a}"),
+            format!("{b}")
+        );
     }
     let show = |e: &Evaluation, m: Metric| {
         let v = e.metrics.get(m);
@@ -244,8 +272,15 @@ fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Repo
         }
     };
     for m in METRICS {
-        if problem.objective.terms.iter().any(|t| t.1 == m) || problem.constraints.iter().any(|c| c.metric == m) {
-            println!("{:>16} {:>24} {:>24}", m.name(), show(init, m), show(best, m));
+        if problem.objective.terms.iter().any(|t| t.1 == m)
+            || problem.constraints.iter().any(|c| c.metric == m)
+        {
+            println!(
+                "{:>16} {:>24} {:>24}",
+                m.name(),
+                show(init, m),
+                show(best, m)
+            );
         }
     }
     let obj = |e: &Evaluation| {
@@ -281,7 +316,12 @@ fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Repo
 /// The designed scenario: the comment block, then the input with the varied keys' values
 /// replaced in place (comments kept), written with Rust's shortest round-trip formatting so
 /// that the file gives back the very same binary64 gains.
-fn designed_text(problem: &Problem, best: &Evaluation, r: &Report, command: &str) -> Result<String, CliError> {
+fn designed_text(
+    problem: &Problem,
+    best: &Evaluation,
+    r: &Report,
+    command: &str,
+) -> Result<String, CliError> {
     let mut body = problem.base.text.clone();
     for (v, &x) in problem.vars.iter().zip(&best.params) {
         body = replace_key(&body, &v.key, x).map_or_else(
@@ -290,14 +330,18 @@ fn designed_text(problem: &Problem, best: &Evaluation, r: &Report, command: &str
         )?;
     }
     // The values must come back to the bit.
-    let doc: toml::Value = toml::from_str(&body).map_err(|e| CliError::Run(format!("designed scenario: {e}")))?;
+    let doc: toml::Value =
+        toml::from_str(&body).map_err(|e| CliError::Run(format!("designed scenario: {e}")))?;
     for (v, &x) in problem.vars.iter().zip(&best.params) {
         let mut node = doc.get("law");
         for part in v.key.split('.') {
             node = node.and_then(|n| n.get(part));
         }
         if node.and_then(|n| n.as_float()).map(f64::to_bits) != Some(x.to_bits()) {
-            return Err(CliError::Run(format!("designed scenario: law.{} does not read back as {x:?}", v.key)));
+            return Err(CliError::Run(format!(
+                "designed scenario: law.{} does not read back as {x:?}",
+                v.key
+            )));
         }
     }
     let mut head = String::new();
@@ -306,7 +350,10 @@ fn designed_text(problem: &Problem, best: &Evaluation, r: &Report, command: &str
         head.push_str(&s);
         head.push('\n');
     };
-    line(format!("Designed by slewlab {} `design`.", env!("CARGO_PKG_VERSION")));
+    line(format!(
+        "Designed by slewlab {} `design`.",
+        env!("CARGO_PKG_VERSION")
+    ));
     line(format!("command: {command}"));
     line(format!(
         "objective: {} = {:.15} (minimized; decay_rate enters with a minus sign)",
@@ -338,24 +385,41 @@ fn designed_text(problem: &Problem, best: &Evaluation, r: &Report, command: &str
     ));
     line(format!(
         "active bounds: {}",
-        if r.active_bounds.is_empty() { "none".into() } else { r.active_bounds.join("; ") }
+        if r.active_bounds.is_empty() {
+            "none".into()
+        } else {
+            r.active_bounds.join("; ")
+        }
     ));
     line(format!(
         "constraints: {}; active: {}",
         if problem.constraints.is_empty() {
             "none".to_string()
         } else {
-            problem.constraints.iter().map(|c| c.text.clone()).collect::<Vec<_>>().join(", ")
+            problem
+                .constraints
+                .iter()
+                .map(|c| c.text.clone())
+                .collect::<Vec<_>>()
+                .join(", ")
         },
-        if r.active_constraints.is_empty() { "none".into() } else { r.active_constraints.join(", ") }
+        if r.active_constraints.is_empty() {
+            "none".into()
+        } else {
+            r.active_constraints.join(", ")
+        }
     ));
     line(format!("certificate: {}", r.certificate));
     line(format!("decay rate: {}", r.decay));
     line(format!("polish: {}", r.polish));
     for (rel, lost) in &r.fragility {
-        line(format!("fragility: gains x (1 + {rel:e}) lose {lost:.3e} 1/s of decay rate"));
+        line(format!(
+            "fragility: gains x (1 + {rel:e}) lose {lost:.3e} 1/s of decay rate"
+        ));
     }
-    line("The gains are written in full (shortest round-trip) precision: at coalescing poles".into());
+    line(
+        "The gains are written in full (shortest round-trip) precision: at coalescing poles".into(),
+    );
     line("the decay rate falls like |gain error|^(1/multiplicity), so do not round them.".into());
     head.push('\n');
     Ok(head + &body)
@@ -374,7 +438,12 @@ fn replace_key(text: &str, key: &str, x: f64) -> Option<String> {
     for l in text.split_inclusive('\n') {
         let t = l.trim();
         if t.starts_with('[') {
-            current = t.trim_start_matches('[').split(']').next().unwrap_or("").replace(' ', "");
+            current = t
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .replace(' ', "");
         }
         if !done && current == table {
             if let Some((lhs, rhs)) = l.split_once('=') {
@@ -426,7 +495,12 @@ fn write_history(
     t.attr(
         "/",
         "constraints",
-        &problem.constraints.iter().map(|c| c.text.clone()).collect::<Vec<_>>().join("\n"),
+        &problem
+            .constraints
+            .iter()
+            .map(|c| c.text.clone())
+            .collect::<Vec<_>>()
+            .join("\n"),
     )?;
     for v in &problem.vars {
         let col: Vec<f64> = h
@@ -434,7 +508,12 @@ fn write_history(
             .map(|e| e.params[problem.vars.iter().position(|w| w.key == v.key).unwrap()])
             .collect();
         let path = format!("evaluations/params/{}", v.key);
-        t.dataset(&path, &col, "law units", &format!("law.{} at each evaluation", v.key))?;
+        t.dataset(
+            &path,
+            &col,
+            "law units",
+            &format!("law.{} at each evaluation", v.key),
+        )?;
         t.num(&path, "low", v.lo)?;
         t.num(&path, "high", v.hi)?;
     }
@@ -459,7 +538,13 @@ fn write_history(
     )?;
     t.dataset(
         "evaluations/start",
-        &col(&|e| if e.start == usize::MAX { -1.0 } else { e.start as f64 }),
+        &col(&|e| {
+            if e.start == usize::MAX {
+                -1.0
+            } else {
+                e.start as f64
+            }
+        }),
         "1",
         "the multistart index (-1: the polish)",
     )?;
@@ -512,11 +597,20 @@ fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::p
         .collect();
     lines(
         png,
-        &format!("design of {}: {}", problem.base.name, problem.objective.text),
+        &format!(
+            "design of {}: {}",
+            problem.base.name, problem.objective.text
+        ),
         "evaluation",
         "minimized objective",
-        &[Series { name: "best so far".into(), points: conv }],
-        &[Series { name: "feasible evaluations".into(), points: all }],
+        &[Series {
+            name: "best so far".into(),
+            points: conv,
+        }],
+        &[Series {
+            name: "feasible evaluations".into(),
+            points: all,
+        }],
     )?;
     if problem.vars.len() == 2 {
         let land = png.with_file_name(format!(
@@ -533,7 +627,10 @@ fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::p
         };
         lines(
             &land,
-            &format!("design of {}: evaluated points and the path of the best", problem.base.name),
+            &format!(
+                "design of {}: evaluated points and the path of the best",
+                problem.base.name
+            ),
             &problem.vars[0].key,
             &problem.vars[1].key,
             &[Series {
@@ -541,8 +638,14 @@ fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::p
                 points: path.iter().map(|(p, _)| (p[0], p[1])).collect(),
             }],
             &[
-                Series { name: "feasible".into(), points: pts(true) },
-                Series { name: "infeasible".into(), points: pts(false) },
+                Series {
+                    name: "feasible".into(),
+                    points: pts(true),
+                },
+                Series {
+                    name: "infeasible".into(),
+                    points: pts(false),
+                },
             ],
         )?;
     }

@@ -43,7 +43,10 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
                 ))
             };
             let (l, h) = s.split_once("..").ok_or_else(bad)?;
-            let (l, h): (f64, f64) = (l.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+            let (l, h): (f64, f64) = (
+                l.trim().parse().map_err(|_| bad())?,
+                h.trim().parse().map_err(|_| bad())?,
+            );
             if !(l > 0.0 && h > l && h.is_finite()) {
                 return Err(bad());
             }
@@ -103,7 +106,8 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         ("s G_theta / (a + (b - a) G_T)", passivity(&omegas, &shaped)),
     ];
     // 1 + L at the slowest closed-loop poles, which it must vanish at.
-    let (_, poles) = decay_rate_found(&plant, &ctrl.law()).map_err(|e| CliError::Run(e.to_string()))?;
+    let (_, poles) =
+        decay_rate_found(&plant, &ctrl.law()).map_err(|e| CliError::Run(e.to_string()))?;
     let at_poles = poles
         .iter()
         .map(|&s| lp.at(s).map(|r| (Complex::new(1.0, 0.0) + r.l).norm()))
@@ -139,17 +143,46 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
     t.attr("/", "kind", "loop")?;
     t.attr("/", "scenario", &sc.text)?;
     t.dataset("omega", &omegas, "rad/s", "frequencies")?;
-    let parts = |v: &dyn Fn(&crate::analysis::margins::Response) -> Complex<f64>| -> (Vec<f64>, Vec<f64>) {
-        (resp.iter().map(|r| v(r).re).collect(), resp.iter().map(|r| v(r).im).collect())
-    };
+    let parts =
+        |v: &dyn Fn(&crate::analysis::margins::Response) -> Complex<f64>| -> (Vec<f64>, Vec<f64>) {
+            (
+                resp.iter().map(|r| v(r).re).collect(),
+                resp.iter().map(|r| v(r).im).collect(),
+            )
+        };
     for (name, units, what, f) in [
-        ("L", "1", "the loop broken at the torque input", &(|r: &crate::analysis::margins::Response| r.l) as &dyn Fn(&_) -> _),
-        ("G_theta", "rad/(N m)", "theta / tau", &|r: &crate::analysis::margins::Response| r.g_theta),
-        ("G_T", "1", "T / tau, T = l0 S0 - M0", &|r: &crate::analysis::margins::Response| r.g_t),
+        (
+            "L",
+            "1",
+            "the loop broken at the torque input",
+            &(|r: &crate::analysis::margins::Response| r.l) as &dyn Fn(&_) -> _,
+        ),
+        (
+            "G_theta",
+            "rad/(N m)",
+            "theta / tau",
+            &|r: &crate::analysis::margins::Response| r.g_theta,
+        ),
+        (
+            "G_T",
+            "1",
+            "T / tau, T = l0 S0 - M0",
+            &|r: &crate::analysis::margins::Response| r.g_t,
+        ),
     ] {
         let (re, im) = parts(f);
-        t.dataset(&format!("{name}/re"), &re, units, &format!("Re of {what} at i omega"))?;
-        t.dataset(&format!("{name}/im"), &im, units, &format!("Im of {what} at i omega"))?;
+        t.dataset(
+            &format!("{name}/re"),
+            &re,
+            units,
+            &format!("Re of {what} at i omega"),
+        )?;
+        t.dataset(
+            &format!("{name}/im"),
+            &im,
+            units,
+            &format!("Im of {what} at i omega"),
+        )?;
     }
     t.dataset(
         "margins/gain_crossovers",
@@ -159,7 +192,10 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
     )?;
     t.dataset(
         "margins/phase_margins",
-        &m.crossovers.iter().map(|c| c.phase_margin_deg).collect::<Vec<_>>(),
+        &m.crossovers
+            .iter()
+            .map(|c| c.phase_margin_deg)
+            .collect::<Vec<_>>(),
         "deg",
         "arg(-L) at each gain crossover",
     )?;
@@ -167,25 +203,85 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
     t.num("margins", "modulus_margin_omega", m.modulus_omega)?;
     t.num("margins", "delay_margin_s", m.delay_margin)?;
     t.num("margins", "gain_margin_upper", m.gain_margin_upper)?;
-    t.num("margins", "gain_margin_lower", m.gain_margin_lower.unwrap_or(f64::NAN))?;
+    t.num(
+        "margins",
+        "gain_margin_lower",
+        m.gain_margin_lower.unwrap_or(f64::NAN),
+    )?;
     t.finish()?;
-    let mag: Vec<(f64, f64)> = omegas.iter().zip(&resp).map(|(w, r)| (*w, r.l.norm())).collect();
-    let phase: Vec<(f64, f64)> = omegas.iter().zip(&resp).map(|(w, r)| (w.log10(), r.l.arg().to_degrees())).collect();
-    loglog(&bode, &format!("{}: |L(i omega)|", sc.name), "omega (rad/s)", "|L|", &[Series { name: "|L|".into(), points: mag }])
-        .and_then(|_| {
-            lines(&phase_png, &format!("{}: arg L(i omega)", sc.name), "log10 omega (rad/s)", "arg L (deg)", &[Series { name: "arg L".into(), points: phase }], &[])
-        })
-        .and_then(|_| {
-            let ny: Vec<(f64, f64)> = resp.iter().map(|r| (r.l.re, r.l.im)).filter(|p| p.0.abs() < 5.0 && p.1.abs() < 5.0).collect();
-            let circle: Vec<(f64, f64)> = (0..=200).map(|i| {
+    let mag: Vec<(f64, f64)> = omegas
+        .iter()
+        .zip(&resp)
+        .map(|(w, r)| (*w, r.l.norm()))
+        .collect();
+    let phase: Vec<(f64, f64)> = omegas
+        .iter()
+        .zip(&resp)
+        .map(|(w, r)| (w.log10(), r.l.arg().to_degrees()))
+        .collect();
+    loglog(
+        &bode,
+        &format!("{}: |L(i omega)|", sc.name),
+        "omega (rad/s)",
+        "|L|",
+        &[Series {
+            name: "|L|".into(),
+            points: mag,
+        }],
+    )
+    .and_then(|_| {
+        lines(
+            &phase_png,
+            &format!("{}: arg L(i omega)", sc.name),
+            "log10 omega (rad/s)",
+            "arg L (deg)",
+            &[Series {
+                name: "arg L".into(),
+                points: phase,
+            }],
+            &[],
+        )
+    })
+    .and_then(|_| {
+        let ny: Vec<(f64, f64)> = resp
+            .iter()
+            .map(|r| (r.l.re, r.l.im))
+            .filter(|p| p.0.abs() < 5.0 && p.1.abs() < 5.0)
+            .collect();
+        let circle: Vec<(f64, f64)> = (0..=200)
+            .map(|i| {
                 let t = i as f64 / 200.0 * std::f64::consts::TAU;
-                (-1.0 + m.modulus_margin * t.cos(), m.modulus_margin * t.sin())
-            }).collect();
-            lines(&nyquist, &format!("{}: Nyquist of L (|L| < 5), modulus-margin circle about -1", sc.name), "Re L", "Im L",
-                &[Series { name: "L(i omega)".into(), points: ny }, Series { name: "modulus margin".into(), points: circle }],
-                &[Series { name: "-1".into(), points: vec![(-1.0, 0.0)] }])
-        })
-        .map_err(|e| CliError::Run(e.to_string()))?;
+                (
+                    -1.0 + m.modulus_margin * t.cos(),
+                    m.modulus_margin * t.sin(),
+                )
+            })
+            .collect();
+        lines(
+            &nyquist,
+            &format!(
+                "{}: Nyquist of L (|L| < 5), modulus-margin circle about -1",
+                sc.name
+            ),
+            "Re L",
+            "Im L",
+            &[
+                Series {
+                    name: "L(i omega)".into(),
+                    points: ny,
+                },
+                Series {
+                    name: "modulus margin".into(),
+                    points: circle,
+                },
+            ],
+            &[Series {
+                name: "-1".into(),
+                points: vec![(-1.0, 0.0)],
+            }],
+        )
+    })
+    .map_err(|e| CliError::Run(e.to_string()))?;
     if !a.json {
         println!(
             "wrote {}, {}, {} and {}",
@@ -218,14 +314,22 @@ fn print_table(
     high: &[(f64, f64)],
 ) {
     println!("loop of {name} broken at the torque input, FE model with {elements} elements, omega in [{lo}, {hi}] rad/s");
-    println!("{:>24} {:>22}", "gain crossover (rad/s)", "phase margin (deg)");
+    println!(
+        "{:>24} {:>22}",
+        "gain crossover (rad/s)", "phase margin (deg)"
+    );
     for c in &m.crossovers {
         println!("{:>24.12} {:>22.10}", c.omega, c.phase_margin_deg);
     }
-    println!("modulus margin: min |1 + L| = {:.12} at {:.10} rad/s", m.modulus_margin, m.modulus_omega);
+    println!(
+        "modulus margin: min |1 + L| = {:.12} at {:.10} rad/s",
+        m.modulus_margin, m.modulus_omega
+    );
     println!("delay margin: {:.12} s", m.delay_margin);
     match (m.phase_crossovers.is_empty(), m.gain_margin_lower) {
-        (true, _) => println!("gain margins: no phase crossover in the range: upper inf, lower none"),
+        (true, _) => {
+            println!("gain margins: no phase crossover in the range: upper inf, lower none")
+        }
         (false, lower) => println!(
             "gain margins: upper {:.10}, lower {}",
             m.gain_margin_upper,
@@ -237,10 +341,16 @@ fn print_table(
             "positive real on the grid: {n}: min Re = {:.3e} at {:.4} rad/s{}",
             p.min_re,
             p.at_rad_s,
-            if p.min_re >= 0.0 { "" } else { "  (NOT positive real)" }
+            if p.min_re >= 0.0 {
+                ""
+            } else {
+                "  (NOT positive real)"
+            }
         );
     }
-    println!("|1 + L| at the slowest closed-loop poles: at most {at_poles:.1e} (it vanishes there)");
+    println!(
+        "|1 + L| at the slowest closed-loop poles: at most {at_poles:.1e} (it vanishes there)"
+    );
     println!(
         "|L| at high frequency: {} (the continuum's tends to 0; the FE model's to its O(h) feedthrough)",
         high.iter().map(|(w, l)| format!("{l:.4e} at {w:e}")).collect::<Vec<_>>().join(", ")

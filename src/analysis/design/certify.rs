@@ -27,8 +27,8 @@
 //! relative, so the certificate there needs `delta` near 1e-5; a simple pole certifies at
 //! 1e-9.
 
-use crate::analysis::modes::{closed_loop_poles_by, Method, SLOWEST};
 use super::coalesce::RootTorque;
+use crate::analysis::modes::{closed_loop_poles_by, Method, SLOWEST};
 use crate::analysis::pencil::LoopT;
 use crate::control::LinearLaw;
 use crate::plant::Plant;
@@ -105,7 +105,12 @@ fn phi_hat(law: &LinearLaw, z: Complex<f64>, ir: f64, s: Complex<f64>) -> Comple
 /// (`omega^2 (1 + beta x0) = -(x0^2 + alpha x0)`) or a pair does
 /// (`alpha + beta omega^2 = -2 x0`). Between those thresholds the modes are counted by
 /// Sylvester's inertia of `K - sigma M` (an `L D L^T` of the band).
-pub fn clamped_right_of(rt: &RootTorque, alpha: f64, beta: f64, x0: f64) -> Result<usize, SolverError> {
+pub fn clamped_right_of(
+    rt: &RootTorque,
+    alpha: f64,
+    beta: f64,
+    x0: f64,
+) -> Result<usize, SolverError> {
     let per_mode = |w2: f64| -> usize {
         let c = alpha + beta * w2;
         let disc = c * c - 4.0 * w2;
@@ -136,7 +141,11 @@ pub fn clamped_right_of(rt: &RootTorque, alpha: f64, beta: f64, x0: f64) -> Resu
     let mut lo = 0.0;
     for &t in cuts.iter().chain(std::iter::once(&f64::INFINITY)) {
         let hi_count = if t.is_finite() { below(t)? } else { n };
-        let mid = if t.is_finite() { 0.5 * (lo + t) } else { 2.0 * lo + 1.0 };
+        let mid = if t.is_finite() {
+            0.5 * (lo + t)
+        } else {
+            2.0 * lo + 1.0
+        };
         total += (hi_count - lo_count) * per_mode(mid);
         (lo, lo_count) = (t, hi_count);
     }
@@ -165,8 +174,18 @@ impl DecayRate {
 }
 
 /// The slowest poles' decay rate, uncertified (band Arnoldi).
-pub fn decay_rate_found(plant: &Plant, law: &LinearLaw) -> Result<(f64, Vec<Complex<f64>>), SolverError> {
-    let mut s = closed_loop_poles_by(plant, law, LoopT::Reaction, Method::Band, SLOWEST, &mut |_| {})?;
+pub fn decay_rate_found(
+    plant: &Plant,
+    law: &LinearLaw,
+) -> Result<(f64, Vec<Complex<f64>>), SolverError> {
+    let mut s = closed_loop_poles_by(
+        plant,
+        law,
+        LoopT::Reaction,
+        Method::Band,
+        SLOWEST,
+        &mut |_| {},
+    )?;
     s.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     s.truncate(6);
     let alpha = -s.first().map_or(f64::NAN, |z| z.re);
@@ -175,7 +194,12 @@ pub fn decay_rate_found(plant: &Plant, law: &LinearLaw) -> Result<(f64, Vec<Comp
 
 /// Certifies `alpha` (the rate of the poles found, or a value solved for elsewhere) by
 /// counting, from the smallest margin up.
-pub fn certify(plant: &Plant, law: &LinearLaw, alpha: f64, rightmost: Vec<Complex<f64>>) -> DecayRate {
+pub fn certify(
+    plant: &Plant,
+    law: &LinearLaw,
+    alpha: f64,
+    rightmost: Vec<Complex<f64>>,
+) -> DecayRate {
     let mut points = 0;
     let mut margin = None;
     if alpha.is_finite() {

@@ -174,7 +174,9 @@ fn law_taylor(law: &LinearLaw, d: f64, b: &[f64], s0: C64, order: usize) -> Vec<
     // (s0 + h - A)^-1 = sum_k (-h)^k R^(k+1), R = (s0 - A)^-1.
     let mut x = DVector::from_fn(ns, |i, _| C64::new(b[i], 0.0));
     for (k, o) in out.iter_mut().enumerate() {
-        x = lu.solve(&x).unwrap_or_else(|| DVector::from_element(ns, C64::new(f64::NAN, 0.0)));
+        x = lu
+            .solve(&x)
+            .unwrap_or_else(|| DVector::from_element(ns, C64::new(f64::NAN, 0.0)));
         let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
         *o += c.dot(&x) * sign;
     }
@@ -303,7 +305,9 @@ pub fn solve(
     s0: f64,
     omegas: &[f64],
 ) -> Option<Coalescence> {
-    let free: Vec<usize> = (0..p0.len()).filter(|i| !st.fixed.iter().any(|f| f.0 == *i)).collect();
+    let free: Vec<usize> = (0..p0.len())
+        .filter(|i| !st.fixed.iter().any(|f| f.0 == *i))
+        .collect();
     let nu = 1 + free.len() + st.pairs;
     if st.real + 2 * st.pairs != nu || omegas.len() != st.pairs {
         return None;
