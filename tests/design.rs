@@ -69,6 +69,7 @@ fn run(p: &Problem, budget: usize, multistart: usize, seed: u64, polish: bool) -
         multistart,
         seed,
         polish,
+        sd_tolerance: 1e-10,
     };
     search(p, &opts, &AtomicBool::new(false), &|_| {})
 }

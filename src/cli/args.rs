@@ -272,7 +272,7 @@ pub struct DesignArgs {
     pub optimizer: String,
     /// Evaluations for the search, shared among the starts (the polish adds a few); 0
     /// evaluates the scenario's own gains alone (e.g. a design on fresh robust samples).
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, default_value_t = 200)]
     pub budget: usize,
     /// Independent starts, run in parallel: the scenario's own gains, then uniform draws.
     #[arg(long, default_value_t = 2)]
@@ -280,6 +280,10 @@ pub struct DesignArgs {
     /// Seed of the starts' draws and of the swarm: the same seed gives the same design.
     #[arg(long, default_value_t = 2026)]
     pub seed: u64,
+    /// Nelder-Mead stops once its simplex's values spread less than this, relative to the
+    /// initial point's objective (or when its share of the budget is spent).
+    #[arg(long, default_value_t = 1e-10)]
+    pub sd_tolerance: f64,
     /// Skip the active-set polish of a decay-rate design.
     #[arg(long)]
     pub no_polish: bool,

@@ -67,6 +67,7 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         multistart: a.multistart,
         seed: a.seed,
         polish: !a.no_polish,
+        sd_tolerance: a.sd_tolerance,
     };
     let progress = Progress::counting(a.budget as u64, "design", "evaluations", a.quiet);
     let stop = Arc::new(AtomicBool::new(false));

@@ -46,6 +46,10 @@ pub struct Options {
     pub seed: u64,
     /// Run the active-set polish (decay-rate objectives).
     pub polish: bool,
+    /// Nelder-Mead stops when its simplex's values spread (their standard deviation) less
+    /// than this times the initial point's |objective| (1 if infeasible), or when its share
+    /// of the budget is spent.
+    pub sd_tolerance: f64,
 }
 
 /// What the polish did.
@@ -201,6 +205,11 @@ pub fn search(
     let mut initial = problem.evaluate_raw(&problem.initial());
     initial.phase = "initial";
     problem.certify(&mut initial);
+    let scale = if initial.feasible() && initial.objective != 0.0 {
+        initial.objective.abs()
+    } else {
+        1.0
+    };
     // A budget of 0 evaluates the scenario's own point alone.
     let k = if opts.budget == 0 {
         0
@@ -226,7 +235,7 @@ pub fn search(
                 history: Mutex::new(Vec::new()),
                 best: Mutex::new(f64::INFINITY),
             };
-            run_start(&st, opts, &p0, i);
+            run_start(&st, opts, &p0, i, scale);
             (i, st.history.into_inner().unwrap())
         })
         .collect();
@@ -272,7 +281,7 @@ pub fn search(
     }
 }
 
-fn run_start(st: &Start, opts: &Options, p0: &[f64], i: usize) {
+fn run_start(st: &Start, opts: &Options, p0: &[f64], i: usize, scale: f64) {
     use argmin::core::Executor;
     let n = st.problem.vars.len();
     match opts.optimizer {
@@ -292,8 +301,8 @@ fn run_start(st: &Start, opts: &Options, p0: &[f64], i: usize) {
                 z[j] = if z[j] < 2.5 { z[j] + 0.45 } else { z[j] - 0.45 };
                 simplex.push(z);
             }
-            let Ok(nm) =
-                argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-15)
+            let Ok(nm) = argmin::solver::neldermead::NelderMead::new(simplex)
+                .with_sd_tolerance(opts.sd_tolerance * scale)
             else {
                 return;
             };
