@@ -56,6 +56,16 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         }
     }
     let png = png_beside(&out, a.force)?;
+    // Two gains: the evaluated points and the path of the best, beside it.
+    let path_png = (a.vary.len() == 2).then(|| {
+        png.with_file_name(format!(
+            "{}_path.png",
+            png.file_stem().and_then(|s| s.to_str()).unwrap_or("design")
+        ))
+    });
+    if let Some(p) = path_png.as_ref().filter(|p| p.exists() && !a.force) {
+        return Err(OutputError::Exists(p.clone()).into());
+    }
     let mut problem = Problem::new(base, &source, vars, objective, constraints, ov)?;
     if let Some(r) = &a.robust {
         let agg = Aggregate::parse(r).map_err(CliError::Input)?;
@@ -95,16 +105,20 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     };
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let report = Report::new(&problem, &outcome, &best);
-    print_table(&problem, &outcome, &best, &report, wall);
+    // The files first: a closed stdout loses no design.
     let text = designed_text(&problem, &best, &report, &command)?;
     write_new(&out, &text, a.force)?;
     write_history(&h5, a.force, &problem, &outcome, &text)?;
-    draw(&png, &problem, &outcome).map_err(|e| CliError::Run(e.to_string()))?;
+    draw(&png, path_png.as_deref(), &problem, &outcome).map_err(|e| CliError::Run(e.to_string()))?;
+    print_table(&problem, &outcome, &best, &report, wall);
     println!(
-        "wrote {}, {} and {}",
+        "wrote {}, {} and {}{}",
         out.display(),
         h5.display(),
-        png.display()
+        png.display(),
+        path_png
+            .as_ref()
+            .map_or(String::new(), |p| format!(" ({})", p.display()))
     );
     if outcome.interrupted {
         return Err(CliError::Interrupted(format!(
@@ -576,7 +590,12 @@ fn write_history(
 
 /// The best value so far against the evaluation count; for two gains, a second PNG of the
 /// points evaluated and the path of the best.
-fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::plot::PlotError> {
+fn draw(
+    png: &Path,
+    path_png: Option<&Path>,
+    problem: &Problem,
+    outcome: &Outcome,
+) -> Result<(), crate::plot::PlotError> {
     let mut best = f64::INFINITY;
     let mut path = Vec::new();
     let mut conv = Vec::new();
@@ -613,11 +632,7 @@ fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::p
             points: all,
         }],
     )?;
-    if problem.vars.len() == 2 {
-        let land = png.with_file_name(format!(
-            "{}_path.png",
-            png.file_stem().and_then(|s| s.to_str()).unwrap_or("design")
-        ));
+    if let Some(land) = path_png {
         let pts = |ok: bool| -> Vec<(f64, f64)> {
             outcome
                 .history
@@ -627,7 +642,7 @@ fn draw(png: &Path, problem: &Problem, outcome: &Outcome) -> Result<(), crate::p
                 .collect()
         };
         lines(
-            &land,
+            land,
             &format!(
                 "design of {}: evaluated points and the path of the best",
                 problem.base.name
