@@ -409,3 +409,51 @@ fn the_loops_transfers_equal_a_direct_complex_solve_of_the_fe_equations() {
     );
     assert!((r.g_t - gt).norm() < 1e-7 * gt.norm(), "{} vs {gt}", r.g_t);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// A general filter in port-Hamiltonian form (`--vary filter:ORDER=SCALE`) is positive
+    /// real by construction: the law's Eqs. 11-13 certificate holds anywhere in its box
+    /// (with `b > 0`: a zero input vector is not a minimal realization).
+    #[test]
+    fn every_port_hamiltonian_filter_is_certified(
+        order in 1usize..=3, scale in 0.1f64..10.0, u in proptest::collection::vec(0.01f64..1.0, 12),
+    ) {
+        let vars = slewlab::analysis::design::filter_vars(order, scale);
+        let spec: Vec<(String, f64, f64)> = vars.iter().map(|v| (v.key.clone(), v.lo, v.hi)).collect();
+        let spec: Vec<(&str, f64, f64)> = spec.iter().map(|(k, a, b)| (k.as_str(), *a, *b)).collect();
+        let p = problem(&scenario_text("fig4_pd"), Some(4), &spec, "decay_rate", &[]);
+        let x: Vec<f64> = vars.iter().zip(&u).map(|(v, t)| v.lo + t * (v.hi - v.lo)).collect();
+        let sc = p.scenario_at(&x).unwrap();
+        let cert = sc.law.controller().certificate();
+        prop_assert_eq!(cert.verdict, Verdict::Holds, "{}", cert.detail);
+    }
+}
+
+#[test]
+fn a_general_filter_design_is_certified_and_runs_as_written() {
+    let text = scenario_text("fig4_pd");
+    let mut vars: Vec<(String, f64, f64)> = vec![("c".into(), 0.01, 3.0)];
+    vars.extend(
+        slewlab::analysis::design::filter_vars(1, 3.0)
+            .into_iter()
+            .map(|v| (v.key, v.lo, v.hi)),
+    );
+    let spec: Vec<(&str, f64, f64)> = vars.iter().map(|(k, a, b)| (k.as_str(), *a, *b)).collect();
+    let p = problem(&text, Some(16), &spec, "decay_rate", &[]);
+    let o = run(&p, 200, 2, 11, true);
+    let best = o.best.unwrap();
+    // Better than where it started (the box's middle), and certified. (A local search in
+    // four gains: 0.88 1/s here, 1.18 at N = 64 with the CLI's seed.)
+    assert!(o.initial.feasible());
+    assert!(
+        best.metrics.get(Metric::DecayRate) > 2.0 * o.initial.metrics.get(Metric::DecayRate),
+        "{:?} from {:?}",
+        best.metrics,
+        o.initial.metrics
+    );
+    assert!(best.decay.as_ref().unwrap().margin.is_some());
+    let sc = p.scenario_at(&best.params).unwrap();
+    assert!(sc.text.contains("[law.filter]"), "{}", sc.text);
+    assert_eq!(sc.law.controller().certificate().verdict, Verdict::Holds);
+}

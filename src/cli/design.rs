@@ -8,7 +8,7 @@ use super::input::{load, png_beside, CliError};
 use super::progress::Progress;
 use crate::analysis::design::{
     fragility, search, Aggregate, Constraint, Evaluation, Metric, Objective, Optimizer, Options,
-    Outcome, Problem, Status, Var, METRICS,
+    Outcome, Problem, Status, Var, FILTER, METRICS,
 };
 use crate::io::{OutputError, TableFile};
 use crate::plot::{lines, Series};
@@ -19,12 +19,15 @@ use std::sync::Arc;
 use std::time::Instant;
 
 pub fn run(a: &DesignArgs) -> Result<(), CliError> {
-    let vars = a
+    let vars: Vec<Var> = a
         .vary
         .iter()
-        .map(|s| Var::parse(s))
+        .map(|s| Var::parse_all(s))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(CliError::Input)?;
+        .map_err(CliError::Input)?
+        .into_iter()
+        .flatten()
+        .collect();
     let objective = Objective::parse(&a.objective).map_err(CliError::Input)?;
     let constraints = a
         .constraint
@@ -109,7 +112,8 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     let text = designed_text(&problem, &best, &report, &command)?;
     write_new(&out, &text, a.force)?;
     write_history(&h5, a.force, &problem, &outcome, &text)?;
-    draw(&png, path_png.as_deref(), &problem, &outcome).map_err(|e| CliError::Run(e.to_string()))?;
+    draw(&png, path_png.as_deref(), &problem, &outcome)
+        .map_err(|e| CliError::Run(e.to_string()))?;
     print_table(&problem, &outcome, &best, &report, wall);
     println!(
         "wrote {}, {} and {}{}",
@@ -337,8 +341,19 @@ fn designed_text(
     r: &Report,
     command: &str,
 ) -> Result<String, CliError> {
-    let mut body = problem.base.text.clone();
-    for (v, &x) in problem.vars.iter().zip(&best.params) {
+    // A general filter rewrites the law's table (comments are lost there); plain keys are
+    // replaced in place.
+    let mut body = if problem.filter().is_some() {
+        problem.text_at(&best.params).map_err(CliError::Run)?
+    } else {
+        problem.base.text.clone()
+    };
+    for (v, &x) in problem
+        .vars
+        .iter()
+        .zip(&best.params)
+        .filter(|(v, _)| !v.key.starts_with(FILTER))
+    {
         body = replace_key(&body, &v.key, x).map_or_else(
             || crate::analysis::gains::with_value(&body, "law", &v.key, x).map_err(CliError::Run),
             Ok,
@@ -347,7 +362,12 @@ fn designed_text(
     // The values must come back to the bit.
     let doc: toml::Value =
         toml::from_str(&body).map_err(|e| CliError::Run(format!("designed scenario: {e}")))?;
-    for (v, &x) in problem.vars.iter().zip(&best.params) {
+    for (v, &x) in problem
+        .vars
+        .iter()
+        .zip(&best.params)
+        .filter(|(v, _)| !v.key.starts_with(FILTER))
+    {
         let mut node = doc.get("law");
         for part in v.key.split('.') {
             node = node.and_then(|n| n.get(part));

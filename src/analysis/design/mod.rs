@@ -162,8 +162,21 @@ impl Problem {
                     v.key
                 )));
             }
+            if v.key.starts_with(FILTER) {
+                continue;
+            }
             with_value(&base.text, "law", &v.key, v.lo)
                 .map_err(|e| AnalysisError::Input(format!("`--vary` = {}: {e} to vary", v.key)))?;
+        }
+        if vars
+            .iter()
+            .filter(|v| v.key == format!("{FILTER}d"))
+            .count()
+            > 1
+        {
+            return Err(AnalysisError::Input(
+                "`--vary`: one general filter (filter:ORDER=SCALE) a design".into(),
+            ));
         }
         let uses = |m: Metric| {
             objective.terms.iter().any(|t| t.1 == m) || constraints.iter().any(|c| c.metric == m)
@@ -219,11 +232,60 @@ impl Problem {
             || self.constraints.iter().any(|c| c.metric == m)
     }
 
-    /// The scenario text at `p`.
+    /// The order and SCALE of a general filter among the varied gains, if any.
+    pub fn filter(&self) -> Option<(usize, f64)> {
+        let n = self
+            .vars
+            .iter()
+            .filter(|v| v.key.starts_with(&format!("{FILTER}r")))
+            .count();
+        let d = self.vars.iter().find(|v| v.key == format!("{FILTER}d"))?;
+        Some((n, d.hi * d.hi))
+    }
+
+    /// The scenario text at `p`. A general filter becomes the `[law.filter]` table
+    /// (`A`, `B`, `C`, `D`), replacing the law's own rate gain (`k`, or `k1` and `T`).
     pub fn text_at(&self, p: &[f64]) -> Result<String, String> {
         let mut text = self.base.text.clone();
         for (v, &x) in self.vars.iter().zip(p) {
-            text = with_value(&text, "law", &v.key, x)?;
+            if !v.key.starts_with(FILTER) {
+                text = with_value(&text, "law", &v.key, x)?;
+            }
+        }
+        if let Some((n, scale)) = self.filter() {
+            let fp: Vec<f64> = self
+                .vars
+                .iter()
+                .zip(p)
+                .filter(|(v, _)| v.key.starts_with(FILTER))
+                .map(|(_, x)| *x)
+                .collect();
+            let (a, b, c, d) = filter_matrices(n, scale, &fp);
+            let mut doc: toml::Value = toml::from_str(&text)
+                .map_err(|e| format!("the scenario is not valid TOML: {e}"))?;
+            let law = doc
+                .get_mut("law")
+                .and_then(|l| l.as_table_mut())
+                .ok_or("the scenario has no [law] table")?;
+            for k in ["k", "k1", "T"] {
+                law.remove(k);
+            }
+            // Eq. 71 with its rate gain replaced by the filter is a filter law.
+            if law.get("kind").and_then(|k| k.as_str()) == Some("constant_gain") {
+                law.insert("kind".into(), toml::Value::String("pr_filter".into()));
+            }
+            let arr =
+                |v: &[f64]| toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect());
+            let mut f = toml::map::Map::new();
+            f.insert(
+                "A".into(),
+                toml::Value::Array(a.iter().map(|r| arr(r)).collect()),
+            );
+            f.insert("B".into(), arr(&b));
+            f.insert("C".into(), arr(&c));
+            f.insert("D".into(), toml::Value::Float(d));
+            law.insert("filter".into(), toml::Value::Table(f));
+            text = toml::to_string(&doc).map_err(|e| e.to_string())?;
         }
         Ok(text)
     }
@@ -252,7 +314,8 @@ impl Problem {
         self.scenario_at(p).ok().map(|s| s.law.controller().law())
     }
 
-    /// The initial point: the scenario's own values, clamped into the box.
+    /// The initial point: the scenario's own values, clamped into the box (a general
+    /// filter's gains at the middle of theirs).
     pub fn initial(&self) -> Vec<f64> {
         let doc: Option<toml::Value> = toml::from_str(&self.base.text).ok();
         self.vars

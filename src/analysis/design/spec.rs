@@ -10,7 +10,37 @@ pub struct Var {
     pub hi: f64,
 }
 
+/// The prefix of the gains of a general positive-real filter (`--vary filter:ORDER=SCALE`).
+pub const FILTER: &str = "filter:";
+
 impl Var {
+    /// `KEY=LOW..HIGH`, or `filter:ORDER=SCALE`, a whole positive-real filter
+    /// ([`filter_vars`]).
+    pub fn parse_all(s: &str) -> Result<Vec<Self>, String> {
+        let Some(rest) = s.strip_prefix(FILTER) else {
+            return Self::parse(s).map(|v| vec![v]);
+        };
+        let rule = "the form is filter:ORDER=SCALE, ORDER 1-4, SCALE > 0, e.g. filter:2=5";
+        let (n, scale) = rest
+            .split_once('=')
+            .ok_or_else(|| format!("`--vary` = {s}: no `=`; {rule}"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .ok()
+            .filter(|n| (1..=4).contains(n))
+            .ok_or_else(|| format!("`--vary` = {s}: ORDER `{n}` is not 1-4; {rule}"))?;
+        let scale: f64 = scale
+            .trim()
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite() && *x > 0.0)
+            .ok_or_else(|| {
+                format!("`--vary` = {s}: SCALE `{scale}` is not a number > 0; {rule}")
+            })?;
+        Ok(filter_vars(n, scale))
+    }
+
     /// `KEY=LOW..HIGH`.
     pub fn parse(s: &str) -> Result<Self, String> {
         let rule = "the form is KEY=LOW..HIGH with LOW < HIGH, e.g. k=0.01..3";
@@ -48,6 +78,66 @@ impl Var {
         let t = ((p - self.lo) / (self.hi - self.lo)).clamp(0.0, 1.0);
         (1.0 - 2.0 * t).acos()
     }
+}
+
+/// The gains of a general positive-real filter of order `n` in port-Hamiltonian form, with
+/// `Q = I` (no loss of generality: any positive-real realization has one):
+///
+/// ```text
+/// A = J - R,  B = b,  C = b^T,  D = d^2,   J = -J^T,   R = diag(r_i^2) + eps I,
+/// ```
+///
+/// so every point is positive real by construction (`P = I` solves Eqs. 11-13) and `A` is
+/// Hurwitz (`eps = 1e-6 SCALE`). The redundancy is removed as far as it is continuous: an
+/// orthogonal change of the state keeps `Q = I` and diagonalizes `R`, and sign flips of the
+/// states make `b >= 0`, so the gains are `r_i, b_i` (`n` each), `J`'s upper entries
+/// (`n(n-1)/2`) and `d`. SCALE sets the box: `r_i` in `[0, sqrt SCALE]` and `|J_ij| <= SCALE`
+/// (the filter's rates, 1/s), `b_i` in `[0, SCALE]` and `d` in `[0, sqrt SCALE]`, so that
+/// its DC gain `b^T R^-1 b` and its high-frequency gain `D` reach about SCALE (N m s/rad).
+/// Permutations of the states remain, a discrete redundancy the search does not mind.
+pub fn filter_vars(n: usize, scale: f64) -> Vec<Var> {
+    let mut v = Vec::new();
+    let key = |k: String, lo: f64, hi: f64| Var {
+        key: format!("{FILTER}{k}"),
+        lo,
+        hi,
+    };
+    for i in 1..=n {
+        v.push(key(format!("r{i}"), 0.0, scale.sqrt()));
+    }
+    for i in 1..=n {
+        v.push(key(format!("b{i}"), 0.0, scale));
+    }
+    for i in 1..=n {
+        for j in i + 1..=n {
+            v.push(key(format!("J{i}{j}"), -scale, scale));
+        }
+    }
+    v.push(key("d".into(), 0.0, scale.sqrt()));
+    v
+}
+
+/// The filter `(A, B, C, D)` of [`filter_vars`]' gains `p` (in their order) of order `n`,
+/// with `scale` for `eps`.
+pub fn filter_matrices(
+    n: usize,
+    scale: f64,
+    p: &[f64],
+) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>, f64) {
+    let eps = 1e-6 * scale;
+    let (r, b) = (&p[..n], &p[n..2 * n]);
+    let mut a = vec![vec![0.0; n]; n];
+    let mut k = 2 * n;
+    for i in 0..n {
+        a[i][i] = -(r[i] * r[i] + eps);
+        for j in i + 1..n {
+            a[i][j] = p[k];
+            a[j][i] = -p[k];
+            k += 1;
+        }
+    }
+    let d = p[k];
+    (a, b.to_vec(), b.to_vec(), d * d)
 }
 
 /// What a point is measured by.
