@@ -457,3 +457,162 @@ fn a_general_filter_design_is_certified_and_runs_as_written() {
     assert!(sc.text.contains("[law.filter]"), "{}", sc.text);
     assert_eq!(sc.law.controller().certificate().verdict, Verdict::Holds);
 }
+
+#[test]
+fn the_cli_refuses_bad_input_with_status_2_and_writes_nothing() {
+    use std::process::Command;
+    let dir = tempfile::tempdir().unwrap();
+    let fig4 = format!("{}/data/scenarios/fig4_pd.toml", root());
+    let out = dir.path().join("d.toml");
+    let o = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &[
+                "design",
+                &fig4,
+                "--vary",
+                "k=3..1",
+                "--objective",
+                "decay_rate",
+                "--out",
+                o,
+            ],
+            "not below",
+        ),
+        (
+            &[
+                "design",
+                &fig4,
+                "--vary",
+                "q=0..1",
+                "--objective",
+                "decay_rate",
+                "--out",
+                o,
+            ],
+            "no key `q`",
+        ),
+        (
+            &[
+                "design",
+                &fig4,
+                "--vary",
+                "k=0..1",
+                "--objective",
+                "speed",
+                "--out",
+                o,
+            ],
+            "no metric",
+        ),
+        (
+            &[
+                "design",
+                &fig4,
+                "--vary",
+                "k=0..1",
+                "--objective",
+                "decay_rate",
+                "--constraint",
+                "peak_torque < 1",
+                "--out",
+                o,
+            ],
+            "no `<=` or `>=`",
+        ),
+        (
+            &[
+                "design",
+                &fig4,
+                "--vary",
+                "filter:9=1",
+                "--objective",
+                "decay_rate",
+                "--out",
+                o,
+            ],
+            "not 1-4",
+        ),
+        (
+            &[
+                "design",
+                &fig4,
+                "--vary",
+                "k=0..1",
+                "--objective",
+                "decay_rate",
+                "--robust",
+                "worst",
+                "--out",
+                o,
+            ],
+            "no [uncertainty]",
+        ),
+        (
+            &["loop", &fig4, "--omega", "10..1", "--out", o],
+            "LOW..HIGH",
+        ),
+    ];
+    for (args, want) in cases {
+        let r = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{args:?} left a file"
+        );
+    }
+    // An existing designed file is not clobbered without --force.
+    std::fs::write(&out, "keep").unwrap();
+    let r = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args([
+            "design",
+            &fig4,
+            "--vary",
+            "k=0.1..1",
+            "--objective",
+            "decay_rate",
+            "--budget",
+            "0",
+            "--elements",
+            "4",
+            "--out",
+            o,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep");
+    // With --force, --budget 0 evaluates the scenario's own gains, and the file reads back.
+    let r = Command::new(env!("CARGO_BIN_EXE_slewlab"))
+        .args([
+            "design",
+            &fig4,
+            "--vary",
+            "k=0.1..1",
+            "--objective",
+            "decay_rate",
+            "--budget",
+            "0",
+            "--elements",
+            "4",
+            "--out",
+            o,
+            "--force",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.starts_with("# Designed by slewlab") && text.contains("k = 0.55"),
+        "{text}"
+    );
+    parse(&text, None);
+}

@@ -616,10 +616,14 @@ fn draw(
     problem: &Problem,
     outcome: &Outcome,
 ) -> Result<(), crate::plot::PlotError> {
+    // The initial point first (evaluation 0), then the search's, as made.
+    let evals: Vec<&Evaluation> = std::iter::once(&outcome.initial)
+        .chain(outcome.history.iter())
+        .collect();
     let mut best = f64::INFINITY;
     let mut path = Vec::new();
     let mut conv = Vec::new();
-    for (i, e) in outcome.history.iter().enumerate() {
+    for (i, e) in evals.iter().enumerate() {
         if e.feasible() && e.objective < best {
             best = e.objective;
             path.push((e.params.clone(), i));
@@ -628,8 +632,7 @@ fn draw(
             conv.push((i as f64, best));
         }
     }
-    let all: Vec<(f64, f64)> = outcome
-        .history
+    let all: Vec<(f64, f64)> = evals
         .iter()
         .enumerate()
         .filter(|(_, e)| e.feasible())
@@ -654,8 +657,7 @@ fn draw(
     )?;
     if let Some(land) = path_png {
         let pts = |ok: bool| -> Vec<(f64, f64)> {
-            outcome
-                .history
+            evals
                 .iter()
                 .filter(|e| e.feasible() == ok)
                 .map(|e| (e.params[0], e.params[1]))

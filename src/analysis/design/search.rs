@@ -260,7 +260,7 @@ pub fn search(
         && problem.objective.terms[0].0 > 0.0;
     let polish = match (
         &best,
-        opts.polish && decay_only && !interrupted && problem.robust.is_none(),
+        opts.polish && opts.budget > 0 && decay_only && !interrupted && problem.robust.is_none(),
     ) {
         (Some(b), true) => {
             let (pol, evals) = polish(problem, b);
