@@ -22,7 +22,8 @@
 //! The margins are refined by root-finding on `L`, not read off the grid: every gain
 //! crossover (`|L| = 1`, by bisection-secant on `ln |L|`) with its phase margin
 //! `arg(-L)`; the modulus margin `min |1 + L|` (golden section on the grid's bracket); the
-//! delay margin `min PM / omega_c` over the crossovers with `PM > 0`; and the gain margins
+//! delay margin `min (PM mod 360 deg) / omega_c`, the least delay whose lag takes `L` to -1
+//! at a crossover; and the gain margins
 //! at the phase crossovers (`Im L = 0` with `Re L < 0`), infinite without one.
 //!
 //! High frequency: the continuum's `L` tends to 0 (slowly, like `omega^-1/4` for a
@@ -69,7 +70,8 @@ pub struct Margins {
     pub crossovers: Vec<Crossover>,
     pub modulus_margin: f64,
     pub modulus_omega: f64,
-    /// `min PM / omega_c` over the crossovers with `PM > 0` (s); infinite without one.
+    /// `min (PM mod 360 deg) / omega_c` over the crossovers (s): the least delay whose
+    /// lag takes `L` to -1 at a crossover; infinite without one.
     pub delay_margin: f64,
     /// The phase crossovers `(omega, 1 / |L|)`.
     pub phase_crossovers: Vec<(f64, f64)>,
@@ -80,11 +82,14 @@ pub struct Margins {
 }
 
 impl Margins {
-    /// The smallest phase margin (degrees); infinite without a crossover.
+    /// The phase margin (degrees): the least phase distance `|arg(-L)|` from -1 over the
+    /// crossovers; infinite without one. With several crossovers the sign of `arg(-L)` says
+    /// on which side of -1 the crossing passes, not whether the loop is stable: a crossover
+    /// near `L = +1` (fig6 at 9.2 rad/s, -176.7 deg) is far from -1 either way.
     pub fn phase_margin(&self) -> f64 {
         self.crossovers
             .iter()
-            .map(|c| c.phase_margin_deg)
+            .map(|c| c.phase_margin_deg.abs())
             .fold(f64::INFINITY, f64::min)
     }
 }
@@ -199,10 +204,11 @@ pub fn margins_of(
             wa,
             wb,
         );
+        // A delay lags the phase by omega tau: the lag that takes L at a crossover to -180 deg
+        // is its phase margin modulo 360 (a crossover near L = +1 needs about 180 deg).
         let delay_margin = crossovers
             .iter()
-            .filter(|c| c.phase_margin_deg > 0.0)
-            .map(|c| c.phase_margin_deg.to_radians() / c.omega)
+            .map(|c| c.phase_margin_deg.rem_euclid(360.0).to_radians() / c.omega)
             .fold(f64::INFINITY, f64::min);
         let gain_margin_upper = phase_crossovers
             .iter()

@@ -118,26 +118,6 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         .iter()
         .map(|&w| lp.l(w).map(|l| (w, l.norm())))
         .collect::<Result<_, _>>()?;
-    if a.json {
-        let j = serde_json::json!({
-            "scenario": sc.name,
-            "elements": sc.elements,
-            "omega_range_rad_s": [lo, hi],
-            "phase_margins_deg": m.crossovers.iter().map(|c| c.phase_margin_deg).collect::<Vec<_>>(),
-            "gain_crossovers_rad_s": m.crossovers.iter().map(|c| c.omega).collect::<Vec<_>>(),
-            "modulus_margin": m.modulus_margin,
-            "modulus_margin_omega_rad_s": m.modulus_omega,
-            "delay_margin_s": finite(m.delay_margin),
-            "gain_margins": {"upper": finite(m.gain_margin_upper), "lower": m.gain_margin_lower},
-            "phase_crossovers_rad_s": m.phase_crossovers.iter().map(|p| p.0).collect::<Vec<_>>(),
-            "positive_real_min_re": pr.iter().map(|(n, p)| (n.to_string(), serde_json::json!({"min_re": p.min_re, "at_rad_s": p.at_rad_s}))).collect::<serde_json::Map<_, _>>(),
-            "max_abs_1_plus_L_at_slowest_poles": at_poles,
-            "abs_L_high_frequency": high.iter().map(|(w, l)| (format!("{w}"), serde_json::json!(l))).collect::<serde_json::Map<_, _>>(),
-        });
-        println!("{}", serde_json::to_string_pretty(&j).expect("JSON"));
-    } else {
-        print_table(&sc.name, sc.elements, lo, hi, &m, &pr, at_poles, &high);
-    }
     let t = TableFile::create(&out, a.force)?;
     t.attr("/", "software", "slewlab")?;
     t.attr("/", "kind", "loop")?;
@@ -282,6 +262,26 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         )
     })
     .map_err(|e| CliError::Run(e.to_string()))?;
+    if a.json {
+        let j = serde_json::json!({
+            "scenario": sc.name,
+            "elements": sc.elements,
+            "omega_range_rad_s": [lo, hi],
+            "phase_margins_deg": m.crossovers.iter().map(|c| c.phase_margin_deg).collect::<Vec<_>>(),
+            "gain_crossovers_rad_s": m.crossovers.iter().map(|c| c.omega).collect::<Vec<_>>(),
+            "modulus_margin": m.modulus_margin,
+            "modulus_margin_omega_rad_s": m.modulus_omega,
+            "delay_margin_s": finite(m.delay_margin),
+            "gain_margins": {"upper": finite(m.gain_margin_upper), "lower": m.gain_margin_lower},
+            "phase_crossovers_rad_s": m.phase_crossovers.iter().map(|p| p.0).collect::<Vec<_>>(),
+            "positive_real_min_re": pr.iter().map(|(n, p)| (n.to_string(), serde_json::json!({"min_re": p.min_re, "at_rad_s": p.at_rad_s}))).collect::<serde_json::Map<_, _>>(),
+            "max_abs_1_plus_L_at_slowest_poles": at_poles,
+            "abs_L_high_frequency": high.iter().map(|(w, l)| (format!("{w}"), serde_json::json!(l))).collect::<serde_json::Map<_, _>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&j).expect("JSON"));
+    } else {
+        print_table(&sc.name, sc.elements, lo, hi, &m, &pr, at_poles, &high);
+    }
     if !a.json {
         println!(
             "wrote {}, {}, {} and {}",

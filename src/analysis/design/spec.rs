@@ -154,12 +154,12 @@ pub enum Metric {
     Ise,
     /// `int w_tip^2 dt` (m^2 s).
     TipIse,
-    /// The least phase margin over the gain crossovers of the loop broken at the torque
+    /// The least phase distance from -1 over the gain crossovers of the loop broken at the torque
     /// input (deg; [`crate::analysis::margins`], over [`LOOP_RANGE`]).
     PhaseMargin,
     /// `min |1 + L(i omega)|`.
     ModulusMargin,
-    /// `min PM / omega_c` (s).
+    /// The least delay whose lag takes `L` to -1 at a crossover (s).
     DelayMargin,
     /// The sampled loop's spectral radius at the period of the constraint
     /// `spectral_radius(TS)` ([`crate::analysis::sampled`]: ZOH, the scenario's delay).
