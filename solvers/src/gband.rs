@@ -387,14 +387,11 @@ mod tests {
         }
     }
 
-    #[test]
-    fn bordered_matches_a_dense_solve_under_a_permutation() {
-        // A band in a scrambled numbering plus two unknowns coupled to everything.
+    /// A band of 30 in a scrambled numbering (band position p lives at unknown perm[p])
+    /// plus two unknowns, 0 and 1, coupled to everything: `(n, entries, perm)`.
+    fn scrambled_bordered() -> (usize, Vec<(usize, usize, f64)>, Vec<usize>) {
         let nb = 30;
-        let n = nb + 2;
-        // Band position p lives at unknown perm[p].
         let perm: Vec<usize> = (0..nb).map(|p| (p * 7) % nb + 2).collect();
-        let border = [0usize, 1];
         let mut e = Vec::new();
         for p in 0..nb {
             e.push((perm[p], perm[p], if p % 3 == 0 { 0.0 } else { 3.0 }));
@@ -406,6 +403,13 @@ mod tests {
             e.push((perm[p], 1, 0.2));
         }
         e.extend([(0, 0, 2.0), (1, 1, -3.0), (0, 1, 0.5), (1, 0, 0.7)]);
+        (nb + 2, e, perm)
+    }
+
+    #[test]
+    fn bordered_matches_a_dense_solve_under_a_permutation() {
+        let (n, e, perm) = scrambled_bordered();
+        let border = [0usize, 1];
         let mut dense = DMatrix::zeros(n, n);
         for &(i, j, v) in &e {
             dense[(i, j)] += v;
@@ -427,22 +431,9 @@ mod tests {
 
     #[test]
     fn log_det_matches_a_dense_determinant_real_and_complex() {
-        // The bordered matrix of the test above, and the same shifted by i s on the
+        // The scrambled bordered matrix, and the same shifted by a complex s on the
         // diagonal: the log-determinant's real part and its argument (mod 2 pi).
-        let nb = 30;
-        let n = nb + 2;
-        let perm: Vec<usize> = (0..nb).map(|p| (p * 7) % nb + 2).collect();
-        let mut e = Vec::new();
-        for p in 0..nb {
-            e.push((perm[p], perm[p], if p % 3 == 0 { 0.0 } else { 3.0 }));
-            if p + 1 < nb {
-                e.push((perm[p], perm[p + 1], 1.5));
-                e.push((perm[p + 1], perm[p], -1.0));
-            }
-            e.push((0, perm[p], 0.1 * (p as f64).sin()));
-            e.push((perm[p], 1, 0.2));
-        }
-        e.extend([(0, 0, 2.0), (1, 1, -3.0), (0, 1, 0.5), (1, 0, 0.7)]);
+        let (n, e, perm) = scrambled_bordered();
         let shift = Complex::new(0.3, 0.8);
         let ce: Vec<(usize, usize, Complex<f64>)> = e
             .iter()
