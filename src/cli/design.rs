@@ -94,14 +94,13 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     let Some(best) = outcome.best.clone() else {
-        let why: Vec<String> = outcome
-            .history
-            .iter()
+        let why: Vec<String> = std::iter::once(&outcome.initial)
+            .chain(outcome.history.iter())
             .take(3)
             .map(|e| e.why.clone())
             .collect();
         return Err(CliError::Run(format!(
-            "no feasible point in {} evaluations; the first were infeasible because: {}",
+            "no feasible point in {} evaluations and the initial one; the first were infeasible because: {}",
             outcome.history.len(),
             why.join("; ")
         )));
