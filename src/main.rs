@@ -7,6 +7,7 @@ fn main() -> std::process::ExitCode {
     // Unix tools, rather than as a panic in `println!` (exit 101). `design` and `loop`
     // write their files before their tables, so they lose nothing to it.
     // SAFETY: resetting a signal's disposition to the default before any thread starts.
+    #[cfg(unix)]
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }

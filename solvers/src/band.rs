@@ -46,9 +46,10 @@ impl SymBand {
     }
 
     /// The number of negative eigenvalues (Sylvester's law of inertia), from the signs of
-    /// `D` in `A = L D L^T`, factored without pivoting in O(n kd^2). A zero pivot (a
-    /// singular leading block: the shift sits on an eigenvalue, to round-off) is an error,
-    /// for the caller to move the shift.
+    /// `D` in `A = L D L^T`, factored without pivoting in O(n kd^2). Exact in exact
+    /// arithmetic whenever the factorization exists; a zero pivot (a singular leading block,
+    /// for a shifted `K - sigma M` most likely a shift on an eigenvalue) is an error, for the
+    /// caller to move the shift.
     pub fn negative_count(&self) -> Result<usize, crate::SolverError> {
         let (n, kd) = (self.n, self.kd);
         // l[i * kd + (i - j - 1)] = L[i, j] for i - kd <= j < i.

@@ -255,15 +255,18 @@ pub struct DesignArgs {
     /// Scenario file (TOML) whose law is designed.
     pub scenario: PathBuf,
     /// A `[law]` key and its box, KEY=LOW..HIGH (dotted for a law table, e.g.
-    /// `filter.D=0.1..2`); repeat for each key varied.
+    /// `filter.D=0.1..2`), or a whole positive-real filter on the rate, filter:ORDER=SCALE
+    /// (order 1-4, port-Hamiltonian, SCALE sets its box); repeat for each.
     #[arg(long, required = true, allow_hyphen_values = true)]
     pub vary: Vec<String>,
-    /// What to minimize: a sum of [WEIGHT*]METRIC terms, METRIC one of decay_rate
-    /// (maximized: it enters with a minus sign), settling_time, peak_torque, ise, tip_ise;
-    /// e.g. 'settling_time + 2*peak_torque'.
+    /// What to minimize: a sum of [WEIGHT*]METRIC terms, METRIC one of decay_rate,
+    /// settling_time, peak_torque, ise, tip_ise, phase_margin, modulus_margin, delay_margin
+    /// (the rate and the margins are maximized: they enter with a minus sign); e.g.
+    /// 'settling_time + 2*peak_torque'.
     #[arg(long, allow_hyphen_values = true)]
     pub objective: String,
-    /// A bound, 'METRIC <= VALUE' or 'METRIC >= VALUE'; repeat for several. A point that
+    /// A bound, 'METRIC <= VALUE' or 'METRIC >= VALUE', METRIC as for --objective or
+    /// spectral_radius(TS) (the sampled loop at period TS); repeat for several. A point that
     /// breaks one is infeasible.
     #[arg(long, allow_hyphen_values = true)]
     pub constraint: Vec<String>,

@@ -36,6 +36,20 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(CliError::Input)?;
     let optimizer = Optimizer::parse(&a.optimizer).map_err(CliError::Input)?;
+    if !(a.sd_tolerance >= 0.0 && a.sd_tolerance.is_finite()) {
+        return Err(CliError::Input(format!(
+            "`--sd-tolerance` = {}: must be a finite number >= 0",
+            a.sd_tolerance
+        )));
+    }
+    if let Some(o) = &a.out {
+        if matches!(o.extension().and_then(|e| e.to_str()), Some("h5" | "png")) {
+            return Err(CliError::Input(format!(
+                "`--out` = {}: it names the designed scenario (a .toml); its .h5 and .png go beside it",
+                o.display()
+            )));
+        }
+    }
     if a.multistart < 1 {
         return Err(CliError::Input(format!(
             "`--multistart` = {}: at least 1 start",
@@ -60,7 +74,7 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     }
     let png = png_beside(&out, a.force)?;
     // Two gains: the evaluated points and the path of the best, beside it.
-    let path_png = (a.vary.len() == 2).then(|| {
+    let path_png = (vars.len() == 2).then(|| {
         png.with_file_name(format!(
             "{}_path.png",
             png.file_stem().and_then(|s| s.to_str()).unwrap_or("design")
@@ -94,6 +108,12 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     let Some(best) = outcome.best.clone() else {
+        if outcome.interrupted {
+            return Err(CliError::Interrupted(format!(
+                "interrupted after {} evaluations, before any point was feasible; nothing written",
+                outcome.history.len()
+            )));
+        }
         let why: Vec<String> = std::iter::once(&outcome.initial)
             .chain(outcome.history.iter())
             .take(3)
@@ -179,8 +199,8 @@ impl Report {
         let decay = match &best.decay {
             Some(d) => match d.margin {
                 Some(m) => format!(
-                    "no closed-loop pole right of Re s = {:.12} (-decay rate x (1 - {m:e})), counted by the argument principle in {} determinants",
-                    -d.alpha * (1.0 - m),
+                    "no closed-loop pole right of Re s = {:.12} (-decay rate + {m:e} |decay rate|), counted by the argument principle in {} determinants",
+                    -d.alpha + m * d.alpha.abs().max(1e-12),
                     d.points
                 ),
                 None => "not certified by counting".into(),
@@ -207,7 +227,7 @@ impl Report {
                 ),
                 None => format!("not adopted: {}", p.note),
             },
-            None => "not run (only for a decay_rate objective, uninterrupted)".into(),
+            None => "not run (it runs for a decay_rate objective alone, not robust, with a budget, uninterrupted and without --no-polish)".into(),
         };
         let fragility = if problem
             .objective
@@ -326,7 +346,7 @@ fn print_table(problem: &Problem, outcome: &Outcome, best: &Evaluation, r: &Repo
     }
     let infeasible = outcome.history.iter().filter(|e| !e.feasible()).count();
     println!(
-        "{infeasible} of the {} evaluations infeasible (their reasons are in the HDF5 history)",
+        "{infeasible} of the {} evaluations infeasible (their reasons are in the HDF5 history; a decay rate is counted where it improved on the best so far)",
         outcome.history.len()
     );
 }

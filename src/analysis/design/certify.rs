@@ -167,9 +167,11 @@ pub struct DecayRate {
 }
 
 impl DecayRate {
-    /// The certified lower bound `alpha (1 - margin)`, if certified.
+    /// The certified lower bound `alpha - margin |alpha|` (no pole right of its negative),
+    /// if certified.
     pub fn certified(&self) -> Option<f64> {
-        self.margin.map(|m| self.alpha * (1.0 - m))
+        self.margin
+            .map(|m| self.alpha - m * self.alpha.abs().max(1e-12))
     }
 }
 

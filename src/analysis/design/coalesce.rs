@@ -287,10 +287,12 @@ fn residuals(
     }
     for k in 0..st.pairs {
         let s = C64::new(s0, u[1 + free.len() + k]);
-        let z = rt.taylor(s, 0).ok()?;
-        let phi = phi_taylor(&law, &z, rt.ir(), s)[0];
-        r.push(phi.re);
-        r.push(phi.im);
+        let z = rt.taylor(s, 1).ok()?;
+        let phi = phi_taylor(&law, &z, rt.ir(), s);
+        // Phi's scale near the pair: its slope times the distance to the origin.
+        scale = scale.max(phi[1].norm() * s.norm());
+        r.push(phi[0].re);
+        r.push(phi[0].im);
     }
     Some((r, scale))
 }

@@ -537,25 +537,26 @@ impl Problem {
         if let Some((i, c)) = certs.iter().enumerate().find(|(_, c)| c.margin.is_none()) {
             e.status = Status::DecayUncertified;
             e.why = format!(
-                "decay rate {:.9}{} not certified: the count finds poles right of -alpha (1 - 1e-3)",
+                "decay rate {:.9}{} not certified: the count finds poles right of -alpha (1 - 1e-3), or could not count",
                 c.alpha,
                 if self.robust.is_some() { format!(" of sample {i}") } else { String::new() }
             );
             e.penalty = 1e9;
             e.objective = f64::NAN;
         }
-        // The weakest margin speaks for all.
-        let worst_margin = certs
-            .iter()
-            .map(|c| c.margin.unwrap_or(f64::NAN))
-            .fold(0.0, f64::max);
+        // The weakest margin speaks for all, and none if one sample did not certify.
+        let worst_margin = if certs.iter().all(|c| c.margin.is_some()) {
+            Some(certs.iter().filter_map(|c| c.margin).fold(0.0, f64::max))
+        } else {
+            None
+        };
         let points = certs.iter().map(|c| c.points).sum();
         e.decay = certs
             .iter()
             .min_by(|a, b| a.alpha.total_cmp(&b.alpha))
             .cloned()
             .map(|mut c| {
-                c.margin = c.margin.map(|_| worst_margin);
+                c.margin = worst_margin;
                 c.points = points;
                 c
             });

@@ -211,12 +211,15 @@ pub fn search(
         1.0
     };
     // A budget of 0 evaluates the scenario's own point alone.
+    // Each start needs a simplex (n + 1 points) and a step: a small budget has fewer starts,
+    // so that the starts never spend more than the budget between them.
+    let least = problem.vars.len() + 2;
     let k = if opts.budget == 0 {
         0
     } else {
-        opts.multistart.max(1)
+        opts.multistart.max(1).min((opts.budget / least).max(1))
     };
-    let per = (opts.budget / k.max(1)).max(problem.vars.len() + 2);
+    let per = (opts.budget / k.max(1)).max(least);
     let done = AtomicUsize::new(0);
     let runs: Vec<(usize, Vec<Evaluation>)> = starts(problem, k, opts.seed)
         .into_iter()

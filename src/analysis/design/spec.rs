@@ -88,7 +88,7 @@ impl Var {
 /// ```
 ///
 /// so every point is positive real by construction (`P = I` solves Eqs. 11-13) and `A` is
-/// Hurwitz (`eps = 1e-6 SCALE`). The redundancy is removed as far as it is continuous: an
+/// Hurwitz (`eps = 1e-3 SCALE`). The redundancy is removed as far as it is continuous: an
 /// orthogonal change of the state keeps `Q = I` and diagonalizes `R`, and sign flips of the
 /// states make `b >= 0`, so the gains are `r_i, b_i` (`n` each), `J`'s upper entries
 /// (`n(n-1)/2`) and `d`. SCALE sets the box: `r_i` in `[0, sqrt SCALE]` and `|J_ij| <= SCALE`
@@ -124,7 +124,7 @@ pub fn filter_matrices(
     scale: f64,
     p: &[f64],
 ) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>, f64) {
-    let eps = 1e-6 * scale;
+    let eps = 1e-3 * scale;
     let (r, b) = (&p[..n], &p[n..2 * n]);
     let mut a = vec![vec![0.0; n]; n];
     let mut k = 2 * n;
@@ -306,11 +306,12 @@ impl Objective {
         })
     }
 
-    /// The value to minimize.
+    /// The value to minimize. A margin without a crossover is infinite; it counts as 1e6
+    /// (deg or s), so that maximizing a margin prefers such a loop instead of rejecting it.
     pub fn value(&self, m: &Metrics) -> f64 {
         self.terms
             .iter()
-            .map(|&(w, k)| w * k.sense() * m.get(k))
+            .map(|&(w, k)| w * k.sense() * m.get(k).min(1e6))
             .sum()
     }
 }
@@ -403,7 +404,7 @@ pub enum Aggregate {
     /// The worst sample: the least decay rate, the largest of the others.
     Worst,
     /// The 95% quantile in the bad direction (nearest rank): the 5% quantile of the decay
-    /// rate, the 95% of the others. With 20 samples or fewer it is the worst.
+    /// rate, the 95% of the others. With 19 samples or fewer it is the worst.
     Q95,
 }
 
