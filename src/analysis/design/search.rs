@@ -210,8 +210,7 @@ pub fn search(
     } else {
         1.0
     };
-    // A budget of 0 evaluates the scenario's own point alone.
-    // Each start needs a simplex (n + 1 points) and a step: a small budget has fewer starts,
+    // A budget of 0 evaluates the scenario's own point alone. Each start needs a simplex (n + 1 points) and a step: a small budget has fewer starts,
     // so that the starts never spend more than the budget between them.
     let least = problem.vars.len() + 2;
     let k = if opts.budget == 0 {
@@ -309,10 +308,10 @@ fn run_start(st: &Start, opts: &Options, p0: &[f64], i: usize, scale: f64) {
             else {
                 return;
             };
-            let r = Executor::new(InZ(st), nm)
+            // The search's outcome is the history; a spent budget or a stop ends it by error.
+            let _ = Executor::new(InZ(st), nm)
                 .configure(|s| s.max_iters(st.budget as u64))
                 .run();
-            let _ = r;
         }
         Optimizer::Swarm => {
             let lo: Vec<f64> = st.problem.vars.iter().map(|v| v.lo).collect();
