@@ -223,10 +223,13 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         )
     })
     .and_then(|_| {
+        // Beyond |L| = 5 the curve is drawn on that circle, so that it stays continuous.
         let ny: Vec<(f64, f64)> = resp
             .iter()
-            .map(|r| (r.l.re, r.l.im))
-            .filter(|p| p.0.abs() < 5.0 && p.1.abs() < 5.0)
+            .map(|r| {
+                let k = (5.0 / r.l.norm()).min(1.0);
+                (k * r.l.re, k * r.l.im)
+            })
             .collect();
         let circle: Vec<(f64, f64)> = (0..=200)
             .map(|i| {
@@ -240,7 +243,7 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         lines(
             &nyquist,
             &format!(
-                "{}: Nyquist of L (|L| < 5), modulus-margin circle about -1",
+                "{}: Nyquist of L (|L| > 5 drawn at 5), modulus-margin circle about -1",
                 sc.name
             ),
             "Re L",
