@@ -1,5 +1,5 @@
 //! The documentation against the program: `docs/hdf5-layout.md` names every group, dataset and
-//! attribute that a run writes, for every kind of law; `slewlab figures` and `slewlab plot`
+//! attribute that a run writes, for every kind of law, and that `design` and `loop` write; `slewlab figures` and `slewlab plot`
 //! write what the README's gallery shows, at a readable size.
 
 use std::path::{Path, PathBuf};
@@ -242,4 +242,114 @@ fn plot_draws_runs_studies_and_benches_and_refuses_other_files() {
         assert!(err.contains(says) && err.contains(file), "{file}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
+}
+
+#[test]
+fn the_hdf5_guide_names_everything_design_and_loop_write() {
+    // Paths with a varied key or a metric in them are named by their pattern
+    // (`evaluations/params/<key>`, `evaluations/<metric>`), and each metric by its name.
+    let guide = std::fs::read_to_string(repo("docs/hdf5-layout.md")).unwrap();
+    let named = |s: &str| guide.contains(&format!("`{s}`"));
+    let dir = tempfile::tempdir().unwrap();
+    let fig4 = repo("data/scenarios/fig4_pd.toml");
+    let fig4 = fig4.to_str().unwrap();
+    let runs: [&[&str]; 2] = [
+        &[
+            "design",
+            fig4,
+            "--vary",
+            "c=0.1..1",
+            "--vary",
+            "k=0.1..1",
+            "--objective",
+            "decay_rate",
+            "--constraint",
+            "peak_torque <= 1",
+            "--budget",
+            "8",
+            "--elements",
+            "4",
+            "--out",
+            "d.toml",
+            "-q",
+        ],
+        &[
+            "loop",
+            fig4,
+            "--elements",
+            "4",
+            "--points",
+            "50",
+            "--out",
+            "l.h5",
+        ],
+    ];
+    for args in runs {
+        let r = slewlab(dir.path(), args);
+        assert!(
+            r.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    }
+    let metrics = [
+        "decay_rate",
+        "settling_time",
+        "peak_torque",
+        "ise",
+        "tip_ise",
+        "phase_margin",
+        "modulus_margin",
+        "delay_margin",
+        "spectral_radius",
+    ];
+    let mut missing = Vec::new();
+    for file in ["d.h5", "l.h5"] {
+        let f = hdf5::File::open(dir.path().join(file)).unwrap();
+        let mut objects = vec![(String::new(), f.attr_names().unwrap())];
+        walk(&f.group("/").unwrap(), "", &mut objects);
+        for (path, attrs) in objects {
+            let pattern = if let Some(k) = path.strip_prefix("evaluations/params/") {
+                assert!(["c", "k"].contains(&k), "{path}");
+                "evaluations/params/<key>".to_string()
+            } else if let Some(m) = path
+                .strip_prefix("evaluations/")
+                .filter(|m| metrics.contains(m))
+            {
+                if !guide.contains(m) {
+                    missing.push(format!("{file}: metric {m}"));
+                }
+                "evaluations/<metric>".to_string()
+            } else {
+                path.clone()
+            };
+            if !pattern.is_empty() && !named(&pattern) && !pattern.starts_with("evaluations/params")
+            {
+                // Groups are named by their datasets' paths.
+                let group = [
+                    "evaluations",
+                    "evaluations/params",
+                    "L",
+                    "G_theta",
+                    "G_T",
+                    "margins",
+                ];
+                if !group.contains(&pattern.as_str()) {
+                    missing.push(format!("{file}: /{pattern}"));
+                }
+            }
+            for a in attrs {
+                if !named(&a) {
+                    missing.push(format!("{file}: attribute {a} of /{path}"));
+                }
+            }
+        }
+    }
+    missing.sort();
+    missing.dedup();
+    assert!(
+        missing.is_empty(),
+        "docs/hdf5-layout.md lacks:\n{}",
+        missing.join("\n")
+    );
 }
