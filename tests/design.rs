@@ -580,9 +580,8 @@ fn the_cli_refuses_bad_input_with_status_2_and_writes_nothing() {
         );
     }
     // An existing designed file is not clobbered without --force.
-    std::fs::write(&out, "keep").unwrap();
-    let r = Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args([
+    let own_gains = |extra: &[&str]| {
+        let base = [
             "design",
             &fig4,
             "--vary",
@@ -595,31 +594,18 @@ fn the_cli_refuses_bad_input_with_status_2_and_writes_nothing() {
             "4",
             "--out",
             o,
-        ])
-        .output()
-        .unwrap();
+        ];
+        Command::new(env!("CARGO_BIN_EXE_slewlab"))
+            .args(base.iter().chain(extra))
+            .output()
+            .unwrap()
+    };
+    std::fs::write(&out, "keep").unwrap();
+    let r = own_gains(&[]);
     assert_eq!(r.status.code(), Some(2));
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep");
     // With --force, --budget 0 evaluates the scenario's own gains, and the file reads back.
-    let r = Command::new(env!("CARGO_BIN_EXE_slewlab"))
-        .args([
-            "design",
-            &fig4,
-            "--vary",
-            "k=0.1..1",
-            "--objective",
-            "decay_rate",
-            "--budget",
-            "0",
-            "--elements",
-            "4",
-            "--out",
-            o,
-            "--force",
-            "-q",
-        ])
-        .output()
-        .unwrap();
+    let r = own_gains(&["--force", "-q"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(

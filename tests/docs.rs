@@ -25,6 +25,21 @@ fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<String>)>) {
     }
 }
 
+/// Adds to `missing` each of the object's attributes the guide does not name.
+fn unnamed_attributes(
+    named: &dyn Fn(&str) -> bool,
+    file: &str,
+    path: &str,
+    attrs: &[String],
+    missing: &mut Vec<String>,
+) {
+    for a in attrs {
+        if !named(a) {
+            missing.push(format!("{file}: attribute {a} of /{path}"));
+        }
+    }
+}
+
 #[test]
 fn the_hdf5_guide_names_everything_a_run_writes() {
     let guide = std::fs::read_to_string(repo("docs/hdf5-layout.md")).unwrap();
@@ -92,11 +107,7 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
             if !ok {
                 missing.push(format!("{s}: dataset or group {path}"));
             }
-            for a in attrs {
-                if !named(&a) {
-                    missing.push(format!("{s}: attribute {a} of /{path}"));
-                }
-            }
+            unnamed_attributes(&named, s, &path, &attrs, &mut missing);
         }
     }
     missing.sort();
@@ -338,11 +349,7 @@ fn the_hdf5_guide_names_everything_design_and_loop_write() {
                     missing.push(format!("{file}: /{pattern}"));
                 }
             }
-            for a in attrs {
-                if !named(&a) {
-                    missing.push(format!("{file}: attribute {a} of /{path}"));
-                }
-            }
+            unnamed_attributes(&named, file, &path, &attrs, &mut missing);
         }
     }
     missing.sort();

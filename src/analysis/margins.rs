@@ -31,11 +31,11 @@
 //! `(b - a) J_h / (a (I_r + J_h))` for Eq. 71, with `J_h` the root inertia the mesh cannot
 //! resolve.
 
-use super::design::coalesce::RootTorque;
+use super::design::coalesce::{law_taylor, RootTorque};
 use super::AnalysisError;
 use crate::control::LinearLaw;
 use crate::plant::Plant;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::Complex;
 
 type C64 = Complex<f64>;
 
@@ -96,23 +96,7 @@ impl Margins {
 
 /// `d + c^T (s - A)^-1 b`.
 fn law_tf(law: &LinearLaw, d: f64, b: &[f64], s: C64) -> C64 {
-    let ns = law.n_states();
-    if ns == 0 {
-        return C64::new(d, 0.0);
-    }
-    let m = DMatrix::from_fn(ns, ns, |i, j| {
-        let v = C64::new(-law.a[i * ns + j], 0.0);
-        if i == j {
-            v + s
-        } else {
-            v
-        }
-    });
-    let x = m
-        .lu()
-        .solve(&DVector::from_fn(ns, |i, _| C64::new(b[i], 0.0)))
-        .unwrap_or_else(|| DVector::from_element(ns, C64::new(f64::NAN, 0.0)));
-    C64::new(d, 0.0) + (0..ns).map(|i| x[i] * law.c[i]).sum::<C64>()
+    law_taylor(law, d, b, s, 0)[0]
 }
 
 impl Loop {
@@ -161,9 +145,18 @@ pub fn margins_of(
     hi: f64,
     points: usize,
 ) -> Result<Margins, AnalysisError> {
+    let omegas = log_grid(lo, hi, points);
+    let ls: Vec<C64> = omegas.iter().map(|&w| l(w)).collect::<Result<_, _>>()?;
+    margins_on(l, &omegas, &ls)
+}
+
+/// [`margins_of`] bracketed on a grid already evaluated, `ls[i] = l(omegas[i])`.
+pub fn margins_on(
+    l: &dyn Fn(f64) -> Result<C64, AnalysisError>,
+    omegas: &[f64],
+    ls: &[C64],
+) -> Result<Margins, AnalysisError> {
     {
-        let omegas = log_grid(lo, hi, points);
-        let ls: Vec<C64> = omegas.iter().map(|&w| l(w)).collect::<Result<_, _>>()?;
         let mut crossovers = Vec::new();
         let mut phase_crossovers = Vec::new();
         let f_gain = |w: f64| l(w).map(|l| l.norm().ln()).unwrap_or(f64::NAN);

@@ -102,14 +102,35 @@ pub fn run_sample(sc: &Scenario) -> Result<SampleRun, AnalysisError> {
 /// The earliest time after which `|theta|` stays within [`SETTLING_BAND`] `|theta(0)|`;
 /// NaN if the last sample is outside.
 pub fn settling_time(t: &[f64], theta: &[f64]) -> f64 {
+    match last_exit(theta) {
+        Exit::Never => t[0],
+        Exit::After(k, _) => t[k + 1],
+        Exit::Outside => f64::NAN,
+    }
+}
+
+/// Where `|theta|` last leaves [`SETTLING_BAND`] `|theta(0)|`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exit {
+    /// Inside from the first sample on.
+    Never,
+    /// Sample `k` is the last outside the band (whose half-width is the second field);
+    /// `k + 1` is inside.
+    After(usize, f64),
+    /// The last sample is outside (or there is none).
+    Outside,
+}
+
+/// The last exit of `|theta|` from the settling band.
+pub fn last_exit(theta: &[f64]) -> Exit {
     let Some(&first) = theta.first() else {
-        return f64::NAN;
+        return Exit::Outside;
     };
     let band = SETTLING_BAND * first.abs();
     match theta.iter().rposition(|x| x.abs() > band) {
-        None => t[0],
-        Some(k) if k + 1 < t.len() => t[k + 1],
-        Some(_) => f64::NAN,
+        None => Exit::Never,
+        Some(k) if k + 1 < theta.len() => Exit::After(k, band),
+        Some(_) => Exit::Outside,
     }
 }
 

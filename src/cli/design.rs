@@ -4,7 +4,7 @@
 //! comparing the initial and the designed law.
 
 use super::args::DesignArgs;
-use super::input::{load, png_beside, CliError};
+use super::input::{load, png_beside, refuse_existing, stop_on_signals, CliError};
 use super::progress::Progress;
 use crate::analysis::design::{
     fragility, search, Aggregate, Constraint, Evaluation, Metric, Objective, Optimizer, Options,
@@ -14,8 +14,6 @@ use crate::io::{OutputError, TableFile};
 use crate::plot::{lines, Series};
 use crate::scenario::Overrides;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::Instant;
 
 pub fn run(a: &DesignArgs) -> Result<(), CliError> {
@@ -67,11 +65,7 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.designed.toml", base.name)));
     let h5 = out.with_extension("h5");
-    for p in [&out, &h5] {
-        if p.exists() && !a.force {
-            return Err(OutputError::Exists(p.clone()).into());
-        }
-    }
+    refuse_existing(&[&out, &h5], a.force)?;
     let png = png_beside(&out, a.force)?;
     // Two gains: the evaluated points and the path of the best, beside it.
     let path_png = (vars.len() == 2).then(|| {
@@ -80,8 +74,8 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
             png.file_stem().and_then(|s| s.to_str()).unwrap_or("design")
         ))
     });
-    if let Some(p) = path_png.as_ref().filter(|p| p.exists() && !a.force) {
-        return Err(OutputError::Exists(p.clone()).into());
+    if let Some(p) = &path_png {
+        refuse_existing(&[p], a.force)?;
     }
     let mut problem = Problem::new(base, &source, vars, objective, constraints, ov)?;
     if let Some(r) = &a.robust {
@@ -97,12 +91,7 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         sd_tolerance: a.sd_tolerance,
     };
     let progress = Progress::counting(a.budget as u64, "design", "evaluations", a.quiet);
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))
-            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
-            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
-    }
+    let stop = stop_on_signals()?;
     let t0 = Instant::now();
     let outcome = search(&problem, &opts, &stop, &|n| progress.set_position(n as u64));
     progress.finish();

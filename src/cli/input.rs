@@ -109,3 +109,25 @@ pub(super) fn png_beside(out: &Path, force: bool) -> Result<PathBuf, CliError> {
     }
     Ok(png)
 }
+
+/// Refuses, before any work, output files that exist when `force` is not set.
+pub(super) fn refuse_existing(paths: &[&Path], force: bool) -> Result<(), CliError> {
+    match paths.iter().find(|p| p.exists()) {
+        Some(p) if !force => Err(OutputError::Exists(p.to_path_buf()).into()),
+        _ => Ok(()),
+    }
+}
+
+/// A flag that SIGINT and SIGTERM (Slurm's time limit) set: a study starts no new variants, a
+/// design no new evaluations, and what runs finishes. A second signal ends the process at
+/// once (exit 130).
+pub(crate) fn stop_on_signals() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, CliError> {
+    use std::sync::{atomic::AtomicBool, Arc};
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
+            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
+    }
+    Ok(stop)
+}

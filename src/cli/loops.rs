@@ -4,10 +4,10 @@
 //! Bode and Nyquist PNGs.
 
 use super::args::LoopArgs;
-use super::input::{linear_only, load, CliError};
+use super::input::{linear_only, load, refuse_existing, CliError};
 use crate::analysis::design::certify::decay_rate_found;
-use crate::analysis::margins::{log_grid, Loop, Margins};
-use crate::io::{OutputError, TableFile};
+use crate::analysis::margins::{log_grid, margins_on, Loop, Margins};
+use crate::io::TableFile;
 use crate::plot::{lines, loglog, Series};
 use crate::scenario::Overrides;
 use nalgebra::Complex;
@@ -79,11 +79,7 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
     let bode = PathBuf::from(format!("{}_bode.png", stem.display()));
     let nyquist = PathBuf::from(format!("{}_nyquist.png", stem.display()));
     let phase_png = PathBuf::from(format!("{}_phase.png", stem.display()));
-    for p in [&out, &bode, &phase_png, &nyquist] {
-        if p.exists() && !a.force {
-            return Err(OutputError::Exists(p.clone()).into());
-        }
-    }
+    refuse_existing(&[&out, &bode, &phase_png, &nyquist], a.force)?;
     let ctrl = sc.law.controller();
     let plant = sc.plant();
     let lp = Loop::new(&plant, ctrl.law(), ctrl.weights())?;
@@ -92,7 +88,9 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         .iter()
         .map(|&w| lp.at(Complex::new(0.0, w)))
         .collect::<Result<Vec<_>, _>>()?;
-    let m = lp.margins(lo, hi, a.points)?;
+    // The grid's L brackets the crossovers too.
+    let ls: Vec<Complex<f64>> = resp.iter().map(|r| r.l).collect();
+    let m = margins_on(&|w| lp.l(w), &omegas, &ls)?;
     let (wa, wb) = lp.weights;
     let s_g: Vec<Complex<f64>> = resp.iter().map(|r| r.s * r.g_theta).collect();
     let z_s: Vec<Complex<f64>> = resp.iter().map(|r| r.g_t / (r.s * r.g_theta)).collect();

@@ -61,69 +61,72 @@ impl RootTorque {
         let fe = &self.fe;
         let n = fe.n();
         let zero = C64::new(0.0, 0.0);
-        // D(s0 + h) = D0 + h D1 + h^2 M, D0 = s0^2 M + s0 C + K, D1 = 2 s0 M + C.
-        let d = |u: &[C64], d0: bool, out: &mut [C64]| {
-            let (mut mu, mut cu, mut ku) = (vec![zero; n], vec![zero; n], vec![zero; n]);
-            mul(&fe.m, u, &mut mu);
-            mul(&fe.c, u, &mut cu);
-            for i in 0..n {
-                out[i] += if d0 {
-                    mu[i] * s0 * s0 + cu[i] * s0
-                } else {
-                    mu[i] * s0 * 2.0 + cu[i]
-                };
-            }
-            if d0 {
-                mul(&fe.k, u, &mut ku);
-                for i in 0..n {
-                    out[i] += ku[i];
-                }
-            }
-        };
-        let mut beam: Vec<(usize, usize, C64)> = Vec::with_capacity(fe.m.len() * 3);
-        for (t, f) in [(&fe.m, s0 * s0), (&fe.c, s0), (&fe.k, C64::new(1.0, 0.0))] {
-            beam.extend(
+        // D(s0 + h) = D0 + h D1 + h^2 M, with D0 = s0^2 M + s0 C + K and D1 = 2 s0 M + C,
+        // as entries over X = (theta, q).
+        let combine = |fm: C64, fc: C64, fk: C64| -> Vec<(usize, usize, C64)> {
+            let scaled = |t: &[(usize, usize, f64)], f: C64| {
                 t.iter()
-                    .filter(|e| e.0 > 0 && e.1 > 0)
-                    .map(|&(i, j, v)| (i - 1, j - 1, f * v)),
-            );
-        }
+                    .map(move |&(i, j, v)| (i, j, f * v))
+                    .collect::<Vec<_>>()
+            };
+            let mut e = scaled(&fe.m, fm);
+            e.extend(scaled(&fe.c, fc));
+            if fk != zero {
+                e.extend(scaled(&fe.k, fk));
+            }
+            e
+        };
+        let one = C64::new(1.0, 0.0);
+        let d0 = combine(s0 * s0, s0, one);
+        let d1 = combine(s0 * 2.0, one, zero);
+        let beam: Vec<(usize, usize, C64)> = d0
+            .iter()
+            .filter(|e| e.0 > 0 && e.1 > 0)
+            .map(|&(i, j, v)| (i - 1, j - 1, v))
+            .collect();
         let order_b: Vec<usize> = (0..n - 1).collect();
         let mut lu = PivotedBordered::from_triplets(n - 1, &beam, &order_b, &[])?;
-        // u_k = (theta_k, q_k) with theta = 1: theta_0 = 1, theta_k = 0 after.
+        let cmul = |t: &[(usize, usize, C64)], x: &[C64], y: &mut [C64]| {
+            for &(i, j, v) in t {
+                y[i] += x[j] * v;
+            }
+        };
+        // u_k = (theta_k, q_k) with theta = 1: theta_0 = 1, theta_k = 0 after. Row by row,
+        // D0 u_k + D1 u_{k-1} + M u_{k-2} = 0 on the beam and Z_k + (I_r s^2)_k in the hub's.
         let mut u: Vec<Vec<C64>> = Vec::with_capacity(order + 1);
         let mut z = Vec::with_capacity(order + 1);
         for k in 0..=order {
-            let mut uk = vec![zero; n];
-            uk[0] = if k == 0 { C64::new(1.0, 0.0) } else { zero };
-            // r = D0 (theta_k e0) + D1 u_{k-1} + M u_{k-2}
+            // r = D0 (theta_k e0) + D1 u_{k-1} + M u_{k-2}: every term but D0 q_k.
             let mut r = vec![zero; n];
-            d(&uk, true, &mut r);
+            if k == 0 {
+                for &(i, j, v) in &d0 {
+                    if j == 0 {
+                        r[i] += v;
+                    }
+                }
+            }
             if k >= 1 {
-                d(&u[k - 1], false, &mut r);
+                cmul(&d1, &u[k - 1], &mut r);
             }
             if k >= 2 {
                 mul(&fe.m, &u[k - 2], &mut r);
             }
-            let mut q: Vec<C64> = r[1..].iter().map(|x| -*x).collect();
-            lu.solve_in_place(&mut q);
-            uk[1..].copy_from_slice(&q);
-            // The hub row of D0 u_k + D1 u_{k-1} + M u_{k-2}, less I_r s^2's coefficient.
-            let mut row = vec![zero; n];
-            d(&uk, true, &mut row);
-            if k >= 1 {
-                d(&u[k - 1], false, &mut row);
-            }
-            if k >= 2 {
-                mul(&fe.m, &u[k - 2], &mut row);
-            }
+            let mut uk = vec![zero; n];
+            uk[1..].iter_mut().zip(&r[1..]).for_each(|(q, x)| *q = -*x);
+            lu.solve_in_place(&mut uk[1..]);
+            let hub: C64 = d0
+                .iter()
+                .filter(|e| e.0 == 0 && e.1 > 0)
+                .map(|&(_, j, v)| v * uk[j])
+                .sum();
             let s2 = match k {
                 0 => s0 * s0,
                 1 => s0 * 2.0,
-                2 => C64::new(1.0, 0.0),
+                2 => one,
                 _ => zero,
             };
-            z.push(row[0] - s2 * fe.ir);
+            z.push(r[0] + hub - s2 * fe.ir);
+            uk[0] = if k == 0 { one } else { zero };
             u.push(uk);
         }
         Ok(z)
@@ -154,7 +157,7 @@ impl RootTorque {
 }
 
 /// The Taylor coefficients of `d + c^T (s - A)^-1 b` at `s0`, up to `order`.
-fn law_taylor(law: &LinearLaw, d: f64, b: &[f64], s0: C64, order: usize) -> Vec<C64> {
+pub(crate) fn law_taylor(law: &LinearLaw, d: f64, b: &[f64], s0: C64, order: usize) -> Vec<C64> {
     let ns = law.n_states();
     let mut out = vec![C64::new(0.0, 0.0); order + 1];
     out[0] = C64::new(d, 0.0);

@@ -30,7 +30,7 @@ pub use spec::*;
 
 use self::certify::{certify, decay_rate_found, DecayRate};
 use super::gains::with_value;
-use super::montecarlo::SETTLING_BAND;
+use super::montecarlo::{last_exit, Exit};
 use super::AnalysisError;
 use crate::control::{LinearLaw, Verdict};
 use crate::scenario::PlantModel;
@@ -600,14 +600,10 @@ pub fn run_metrics(sc: &Scenario) -> Result<Metrics, AnalysisError> {
 /// The last exit of `|theta|` from `SETTLING_BAND |theta(0)|`, the crossing interpolated
 /// linearly between the recorded steps; NaN when the last sample is outside the band.
 pub fn settling_time_interpolated(t: &[f64], theta: &[f64]) -> f64 {
-    let Some(&first) = theta.first() else {
-        return f64::NAN;
-    };
-    let band = SETTLING_BAND * first.abs();
-    match theta.iter().rposition(|x| x.abs() > band) {
-        None => t[0],
-        Some(i) if i + 1 == theta.len() => f64::NAN,
-        Some(i) => {
+    match last_exit(theta) {
+        Exit::Never => t[0],
+        Exit::Outside => f64::NAN,
+        Exit::After(i, band) => {
             let (a, b) = (theta[i].abs(), theta[i + 1].abs());
             t[i] + (t[i + 1] - t[i]) * (a - band) / (a - b)
         }

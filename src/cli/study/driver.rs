@@ -2,15 +2,14 @@
 //! parallel, its slice only with `--shard`, each finished variant appended to the journal.
 
 use crate::cli::args::StudyRun;
-use crate::cli::input::{png_beside, CliError};
+use crate::cli::input::{png_beside, stop_on_signals, CliError};
 use crate::cli::progress::Progress;
 use crate::io::shards::{write_shard, Journal, JournalError, Record, Shard, StudyMeta};
 use crate::io::OutputError;
 use rayon::prelude::*;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 impl From<JournalError> for CliError {
     fn from(e: JournalError) -> Self {
@@ -207,18 +206,6 @@ pub(super) fn execute(def: &dyn Def, c: Common) -> Result<(), CliError> {
     }
     journal.remove();
     Ok(())
-}
-
-/// SIGINT and SIGTERM (Slurm's time limit) stop new variants from starting; those running
-/// finish into the journal. A second signal ends the process at once.
-fn stop_on_signals() -> Result<Arc<AtomicBool>, CliError> {
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))
-            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
-            .map_err(|e| CliError::Run(format!("cannot install the signal handler: {e}")))?;
-    }
-    Ok(stop)
 }
 
 pub(super) fn list(key: &str, text: &str) -> Result<Vec<f64>, CliError> {
