@@ -245,9 +245,14 @@ pub struct Objective {
 impl Objective {
     /// `decay_rate`, `settling_time + 2*peak_torque`, `0.5*ise - tip_ise`, ...
     pub fn parse(s: &str) -> Result<Self, String> {
+        let objectives: Vec<&str> = METRICS
+            .iter()
+            .filter(|m| **m != Metric::SpectralRadius)
+            .map(|m| m.name())
+            .collect();
         let rule = format!(
             "the objective is a sum of [WEIGHT*]METRIC terms, METRIC one of {}",
-            known()
+            objectives.join(", ")
         );
         let mut terms = Vec::new();
         let t = s.replace(' ', "");
@@ -296,8 +301,13 @@ impl Objective {
                     "`--objective` = {s}: spectral_radius(TS) is a constraint's metric (`--constraint 'spectral_radius(0.02) <= 0.99'`)"
                 ));
             }
-            let m = Metric::parse(name)
-                .ok_or_else(|| format!("`--objective` = {s}: `{name}` is no metric; {rule}"))?;
+            let m = Metric::parse(name).ok_or_else(|| {
+                if name.is_empty() {
+                    format!("`--objective` = {s}: a term has a weight but no metric; {rule}")
+                } else {
+                    format!("`--objective` = {s}: `{name}` is no metric; {rule}")
+                }
+            })?;
             terms.push((sign * w, m));
         }
         Ok(Self {
