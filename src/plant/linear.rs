@@ -31,19 +31,32 @@ use slewlab_solvers::band::SymBand;
 use slewlab_solvers::hermite::{self, Mesh};
 
 /// The discretized plant: beam matrices, hub coupling and loads.
+///
+/// With several beams (issue 28) their DOFs follow one another in every vector: beam 1's
+/// `[0, n_1)`, beam 2's `[n_1, n_1 + n_2)`, and so on, each in its own frame (x from the hub
+/// centre along the beam, w counterclockwise). The matrices are block diagonal, so they keep
+/// the band. The step's solve sees every DOF past beam 1's root (`FIRST_FREE..`): the other
+/// roots' clamped DOFs are rows of the identity there, with zero right-hand sides, which
+/// keeps the layout and the band of one beam. The hub couples the beams through
+/// `I_r thetaddot = tau - sum_i T_i`, and `T = sum_i T_i = tau - I_r thetaddot` is what the
+/// law's loop closes through, as for one beam.
 #[derive(Debug, Clone)]
 pub struct Plant {
+    /// The hub and beam 1.
     pub params: PlantParams,
+    /// Beam 1's mesh.
     pub mesh: Mesh,
-    /// Consistent mass of the beam (and tip mass), all DOFs including the root.
+    /// Beams 2, 3, ... (none for the paper's plant).
+    pub more: Vec<Beam>,
+    /// Consistent mass of the beams (and tip masses), all DOFs including the roots.
     pub mass: SymBand,
     /// Bending stiffness, all DOFs.
     pub stiffness: SymBand,
-    /// Nodal vector of the rigid rotation, `(x_i, 1)`.
+    /// Nodal vector of the rigid rotation, `(x_i, 1)` on every beam.
     pub rigid: Vec<f64>,
     /// `M r`: the inertial coupling of hub rotation and beam DOFs.
     pub m_r: Vec<f64>,
-    /// `r^T M r`: the beam's rotary inertia about O.
+    /// `r^T M r`: the beams' rotary inertia about O.
     pub i_beam: f64,
     /// Consistent load vector of the point force, by its nonzero entries `(DOF, value)`:
     /// at most the 4 DOFs of the element that holds the force (none without one), so the
@@ -51,6 +64,50 @@ pub struct Plant {
     pub load: Vec<(usize, f64)>,
     /// `r^T load = f x_f`: the moment of the point force about O.
     pub load_moment: f64,
+    /// Every root's clamped DOFs.
+    clamped: Vec<usize>,
+    /// Beam 1's root angle in the hub frame (rad).
+    pub root_angle: f64,
+}
+
+/// A beam after the first: its parameters (`ir` unused), mesh, root angle and where its DOFs
+/// start.
+#[derive(Debug, Clone)]
+pub struct Beam {
+    pub params: PlantParams,
+    pub mesh: Mesh,
+    /// Its root's angle in the hub frame (rad).
+    pub root_angle: f64,
+    /// Its first DOF (its root's `w`) in the plant's vectors.
+    pub offset: usize,
+}
+
+/// One beam's part of the plant's vectors, as the element passes see it.
+#[derive(Clone, Copy)]
+pub struct Part<'a> {
+    pub params: &'a PlantParams,
+    pub mesh: &'a Mesh,
+    /// Its first DOF.
+    pub offset: usize,
+    /// Its DOFs, root included.
+    pub dofs: usize,
+}
+
+impl Part<'_> {
+    /// Its DOFs' range in the plant's vectors.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.offset..self.offset + self.dofs
+    }
+
+    /// Its free DOFs' range in the step's solve layout (`DOF - FIRST_FREE`).
+    pub fn free_range(&self) -> std::ops::Range<usize> {
+        self.offset..self.offset + self.dofs - FIRST_FREE
+    }
+
+    /// `eta + beta_R`, its stiffness-proportional damping.
+    pub fn damp_stiff(&self) -> f64 {
+        self.params.eta + self.params.rayleigh_beta
+    }
 }
 
 impl Plant {
@@ -62,42 +119,78 @@ impl Plant {
 
     /// Discretizes the plant on a given mesh of the span `l0 <= x <= l0 + l`.
     pub fn with_mesh(params: PlantParams, mesh: Mesh) -> Self {
+        Self::with_beams(params, mesh, 0.0, Vec::new())
+    }
+
+    /// The hub with beam 1 (`params`, on `mesh`, at `root_angle`) and further beams
+    /// `(params, mesh, root_angle)`, each mesh spanning its beam.
+    pub fn with_beams(
+        params: PlantParams,
+        mesh: Mesh,
+        root_angle: f64,
+        more: Vec<(PlantParams, Mesh, f64)>,
+    ) -> Self {
+        let spans = |p: &PlantParams, m: &Mesh| {
+            (m.x0 - p.l0).abs() <= 1e-12 * (1.0 + p.l0) && (m.length - p.l).abs() <= 1e-12 * p.l
+        };
         assert!(
-            (mesh.x0 - params.l0).abs() <= 1e-12 * (1.0 + params.l0)
-                && (mesh.length - params.l).abs() <= 1e-12 * params.l,
+            spans(&params, &mesh) && more.iter().all(|(p, m, _)| spans(p, m)),
             "the mesh must span the beam"
         );
-        let n = mesh.dofs();
+        let mut offset = mesh.dofs();
+        let more: Vec<Beam> = more
+            .into_iter()
+            .map(|(params, mesh, root_angle)| {
+                let b = Beam {
+                    offset,
+                    params,
+                    mesh,
+                    root_angle,
+                };
+                offset += b.mesh.dofs();
+                b
+            })
+            .collect();
+        let n = offset;
         let mut mass = SymBand::zeros(n, 3);
         let mut stiffness = SymBand::zeros(n, 3);
-        for e in 0..mesh.elements {
-            let d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
-            mass.add_element(d, &hermite::element_mass(params.rho_a, mesh.h(e)), 1.0);
-            stiffness.add_element(d, &hermite::element_stiffness(params.ei, mesh.h(e)), 1.0);
-        }
-        // Tip mass: kinetic energy 1/2 m (x_L thetadot + wdot_L)^2 + 1/2 J (thetadot + wdot'_L)^2,
-        // which is 1/2 V^T diag(m, J) V on the tip DOFs because r there is (x_L, 1).
-        mass.add(n - 2, n - 2, params.tip_mass);
-        mass.add(n - 1, n - 1, params.tip_inertia);
-
-        let rigid = mesh.rigid_rotation();
-        let mut m_r = vec![0.0; n];
-        mass.mul_add(1.0, &rigid, &mut m_r);
-        let i_beam = rigid.iter().zip(&m_r).map(|(a, b)| a * b).sum();
+        let mut rigid = Vec::with_capacity(n);
         let mut load: Vec<(usize, f64)> = Vec::new();
-        if let Some(pf) = params.force {
-            let (idx, nv) = hermite::point_interpolation(&mesh, pf.x_f);
-            for (&i, v) in idx.iter().zip(nv) {
-                match load.iter_mut().find(|(j, _)| *j == i) {
-                    Some((_, w)) => *w += pf.f * v,
-                    None => load.push((i, pf.f * v)),
+        let mut clamped = Vec::new();
+        let parts = std::iter::once((&params, &mesh, 0))
+            .chain(more.iter().map(|b| (&b.params, &b.mesh, b.offset)));
+        for (p, mesh, o) in parts {
+            for e in 0..mesh.elements {
+                let d = [o + 2 * e, o + 2 * e + 1, o + 2 * e + 2, o + 2 * e + 3];
+                mass.add_element(d, &hermite::element_mass(p.rho_a, mesh.h(e)), 1.0);
+                stiffness.add_element(d, &hermite::element_stiffness(p.ei, mesh.h(e)), 1.0);
+            }
+            // Tip mass: kinetic energy 1/2 m (x_L thetadot + wdot_L)^2 + 1/2 J (thetadot +
+            // wdot'_L)^2, which is 1/2 V^T diag(m, J) V on the tip DOFs because r there is
+            // (x_L, 1).
+            let tip = o + mesh.dofs() - 2;
+            mass.add(tip, tip, p.tip_mass);
+            mass.add(tip + 1, tip + 1, p.tip_inertia);
+            rigid.extend(mesh.rigid_rotation());
+            clamped.extend((0..FIRST_FREE).map(|d| o + d));
+            if let Some(pf) = p.force {
+                let (idx, nv) = hermite::point_interpolation(mesh, pf.x_f);
+                for (&i, v) in idx.iter().zip(nv) {
+                    match load.iter_mut().find(|(j, _)| *j == o + i) {
+                        Some((_, w)) => *w += pf.f * v,
+                        None => load.push((o + i, pf.f * v)),
+                    }
                 }
             }
         }
+        let mut m_r = vec![0.0; n];
+        mass.mul_add(1.0, &rigid, &mut m_r);
+        let i_beam = rigid.iter().zip(&m_r).map(|(a, b)| a * b).sum();
         let load_moment = load.iter().map(|&(i, f)| rigid[i] * f).sum();
         Self {
             params,
             mesh,
+            more,
             mass,
             stiffness,
             rigid,
@@ -105,15 +198,71 @@ impl Plant {
             i_beam,
             load,
             load_moment,
+            clamped,
+            root_angle,
         }
     }
 
-    /// Total number of beam DOFs, including the two clamped root DOFs.
-    pub fn dofs(&self) -> usize {
-        self.mesh.dofs()
+    /// The beams' parts of the plant's vectors, beam 1 first.
+    pub fn parts(&self) -> impl Iterator<Item = Part<'_>> + '_ {
+        let first = Part {
+            params: &self.params,
+            mesh: &self.mesh,
+            offset: 0,
+            dofs: self.mesh.dofs(),
+        };
+        std::iter::once(first).chain(self.more.iter().map(|b| Part {
+            params: &b.params,
+            mesh: &b.mesh,
+            offset: b.offset,
+            dofs: b.mesh.dofs(),
+        }))
     }
 
-    /// Number of free beam DOFs.
+    /// Number of beams.
+    pub fn beam_count(&self) -> usize {
+        1 + self.more.len()
+    }
+
+    /// Beam `k`'s part (0-based).
+    pub fn part(&self, k: usize) -> Part<'_> {
+        self.parts().nth(k).expect("a beam of the plant")
+    }
+
+    /// Whether DOF `i` is a root's, held at zero by its clamp.
+    pub fn is_clamped(&self, i: usize) -> bool {
+        i < FIRST_FREE || (!self.more.is_empty() && self.clamped.contains(&i))
+    }
+
+    /// The clamped DOFs of the roots after beam 1's.
+    pub fn inner_roots(&self) -> impl Iterator<Item = usize> + '_ {
+        self.clamped[FIRST_FREE..].iter().copied()
+    }
+
+    /// `eta + beta_R` of the beam that holds DOF `i`.
+    pub fn damp_stiff_at(&self, i: usize) -> f64 {
+        self.parts()
+            .find(|b| b.range().contains(&i))
+            .expect("a DOF of the plant")
+            .damp_stiff()
+    }
+
+    /// Sets the rows of the roots after beam 1's to zero in a vector of the solve's layout
+    /// (`v[i]` is DOF `FIRST_FREE + i`), `per` entries a DOF: they are rows of the identity.
+    pub fn clear_inner_roots(&self, v: &mut [f64], per: usize) {
+        for b in &self.more {
+            let at = per * (b.offset - FIRST_FREE);
+            v[at..at + per * FIRST_FREE].fill(0.0);
+        }
+    }
+
+    /// Total number of beam DOFs, including the roots' clamped DOFs.
+    pub fn dofs(&self) -> usize {
+        self.rigid.len()
+    }
+
+    /// The beam unknowns of the step's solve: every DOF past beam 1's root (the other
+    /// roots' as rows of the identity).
     pub fn free_dofs(&self) -> usize {
         self.dofs() - FIRST_FREE
     }
@@ -148,7 +297,22 @@ impl Plant {
     /// Strain energy `1/2 q^T K q`, from element curvatures: the product with `K` would
     /// lose a relative `N^4 eps` to cancellation and swamp the Lyapunov check at large N.
     pub fn strain(&self, q: &[f64]) -> f64 {
-        hermite::bending_energy(&self.mesh, self.params.ei, q)
+        self.sum_parts(|b| hermite::bending_energy(b.mesh, b.params.ei, &q[b.range()]))
+    }
+
+    /// `f` summed over the beams: beam 1's value as it is, so that one beam's sums are the
+    /// paper plant's to the bit.
+    fn sum_parts(&self, mut f: impl FnMut(Part) -> f64) -> f64 {
+        let mut parts = self.parts();
+        let first = f(parts.next().expect("beam 1"));
+        parts.fold(first, |acc, b| acc + f(b))
+    }
+
+    /// The stiffness-proportional dissipation `2 (eta + beta_R) E(v)` summed over the beams.
+    fn stiff_dissipation(&self, v: &[f64]) -> f64 {
+        self.sum_parts(|b| {
+            2.0 * b.damp_stiff() * hermite::bending_energy(b.mesh, b.params.ei, &v[b.range()])
+        })
     }
 
     /// Potential of the point force, `U = -f (w(x_f) + x_f theta)` (Eq. 81).
@@ -161,6 +325,28 @@ impl Plant {
         self.kinetic(theta_dot, qd) + self.strain(q) + self.load_potential(theta, q)
     }
 
+    /// Beam `k`'s (0-based) share of [`Plant::h_beam`], from its own DOFs: its kinetic
+    /// energy `1/2 V_k^T M_k V_k`, its strain energy and the potential of a force on it.
+    pub fn h_beam_of(&self, k: usize, theta: f64, theta_dot: f64, q: &[f64], qd: &[f64]) -> f64 {
+        let b = self.part(k);
+        let r = b.range();
+        let v: f64 = r
+            .clone()
+            .map(|i| {
+                let vi = self.rigid[i] * theta_dot + qd[i];
+                vi * self.mass.row_dot(i, &self.rigid) * theta_dot + vi * self.mass.row_dot(i, qd)
+            })
+            .sum();
+        let strain = hermite::bending_energy(b.mesh, b.params.ei, &q[r.clone()]);
+        let load: f64 = self
+            .load
+            .iter()
+            .filter(|(i, _)| r.contains(i))
+            .map(|&(i, f)| -f * (q[i] + self.rigid[i] * theta))
+            .sum();
+        0.5 * v + strain + load
+    }
+
     /// Dissipation rate `V^T C V` (W), non-negative.
     pub fn dissipation(&self, theta_dot: f64, qd: &[f64]) -> f64 {
         let drag = if self.damp_mass() != 0.0 {
@@ -168,7 +354,7 @@ impl Plant {
         } else {
             0.0
         };
-        drag + 2.0 * self.damp_stiff() * self.strain(qd)
+        drag + self.stiff_dissipation(qd)
     }
 
     /// The dissipation rates at two collocation stages, whose beam velocities
@@ -183,10 +369,12 @@ impl Plant {
         coef: [[f64; 2]; 2],
         buf: &mut [f64],
     ) -> [f64; 2] {
-        let strain = hermite::bending_energy_pair(&self.mesh, self.params.ei, qd, acc2, coef);
-        let mut out = [0.0; 2];
+        let mut out = self.pair_parts(|b| {
+            let (r, c) = (b.range(), b.damp_stiff());
+            let a = &acc2[2 * r.start..2 * r.end];
+            hermite::bending_energy_pair(b.mesh, b.params.ei, &qd[r], a, coef).map(|e| 2.0 * c * e)
+        });
         for i in 0..2 {
-            out[i] = 2.0 * self.damp_stiff() * strain[i];
             if self.damp_mass() != 0.0 {
                 for (j, b) in buf.iter_mut().enumerate() {
                     *b = qd[j] + coef[i][0] * acc2[2 * j] + coef[i][1] * acc2[2 * j + 1];
@@ -207,9 +395,22 @@ impl Plant {
         coef: [[f64; 2]; 2],
     ) -> [f64; 2] {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let strain =
-            hermite::bending_energy_pair_free(&self.mesh, self.params.ei, qd, acc_free, coef);
-        strain.map(|e| 2.0 * self.damp_stiff() * e)
+        self.pair_parts(|b| {
+            let (r, f, c) = (b.range(), b.free_range(), b.damp_stiff());
+            let a = &acc_free[2 * f.start..2 * f.end];
+            hermite::bending_energy_pair_free(b.mesh, b.params.ei, &qd[r], a, coef)
+                .map(|e| 2.0 * c * e)
+        })
+    }
+
+    // [`Plant::sum_parts`] of pairs.
+    fn pair_parts(&self, mut f: impl FnMut(Part) -> [f64; 2]) -> [f64; 2] {
+        let mut parts = self.parts();
+        let first = f(parts.next().expect("beam 1"));
+        parts.fold(first, |acc, b| {
+            let x = f(b);
+            [acc[0] + x[0], acc[1] + x[1]]
+        })
     }
 
     /// The end of a stiffly accurate two-stage step, in a pass over the elements and a short
@@ -230,21 +431,48 @@ impl Plant {
         out2: &mut [f64],
     ) -> (EndOfStep, [f64; 2]) {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let k = hermite::EndPass {
-            ei: self.params.ei,
-            rho_a: self.params.rho_a,
-            scale: -1.0,
-            c: self.damp_stiff(),
-            shift,
-            coef,
-        };
-        let e = hermite::end_pass(&self.mesh, &k, q, qd, acc2, &self.m_r, out2);
+        let mut sums: Option<(f64, f64, f64, [f64; 2])> = None;
+        for b in self.parts() {
+            let k = hermite::EndPass {
+                ei: b.params.ei,
+                rho_a: b.params.rho_a,
+                scale: -1.0,
+                c: b.damp_stiff(),
+                shift,
+                coef,
+            };
+            let (r, f) = (b.range(), b.free_range());
+            let (a, o) = (
+                &acc2[2 * f.start..2 * f.end],
+                &mut out2[2 * r.start..2 * r.end],
+            );
+            let e = hermite::end_pass(
+                b.mesh,
+                &k,
+                &q[r.clone()],
+                &qd[r.clone()],
+                a,
+                &self.m_r[r],
+                o,
+            );
+            if b.offset > 0 {
+                // Another root's rows: the identity's, with nothing on the right.
+                o[..2 * FIRST_FREE].fill(0.0);
+            }
+            let d = [2.0 * k.c * e.bending[2], 2.0 * k.c * e.bending[1]];
+            let x = (e.bending[0], e.kinetic, e.dot, d);
+            sums = Some(match sums {
+                None => x,
+                Some((s, t, w, dd)) => (s + x.0, t + x.1, w + x.2, [dd[0] + d[0], dd[1] + d[1]]),
+            });
+        }
+        let (strain, kinetic, dot, diss) = sums.expect("beam 1");
         let end = EndOfStep {
-            strain: e.bending[0],
-            kinetic: self.kinetic_from(theta_dot, qd, e.kinetic, e.dot),
-            mr_qd: e.dot,
+            strain,
+            kinetic: self.kinetic_from(theta_dot, qd, kinetic, dot),
+            mr_qd: dot,
         };
-        (end, [2.0 * k.c * e.bending[2], 2.0 * k.c * e.bending[1]])
+        (end, diss)
     }
 
     /// The end of a Newmark step: the energies of the end state `(theta_dot, q, qd)` and the
@@ -260,14 +488,29 @@ impl Plant {
         qd_mid: &[f64],
     ) -> (EndOfStep, f64) {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let [strain, e_mid] = hermite::bending_energy_two(&self.mesh, self.params.ei, q, qd_mid);
-        let (t, mr_qd) = hermite::kinetic_and_dot(&self.mesh, self.params.rho_a, qd, &self.m_r);
+        let [strain, diss] = self.pair_parts(|b| {
+            let r = b.range();
+            let [e, e_mid] =
+                hermite::bending_energy_two(b.mesh, b.params.ei, &q[r.clone()], &qd_mid[r]);
+            [e, 2.0 * b.damp_stiff() * e_mid]
+        });
+        let [t, mr_qd] = self.kinetic_and_dot(qd);
         let end = EndOfStep {
             strain,
             kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
             mr_qd,
         };
-        (end, 2.0 * self.damp_stiff() * e_mid)
+        (end, diss)
+    }
+
+    // The element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`, over the beams.
+    fn kinetic_and_dot(&self, qd: &[f64]) -> [f64; 2] {
+        self.pair_parts(|b| {
+            let r = b.range();
+            let (t, w) =
+                hermite::kinetic_and_dot(b.mesh, b.params.rho_a, &qd[r.clone()], &self.m_r[r]);
+            [t, w]
+        })
     }
 
     /// The Newmark predictor and corrector of the beam DOFs and [`Plant::newmark_end`] in one
@@ -288,11 +531,25 @@ impl Plant {
         qd: &mut [f64],
     ) -> (EndOfStep, f64) {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let (ei, rho_a) = (self.params.ei, self.params.rho_a);
-        let sums = hermite::correct_and_energies(
-            &self.mesh, ei, rho_a, pred, corr, acc, qdd, q, qd, &self.m_r,
-        );
-        self.end_from(theta_dot, qd, sums)
+        let mut sums = None;
+        for b in self.parts() {
+            let r = b.range();
+            let (ei, rho_a) = (b.params.ei, b.params.rho_a);
+            let x = hermite::correct_and_energies(
+                b.mesh,
+                ei,
+                rho_a,
+                pred,
+                corr,
+                &acc[r.clone()],
+                &mut qdd[r.clone()],
+                &mut q[r.clone()],
+                &mut qd[r.clone()],
+                &self.m_r[r],
+            );
+            sums = Some(accumulate(sums, x, b.damp_stiff()));
+        }
+        self.end_from(theta_dot, qd, sums.expect("beam 1"))
     }
 
     /// [`Plant::newmark_correct_and_end`], and in the same pass the next step's
@@ -313,31 +570,48 @@ impl Plant {
         qd: &mut [f64],
     ) -> (EndOfStep, f64) {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let (ei, rho_a) = (self.params.ei, self.params.rho_a);
-        let force = [ei, scale, self.damp_stiff()];
-        let sums = hermite::correct_energies_and_forces(
-            &self.mesh, ei, rho_a, pred, corr, force, acc, qdd_forces, q, qd, &self.m_r,
-        );
+        let mut sums = None;
+        for b in self.parts() {
+            let r = b.range();
+            let (ei, rho_a) = (b.params.ei, b.params.rho_a);
+            let force = [ei, scale, b.damp_stiff()];
+            let x = hermite::correct_energies_and_forces(
+                b.mesh,
+                ei,
+                rho_a,
+                pred,
+                corr,
+                force,
+                &acc[r.clone()],
+                &mut qdd_forces[r.clone()],
+                &mut q[r.clone()],
+                &mut qd[r.clone()],
+                &self.m_r[r],
+            );
+            sums = Some(accumulate(sums, x, b.damp_stiff()));
+        }
+        self.clear_inner_roots(&mut qdd_forces[FIRST_FREE..], 1);
         self.load_sub_free(scale, &mut qdd_forces[FIRST_FREE..]);
-        self.end_from(theta_dot, qd, sums)
+        self.end_from(theta_dot, qd, sums.expect("beam 1"))
     }
 
-    // The end state's energies from the corrector's sums `([strain, e_mid], t, (M r)^T qd)`,
-    // and the Kelvin-Voigt dissipation at the midpoint velocity.
-    fn end_from(&self, theta_dot: f64, qd: &[f64], sums: ([f64; 2], f64, f64)) -> (EndOfStep, f64) {
-        let ([strain, e_mid], t, mr_qd) = sums;
+    // The end state's energies from the beams' accumulated sums (see [`accumulate`]): the
+    // strain energy, the Kelvin-Voigt dissipation at the midpoint velocity, the element
+    // masses' kinetic energy and `(M r)^T qd`.
+    fn end_from(&self, theta_dot: f64, qd: &[f64], sums: [f64; 4]) -> (EndOfStep, f64) {
+        let [strain, diss, t, mr_qd] = sums;
         let end = EndOfStep {
             strain,
             kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
             mr_qd,
         };
-        (end, 2.0 * self.damp_stiff() * e_mid)
+        (end, diss)
     }
 
     // The point loads' part of the free DOFs' forces, `- scale F`.
     fn load_sub_free(&self, scale: f64, out_free: &mut [f64]) {
         for &(i, f) in &self.load {
-            if i >= FIRST_FREE {
+            if !self.is_clamped(i) {
                 out_free[i - FIRST_FREE] -= scale * f;
             }
         }
@@ -347,7 +621,7 @@ impl Plant {
     /// strain energy from curvatures, the kinetic energy and `(M r)^T qd` from the element
     /// masses in one pass ([`hermite::kinetic_and_dot`]), not from the assembled band.
     pub fn state_energies(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> EndOfStep {
-        let (t, mr_qd) = hermite::kinetic_and_dot(&self.mesh, self.params.rho_a, qd, &self.m_r);
+        let [t, mr_qd] = self.kinetic_and_dot(qd);
         EndOfStep {
             strain: self.strain(q),
             kinetic: self.kinetic_from(theta_dot, qd, t, mr_qd),
@@ -358,9 +632,10 @@ impl Plant {
     // `Plant::kinetic` from the element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`: the
     // lumped tip mass and inertia, which the element masses leave out, are added here.
     fn kinetic_from(&self, theta_dot: f64, qd: &[f64], elements: f64, mr_qd: f64) -> f64 {
-        let n = self.dofs();
-        let tip = self.params.tip_mass * qd[n - 2] * qd[n - 2]
-            + self.params.tip_inertia * qd[n - 1] * qd[n - 1];
+        let tip = self.sum_parts(|b| {
+            let n = b.offset + b.dofs;
+            b.params.tip_mass * qd[n - 2] * qd[n - 2] + b.params.tip_inertia * qd[n - 1] * qd[n - 1]
+        });
         let vmv = 2.0 * elements + tip;
         0.5 * (self.i_beam * theta_dot * theta_dot + 2.0 * theta_dot * mr_qd + vmv)
     }
@@ -375,9 +650,15 @@ impl Plant {
         self.angular_momentum_from(theta_dot, dot(&self.m_r, qd))
     }
 
-    /// Tip deflection `w(l0 + l)`.
+    /// Beam 1's tip deflection `w(l0 + l)`.
     pub fn tip_deflection(&self, q: &[f64]) -> f64 {
-        q[self.dofs() - 2]
+        self.tip_deflection_of(0, q)
+    }
+
+    /// Beam `k`'s (0-based) tip deflection, in its own frame.
+    pub fn tip_deflection_of(&self, k: usize, q: &[f64]) -> f64 {
+        let b = self.part(k);
+        q[b.offset + b.dofs - 2]
     }
 
     /// Adds `scale * (C V + K q - F)` to `out` over all DOFs: the beam's internal and
@@ -392,15 +673,19 @@ impl Plant {
     ) {
         self.drag_and_load_add(scale, theta_dot, qd, out);
         // K (q + (eta + beta_R) qd) from curvatures: N^2 less round-off than a band product.
-        hermite::bending_force_add(
-            &self.mesh,
-            self.params.ei,
-            scale,
-            q,
-            self.damp_stiff(),
-            qd,
-            out,
-        );
+        for b in self.parts() {
+            let r = b.range();
+            let (q, qd) = (&q[r.clone()], &qd[r.clone()]);
+            hermite::bending_force_add(
+                b.mesh,
+                b.params.ei,
+                scale,
+                q,
+                b.damp_stiff(),
+                qd,
+                &mut out[r],
+            );
+        }
     }
 
     /// [`Plant::internal_force_add`] for the free DOFs alone, written into `out_free`
@@ -409,15 +694,13 @@ impl Plant {
     /// no copy.
     pub fn internal_force_set_free(&self, scale: f64, q: &[f64], qd: &[f64], out_free: &mut [f64]) {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        hermite::bending_force_set_free(
-            &self.mesh,
-            self.params.ei,
-            scale,
-            q,
-            self.damp_stiff(),
-            qd,
-            out_free,
-        );
+        for b in self.parts() {
+            let (r, f) = (b.range(), b.free_range());
+            let (q, qd) = (&q[r.clone()], &qd[r]);
+            let c = b.damp_stiff();
+            hermite::bending_force_set_free(b.mesh, b.params.ei, scale, q, c, qd, &mut out_free[f]);
+        }
+        self.clear_inner_roots(out_free, 1);
         self.load_sub_free(scale, out_free);
     }
 
@@ -437,8 +720,13 @@ impl Plant {
         out_free: &mut [f64],
     ) {
         debug_assert_eq!(self.damp_mass(), 0.0);
-        let force = [self.params.ei, scale, self.damp_stiff()];
-        hermite::predict_and_force_set_free(&self.mesh, force, pred, q, qd, qdd, out_free);
+        for b in self.parts() {
+            let (r, f) = (b.range(), b.free_range());
+            let force = [b.params.ei, scale, b.damp_stiff()];
+            let (q, qd, qdd) = (&q[r.clone()], &qd[r.clone()], &qdd[r]);
+            hermite::predict_and_force_set_free(b.mesh, force, pred, q, qd, qdd, &mut out_free[f]);
+        }
+        self.clear_inner_roots(out_free, 1);
         self.load_sub_free(scale, out_free);
     }
 
@@ -467,16 +755,16 @@ impl Plant {
         shift: [f64; 2],
         out2: &mut [f64],
     ) {
-        hermite::bending_force_pair_add(
-            &self.mesh,
-            self.params.ei,
-            scale,
-            q,
-            self.damp_stiff(),
-            qd,
-            shift,
-            out2,
-        );
+        for b in self.parts() {
+            let r = b.range();
+            let (q, qd) = (&q[r.clone()], &qd[r.clone()]);
+            let (ei, c, o) = (
+                b.params.ei,
+                b.damp_stiff(),
+                &mut out2[2 * r.start..2 * r.end],
+            );
+            hermite::bending_force_pair_add(b.mesh, ei, scale, q, c, qd, shift, o);
+        }
     }
 
     /// [`Plant::stiffness_force_pair_add`] written into the free DOFs' rows (`out_free[2 (j -
@@ -489,16 +777,17 @@ impl Plant {
         shift: [f64; 2],
         out_free: &mut [f64],
     ) {
-        hermite::bending_force_pair_set_free(
-            &self.mesh,
-            self.params.ei,
-            scale,
-            q,
-            self.damp_stiff(),
-            qd,
-            shift,
-            out_free,
-        );
+        for b in self.parts() {
+            let (r, f) = (b.range(), b.free_range());
+            let (q, qd) = (&q[r.clone()], &qd[r]);
+            let (ei, c, o) = (
+                b.params.ei,
+                b.damp_stiff(),
+                &mut out_free[2 * f.start..2 * f.end],
+            );
+            hermite::bending_force_pair_set_free(b.mesh, ei, scale, q, c, qd, shift, o);
+        }
+        self.clear_inner_roots(out_free, 2);
     }
 
     /// The rotational component `r^T (C V + K q - F)`; `r^T K = 0`.
@@ -513,26 +802,62 @@ impl Plant {
 
     /// Root rows of `C V + K q - F`: O(1), the root couples only to the first element.
     pub fn root_internal(&self, theta_dot: f64, q: &[f64], qd: &[f64]) -> [f64; 2] {
+        self.root_internal_of(self.part(0), theta_dot, q, qd)
+    }
+
+    // [`Plant::root_internal`] of a beam's root.
+    fn root_internal_of(&self, b: Part, theta_dot: f64, q: &[f64], qd: &[f64]) -> [f64; 2] {
         let am = self.damp_mass();
-        let bk = self.damp_stiff();
-        let d = |i: usize| q[i] + bk * qd[i];
-        let f = hermite::element_bending_force(
-            self.params.ei,
-            self.mesh.h(0),
-            [d(0), d(1), d(2), d(3)],
-        );
+        let bk = b.damp_stiff();
+        let o = b.offset;
+        let d = |i: usize| q[o + i] + bk * qd[o + i];
+        let f = hermite::element_bending_force(b.params.ei, b.mesh.h(0), [d(0), d(1), d(2), d(3)]);
         let row = |i: usize| {
-            am * (self.mass.row_dot(i, qd) + self.m_r[i] * theta_dot) + f[i] - self.load_at(i)
+            let j = o + i;
+            am * (self.mass.row_dot(j, qd) + self.m_r[j] * theta_dot) + f[i] - self.load_at(j)
         };
         [row(0), row(1)]
     }
 
     /// Root rows of the inertial force `M (r thetaddot + qddot)`.
     pub fn root_inertial(&self, theta_ddot: f64, qdd: &[f64]) -> [f64; 2] {
+        self.root_inertial_of(0, theta_ddot, qdd)
+    }
+
+    // [`Plant::root_inertial`] of the root whose first DOF is `o`.
+    fn root_inertial_of(&self, o: usize, theta_ddot: f64, qdd: &[f64]) -> [f64; 2] {
         [
-            self.m_r[0] * theta_ddot + self.mass.row_dot(0, qdd),
-            self.m_r[1] * theta_ddot + self.mass.row_dot(1, qdd),
+            self.m_r[o] * theta_ddot + self.mass.row_dot(o, qdd),
+            self.m_r[o + 1] * theta_ddot + self.mass.row_dot(o + 1, qdd),
         ]
+    }
+
+    /// `(S0, M0)` of beams 2, 3, ... into `out`, by consistent reaction recovery from their
+    /// root rows at a time level (unweighted: several beams run without HHT).
+    pub fn more_root_forces(
+        &self,
+        theta_ddot: f64,
+        qdd: &[f64],
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [(f64, f64)],
+    ) {
+        for (b, o) in self.parts().skip(1).zip(out) {
+            let ri = self.root_internal_of(b, theta_dot, q, qd);
+            let rm = self.root_inertial_of(b.offset, theta_ddot, qdd);
+            *o = self.root_forces([rm[0] + ri[0], rm[1] + ri[1]]);
+        }
+    }
+
+    /// `T = sum_i (l0_i S0_i - M0_i)`, the torque of the hub on all beams: beam 1's
+    /// `(s0, m0)` and the others' `more`.
+    pub fn hub_torque(&self, s0: f64, m0: f64, more: &[(f64, f64)]) -> f64 {
+        let first = self.hub_torque_on_beam(s0, m0);
+        self.more
+            .iter()
+            .zip(more)
+            .fold(first, |t, (b, &(s, m))| t + (b.params.l0 * s - m))
     }
 
     /// Consistent reaction recovery at a time level: `(S0, M0)` from the root rows
@@ -604,9 +929,20 @@ impl Plant {
     }
 }
 
+/// Adds a beam's corrector sums `([strain, e_mid], t, (M r)^T qd)` with its `eta + beta_R`
+/// to `acc`, as `[strain, 2 c e_mid, t, (M r)^T qd]`; beam 1's as they are.
+fn accumulate(acc: Option<[f64; 4]>, x: ([f64; 2], f64, f64), c: f64) -> [f64; 4] {
+    let ([e, e_mid], t, w) = x;
+    let x = [e, 2.0 * c * e_mid, t, w];
+    match acc {
+        None => x,
+        Some(a) => [a[0] + x[0], a[1] + x[1], a[2] + x[2], a[3] + x[3]],
+    }
+}
+
 impl Mechanics for Plant {
     fn elements(&self) -> usize {
-        self.mesh.elements
+        self.parts().map(|b| b.mesh.elements).sum()
     }
 
     fn dofs(&self) -> usize {
@@ -614,11 +950,11 @@ impl Mechanics for Plant {
     }
 
     fn clamped_dofs(&self) -> &[usize] {
-        &[0, 1][..FIRST_FREE]
+        &self.clamped
     }
 
     fn node_positions(&self) -> Vec<f64> {
-        self.mesh.node_positions()
+        self.parts().flat_map(|b| b.mesh.node_positions()).collect()
     }
 
     fn h_hub(&self, theta_dot: f64) -> f64 {
@@ -652,144 +988,4 @@ impl Mechanics for Plant {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::plant::params::PointForce;
-    use slewlab_solvers::newmark::NewmarkParams;
-
-    #[test]
-    fn rotary_inertia_is_exact() {
-        // r^T M r = int rhoA x^2 dx, exactly, for any mesh.
-        let p = PlantParams::benchmark();
-        for n in [1, 3, 16] {
-            let plant = Plant::new(p.clone(), n);
-            let exact = p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0;
-            assert!((plant.i_beam - exact).abs() < 1e-14 * exact, "n = {n}");
-        }
-    }
-
-    #[test]
-    fn graded_mesh_keeps_exact_inertia() {
-        let p = PlantParams::benchmark();
-        let plant = Plant::with_mesh(p.clone(), Mesh::graded(p.l0, p.l, 9, 0.3));
-        let exact = p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0;
-        assert!((plant.i_beam - exact).abs() < 1e-14 * exact);
-    }
-
-    // The end pass's energies, product and dissipations are the plant's own, tip mass
-    // included, to round-off.
-    #[test]
-    fn end_pass_gives_the_plants_energies() {
-        let mut p = PlantParams::benchmark();
-        (p.tip_mass, p.tip_inertia) = (0.03, 2e-4);
-        let plant = Plant::with_mesh(p.clone(), Mesh::graded(p.l0, p.l, 11, 0.4));
-        let n = plant.dofs();
-        let f = |k: f64| -> Vec<f64> {
-            (0..n)
-                .map(|i| {
-                    if i < FIRST_FREE {
-                        0.0
-                    } else {
-                        (k * i as f64).sin()
-                    }
-                })
-                .collect()
-        };
-        let (q, qd, a0, a1) = (f(0.7), f(1.3), f(0.4), f(2.1));
-        let acc2: Vec<f64> = (FIRST_FREE..n).flat_map(|j| [a0[j], a1[j]]).collect();
-        let (theta_dot, coef) = (0.37, [0.02, -0.01]);
-        let mut out = vec![0.0; 2 * n];
-        let (e, diss) = plant.end_pass(theta_dot, &q, &qd, [1e-3, 4e-3], &acc2, coef, &mut out);
-        let close = |got: f64, want: f64, what: &str| {
-            assert!(
-                (got - want).abs() < 1e-13 * want.abs().max(1e-3),
-                "{what}: {got} vs {want}"
-            );
-        };
-        close(e.strain, plant.strain(&q), "strain");
-        close(e.kinetic, plant.kinetic(theta_dot, &qd), "kinetic");
-        close(
-            plant.angular_momentum_from(theta_dot, e.mr_qd),
-            plant.angular_momentum(theta_dot, &qd),
-            "angular momentum",
-        );
-        let v1: Vec<f64> = (0..n)
-            .map(|j| qd[j] + coef[0] * a0[j] + coef[1] * a1[j])
-            .collect();
-        close(
-            diss[0],
-            plant.dissipation(theta_dot, &v1),
-            "stage-1 dissipation",
-        );
-        close(
-            diss[1],
-            plant.dissipation(theta_dot, &qd),
-            "stage-2 dissipation",
-        );
-        // A state's energies from one element pass: those of the band and the dots.
-        let se = plant.state_energies(theta_dot, &q, &qd);
-        close(se.kinetic, plant.kinetic(theta_dot, &qd), "state kinetic");
-        assert_eq!(se.strain, plant.strain(&q));
-        close(
-            plant.angular_momentum_from(theta_dot, se.mr_qd),
-            plant.angular_momentum(theta_dot, &qd),
-            "state angular momentum",
-        );
-        // Newmark's end: the same energies, and the dissipation at the midpoint velocity.
-        let (nm, d_mid) = plant.newmark_end(theta_dot, &q, &qd, &v1);
-        close(nm.strain, e.strain, "Newmark strain");
-        assert_eq!((nm.kinetic, nm.mr_qd), (e.kinetic, e.mr_qd));
-        close(d_mid, diss[0], "Newmark dissipation");
-        // The fused predictor, corrector and end: from the step's start `(q, qd, a1)` and
-        // the accelerations `a0`, the end state and `newmark_end` of it, to the bit.
-        let nm = NewmarkParams::average_acceleration();
-        let dt = 1e-3;
-        let (pred, (cv, cu)) = (nm.predictor_coefficients(dt), nm.corrector(dt));
-        let (mut qdd1, mut q1, mut qd1) = (a1.clone(), q.clone(), qd.clone());
-        // All DOFs' accelerations, the clamped ones zero.
-        let mut acc = a0.clone();
-        acc[..FIRST_FREE].fill(0.0);
-        let (end1, d1) = plant.newmark_correct_and_end(
-            pred,
-            [cu, cv],
-            &acc,
-            theta_dot,
-            &mut qdd1,
-            &mut q1,
-            &mut qd1,
-        );
-        let (mut q2, mut qd2) = (q.clone(), qd.clone());
-        for j in FIRST_FREE..n {
-            (q2[j], qd2[j]) = nm.predict(dt, q[j], qd[j], a1[j]);
-            q2[j] += cu * a0[j];
-            qd2[j] += cv * a0[j];
-        }
-        let mid2: Vec<f64> = qd.iter().zip(&qd2).map(|(a, b)| 0.5 * (a + b)).collect();
-        let (end2, d2) = plant.newmark_end(theta_dot, &q2, &qd2, &mid2);
-        assert_eq!((&q1, &qd1), (&q2, &qd2));
-        assert_eq!(qdd1, acc);
-        assert_eq!(
-            (end1.strain, end1.kinetic, end1.mr_qd, d1),
-            (end2.strain, end2.kinetic, end2.mr_qd, d2)
-        );
-    }
-
-    #[test]
-    fn stiffness_annihilates_rigid_rotation() {
-        let plant = Plant::new(PlantParams::benchmark(), 8);
-        let mut out = vec![0.0; plant.dofs()];
-        plant.stiffness.mul_add(1.0, &plant.rigid, &mut out);
-        assert!(out.iter().all(|v| v.abs() < 1e-9), "{out:?}");
-    }
-
-    #[test]
-    fn load_moment_is_f_times_xf() {
-        let mut p = PlantParams::benchmark();
-        p.force = Some(PointForce {
-            f: -0.01,
-            x_f: 0.6123,
-        });
-        let plant = Plant::new(p, 7);
-        assert!((plant.load_moment - (-0.01 * 0.6123)).abs() < 1e-16);
-    }
-}
+mod tests;

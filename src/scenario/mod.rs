@@ -65,6 +65,7 @@
 //! Unknown keys are errors. Validation collects every problem in the file and reports
 //! each with its key, its value and the rule it breaks.
 
+mod beams;
 mod law;
 mod spec;
 pub mod uncertainty;
@@ -80,6 +81,7 @@ use crate::sim::{
 use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::newmark::NewmarkParams;
 
+pub use beams::MoreBeam;
 use law::parse_law;
 pub use law::LawChoice;
 use spec::*;
@@ -150,7 +152,12 @@ pub struct Scenario {
     pub name: String,
     /// The TOML text it came from, stored verbatim in the output.
     pub text: String,
+    /// The hub and beam 1.
     pub plant: PlantParams,
+    /// Beam 1's root angle in the hub frame (rad).
+    pub root_angle: f64,
+    /// Beams 2, 3, ... (`[[beam]]`); none for the paper's plant.
+    pub more: Vec<MoreBeam>,
     pub model: PlantModel,
     pub elements: usize,
     /// First element's length relative to a uniform mesh (1 = uniform).
@@ -174,20 +181,29 @@ impl Scenario {
         fallback_name: &str,
         ov: &Overrides,
     ) -> Result<Self, ScenarioError> {
-        let (spec, unknown) = parse_spec(text).map_err(|message| ScenarioError::Parse {
+        let (mut spec, unknown) = parse_spec(text).map_err(|message| ScenarioError::Parse {
             source_name: source_name.into(),
             message,
         })?;
         let mut v = Validator::default();
         v.problems.extend(unknown);
+        let (has_beams, root_angle, more_specs) = beams::normalize(&mut spec, &mut v);
+        let first_beam_problem = v.problems.len();
         let s = &spec;
         let p = &s.plant;
+        // Missing beam keys were reported by `normalize`.
+        let one = |x: Option<f64>| x.unwrap_or(1.0);
+        let (l0, l, ei, rho_a, eta) = (one(p.l0), one(p.l), one(p.ei), one(p.rho_a), one(p.eta));
+        let mesh = s.mesh.clone().unwrap_or(MeshSpec {
+            elements: 1,
+            grading: 1.0,
+        });
         v.positive("plant.Ir", p.ir);
-        v.non_negative("plant.l0", p.l0);
-        v.positive("plant.l", p.l);
-        v.positive("plant.EI", p.ei);
-        v.positive("plant.rhoA", p.rho_a);
-        v.non_negative("plant.eta", p.eta);
+        v.non_negative("plant.l0", l0);
+        v.positive("plant.l", l);
+        v.positive("plant.EI", ei);
+        v.positive("plant.rhoA", rho_a);
+        v.non_negative("plant.eta", eta);
         v.non_negative("plant.rayleigh_alpha", p.rayleigh_alpha);
         v.non_negative("plant.rayleigh_beta", p.rayleigh_beta);
         v.non_negative("plant.tip_mass", p.tip_mass);
@@ -248,7 +264,7 @@ impl Scenario {
                 None
             }
         };
-        let elements = ov.elements.unwrap_or(s.mesh.elements);
+        let elements = ov.elements.unwrap_or(mesh.elements);
         let ekey = if ov.elements.is_some() {
             "--elements"
         } else {
@@ -261,7 +277,7 @@ impl Scenario {
                 &format!("must be an integer with 1 <= elements <= {MAX_ELEMENTS}"),
             );
         }
-        let g = s.mesh.grading;
+        let g = mesh.grading;
         if v.finite("mesh.grading", g) && !(g > 0.0 && g <= 1.0) {
             v.push(
                 "mesh.grading",
@@ -360,9 +376,18 @@ impl Scenario {
         v.finite("initial.theta_dot", s.initial.theta_dot);
 
         let law = parse_law(&s.law, p.ir, s.initial.theta, &mut v);
+        let mut more = beams::parse_more(&more_specs, p.ir, elements, mesh.elements, &mut v);
+        let force_on = s
+            .force
+            .as_ref()
+            .and_then(|f| beams::force_beam(f.beam, 1 + more.len(), &mut v));
         let force = s.force.as_ref().map(|f| {
             v.finite("force.f", f.f);
-            let (lo, hi) = (p.l0, p.l0 + p.l);
+            let (l0, l) = match force_on {
+                Some(k) if k >= 1 => (more[k - 1].params.l0, more[k - 1].params.l),
+                _ => (l0, l),
+            };
+            let (lo, hi) = (l0, l0 + l);
             if !(f.x_f >= lo && f.x_f <= hi) {
                 v.push(
                     "force.x_f",
@@ -459,6 +484,32 @@ impl Scenario {
             .uncertainty
             .as_ref()
             .map_or_else(Vec::new, |u| uncertainty::parse(u, text, &mut v));
+        let mut plant = PlantParams {
+            ir: p.ir,
+            l0,
+            l,
+            ei,
+            rho_a,
+            eta,
+            rayleigh_alpha: p.rayleigh_alpha,
+            rayleigh_beta: p.rayleigh_beta,
+            tip_mass: p.tip_mass,
+            tip_inertia: p.tip_inertia,
+            force,
+        };
+        let nonlinear = model.filter(|m| *m != PlantModel::Linear).map(|m| m.name());
+        beams::check_several(
+            &more,
+            &plant,
+            nonlinear,
+            &integrator_name,
+            ablation.any(),
+            &mut v,
+        );
+        beams::place_force(force, force_on, &mut plant, &mut more);
+        if has_beams {
+            beams::rename_beam_1(&mut v.problems[first_beam_problem..]);
+        }
         if !v.problems.is_empty() {
             return Err(ScenarioError::Invalid {
                 source_name: source_name.into(),
@@ -472,22 +523,12 @@ impl Scenario {
         Ok(Scenario {
             name: s.name.clone().unwrap_or_else(|| fallback_name.to_string()),
             text: text.to_string(),
-            plant: PlantParams {
-                ir: p.ir,
-                l0: p.l0,
-                l: p.l,
-                ei: p.ei,
-                rho_a: p.rho_a,
-                eta: p.eta,
-                rayleigh_alpha: p.rayleigh_alpha,
-                rayleigh_beta: p.rayleigh_beta,
-                tip_mass: p.tip_mass,
-                tip_inertia: p.tip_inertia,
-                force,
-            },
+            plant,
+            root_angle,
+            more,
             model: model.expect("validated"),
             elements: elements as usize,
-            grading: s.mesh.grading,
+            grading: mesh.grading,
             config,
             initial: InitialState {
                 theta: s.initial.theta,
@@ -519,7 +560,16 @@ impl Scenario {
     /// The plant on the scenario's (possibly graded) mesh.
     pub fn plant(&self) -> Plant {
         let mesh = Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading);
-        Plant::with_mesh(self.plant.clone(), mesh)
+        let more = self
+            .more
+            .iter()
+            .map(|b| {
+                let p = &b.params;
+                let m = Mesh::graded(p.l0, p.l, b.elements, b.grading);
+                (p.clone(), m, b.root_angle)
+            })
+            .collect();
+        Plant::with_beams(self.plant.clone(), mesh, self.root_angle, more)
     }
 
     /// The geometrically exact plant on the scenario's mesh, when the scenario asks for it.

@@ -9,13 +9,14 @@ use serde::Deserialize;
 pub(super) struct PlantSpec {
     #[serde(rename = "Ir")]
     pub(super) ir: f64,
-    pub(super) l0: f64,
-    pub(super) l: f64,
+    // The beam's keys: required without `[[beam]]`, refused with it.
+    pub(super) l0: Option<f64>,
+    pub(super) l: Option<f64>,
     #[serde(rename = "EI")]
-    pub(super) ei: f64,
+    pub(super) ei: Option<f64>,
     #[serde(rename = "rhoA")]
-    pub(super) rho_a: f64,
-    pub(super) eta: f64,
+    pub(super) rho_a: Option<f64>,
+    pub(super) eta: Option<f64>,
     #[serde(default)]
     pub(super) rayleigh_alpha: f64,
     #[serde(default)]
@@ -201,6 +202,37 @@ pub(super) struct NumericsSpec {
 pub(super) struct ForceSpec {
     pub(super) f: f64,
     pub(super) x_f: f64,
+    /// The beam it acts on, 1-based (default 1).
+    pub(super) beam: Option<i64>,
+}
+
+/// One `[[beam]]` entry: a beam's keys of `[plant]`, its root angle and its mesh.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BeamSpec {
+    #[serde(default)]
+    pub(super) root_angle: f64,
+    pub(super) l0: f64,
+    pub(super) l: f64,
+    #[serde(rename = "EI")]
+    pub(super) ei: f64,
+    #[serde(rename = "rhoA")]
+    pub(super) rho_a: f64,
+    pub(super) eta: f64,
+    #[serde(default)]
+    pub(super) rayleigh_alpha: f64,
+    #[serde(default)]
+    pub(super) rayleigh_beta: f64,
+    #[serde(default)]
+    pub(super) tip_mass: f64,
+    #[serde(default)]
+    pub(super) tip_inertia: f64,
+    #[serde(rename = "EA")]
+    pub(super) ea: Option<f64>,
+    pub(super) eta_axial: Option<f64>,
+    pub(super) elements: i64,
+    #[serde(default = "one")]
+    pub(super) grading: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -208,7 +240,9 @@ pub(super) struct ForceSpec {
 pub(super) struct ScenarioSpec {
     pub(super) name: Option<String>,
     pub(super) plant: PlantSpec,
-    pub(super) mesh: MeshSpec,
+    pub(super) mesh: Option<MeshSpec>,
+    /// `[[beam]]`: the beams of a hub carrying several (issue 28).
+    pub(super) beam: Option<Vec<BeamSpec>>,
     pub(super) time: TimeSpec,
     pub(super) initial: InitialSpec,
     pub(super) law: LawSpec,

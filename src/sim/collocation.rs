@@ -132,7 +132,7 @@ impl Collocation {
                 p.stiffness_force_pair_set_free(-1.0, &st.q, &st.qd, shift, &mut rs[..border]);
             }
             for &(i, f) in &p.load {
-                if i >= FIRST_FREE {
+                if !p.is_clamped(i) {
                     rs[2 * (i - FIRST_FREE)] += f;
                     rs[2 * (i - FIRST_FREE) + 1] += f;
                 }
@@ -386,7 +386,7 @@ fn assemble_collocation<T>(
     let nf = p.free_dofs();
     let ns = law.n_states();
     let Coupling { stages, d, a, a2 } = *coupling;
-    let (am, bk) = (p.damp_mass(), p.damp_stiff());
+    let am = p.damp_mass();
     let ir = p.params.ir;
     let at = |u: usize, i: usize| stages * u + i;
     let th = |i: usize| at(nf, i);
@@ -394,17 +394,18 @@ fn assemble_collocation<T>(
     let xi = |i: usize, k: usize| at(nf + 2 + k, i);
     // Mass and stiffness coefficients of the (i, j) stage coupling.
     let cm = |i: usize, j: usize| d[i][j] + a[i][j] * am;
-    let ck = |i: usize, j: usize| a[i][j] * bk + a2[i][j];
+    // Each beam's own Kelvin-Voigt time `bk`; the matrices are block diagonal.
+    let ck = |i: usize, j: usize, bk: f64| a[i][j] * bk + a2[i][j];
     let one = T::from(1.0);
     for (r, c, mv) in p.mass.upper_entries() {
-        if r < FIRST_FREE || c < FIRST_FREE {
+        if p.is_clamped(r) || p.is_clamped(c) {
             continue;
         }
-        let kv = p.stiffness.get(r, c);
+        let (kv, bk) = (p.stiffness.get(r, c), p.damp_stiff_at(r));
         let (ra, cb) = (r - FIRST_FREE, c - FIRST_FREE);
         for i in 0..stages {
             for j in 0..stages {
-                let v = cm(i, j) * mv + ck(i, j) * kv;
+                let v = cm(i, j) * mv + ck(i, j, bk) * kv;
                 add(at(ra, i), at(cb, j), v);
                 if ra != cb {
                     add(at(cb, i), at(ra, j), v);
@@ -412,7 +413,13 @@ fn assemble_collocation<T>(
             }
         }
     }
-    for dof in FIRST_FREE..p.dofs() {
+    // The other beams' roots: rows of the identity, with zero right-hand sides.
+    for dof in p.inner_roots() {
+        for i in 0..stages {
+            add(at(dof - FIRST_FREE, i), at(dof - FIRST_FREE, i), one);
+        }
+    }
+    for dof in (FIRST_FREE..p.dofs()).filter(|&d| !p.is_clamped(d)) {
         let u = dof - FIRST_FREE;
         for i in 0..stages {
             for j in 0..stages {

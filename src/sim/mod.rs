@@ -35,6 +35,7 @@
 //! ([`record::Recorder`]) and the CLI's progress bar all watch the same loop. [`SIGNALS`]
 //! lists the recorded signals once.
 
+pub mod beams;
 pub mod collocation;
 pub mod config;
 pub mod energy_momentum;
@@ -173,7 +174,8 @@ impl Simulation {
         }
         let sig_buf = vec![0.0; model.controller.signals().len()];
         let sampled = usize::from(model.controller.implementation().is_some());
-        let model_buf = vec![0.0; stepper.signals().len() + sampled];
+        let per_beam = beams::signals(&model.plant).len();
+        let model_buf = vec![0.0; stepper.signals().len() + per_beam + sampled];
         Ok(Self {
             model,
             stepper,
@@ -252,6 +254,7 @@ impl Simulation {
     /// The stepper's signals, and a sampled run's record of where `M` rose.
     fn model_signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
         let mut s = self.stepper.signals().to_vec();
+        s.extend(beams::signals(&self.model.plant));
         if self.sampled() {
             s.push((
                 "lyapunov/rose",
@@ -274,6 +277,7 @@ impl Simulation {
             .signal_values(st.theta, st.theta_dot, &st.xi, &mut self.sig_buf);
         let n = self.stepper.signals().len();
         self.stepper.signal_values(&mut self.model_buf[..n]);
+        beams::values(&self.model.plant, st, &mut self.model_buf[n..]);
     }
 
     /// Shows a sampled law the sensors at the end of the step (`t_k-`). When it changes
@@ -287,7 +291,7 @@ impl Simulation {
             t: st.step as f64 * self.cfg.dt,
             theta: st.theta,
             theta_dot: st.theta_dot,
-            t_root: self.model.plant.hub_torque_on_beam(st.s0, st.m0),
+            t_root: self.model.plant.hub_torque(st.s0, st.m0, &st.more_roots),
         };
         if !self.model.controller.sample(&sensors) {
             return 0.0;

@@ -118,7 +118,7 @@ impl Newmark {
         let direct = self.direct(p);
         self.xi_prev.copy_from_slice(&st.xi);
         let (th0, rate0, tau0) = (st.theta, st.theta_dot, st.tau);
-        let troot0 = p.hub_torque_on_beam(st.s0, st.m0);
+        let troot0 = p.hub_torque(st.s0, st.m0, &st.more_roots);
 
         // The beam's state stays the step's start until the corrector; xi holds its
         // predictor.
@@ -286,6 +286,14 @@ impl Newmark {
         );
         st.s0 = s0;
         st.m0 = m0;
+        p.more_root_forces(
+            st.theta_ddot,
+            &st.qdd[..n],
+            st.theta_dot,
+            &st.q,
+            &st.qd,
+            &mut st.more_roots,
+        );
         if self.ablation.root_forces == RootForces::ShapeDerivatives {
             (st.s0, st.m0) = p.root_forces_by_derivatives(&st.q, &st.qd);
         }
@@ -301,7 +309,7 @@ impl Newmark {
             theta: 0.5 * (th0 + st.theta),
             theta_dot: rate_mid,
             tau: 0.5 * (tau0 + st.tau),
-            t_root: 0.5 * (troot0 + p.hub_torque_on_beam(st.s0, st.m0)),
+            t_root: 0.5 * (troot0 + p.hub_torque(st.s0, st.m0, &st.more_roots)),
             xi: &self.xi_prev,
         };
         let (_, b) = m.controller.weights();

@@ -45,6 +45,8 @@ pub struct State {
     pub qdd: Vec<f64>,
     pub s0: f64,
     pub m0: f64,
+    /// `(S0, M0)` of beams 2, 3, ... (`s0`, `m0` are beam 1's).
+    pub more_roots: Vec<(f64, f64)>,
 }
 
 impl State {
@@ -79,6 +81,7 @@ impl State {
             qdd: Vec::new(),
             s0: 0.0,
             m0: 0.0,
+            more_roots: Vec::new(),
         }
     }
 
@@ -87,6 +90,7 @@ impl State {
     pub fn at_rest(p: &Plant, ns: usize, theta: f64, theta_dot: f64, xi: Vec<f64>) -> Self {
         Self {
             qdd: vec![0.0; rhs_len(p, ns)],
+            more_roots: vec![(0.0, 0.0); p.more.len()],
             ..Self::resting(p.dofs(), ns, theta, theta_dot, xi)
         }
     }
@@ -292,6 +296,14 @@ pub fn recover_root_forces(p: &Plant, rf: RootForces, st: &mut State) -> [f64; 2
     );
     st.s0 = s0;
     st.m0 = m0;
+    p.more_root_forces(
+        st.theta_ddot,
+        &st.qdd[..st.q.len()],
+        st.theta_dot,
+        &st.q,
+        &st.qd,
+        &mut st.more_roots,
+    );
     if rf == RootForces::ShapeDerivatives {
         (st.s0, st.m0) = p.root_forces_by_derivatives(&st.q, &st.qd);
     }
@@ -354,10 +366,11 @@ pub fn assemble(
     let ns = law.n_states();
     let ir = p.params.ir;
     let coef_m = 1.0 + s * cv * p.damp_mass();
-    let coef_k = s * (cv * p.damp_stiff() + cu);
+    // Each beam's own Kelvin-Voigt time; the matrices are block diagonal.
+    let coef_k = |i: usize| s * (cv * p.damp_stiff_at(i) + cu);
     for (i, j, v) in p.mass.upper_entries() {
-        if i >= FIRST_FREE && j >= FIRST_FREE {
-            let val = coef_m * v + coef_k * p.stiffness.get(i, j);
+        if !p.is_clamped(i) && !p.is_clamped(j) {
+            let val = coef_m * v + coef_k(i) * p.stiffness.get(i, j);
             let (a, b) = (i - FIRST_FREE, j - FIRST_FREE);
             add(a, b, val);
             if a != b {
@@ -365,10 +378,14 @@ pub fn assemble(
             }
         }
     }
-    for i in FIRST_FREE..p.dofs() {
+    for i in (FIRST_FREE..p.dofs()).filter(|&i| !p.is_clamped(i)) {
         let v = coef_m * p.m_r[i];
         add(i - FIRST_FREE, ith, v);
         add(ith, i - FIRST_FREE, v);
+    }
+    // The other beams' roots: rows of the identity, with zero right-hand sides.
+    for i in p.inner_roots() {
+        add(i - FIRST_FREE, i - FIRST_FREE, 1.0);
     }
     add(ith, ith, ir + coef_m * p.i_beam);
     add(ith, itau, -1.0);

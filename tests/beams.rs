@@ -1,0 +1,309 @@
+//! A hub carrying several beams (issue 28): the `[[beam]]` format, its equivalences with the
+//! one-beam plant, conservation, the torque balance and the Lyapunov identity.
+
+mod common;
+
+use common::max_abs;
+use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::record::Recorder;
+use slewlab::sim::RunSummary;
+
+/// One `[[beam]]` entry.
+struct B {
+    angle: f64,
+    l: f64,
+    ei: f64,
+    rho_a: f64,
+    eta: f64,
+    elements: usize,
+    tip_mass: f64,
+}
+
+impl B {
+    fn benchmark(angle: f64, elements: usize) -> Self {
+        Self {
+            angle,
+            l: 1.0,
+            ei: 0.045,
+            rho_a: 0.2,
+            eta: 0.005,
+            elements,
+            tip_mass: 0.0,
+        }
+    }
+
+    fn toml(&self) -> String {
+        format!(
+            "[[beam]]\nroot_angle = {:?}\nl0 = 0.1\nl = {:?}\nEI = {:?}\nrhoA = {:?}\neta = {:?}\nelements = {}\ngrading = 0.5\ntip_mass = {:?}\n",
+            self.angle, self.l, self.ei, self.rho_a, self.eta, self.elements, self.tip_mass
+        )
+    }
+}
+
+/// A scenario of a hub `ir` with `beams` under `law` (a `[law]` body) with `integrator`.
+fn scenario(ir: f64, beams: &[B], law: &str, integrator: &str, t_end: f64) -> String {
+    let beams: String = beams.iter().map(B::toml).collect();
+    format!(
+        "[plant]\nIr = {ir:?}\n{beams}[time]\ndt = 0.002\nt_end = {t_end:?}\nintegrator = \"{integrator}\"\n[initial]\ntheta = -1.0471975511965976\ntheta_dot = 0.0\n[law]\n{law}\n"
+    )
+}
+
+fn run_text(text: &str) -> (RunSummary, Recorder) {
+    let s = Scenario::parse(text, "test", "test", &Overrides::default()).expect("valid scenario");
+    let mut sim = s.simulation().expect("set-up");
+    let mut rec = Recorder::every(1);
+    let sum = sim.run(&mut [&mut rec]).expect("run");
+    (sum, rec)
+}
+
+fn gains(c: f64, k: f64) -> String {
+    format!("kind = \"constant_gain\"\na = 1.0\nb = 21.0\nc = {c:?}\nk = {k:?}")
+}
+
+/// One beam in the one-beam format, for comparison.
+fn one_beam(ir: f64, b: &B, law: &str, integrator: &str, t_end: f64) -> String {
+    format!(
+        "[plant]\nIr = {ir:?}\nl0 = 0.1\nl = {:?}\nEI = {:?}\nrhoA = {:?}\neta = {:?}\n[mesh]\nelements = {}\ngrading = 0.5\n[time]\ndt = 0.002\nt_end = {t_end:?}\nintegrator = \"{integrator}\"\n[initial]\ntheta = -1.0471975511965976\ntheta_dot = 0.0\n[law]\n{law}\n",
+        b.l, b.ei, b.rho_a, b.eta, b.elements
+    )
+}
+
+// Two identical beams at 0 and pi are one beam on half the hub with half the gains: the
+// equations of the two-beam plant are twice the one-beam plant's (the beams move alike), so
+// theta is the same and tau, M and T twice. Round-off differs (the sums run over twice the
+// DOFs), so the tolerances are a few hundred ulps of the peaks.
+#[test]
+fn two_identical_beams_are_one_beam_on_half_the_hub() {
+    for integrator in ["newmark", "radau", "gauss"] {
+        let (ir, c, k) = (0.25, 0.3, 0.55);
+        let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+        let (s2, r2) = run_text(&scenario(ir, &two, &gains(c, k), integrator, 3.0));
+        let (s1, r1) = run_text(&one_beam(
+            ir / 2.0,
+            &two[0],
+            &gains(c / 2.0, k / 2.0),
+            integrator,
+            3.0,
+        ));
+        assert_eq!(r1.len(), r2.len());
+        let th = common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"));
+        assert!(th < 1e-12, "{integrator}: theta differs by {th:e}");
+        let twice = |a: &[f64]| a.iter().map(|x| 2.0 * x).collect::<Vec<_>>();
+        for path in ["hub/torque", "lyapunov/M"] {
+            let (a, b) = (twice(r1.signal(path)), r2.signal(path));
+            let d = common::max_diff(&a, b);
+            assert!(
+                d < 1e-11 * max_abs(&a),
+                "{integrator}: {path} differs by {d:e}"
+            );
+        }
+        // Each beam carries the one beam's root forces and tip deflection.
+        for i in 1..=2 {
+            for (one, path) in [
+                ("beam/root_shear", format!("beam/{i}/root_shear")),
+                ("beam/root_moment", format!("beam/{i}/root_moment")),
+                ("beam/tip_deflection", format!("beam/{i}/tip_deflection")),
+            ] {
+                let a = r1.signal(one);
+                let d = common::max_diff(a, r2.signal(&path));
+                assert!(
+                    d < 1e-10 * max_abs(a),
+                    "{integrator}: {path} differs by {d:e}"
+                );
+            }
+        }
+        assert!(s2.max_increase <= s2.tolerance && s1.violations == 0 && s2.violations == 0);
+    }
+}
+
+// T = T_1 + T_2 = tau - I_r thetaddot at every step, to round-off, with unequal beams and
+// under every scheme that several beams run with; and the Newmark and Gauss steps keep the
+// discrete Lyapunov identity to round-off.
+#[test]
+fn the_hub_balances_the_sum_of_the_root_torques() {
+    let ir = 0.25;
+    let mut b2 = B::benchmark(std::f64::consts::PI, 6);
+    (b2.l, b2.ei, b2.rho_a, b2.tip_mass) = (0.6, 0.02, 0.15, 0.01);
+    let beams = [B::benchmark(0.0, 10), b2];
+    for integrator in ["newmark", "gauss", "radau"] {
+        let (s, r) = run_text(&scenario(ir, &beams, &gains(0.3, 0.55), integrator, 4.0));
+        let (tau, thdd) = (r.signal("hub/torque"), r.signal("hub/theta_ddot"));
+        let t = |i: usize, k: usize| {
+            0.1 * r.signal(&format!("beam/{i}/root_shear"))[k]
+                - r.signal(&format!("beam/{i}/root_moment"))[k]
+        };
+        let worst = (0..r.len())
+            .map(|k| (t(1, k) + t(2, k) - (tau[k] - ir * thdd[k])).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-13 * max_abs(tau), "{integrator}: {worst:e}");
+        // Beam 1's paths of the one-beam layout are beam 1's.
+        assert_eq!(r.signal("beam/root_shear"), r.signal("beam/1/root_shear"));
+        // H_beam is the sum of the beams'.
+        let hb = r.signal("lyapunov/H_beam");
+        let (h1, h2) = (r.signal("beam/1/H_beam"), r.signal("beam/2/H_beam"));
+        let d = (0..r.len())
+            .map(|k| (hb[k] - h1[k] - h2[k]).abs())
+            .fold(0.0, f64::max);
+        assert!(d < 1e-13 * max_abs(hb), "{integrator}: H_beam {d:e}");
+        assert_eq!(s.violations, 0, "{integrator}");
+        if integrator != "radau" {
+            assert!(
+                s.max_identity_residual <= s.tolerance,
+                "{integrator}: {:e}",
+                s.max_identity_residual
+            );
+        }
+    }
+}
+
+// With no damping and no torque after a pulse, energy and angular momentum stay constant
+// (Newmark and Gauss conserve both for a linear plant; Radau dissipates).
+#[test]
+fn undamped_free_beams_conserve_energy_and_angular_momentum() {
+    let mut b1 = B::benchmark(0.0, 8);
+    let mut b2 = B::benchmark(2.0, 5);
+    (b1.eta, b2.eta) = (0.0, 0.0);
+    (b2.l, b2.ei, b2.rho_a, b2.tip_mass) = (0.5, 0.01, 0.3, 0.02);
+    let law =
+        "kind = \"open_loop\"\ntable = [[0.0, 0.2], [0.1, 0.2], [0.1000001, 0.0], [10.0, 0.0]]";
+    for integrator in ["newmark", "gauss"] {
+        let (_, r) = run_text(&scenario(
+            0.25,
+            &[b1.clone(), b2.clone()],
+            law,
+            integrator,
+            6.0,
+        ));
+        let start = r.signal("time").iter().position(|&t| t > 0.2).unwrap();
+        let e: Vec<f64> = r
+            .signal("lyapunov/H_hub")
+            .iter()
+            .zip(r.signal("lyapunov/H_beam"))
+            .map(|(a, b)| a + b)
+            .collect();
+        let h = r.signal("diagnostics/angular_momentum");
+        for (what, v) in [("energy", &e[start..]), ("angular momentum", &h[start..])] {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, u), &x| (l.min(x), u.max(x)));
+            assert!(
+                hi - lo < 1e-12 * hi.abs(),
+                "{integrator}: {what} drifts by {:e}",
+                (hi - lo) / hi.abs()
+            );
+        }
+    }
+}
+
+// A beam of vanishing mass and stiffness leaves the one-beam run: the difference falls in
+// proportion to its size.
+#[test]
+fn a_negligible_beam_tends_to_the_one_beam_run() {
+    let b1 = B::benchmark(0.0, 8);
+    let (_, r1) = run_text(&one_beam(0.25, &b1, &gains(0.3, 0.55), "newmark", 3.0));
+    let diff = |eps: f64| {
+        let mut b2 = B::benchmark(1.0, 4);
+        (b2.ei, b2.rho_a) = (0.045 * eps, 0.2 * eps);
+        let (_, r2) = run_text(&scenario(
+            0.25,
+            &[B::benchmark(0.0, 8), b2],
+            &gains(0.3, 0.55),
+            "newmark",
+            3.0,
+        ));
+        common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"))
+    };
+    let (d1, d2) = (diff(1e-3), diff(1e-5));
+    assert!(d1 > 0.0 && d1 < 1e-3, "{d1:e}");
+    let ratio = d1 / d2;
+    assert!(
+        (ratio / 100.0 - 1.0).abs() < 0.05,
+        "{d1:e} / {d2:e} = {ratio}"
+    );
+}
+
+impl Clone for B {
+    fn clone(&self) -> Self {
+        Self { ..*self }
+    }
+}
+
+// Bad input names the beam's key, as written in the file.
+#[test]
+fn bad_beams_are_refused_with_their_keys() {
+    let mut b2 = B::benchmark(3.0, 4);
+    b2.ei = -1.0;
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 0), b2],
+        &gains(0.3, 0.55),
+        "hht",
+        1.0,
+    ) + "[force]\nf = 0.1\nx_f = 0.5\nbeam = 3\n";
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    for key in [
+        "`beam.2.EI` = -1",
+        "`beam.1.elements` = 0",
+        "`force.beam` = 3",
+        "`time.integrator` = \"hht\"",
+    ] {
+        assert!(e.contains(key), "{key} missing from:\n{e}");
+    }
+    // [plant]'s beam keys and [mesh] belong to the beams when the file has them.
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4)],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    )
+    .replace("Ir = 0.25\n", "Ir = 0.25\nEI = 0.1\n")
+        + "[mesh]\nelements = 4\n";
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`plant.EI` = 0.1: belongs to each [[beam]]") && e.contains("`[mesh]`"),
+        "{e}"
+    );
+    // The nonlinear model does not carry several beams yet.
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    )
+    .replace("Ir = 0.25\n", "Ir = 0.25\nmodel = \"nonlinear\"\n");
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`plant.model` = \"nonlinear\": several beams"),
+        "{e}"
+    );
+}
+
+// A point force names its beam, and acts there: a force on beam 2 at its tip moves beam 2's
+// tip in its own frame.
+#[test]
+fn a_force_acts_on_the_beam_it_names() {
+    let beams = [B::benchmark(0.0, 6), B::benchmark(std::f64::consts::PI, 6)];
+    let law = "kind = \"open_loop\"\ntorque = 0.0";
+    let text = scenario(0.25, &beams, law, "newmark", 1.0)
+        .replace("theta = -1.0471975511965976", "theta = 0.0")
+        + "[force]\nf = 0.01\nx_f = 1.1\nbeam = 2\n";
+    let (_, r) = run_text(&text);
+    let w1 = max_abs(r.signal("beam/1/tip_deflection"));
+    let w2 = r.signal("beam/2/tip_deflection");
+    assert!(
+        w2.iter().any(|&w| w > 1e-3),
+        "beam 2's tip moves with the force on it"
+    );
+    assert!(
+        w1 < 0.5 * max_abs(w2),
+        "beam 1 only follows the hub: {w1:e}"
+    );
+}
