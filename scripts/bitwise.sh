@@ -18,12 +18,12 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 command -v h5diff >/dev/null || { echo "bitwise.sh: h5diff not found (apt-get install hdf5-tools)" >&2; exit 2; }
 mkdir -p "$work/old" "$work/new"
 
-# The geometrically exact and softening models, the prescribed hub motion, the sampled
-# implementations and [uncertainty] are new (no older binary runs their scenarios). The
-# Monte Carlo scenario without its table is fig4, which is compared.
+# Every scenario, the nonlinear, prescribed, sampled and uncertainty ones included (a
+# scheme a scenario refuses is compared by its error message), but those with several
+# beams (`[[beam]]`, issue 28), which no binary before them reads.
 scenarios=()
 for f in "$here"/data/scenarios/*.toml; do
-  grep -qE '^model = "(nonlinear|linear_softening)"|^kind = "prescribed"|^\[implementation\]|^\[uncertainty\]' "$f" || scenarios+=("$f")
+  grep -q '^\[\[beam\]\]' "$f" || scenarios+=("$f")
 done
 cases=()
 for sc in default "${scenarios[@]}"; do

@@ -307,3 +307,57 @@ fn a_force_acts_on_the_beam_it_names() {
         "beam 1 only follows the hub: {w1:e}"
     );
 }
+
+// spacecraft_two_arrays against the independent two-beam reference
+// (`scripts/beams_reference.py`: a Legendre-curvature Ritz model solved exactly in time).
+#[test]
+fn two_arrays_match_the_independent_reference() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/reference/spacecraft_two_arrays.toml"
+    ))
+    .unwrap();
+    let r: toml::Value = toml::from_str(&text).unwrap();
+    let col = |k: &str| -> Vec<f64> {
+        r["history"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    };
+    let own = r["self_difference"]["theta"].as_float().unwrap();
+    let (_, rec) =
+        run_text(&std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap());
+    let every = 50; // the table's 0.05 s in steps of 1 ms
+    let at = |path: &str| -> Vec<f64> { rec.signal(path).iter().step_by(every).copied().collect() };
+    let t = col("t");
+    let start = t.iter().position(|&t| t >= 0.05 - 1e-9).unwrap();
+    let th = common::max_diff(&at("hub/theta"), &col("theta"));
+    let mut rel = Vec::new();
+    for (path, key) in [
+        ("hub/torque", "tau"),
+        ("beam/1/root_shear", "s0_1"),
+        ("beam/1/root_moment", "m0_1"),
+        ("beam/2/root_shear", "s0_2"),
+        ("beam/2/root_moment", "m0_2"),
+    ] {
+        let (a, b) = (at(path), col(key));
+        rel.push((
+            key,
+            common::max_diff(&a[start..], &b[start..]) / max_abs(&b),
+        ));
+    }
+    // The FE error at N = 64 + 40 is a few 1e-9 rad (`study mesh`); the reference's own is
+    // bounded by its 16-against-24-function difference. Measured: 2.0e-8 rad, with the
+    // reference's own bound 1.9e-8.
+    assert!(
+        th < 2.0 * own + 1e-8,
+        "theta differs by {th:e} (the reference's own {own:e})"
+    );
+    // The root forces and the torque after the start-up layer, to 1e-5 of their peaks
+    // (measured: 3.2e-7 to 1.2e-6).
+    for (key, d) in rel {
+        assert!(d < 1e-5, "{key} differs by {d:e} of its peak");
+    }
+}

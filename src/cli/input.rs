@@ -86,6 +86,7 @@ pub(super) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliE
 /// its modal solution, its predicted decay), which would otherwise answer for the model the
 /// scenario did not ask for.
 pub(super) fn linear_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
+    one_beam_only(sc, what)?;
     match sc.model {
         crate::scenario::PlantModel::Linear => Ok(()),
         m => Err(CliError::Input(format!(
@@ -95,6 +96,20 @@ pub(super) fn linear_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
             m.name()
         ))),
     }
+}
+
+/// Refuses a hub carrying several beams for an analysis that has only the one-beam plant so
+/// far (its modes, loop and sampled analyses), which would otherwise answer for beam 1 alone.
+pub(crate) fn one_beam_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
+    if sc.more.is_empty() {
+        return Ok(());
+    }
+    Err(CliError::Input(format!(
+        "{}: `[[beam]]` = {} beams: {what} analyses the one-beam plant only, so far (issue 28); \
+         `run` and the studies of runs (mesh, dt, gains) take several beams",
+        sc.name,
+        1 + sc.more.len()
+    )))
 }
 
 /// The PNG that goes beside the HDF5 output `out`, refused before any work if it exists and

@@ -16,6 +16,7 @@ pub fn run(a: &CompareModelsArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_beam_only(&sc, "`compare-models`")?;
     let out = a
         .out
         .clone()

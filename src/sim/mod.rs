@@ -431,6 +431,10 @@ impl Simulation {
         if !h.extra.is_empty() {
             c.values.push(v("scheme", &h.extra));
         }
+        if !st.more_roots.is_empty() {
+            let roots: Vec<f64> = st.more_roots.iter().flat_map(|&(s, m)| [s, m]).collect();
+            c.values.push(v("more_roots", &roots));
+        }
         if self.sampled() {
             let r = mon.rises_record();
             c.values.push(v("sampled", &[carry, r[0], r[1], r[2]]));
@@ -511,6 +515,19 @@ impl Simulation {
         (st.theta, st.theta_dot, st.theta_ddot, st.tau, st.s0, st.m0) =
             (h[0], h[1], h[2], h[3], h[4], h[5]);
         st.step = c.step;
+        if !st.more_roots.is_empty() {
+            let roots = c.get("more_roots")?;
+            if roots.len() != 2 * st.more_roots.len() {
+                return Err(SimError::Resume(format!(
+                    "checkpoint `more_roots` holds {} values, not {} (two per beam after the first)",
+                    roots.len(),
+                    2 * st.more_roots.len()
+                )));
+            }
+            for (r, sm) in st.more_roots.iter_mut().zip(roots.chunks_exact(2)) {
+                *r = (sm[0], sm[1]);
+            }
+        }
         self.stepper.forget();
         let hist = c.get("history")?;
         self.stepper.set_history(stepper::History {
