@@ -188,7 +188,7 @@ const CASES: &[Case] = &[
         "missing field",
         "fig4_pd.toml",
         &[("EI = 0.045 ", "")],
-        &["missing field `EI`"],
+        &["`plant.EI` = (missing): is required"],
     ),
     edit(
         "NaN",

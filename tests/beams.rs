@@ -348,11 +348,12 @@ fn two_arrays_match_the_independent_reference() {
             common::max_diff(&a[start..], &b[start..]) / max_abs(&b),
         ));
     }
-    // The FE error at N = 64 + 40 is a few 1e-9 rad (`study mesh`); the reference's own is
-    // bounded by its 16-against-24-function difference. Measured: 2.0e-8 rad, with the
-    // reference's own bound 1.9e-8.
+    // The bound. The reference's own error is 2.6e-14 rad (16 functions a beam at
+    // rtol 1e-11 against 24 at 1e-12); the FE model's at N = 64 + 40 and dt = 1 ms is a few
+    // 1e-9 rad (`study mesh`). Measured: 3.4e-9 rad.
+    assert!(own < 1e-10, "the reference's own error is {own:e}");
     assert!(
-        th < 2.0 * own + 1e-8,
+        th < 1e-8,
         "theta differs by {th:e} (the reference's own {own:e})"
     );
     // The root forces and the torque after the start-up layer, to 1e-5 of their peaks

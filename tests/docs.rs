@@ -58,7 +58,19 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
         "spinup_kane",
         "fig6_digital",
         "fig4_saturated",
+        "spacecraft_two_arrays",
     ];
+    // A beam's group by its index: `beam/2/root_shear` is the guide's `beam/<i>/root_shear`.
+    let per_beam = |path: &str| -> Option<String> {
+        let rest = path.strip_prefix("beam/")?;
+        let (i, tail) = rest.split_once('/').unwrap_or((rest, ""));
+        i.parse::<usize>().ok()?;
+        Some(if tail.is_empty() {
+            "beam/<i>".into()
+        } else {
+            format!("beam/<i>/{tail}")
+        })
+    };
     let mut missing = Vec::new();
     for s in scenarios {
         let out = dir.path().join(format!("{s}.h5"));
@@ -90,6 +102,7 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
             // Datasets by full path; the law's signals by name in the signals table.
             let ok = path.is_empty()
                 || named(&path)
+                || per_beam(&path).is_some_and(|p| named(&p))
                 || path
                     .strip_prefix("controller/")
                     .is_some_and(|sig| named(sig) || sig == "states")

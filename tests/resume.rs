@@ -149,3 +149,58 @@ fn a_resumed_sampled_run_repeats_the_uninterrupted_one() {
         }
     }
 }
+
+/// Several beams (issue 28) resume to the bit under the schemes they run with: the
+/// checkpoint carries the other beams' root forces, and a checkpoint that moves another
+/// beam's clamped root is refused.
+#[test]
+fn a_resumed_run_of_two_beams_repeats_the_uninterrupted_one() {
+    let text = std::fs::read_to_string(scenario("spacecraft_two_arrays.toml")).unwrap();
+    for integrator in ["newmark", "gauss", "radau"] {
+        let ov = slewlab::scenario::Overrides {
+            elements: Some(9),
+            t_end: Some(0.6),
+            integrator: Some(integrator.into()),
+            ..Default::default()
+        };
+        let sc = slewlab::scenario::Scenario::parse(&text, "t", "t", &ov).unwrap();
+        let sim = || {
+            let mut s = sc.clone();
+            s.config.checkpoint_every = 250;
+            s.simulation().unwrap()
+        };
+        let mut full = Recorder::every(1).with_field();
+        let mut grab = Grab { at: 250, got: None };
+        sim().run(&mut [&mut full, &mut grab]).unwrap();
+        let checkpoint = grab.got.expect("a checkpoint at step 250");
+        let mut resumed = Recorder::every(1).with_field();
+        sim().resume(&mut [&mut resumed], &checkpoint).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (k, (a, b)) in full.model.iter().zip(&resumed.model).enumerate() {
+            assert_eq!(
+                bits(&a[251..]),
+                bits(&b[1..]),
+                "{integrator}: beam signal {k}"
+            );
+        }
+        for (k, (a, b)) in full.columns.iter().zip(&resumed.columns).enumerate() {
+            assert_eq!(bits(&a[251..]), bits(&b[1..]), "{integrator}: signal {k}");
+        }
+        for (a, b) in full.field[250..].iter().zip(&resumed.field) {
+            assert_eq!(bits(&a.0), bits(&b.0), "{integrator}: q");
+        }
+        // Beam 2's root moves in this checkpoint: refused by name.
+        let n1 = 2 * 9 + 2;
+        let mut bad = checkpoint.clone();
+        let q = bad.values.iter_mut().find(|(k, _)| k == "q").unwrap();
+        q.1[n1 + 1] = 1e-3;
+        let err = sim()
+            .resume(&mut [&mut Recorder::every(1)], &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("clamped DOF {}", n1 + 1)),
+            "{integrator}: {err}"
+        );
+    }
+}

@@ -13,6 +13,8 @@
 //!   [`crate::sim`] use: the matrices and the step matrix's blocks (`mass`, `stiffness`,
 //!   `m_r`, `i_beam`), the beam forces and their fused passes, the energies and
 //!   dissipations, and the root forces by consistent reaction recovery;
+//! - `parts`: the beams of a plant that carries several ([`Part`], [`Beam`]): where their
+//!   DOFs sit in the plant's vectors;
 //! - `exact`: the geometrically exact hub-beam, [`ExactPlant`]: finite stretch and
 //!   rotation, absolute velocities in hub components, four DOFs a node.
 
@@ -20,8 +22,10 @@ mod exact;
 mod linear;
 mod mechanics;
 mod params;
+mod parts;
 
 pub use exact::{quarter_turn, turned_from, ExactPlant, CLAMPED};
 pub use linear::Plant;
 pub use mechanics::Mechanics;
 pub use params::{dot, EndOfStep, PlantParams, PointForce, FIRST_FREE};
+pub use parts::{Beam, Part};

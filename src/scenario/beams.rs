@@ -23,9 +23,8 @@
 //! along the beam from the hub centre, `w` counterclockwise. `--elements N` sets beam 1's
 //! count and scales the others' in proportion.
 
-use super::spec::{BeamSpec, MeshSpec, ScenarioSpec};
+use super::spec::{BeamSpec, MeshSpec, ScenarioSpec, MAX_ELEMENTS};
 use super::validator::{Problem, Validator};
-use super::MAX_ELEMENTS;
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::beams::MAX_BEAMS;
 

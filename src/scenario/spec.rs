@@ -4,6 +4,9 @@
 use super::validator::Problem;
 use serde::Deserialize;
 
+/// Largest mesh accepted: beyond it memory, not accuracy, is what a run would measure.
+pub const MAX_ELEMENTS: usize = 1 << 22;
+
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub(super) struct PlantSpec {
