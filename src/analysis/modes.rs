@@ -33,7 +33,7 @@ pub use super::pencil::{
     stiffness_factor_entries, FeMatrices, Layout, LoopT, Pencil, PencilKind, Triplets,
 };
 use crate::control::LinearLaw;
-use crate::plant::{Plant, FIRST_FREE};
+use crate::plant::Plant;
 use nalgebra::Complex;
 use slewlab_solvers::arnoldi::{arnoldi_converge, Converge};
 use slewlab_solvers::eigen::{
@@ -71,11 +71,13 @@ pub fn vehicle_modes_by(
     want: usize,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Vec<Mode>, SolverError> {
-    let nodes = plant.mesh.nodes();
+    let nodes = plant.dofs() / 2;
     let mode = |omega: f64, x: &[f64]| {
         let mut w = vec![0.0; nodes];
-        for node in 1..nodes {
-            w[node] = x[1 + 2 * node - FIRST_FREE];
+        for (node, wn) in w.iter_mut().enumerate() {
+            if let Some(c) = plant.compact(2 * node) {
+                *wn = x[1 + c];
+            }
         }
         let sign = if w[nodes - 1] < 0.0 { -1.0 } else { 1.0 };
         w.iter_mut().for_each(|v| *v *= sign);
@@ -85,7 +87,7 @@ pub fn vehicle_modes_by(
             w,
         }
     };
-    if method.resolve(plant.mesh.elements) == Method::Dense {
+    if method.resolve(plant.elements()) == Method::Dense {
         // From the stiffness factor: eps N^2, not eps N^4, relative round-off in the low
         // modes.
         let mass = FeMatrices::new(plant).mass();
@@ -120,7 +122,7 @@ pub fn cantilever_hz_by(
     progress: &mut dyn FnMut(usize),
 ) -> Result<Vec<f64>, SolverError> {
     let hz = |omega: f64| omega / (2.0 * std::f64::consts::PI);
-    if method.resolve(plant.mesh.elements) == Method::Dense {
+    if method.resolve(plant.elements()) == Method::Dense {
         let fe = FeMatrices::new(plant);
         let n = fe.n() - 1;
         let m = fe.mass().view((1, 1), (n, n)).into_owned();
@@ -188,7 +190,7 @@ fn undamped_band(
         for &(i, j, v) in &p.e {
             mm += x[i - x0] * v * x[j - x0];
         }
-        let mut y = vec![0.0; 2 * plant.mesh.elements];
+        let mut y = vec![0.0; 2 * plant.elements()];
         for &(k, j, v) in &ct {
             y[k] += v * x[j];
         }
@@ -441,7 +443,7 @@ pub fn closed_loop_poles_by(
             }
         }
     };
-    let mut s = match method.resolve(plant.mesh.elements) {
+    let mut s = match method.resolve(plant.elements()) {
         Method::Dense => {
             let (a, e) = (dense(p.dim, &p.a), dense(p.dim, &p.e));
             // A shift that is no pole: a rigid mode sits at 0 in open loop.

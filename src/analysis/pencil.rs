@@ -32,10 +32,11 @@ pub struct FeMatrices {
 
 impl FeMatrices {
     pub fn new(plant: &Plant) -> Self {
-        let n = plant.free_dofs() + 1;
-        let x = |d: usize| 1 + d - FIRST_FREE;
+        // With several beams the other roots are left out: X holds every beam's free DOFs.
+        let n = 2 * plant.elements() + 1;
+        let x = |d: usize| 1 + plant.compact(d).expect("a free DOF");
         let (mut m, mut c, mut k) = (Vec::new(), Vec::new(), Vec::new());
-        let (am, bk) = (plant.damp_mass(), plant.damp_stiff());
+        let am = plant.damp_mass();
         let both = |t: &mut Triplets, i: usize, j: usize, v: f64| {
             t.push((i, j, v));
             if i != j {
@@ -43,7 +44,8 @@ impl FeMatrices {
             }
         };
         for (i, j, v) in plant.mass.upper_entries() {
-            if i >= FIRST_FREE && j >= FIRST_FREE {
+            if !plant.is_clamped(i) && !plant.is_clamped(j) {
+                let bk = plant.damp_stiff_at(i);
                 both(&mut m, x(i), x(j), v);
                 both(&mut c, x(i), x(j), am * v);
                 let kv = plant.stiffness.get(i, j);
@@ -51,7 +53,7 @@ impl FeMatrices {
                 both(&mut c, x(i), x(j), bk * kv);
             }
         }
-        for d in FIRST_FREE..plant.dofs() {
+        for d in (FIRST_FREE..plant.dofs()).filter(|&d| !plant.is_clamped(d)) {
             both(&mut m, 0, x(d), plant.m_r[d]);
             both(&mut c, 0, x(d), am * plant.m_r[d]);
         }
@@ -84,27 +86,41 @@ impl FeMatrices {
 /// element's bending energy `(EI/2) int w''^2`. Two rows an element; sparse entries (no
 /// duplicates), with the row and column counts.
 pub fn stiffness_factor_entries(plant: &Plant, with_hub: bool) -> (usize, usize, Triplets) {
-    let mesh = &plant.mesh;
     let off = usize::from(with_hub);
-    let mut c = Vec::with_capacity(8 * mesh.elements);
-    for e in 0..mesh.elements {
-        let h = mesh.h(e);
-        let ka = [-6.0 / (h * h), -4.0 / h, 6.0 / (h * h), -2.0 / h];
-        let kb = [6.0 / (h * h), 2.0 / h, -6.0 / (h * h), 4.0 / h];
-        let s = (plant.params.ei * h / 3.0).sqrt();
-        let r0 = [s, 0.5 * s];
-        let r1 = [0.0, 0.5 * 3f64.sqrt() * s];
-        for j in 0..4 {
-            let d = 2 * e + j;
-            if d < FIRST_FREE {
-                continue;
+    let elements = plant.elements();
+    let mut c = Vec::with_capacity(8 * elements);
+    // Element rows run over the beams in turn, as the compact columns do.
+    let mut row = 0;
+    for b in plant.parts() {
+        let mesh = b.mesh;
+        for e in 0..mesh.elements {
+            let h = mesh.h(e);
+            let ka = [-6.0 / (h * h), -4.0 / h, 6.0 / (h * h), -2.0 / h];
+            let kb = [6.0 / (h * h), 2.0 / h, -6.0 / (h * h), 4.0 / h];
+            let s = (b.params.ei * h / 3.0).sqrt();
+            let r0 = [s, 0.5 * s];
+            let r1 = [0.0, 0.5 * 3f64.sqrt() * s];
+            for j in 0..4 {
+                let Some(col) = plant.compact(b.offset + 2 * e + j) else {
+                    continue;
+                };
+                let col = off + col;
+                c.push((row, col, r0[0] * ka[j] + r0[1] * kb[j]));
+                c.push((row + 1, col, r1[0] * ka[j] + r1[1] * kb[j]));
             }
-            let col = off + d - FIRST_FREE;
-            c.push((2 * e, col, r0[0] * ka[j] + r0[1] * kb[j]));
-            c.push((2 * e + 1, col, r1[0] * ka[j] + r1[1] * kb[j]));
+            row += 2;
         }
     }
-    (2 * mesh.elements, plant.free_dofs() + off, c)
+    (2 * elements, 2 * elements + off, c)
+}
+
+/// The Kelvin-Voigt time `eta + beta_R` of each row of [`stiffness_factor_entries`]: its
+/// element's beam's.
+fn factor_row_damping(plant: &Plant) -> Vec<f64> {
+    plant
+        .parts()
+        .flat_map(|b| std::iter::repeat_n(b.damp_stiff(), 2 * b.mesh.elements))
+        .collect()
 }
 
 /// [`stiffness_factor_entries`] as a dense matrix.
@@ -279,7 +295,8 @@ pub fn energy_pencil(plant: &Plant, kind: PencilKind) -> Pencil {
     let (ok, ov, os) = (1, 1 + r, 1 + r + n);
     let ox = os + r;
     let dim = ox + ns;
-    let (am, bk) = (plant.damp_mass(), plant.damp_stiff());
+    let am = plant.damp_mass();
+    let bk_rows = factor_row_damping(plant);
     let (mut a, mut e) = (Vec::new(), Vec::new());
     for k in 0..r {
         e.push((ok + k, ok + k, 1.0));
@@ -289,6 +306,7 @@ pub fn energy_pencil(plant: &Plant, kind: PencilKind) -> Pencil {
     for &(k, j, v) in &ct {
         a.push((ok + k, ov + j, v));
         a.push((ov + j, os + k, -v));
+        let bk = bk_rows[k];
         if bk != 0.0 {
             a.push((os + k, ov + j, -bk * v));
         }
@@ -325,7 +343,7 @@ pub fn energy_pencil(plant: &Plant, kind: PencilKind) -> Pencil {
     }
     // Element e's curvatures, stresses and outer node's velocities (q_free starts at 1).
     let mut band = Vec::with_capacity(dim);
-    for el in 0..plant.mesh.elements {
+    for el in 0..plant.elements() {
         let k = 2 * el;
         let q = ov + 1 + k;
         band.extend([ok + k, ok + k + 1, os + k, os + k + 1, q, q + 1]);
@@ -367,7 +385,7 @@ fn undamped_pencil(plant: &Plant, clamped: bool) -> Pencil {
     // Element e's curvatures and its outer node's displacements.
     let q0 = 1 - skip;
     let mut band = Vec::with_capacity(dim);
-    for el in 0..plant.mesh.elements {
+    for el in 0..plant.elements() {
         let k = 2 * el;
         band.extend([n + k, n + k + 1, q0 + k, q0 + k + 1]);
     }

@@ -87,6 +87,11 @@ pub(super) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliE
 /// scenario did not ask for.
 pub(super) fn linear_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     one_beam_only(sc, what)?;
+    linear_model_only(sc, what)
+}
+
+/// [`linear_only`] for an analysis that takes several beams.
+pub(super) fn linear_model_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     match sc.model {
         crate::scenario::PlantModel::Linear => Ok(()),
         m => Err(CliError::Input(format!(

@@ -3,7 +3,7 @@
 //! table or JSON.
 
 use super::args::ModesArgs;
-use super::input::{linear_only, load, CliError};
+use super::input::{linear_model_only, load, one_beam_only, CliError};
 use super::progress::Progress;
 use crate::analysis::modes::{spectrum, Stage, BAND_ELEMENTS};
 use crate::scenario::Overrides;
@@ -20,13 +20,23 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&args.scenario), &ov)?;
+    // The spinning, sampled and exact analyses are the one-beam plant's.
+    for (set, flag) in [
+        (args.spin.is_some(), "`modes --spin`"),
+        (args.sample_period.is_some(), "`modes --sample-period`"),
+        (args.exact, "`modes --exact`"),
+    ] {
+        if set {
+            one_beam_only(&sc, flag)?;
+        }
+    }
     if let Some(omega) = args.spin {
         return spinning(&sc, omega, args);
     }
     if let Some(ts) = args.sample_period {
         return sampled(&sc, ts, args);
     }
-    linear_only(&sc, "`modes`")?;
+    linear_model_only(&sc, "`modes`")?;
     let plant = sc.plant();
     let count = args.count as usize;
     // Arnoldi steps on a terminal (band path, from BAND_ELEMENTS on), after a second.
@@ -46,7 +56,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let (ex_open, ex_cant, ex_poles) =
         (&sp.exact_open_hz, &sp.exact_cantilever_hz, &sp.exact_poles);
     let ab = sc.config.ablation;
-    let band = sc.elements >= BAND_ELEMENTS;
+    let band = plant.elements() >= BAND_ELEMENTS;
     let method = if band { "band_arnoldi" } else { "dense" };
 
     if args.json {
@@ -57,7 +67,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
             "method": method,
             "open_loop_hz": modes.iter().map(|m| m.hz).collect::<Vec<_>>(),
             "open_loop_shapes": modes.iter().take(count).map(|m| serde_json::json!({"theta": m.theta, "w": m.w})).collect::<Vec<_>>(),
-            "node_x": plant.mesh.node_positions(),
+            "node_x": crate::plant::Mechanics::node_positions(&plant),
             "cantilever_hz": cant,
             "closed_loop_poles": poles.iter().map(pair).collect::<Vec<_>>(),
         });
@@ -79,7 +89,20 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     println!(
         "slewlab modes: {}, {} elements{}, law {}",
         sc.name,
-        sc.elements,
+        if sc.more.is_empty() {
+            sc.elements.to_string()
+        } else {
+            let each: Vec<String> = std::iter::once(sc.elements)
+                .chain(sc.more.iter().map(|b| b.elements))
+                .map(|e| e.to_string())
+                .collect();
+            format!(
+                "{} ({} on beams 1-{})",
+                plant.elements(),
+                each.join(" + "),
+                each.len()
+            )
+        },
         if sc.grading < 1.0 {
             format!(" graded ({})", sc.grading)
         } else {
@@ -121,12 +144,26 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         ex_open,
     );
     println!("  mode shapes (mass-normalized): hub rotation and tip deflection");
+    // Each beam's tip node, in its own frame.
+    let tips: Vec<usize> = plant.parts().map(|b| (b.offset + b.dofs) / 2 - 1).collect();
     for (i, m) in modes.iter().take(count).enumerate() {
+        let w: Vec<String> = tips
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| {
+                let name = if tips.len() == 1 {
+                    "w(tip)".to_string()
+                } else {
+                    format!("w(tip {})", k + 1)
+                };
+                format!("{name} = {:+.6e} m", m.w[t])
+            })
+            .collect();
         println!(
-            "  {:>3}  theta = {:+.6e} rad, w(tip) = {:+.6e} m",
+            "  {:>3}  theta = {:+.6e} rad, {}",
             i + 1,
             m.theta,
-            m.w.last().copied().unwrap_or(0.0)
+            w.join(", ")
         );
     }
     hz_table(

@@ -27,7 +27,7 @@
 
 use super::mechanics::Mechanics;
 use super::params::{dot, EndOfStep, PlantParams, FIRST_FREE};
-use super::parts::{Beam, Part};
+use super::parts::{Beam, Part, Shares};
 use slewlab_solvers::band::SymBand;
 use slewlab_solvers::hermite::{self, Mesh};
 
@@ -69,6 +69,10 @@ pub struct Plant {
     clamped: Vec<usize>,
     /// Beam 1's root angle in the hub frame (rad).
     pub root_angle: f64,
+    /// Each beam's `r_k^T M_k r_k`.
+    i_beams: Vec<f64>,
+    /// Each beam's share of the last energy pass's sums (several beams only).
+    shares: Shares,
 }
 
 impl Plant {
@@ -124,11 +128,16 @@ impl Plant {
     /// Strain energy `1/2 q^T K q`, from element curvatures: the product with `K` would
     /// lose a relative `N^4 eps` to cancellation and swamp the Lyapunov check at large N.
     pub fn strain(&self, q: &[f64]) -> f64 {
-        self.sum_parts(|b| hermite::bending_energy(b.mesh, b.params.ei, &q[b.range()]))
+        self.sum_parts(|b| {
+            let e = hermite::bending_energy(b.mesh, b.params.ei, &q[b.range()]);
+            self.shares.set_strain(b.index, e);
+            e
+        })
     }
 
     /// `f` summed over the beams: beam 1's value as it is, so that one beam's sums are the
     /// paper plant's to the bit.
+    #[inline]
     fn sum_parts(&self, mut f: impl FnMut(Part) -> f64) -> f64 {
         let mut parts = self.parts();
         let first = f(parts.next().expect("beam 1"));
@@ -209,6 +218,7 @@ impl Plant {
     }
 
     // [`Plant::sum_parts`] of pairs.
+    #[inline]
     fn pair_parts(&self, mut f: impl FnMut(Part) -> [f64; 2]) -> [f64; 2] {
         let mut parts = self.parts();
         let first = f(parts.next().expect("beam 1"));
@@ -265,6 +275,7 @@ impl Plant {
                 o[..2 * FIRST_FREE].fill(0.0);
             }
             let d = [2.0 * k.c * e.bending[2], 2.0 * k.c * e.bending[1]];
+            self.shares.set(b.index, [e.bending[0], e.kinetic, e.dot]);
             let x = (e.bending[0], e.kinetic, e.dot, d);
             sums = Some(match sums {
                 None => x,
@@ -297,6 +308,7 @@ impl Plant {
             let r = b.range();
             let [e, e_mid] =
                 hermite::bending_energy_two(b.mesh, b.params.ei, &q[r.clone()], &qd_mid[r]);
+            self.shares.set_strain(b.index, e);
             [e, 2.0 * b.damp_stiff() * e_mid]
         });
         let [t, mr_qd] = self.kinetic_and_dot(qd);
@@ -314,6 +326,7 @@ impl Plant {
             let r = b.range();
             let (t, w) =
                 hermite::kinetic_and_dot(b.mesh, b.params.rho_a, &qd[r.clone()], &self.m_r[r]);
+            self.shares.set_kinetic(b.index, t, w);
             [t, w]
         })
     }
@@ -352,6 +365,7 @@ impl Plant {
                 &mut qd[r.clone()],
                 &self.m_r[r],
             );
+            self.shares.set(b.index, [x.0[0], x.1, x.2]);
             sums = Some(accumulate(sums, x, b.damp_stiff()));
         }
         self.end_from(theta_dot, qd, sums.expect("beam 1"))
@@ -375,6 +389,26 @@ impl Plant {
         qd: &mut [f64],
     ) -> (EndOfStep, f64) {
         debug_assert_eq!(self.damp_mass(), 0.0);
+        if self.more.is_empty() {
+            // Newmark's every step: one beam without the loop's slicing (1% of a step at
+            // N = 64).
+            let (ei, rho_a, c) = (self.params.ei, self.params.rho_a, self.damp_stiff());
+            let x = hermite::correct_energies_and_forces(
+                &self.mesh,
+                ei,
+                rho_a,
+                pred,
+                corr,
+                [ei, scale, c],
+                acc,
+                qdd_forces,
+                q,
+                qd,
+                &self.m_r,
+            );
+            self.load_sub_free(scale, &mut qdd_forces[FIRST_FREE..]);
+            return self.end_from(theta_dot, qd, accumulate(None, x, c));
+        }
         let mut sums = None;
         for b in self.parts() {
             let r = b.range();
@@ -393,6 +427,7 @@ impl Plant {
                 &mut qd[r.clone()],
                 &self.m_r[r],
             );
+            self.shares.set(b.index, [x.0[0], x.1, x.2]);
             sums = Some(accumulate(sums, x, b.damp_stiff()));
         }
         self.clear_inner_roots(&mut qdd_forces[FIRST_FREE..], 1);
@@ -403,6 +438,7 @@ impl Plant {
     // The end state's energies from the beams' accumulated sums (see [`accumulate`]): the
     // strain energy, the Kelvin-Voigt dissipation at the midpoint velocity, the element
     // masses' kinetic energy and `(M r)^T qd`.
+    #[inline]
     fn end_from(&self, theta_dot: f64, qd: &[f64], sums: [f64; 4]) -> (EndOfStep, f64) {
         let [strain, diss, t, mr_qd] = sums;
         let end = EndOfStep {
@@ -414,6 +450,7 @@ impl Plant {
     }
 
     // The point loads' part of the free DOFs' forces, `- scale F`.
+    #[inline]
     fn load_sub_free(&self, scale: f64, out_free: &mut [f64]) {
         for &(i, f) in &self.load {
             if !self.is_clamped(i) {
@@ -436,11 +473,16 @@ impl Plant {
 
     // `Plant::kinetic` from the element masses' `1/2 qd^T M_e qd` and `(M r)^T qd`: the
     // lumped tip mass and inertia, which the element masses leave out, are added here.
+    #[inline]
     fn kinetic_from(&self, theta_dot: f64, qd: &[f64], elements: f64, mr_qd: f64) -> f64 {
-        let tip = self.sum_parts(|b| {
-            let n = b.offset + b.dofs;
-            b.params.tip_mass * qd[n - 2] * qd[n - 2] + b.params.tip_inertia * qd[n - 1] * qd[n - 1]
-        });
+        let tip_of = |p: &PlantParams, n: usize| {
+            p.tip_mass * qd[n - 2] * qd[n - 2] + p.tip_inertia * qd[n - 1] * qd[n - 1]
+        };
+        let tip = if self.more.is_empty() {
+            tip_of(&self.params, self.dofs())
+        } else {
+            self.sum_parts(|b| tip_of(b.params, b.offset + b.dofs))
+        };
         let vmv = 2.0 * elements + tip;
         0.5 * (self.i_beam * theta_dot * theta_dot + 2.0 * theta_dot * mr_qd + vmv)
     }
@@ -611,6 +653,7 @@ impl Plant {
     }
 
     // [`Plant::root_internal`] of a beam's root.
+    #[inline]
     fn root_internal_of(&self, b: Part, theta_dot: f64, q: &[f64], qd: &[f64]) -> [f64; 2] {
         let am = self.damp_mass();
         let bk = b.damp_stiff();
@@ -630,6 +673,7 @@ impl Plant {
     }
 
     // [`Plant::root_inertial`] of the root whose first DOF is `o`.
+    #[inline]
     fn root_inertial_of(&self, o: usize, theta_ddot: f64, qdd: &[f64]) -> [f64; 2] {
         [
             self.m_r[o] * theta_ddot + self.mass.row_dot(o, qdd),
@@ -708,6 +752,7 @@ impl Plant {
 
 /// Adds a beam's corrector sums `([strain, e_mid], t, (M r)^T qd)` with its `eta + beta_R`
 /// to `acc`, as `[strain, 2 c e_mid, t, (M r)^T qd]`; beam 1's as they are.
+#[inline]
 fn accumulate(acc: Option<[f64; 4]>, x: ([f64; 2], f64, f64), c: f64) -> [f64; 4] {
     let ([e, e_mid], t, w) = x;
     let x = [e, 2.0 * c * e_mid, t, w];

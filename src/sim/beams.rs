@@ -52,10 +52,15 @@ pub fn signals(p: &Plant) -> Vec<(&'static str, &'static str, &'static str)> {
         .collect()
 }
 
-/// Their values at the state `st`, in the order of [`signals`]: four per beam.
-pub fn values(p: &Plant, st: &State, out: &mut [f64]) {
+/// Their values at the state `st`, in the order of [`signals`]: four per beam. `fresh`
+/// says the plant's last energy pass was of this state (a step's own); otherwise one is
+/// made here, since each beam's `H_beam` comes from that pass's shares.
+pub fn values(p: &Plant, st: &State, fresh: bool, out: &mut [f64]) {
     if p.more.is_empty() {
         return;
+    }
+    if !fresh {
+        p.state_energies(st.theta_dot, &st.q, &st.qd);
     }
     let roots = std::iter::once((st.s0, st.m0)).chain(st.more_roots.iter().copied());
     for (k, ((s0, m0), o)) in roots.zip(out.chunks_exact_mut(4)).enumerate() {

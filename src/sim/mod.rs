@@ -270,6 +270,7 @@ impl Simulation {
         self.model.controller.implementation().is_some()
     }
 
+    #[inline]
     fn update_law_signals(&mut self) {
         let st = &self.st;
         self.model
@@ -277,7 +278,10 @@ impl Simulation {
             .signal_values(st.theta, st.theta_dot, &st.xi, &mut self.sig_buf);
         let n = self.stepper.signals().len();
         self.stepper.signal_values(&mut self.model_buf[..n]);
-        beams::values(&self.model.plant, st, &mut self.model_buf[n..]);
+        if !self.model.plant.more.is_empty() {
+            let fresh = self.stepper.end_energies(st.step).is_some();
+            beams::values(&self.model.plant, st, fresh, &mut self.model_buf[n..]);
+        }
     }
 
     /// Shows a sampled law the sensors at the end of the step (`t_k-`). When it changes

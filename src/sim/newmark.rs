@@ -286,14 +286,16 @@ impl Newmark {
         );
         st.s0 = s0;
         st.m0 = m0;
-        p.more_root_forces(
-            st.theta_ddot,
-            &st.qdd[..n],
-            st.theta_dot,
-            &st.q,
-            &st.qd,
-            &mut st.more_roots,
-        );
+        if !p.more.is_empty() {
+            p.more_root_forces(
+                st.theta_ddot,
+                &st.qdd[..n],
+                st.theta_dot,
+                &st.q,
+                &st.qd,
+                &mut st.more_roots,
+            );
+        }
         if self.ablation.root_forces == RootForces::ShapeDerivatives {
             (st.s0, st.m0) = p.root_forces_by_derivatives(&st.q, &st.qd);
         }

@@ -296,14 +296,16 @@ pub fn recover_root_forces(p: &Plant, rf: RootForces, st: &mut State) -> [f64; 2
     );
     st.s0 = s0;
     st.m0 = m0;
-    p.more_root_forces(
-        st.theta_ddot,
-        &st.qdd[..st.q.len()],
-        st.theta_dot,
-        &st.q,
-        &st.qd,
-        &mut st.more_roots,
-    );
+    if !p.more.is_empty() {
+        p.more_root_forces(
+            st.theta_ddot,
+            &st.qdd[..st.q.len()],
+            st.theta_dot,
+            &st.q,
+            &st.qd,
+            &mut st.more_roots,
+        );
+    }
     if rf == RootForces::ShapeDerivatives {
         (st.s0, st.m0) = p.root_forces_by_derivatives(&st.q, &st.qd);
     }

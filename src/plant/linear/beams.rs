@@ -3,7 +3,7 @@
 //! (energies, root forces, the torque on all of them).
 
 use super::{hermite, Mesh, Plant, PlantParams, SymBand, FIRST_FREE};
-use crate::plant::parts::{Beam, Part};
+use crate::plant::parts::{Beam, Part, Shares};
 
 impl Plant {
     /// The hub with beam 1 (`params`, on `mesh`, at `root_angle`) and further beams
@@ -70,6 +70,15 @@ impl Plant {
         let mut m_r = vec![0.0; n];
         mass.mul_add(1.0, &rigid, &mut m_r);
         let i_beam = rigid.iter().zip(&m_r).map(|(a, b)| a * b).sum();
+        let mut starts: Vec<usize> = std::iter::once(0)
+            .chain(more.iter().map(|b| b.offset))
+            .collect();
+        starts.push(n);
+        let i_beams = starts
+            .windows(2)
+            .map(|w| (w[0]..w[1]).map(|i| rigid[i] * m_r[i]).sum())
+            .collect();
+        let shares = Shares::new(1 + more.len());
         let load_moment = load.iter().map(|&(i, f)| rigid[i] * f).sum();
         Self {
             params,
@@ -84,22 +93,27 @@ impl Plant {
             load_moment,
             clamped,
             root_angle,
+            i_beams,
+            shares,
         }
     }
 
     /// The beams' parts of the plant's vectors, beam 1 first.
+    #[inline]
     pub fn parts(&self) -> impl Iterator<Item = Part<'_>> + '_ {
         let first = Part {
             params: &self.params,
             mesh: &self.mesh,
             offset: 0,
             dofs: self.mesh.dofs(),
+            index: 0,
         };
-        std::iter::once(first).chain(self.more.iter().map(|b| Part {
+        std::iter::once(first).chain(self.more.iter().enumerate().map(|(k, b)| Part {
             params: &b.params,
             mesh: &b.mesh,
             offset: b.offset,
             dofs: b.mesh.dofs(),
+            index: k + 1,
         }))
     }
 
@@ -109,11 +123,29 @@ impl Plant {
     }
 
     /// Beam `k`'s part (0-based).
+    #[inline]
     pub fn part(&self, k: usize) -> Part<'_> {
         self.parts().nth(k).expect("a beam of the plant")
     }
 
+    /// All beams' elements.
+    pub fn elements(&self) -> usize {
+        self.parts().map(|b| b.mesh.elements).sum()
+    }
+
+    /// The index of DOF `d` among the free DOFs of all beams, the roots left out (`None` for
+    /// a root's): each element's outer node in turn, so beam k's free DOFs follow beam
+    /// k - 1's. The modal analyses' coordinates; `d - FIRST_FREE` for one beam.
+    pub fn compact(&self, d: usize) -> Option<usize> {
+        if self.is_clamped(d) {
+            return None;
+        }
+        let k = self.parts().take_while(|b| b.offset <= d).count();
+        Some(d - FIRST_FREE * k)
+    }
+
     /// Whether DOF `i` is a root's, held at zero by its clamp.
+    #[inline]
     pub fn is_clamped(&self, i: usize) -> bool {
         i < FIRST_FREE || (!self.more.is_empty() && self.clamped.contains(&i))
     }
@@ -133,6 +165,7 @@ impl Plant {
 
     /// Sets the rows of the roots after beam 1's to zero in a vector of the solve's layout
     /// (`v[i]` is DOF `FIRST_FREE + i`), `per` entries a DOF: they are rows of the identity.
+    #[inline]
     pub fn clear_inner_roots(&self, v: &mut [f64], per: usize) {
         for b in &self.more {
             let at = per * (b.offset - FIRST_FREE);
@@ -140,28 +173,32 @@ impl Plant {
         }
     }
 
-    /// Beam `k`'s (0-based) share of [`Plant::h_beam`], from its own DOFs: its kinetic
-    /// energy `1/2 V_k^T M_k V_k`, its strain energy and the potential of a force on it.
+    /// Beam `k`'s (0-based) share of [`Plant::h_beam`] at the state of the plant's last
+    /// energy pass ([`Plant::state_energies`] or a step's own), which must be `(theta_dot,
+    /// q, qd)`: its kinetic energy `1/2 V_k^T M_k V_k`, its strain energy and the potential
+    /// of a force on it. With one beam, [`Plant::h_beam`].
     pub fn h_beam_of(&self, k: usize, theta: f64, theta_dot: f64, q: &[f64], qd: &[f64]) -> f64 {
+        if self.more.is_empty() {
+            return self.h_beam(theta, theta_dot, q, qd);
+        }
         let b = self.part(k);
         let r = b.range();
-        let v: f64 = r
-            .clone()
-            .map(|i| {
-                let vi = self.rigid[i] * theta_dot + qd[i];
-                vi * self.mass.row_dot(i, &self.rigid) * theta_dot + vi * self.mass.row_dot(i, qd)
-            })
-            .sum();
-        let strain = hermite::bending_energy(b.mesh, b.params.ei, &q[r.clone()]);
+        let [strain, t, dot] = self.shares.get(k);
+        let n = b.offset + b.dofs;
+        let tip = b.params.tip_mass * qd[n - 2] * qd[n - 2]
+            + b.params.tip_inertia * qd[n - 1] * qd[n - 1];
+        let kinetic =
+            0.5 * (self.i_beams[k] * theta_dot * theta_dot + 2.0 * theta_dot * dot + 2.0 * t + tip);
         let load: f64 = self
             .load
             .iter()
             .filter(|(i, _)| r.contains(i))
             .map(|&(i, f)| -f * (q[i] + self.rigid[i] * theta))
             .sum();
-        0.5 * v + strain + load
+        kinetic + strain + load
     }
 
+    #[inline]
     /// `(S0, M0)` of beams 2, 3, ... into `out`, by consistent reaction recovery from their
     /// root rows at a time level (unweighted: several beams run without HHT).
     pub fn more_root_forces(
@@ -173,6 +210,9 @@ impl Plant {
         qd: &[f64],
         out: &mut [(f64, f64)],
     ) {
+        if self.more.is_empty() {
+            return;
+        }
         for (b, o) in self.parts().skip(1).zip(out) {
             let ri = self.root_internal_of(b, theta_dot, q, qd);
             let rm = self.root_inertial_of(b.offset, theta_ddot, qdd);
@@ -182,8 +222,12 @@ impl Plant {
 
     /// `T = sum_i (l0_i S0_i - M0_i)`, the torque of the hub on all beams: beam 1's
     /// `(s0, m0)` and the others' `more`.
+    #[inline]
     pub fn hub_torque(&self, s0: f64, m0: f64, more: &[(f64, f64)]) -> f64 {
         let first = self.hub_torque_on_beam(s0, m0);
+        if self.more.is_empty() {
+            return first;
+        }
         self.more
             .iter()
             .zip(more)
