@@ -35,6 +35,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod analysis;
+pub mod animate;
 pub mod cli;
 pub mod control;
 pub mod io;

@@ -362,3 +362,47 @@ fn two_arrays_match_the_independent_reference() {
         assert!(d < 1e-5, "{key} differs by {d:e} of its peak");
     }
 }
+
+// The four slowest closed-loop pole pairs of spacecraft_two_arrays (`modes` over every
+// beam's free DOFs) against the independent reference's, to 1e-6 relative (measured:
+// 8.8e-11 to 8.8e-8; the reference's own error is 9e-11).
+#[test]
+fn two_arrays_poles_match_the_independent_reference() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/reference/spacecraft_two_arrays.toml"
+    ))
+    .unwrap();
+    let r: toml::Value = toml::from_str(&text).unwrap();
+    let col = |k: &str| -> Vec<f64> {
+        r["poles"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    };
+    let (re, im) = (col("re"), col("im"));
+    let sc = Scenario::parse(
+        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
+        "t",
+        "t",
+        &Overrides::default(),
+    )
+    .unwrap();
+    let poles =
+        slewlab::analysis::modes::closed_loop_poles(&sc.plant(), &sc.law.controller().law())
+            .unwrap();
+    for (a, b) in re.iter().zip(&im) {
+        let want = nalgebra::Complex::new(*a, *b);
+        let got = poles
+            .iter()
+            .min_by(|p, q| (**p - want).norm().total_cmp(&(**q - want).norm()))
+            .unwrap();
+        let rel = (got - want).norm() / want.norm();
+        assert!(
+            rel < 1e-6,
+            "pole {want}: nearest FE pole {got}, {rel:e} relative"
+        );
+    }
+}

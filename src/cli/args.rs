@@ -436,6 +436,10 @@ pub struct RunOptions {
     /// SIGTERM always stores one. 0: only then.
     #[arg(long = "checkpoint-every", default_value_t = 0)]
     pub checkpoint_every: u64,
+    /// Also store every beam's deflected shape every DT seconds (`shapes/`), for
+    /// `slewlab animate`; DT is rounded to whole steps.
+    #[arg(long = "save-shapes", value_name = "DT")]
+    pub save_shapes: Option<f64>,
     /// Print only errors.
     #[arg(long, short)]
     pub quiet: bool,

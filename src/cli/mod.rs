@@ -15,6 +15,7 @@
 //! Lyapunov check under `--strict-lyapunov`, or its output fails mid-run, and 130 when
 //! SIGINT or SIGTERM stopped it (its file then reads `interrupted` and keeps every saved step).
 
+mod animate;
 mod args;
 mod bench;
 mod compare;
@@ -112,6 +113,9 @@ pub enum Command {
     /// margins refined by root-finding, and the positive-realness checks; table or JSON,
     /// HDF5, and Bode and Nyquist PNGs.
     Loop(LoopArgs),
+    /// An animated GIF of the hub and every beam's deflected shape from a run's stored
+    /// shapes (`run --save-shapes DT`), with a deflection scale and the time on each frame.
+    Animate(animate::AnimateArgs),
 }
 
 /// Runs the CLI with parsed arguments.
@@ -131,6 +135,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Some(Command::ExportSs(args)) => export::run(&args),
         Some(Command::Design(args)) => design::run(&args),
         Some(Command::Loop(args)) => loops::run(&args),
+        Some(Command::Animate(args)) => animate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

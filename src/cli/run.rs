@@ -59,8 +59,26 @@ pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), Cl
             "the law fails its stability condition: {cert}; pass --allow-uncertified to run it anyway"
         )));
     }
+    let shapes_every = match o.save_shapes {
+        None => None,
+        Some(d) if d.is_finite() && d >= sc.config.dt => Some((d / sc.config.dt).round() as u64),
+        Some(d) => {
+            return Err(CliError::Input(format!(
+                "`--save-shapes` = {d}: must be a time step dt = {} s or longer",
+                crate::short(sc.config.dt)
+            )))
+        }
+    };
+    if shapes_every.is_some() && o.checkpoint_every > 0 {
+        return Err(CliError::Input(
+            "`--save-shapes` with `--checkpoint-every`: a resumed run does not continue the shapes yet; store them in a run of its own".into(),
+        ));
+    }
     let mut writer = Hdf5Writer::create(&out, &sc.text, o.save_every, o.force)?;
     writer.set_run_options(serde_json::to_string(&record).expect("JSON of plain fields"));
+    if let Some(every) = shapes_every {
+        writer.set_shapes(every);
+    }
     let sim = simulation(&mut sc, &record)?;
     execute(&sc, sim, writer, None, o.quiet)
 }

@@ -79,6 +79,9 @@ pub struct Hdf5Writer {
     /// Rows lost with a file that a crash left unreadable (rebuilt from its checkpoint): such
     /// a file never claims `complete`.
     rows_lost: u64,
+    /// `--save-shapes`: a shape every this many steps, and its datasets once created.
+    shapes_every: Option<u64>,
+    shapes: Option<super::shapes::ShapeSets>,
 }
 
 impl std::fmt::Debug for Hdf5Writer {
@@ -103,6 +106,11 @@ impl Hdf5Writer {
         // a crash before this run's first checkpoint would otherwise resume the old run.
         super::sidecar::Sidecar::remove(path);
         Ok(Self::from_file(path, partial, file, scenario_text, every))
+    }
+
+    /// Stores the beams' shapes every `every` steps (`shapes/`, for `slewlab animate`).
+    pub fn set_shapes(&mut self, every: u64) {
+        self.shapes_every = Some(every.max(1));
     }
 
     /// Records the run's command-line options (JSON) as the root attribute `run_options`.
@@ -208,6 +216,8 @@ impl Hdf5Writer {
             run_options: String::new(),
             resumed: false,
             rows_lost: 0,
+            shapes_every: None,
+            shapes: None,
         }
     }
 
@@ -381,6 +391,9 @@ impl Hdf5Writer {
             self.law_sets.push(ds);
             self.law_bufs.push(Vec::with_capacity(CHUNK));
         }
+        if let Some(every) = self.shapes_every {
+            self.shapes = Some(super::shapes::ShapeSets::create(&f, info, every)?);
+        }
         let g = f.group("lyapunov")?;
         str_attr(&g, "kind", info.lyapunov_kind)?;
         num_attr(&g, "a", info.weights.0)?;
@@ -440,6 +453,9 @@ impl Hdf5Writer {
 
     fn finish(&mut self, s: &RunSummary) -> hdf5::Result<()> {
         self.flush()?;
+        if let Some(sh) = &mut self.shapes {
+            sh.flush()?;
+        }
         let f = self.file().clone();
         let g = f.group("lyapunov")?;
         num_attr(&g, "max_increase", s.max_increase)?;
@@ -574,6 +590,17 @@ pub(crate) fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Re
         .write_scalar(&value)
 }
 
+impl Hdf5Writer {
+    // The shape of a step on `--save-shapes`' interval.
+    fn push_shape(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
+        let r = match &mut self.shapes {
+            Some(sh) => sh.push(snap),
+            None => Ok(()),
+        };
+        r.map_err(|e| self.err(e))
+    }
+}
+
 impl Observer for Hdf5Writer {
     fn observe_init(&mut self, info: &RunInfo, snap: &Snapshot) -> Result<(), ObserverError> {
         if self.resumed {
@@ -581,6 +608,7 @@ impl Observer for Hdf5Writer {
             return self.init_resumed(info).map_err(|e| self.err(e));
         }
         self.init(info).map_err(|e| self.err(e))?;
+        self.push_shape(snap)?;
         self.push(snap).map_err(|e| self.err(e))
     }
 
@@ -604,6 +632,7 @@ impl Observer for Hdf5Writer {
     }
 
     fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
+        self.push_shape(snap)?;
         if snap.step.is_multiple_of(self.every) {
             self.push(snap).map_err(|e| self.err(e))?;
         }

@@ -646,7 +646,6 @@ impl Plant {
         }
         am * (self.i_beam * theta_dot + dot(&self.m_r, qd)) - self.load_moment
     }
-
 }
 
 /// Adds a beam's corrector sums `([strain, e_mid], t, (M r)^T qd)` with its `eta + beta_R`

@@ -213,6 +213,9 @@ pub struct RunInfo {
     pub dt: f64,
     pub steps: u64,
     pub node_x: Vec<f64>,
+    /// Each beam's nodes in `node_x`, beam 1's first, and each beam's root angle (rad).
+    pub beam_nodes: Vec<usize>,
+    pub root_angles: Vec<f64>,
     pub law: String,
     pub equation: &'static str,
     pub lyapunov_kind: &'static str,

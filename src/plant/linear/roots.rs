@@ -13,7 +13,13 @@ impl Plant {
 
     // [`Plant::root_internal`] of a beam's root.
     #[inline]
-    pub(super) fn root_internal_of(&self, b: Part, theta_dot: f64, q: &[f64], qd: &[f64]) -> [f64; 2] {
+    pub(super) fn root_internal_of(
+        &self,
+        b: Part,
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+    ) -> [f64; 2] {
         let am = self.damp_mass();
         let bk = b.damp_stiff();
         let o = b.offset;
