@@ -392,7 +392,12 @@ impl Hdf5Writer {
             self.law_bufs.push(Vec::with_capacity(CHUNK));
         }
         if let Some(every) = self.shapes_every {
-            self.shapes = Some(super::shapes::ShapeSets::create(&f, info, every)?);
+            let (sets, attrs) = super::shapes::ShapeSets::create(&f, info, every)?;
+            for (ds, units, description) in attrs {
+                str_attr(&ds, "units", units)?;
+                str_attr(&ds, "description", description)?;
+            }
+            self.shapes = Some(sets);
         }
         let g = f.group("lyapunov")?;
         str_attr(&g, "kind", info.lyapunov_kind)?;

@@ -3,7 +3,6 @@
 //! angle, every `DT` seconds, beside the layout of the beams (`mesh/beam_nodes`,
 //! `mesh/root_angle`).
 
-use super::hdf5_writer::str_attr;
 use crate::sim::{RunInfo, Snapshot};
 
 const CHUNK: usize = 64;
@@ -24,8 +23,15 @@ pub(super) struct ShapeSets {
 
 impl ShapeSets {
     /// Creates `shapes/{time, theta, w}` and the beams' layout, for a shape every `every`
-    /// steps.
-    pub(super) fn create(f: &hdf5::File, info: &RunInfo, every: u64) -> hdf5::Result<Self> {
+    /// steps; returns also each dataset with its `units` and `description`, which the
+    /// writer attaches as it does its own.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn create(
+        f: &hdf5::File,
+        info: &RunInfo,
+        every: u64,
+    ) -> hdf5::Result<(Self, Vec<(hdf5::Dataset, &'static str, &'static str)>)> {
+        let mut attrs = Vec::new();
         let nodes = info.node_x.len();
         let mesh = f.group("mesh")?;
         let bn: Vec<u64> = info.beam_nodes.iter().map(|&n| n as u64).collect();
@@ -34,44 +40,30 @@ impl ShapeSets {
             .shape(bn.len())
             .create("beam_nodes")?;
         ds.write(&bn)?;
-        str_attr(&ds, "units", "1")?;
-        str_attr(
-            &ds,
-            "description",
+        attrs.push((
+            ds,
+            "1",
             "each beam's nodes in mesh/x and shapes/w, beam 1's first",
-        )?;
+        ));
         let ds = mesh
             .new_dataset::<f64>()
             .shape(info.root_angles.len())
             .create("root_angle")?;
         ds.write(&info.root_angles)?;
-        str_attr(&ds, "units", "rad")?;
-        str_attr(
-            &ds,
-            "description",
-            "each beam's root angle in the hub frame",
-        )?;
+        attrs.push((ds, "rad", "each beam's root angle in the hub frame"));
         let g = f.create_group("shapes")?;
-        let series = |name: &str, units: &str, description: &str| -> hdf5::Result<hdf5::Dataset> {
-            let ds = g
-                .new_dataset::<f64>()
-                .chunk(CHUNK)
-                .shape(0..)
-                .create(name)?;
-            str_attr(&ds, "units", units)?;
-            str_attr(&ds, "description", description)?;
-            Ok(ds)
-        };
-        let time = series("time", "s", "time of each stored shape")?;
-        let theta = series("theta", "rad", "hub angle at each stored shape")?;
+        let series = |name: &str| g.new_dataset::<f64>().chunk(CHUNK).shape(0..).create(name);
+        let time = series("time")?;
+        attrs.push((time.clone(), "s", "time of each stored shape"));
+        let theta = series("theta")?;
+        attrs.push((theta.clone(), "rad", "hub angle at each stored shape"));
         let w = g
             .new_dataset::<f64>()
             .chunk((CHUNK, nodes.max(1)))
             .shape((0.., nodes))
             .create("w")?;
-        str_attr(&w, "units", "m")?;
-        str_attr(&w, "description", "deflection w at every node (mesh/x), one row per stored shape, each beam in its own frame (counterclockwise)")?;
-        Ok(Self {
+        attrs.push((w.clone(), "m", "deflection w at every node (mesh/x), one row per stored shape, each beam in its own frame (counterclockwise)"));
+        let sets = Self {
             every,
             stride: info.dofs / nodes.max(1),
             nodes,
@@ -82,7 +74,8 @@ impl ShapeSets {
             buf_theta: Vec::new(),
             buf_w: Vec::new(),
             written: 0,
-        })
+        };
+        Ok((sets, attrs))
     }
 
     /// Keeps the shape of a step that falls on the interval.
