@@ -406,3 +406,81 @@ fn two_arrays_poles_match_the_independent_reference() {
         );
     }
 }
+
+// A tip body (mass m, inertia J about its centre, the centre e beyond the tip): the FE
+// cantilever frequencies against the roots of the closed-form frequency equation of a
+// clamped Euler-Bernoulli beam carrying it, w = A (cosh - cos) + B (sinh - sin) of beta s
+// with EI w''' + omega^2 m (w + e w') = 0 and EI w'' - omega^2 (m e (w + e w') + J w') = 0
+// at the tip. The FE frequencies converge to them at order 4.
+#[test]
+fn a_tip_body_with_an_offset_has_its_closed_form_frequencies() {
+    use slewlab::plant::{Plant, PlantParams};
+    let mut p = PlantParams::benchmark();
+    (p.tip_mass, p.tip_inertia, p.tip_offset) = (0.1, 2e-3, 0.1);
+    let (ei, rho_a, l) = (p.ei, p.rho_a, p.l);
+    let (m, j, e) = (p.tip_mass, p.tip_inertia, p.tip_offset);
+    let det = |bl: f64| {
+        let b = bl / l;
+        let w2 = b.powi(4) * ei / rho_a;
+        let (ch, sh, c, s) = (bl.cosh(), bl.sinh(), bl.cos(), bl.sin());
+        // (w, w', w'', w''') at the tip per unknown (A, B).
+        let w = [ch - c, sh - s];
+        let w1 = [b * (sh + s), b * (ch - c)];
+        let w2d = [b * b * (ch + c), b * b * (sh + s)];
+        let w3 = [b.powi(3) * (sh - s), b.powi(3) * (ch + c)];
+        let row = |k: usize| {
+            let yc = w[k] + e * w1[k];
+            [
+                ei * w3[k] + w2 * m * yc,
+                ei * w2d[k] - w2 * (m * e * yc + j * w1[k]),
+            ]
+        };
+        let (a, bb) = (row(0), row(1));
+        (a[0] * bb[1] - a[1] * bb[0]) / ch.powi(2)
+    };
+    let mut roots = Vec::new();
+    let mut x = 0.05;
+    while roots.len() < 3 {
+        let (lo, hi) = (x, x + 0.01);
+        if det(lo).signum() != det(hi).signum() {
+            let (mut a, mut b) = (lo, hi);
+            for _ in 0..200 {
+                let mid = 0.5 * (a + b);
+                if det(a).signum() == det(mid).signum() {
+                    a = mid
+                } else {
+                    b = mid
+                }
+            }
+            roots.push(0.5 * (a + b));
+        }
+        x = hi;
+    }
+    let hz: Vec<f64> = roots
+        .iter()
+        .map(|bl| (bl / l).powi(2) * (ei / rho_a).sqrt() / std::f64::consts::TAU)
+        .collect();
+    let errors = |n: usize| -> Vec<f64> {
+        let fe = slewlab::analysis::modes::cantilever_hz(&Plant::new(p.clone(), n)).unwrap();
+        fe.iter()
+            .zip(&hz)
+            .map(|(f, want)| (f / want - 1.0).abs())
+            .collect()
+    };
+    let (e16, e32) = (errors(16), errors(32));
+    for k in 0..3 {
+        // Order 4 in h: each halving divides the error by about 16.
+        let order = (e16[k] / e32[k]).log2();
+        assert!(
+            e32[k] < 1e-6 && (order - 4.0).abs() < 0.1,
+            "mode {}: {:e} at N = 32, order {order}",
+            k + 1,
+            e32[k]
+        );
+    }
+    // Not a test that cannot fail: without the offset the first frequency moves by far more.
+    let mut p0 = p;
+    p0.tip_offset = 0.0;
+    let f0 = slewlab::analysis::modes::cantilever_hz(&Plant::new(p0, 32)).unwrap()[0];
+    assert!((f0 / hz[0] - 1.0).abs() > 1e-2, "{f0} against {}", hz[0]);
+}

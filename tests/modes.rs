@@ -110,6 +110,7 @@ fn tip_mass_and_inertia_enter_both_models_alike() {
     let p = PlantParams {
         tip_mass: 0.05,
         tip_inertia: 2e-3,
+        tip_offset: 0.0,
         eta: 0.0,
         ..PlantParams::benchmark()
     };

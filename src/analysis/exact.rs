@@ -14,7 +14,8 @@
 //! They are entire in `beta^4`, so the determinant below is analytic in `s` with no branch
 //! of the fourth root to choose. The clamp gives `Y0 = l0 Theta`, `Y0' = Theta`; the root
 //! moment and shear are `M0 = mu Y0''`, `S0 = mu Y0'''`. The unknowns `(Theta, Y0'', Y0''')`
-//! meet the tip conditions `mu Y'' + J s_a^2 Y' = 0`, `mu Y''' - m s_a^2 Y = 0` and the hub
+//! meet the tip conditions `mu Y'' + s_a^2 (J Y' + m e Y_c) = 0`, `mu Y''' - m s_a^2 Y_c = 0`
+//! (a tip body of mass m and inertia J about its centre, e beyond the tip: Y_c = Y + e Y') and the hub
 //! equation `I_r s^2 Theta = tau - T`, `T = l0 S0 - M0`, with the law's transfer functions
 //! `tau = G_theta(s) Theta + G_T(s) T` (from its [`LinearLaw`]), the hub row multiplied by
 //! `det(sI - A)` of the law. A root of the 3 x 3 determinant is a closed-loop pole; complex
@@ -139,8 +140,16 @@ impl ExactModel {
         let y3 = [b4 * (k2 * l0 + k3), b4 * k4, k1];
         let mut m = DMatrix::from_element(3, 3, C::new(0.0, 0.0));
         for j in 0..3 {
-            m[(0, j)] = mu * y2[j] + sa2 * p.tip_inertia * y1[j];
-            m[(1, j)] = mu * y3[j] - sa2 * p.tip_mass * y[j];
+            if p.tip_offset == 0.0 {
+                m[(0, j)] = mu * y2[j] + sa2 * p.tip_inertia * y1[j];
+                m[(1, j)] = mu * y3[j] - sa2 * p.tip_mass * y[j];
+            } else {
+                // The tip body's centre of mass e beyond the tip moves with Y + e Y'.
+                let e = p.tip_offset;
+                let yc = y[j] + y1[j] * e;
+                m[(0, j)] = mu * y2[j] + sa2 * (y1[j] * p.tip_inertia + yc * (p.tip_mass * e));
+                m[(1, j)] = mu * y3[j] - sa2 * p.tip_mass * yc;
+            }
         }
         // Hub row: (I_r s^2 - G_theta) Theta + (1 - G_T) mu (l0 Y0''' - Y0'') = 0.
         // Multiplied by det(sI - A) of the law (see `law_tf`).

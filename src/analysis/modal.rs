@@ -80,7 +80,7 @@ pub fn vehicle_modes_exact(
     let model = ExactModel::new(&undamped, Problem::FreeHub);
     let rigid_mass = p.ir
         + p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0
-        + p.tip_mass * (p.l0 + p.l).powi(2)
+        + p.tip_mass * (p.l0 + p.l + p.tip_offset).powi(2)
         + p.tip_inertia;
     let mut modes = vec![VehicleMode {
         omega: 0.0,
@@ -134,8 +134,14 @@ pub fn vehicle_modes_exact(
             }
         }
         let (yl, y1l) = shape(&undamped, b4, v, p.l);
+        // The tip body's centre, tip_offset beyond the tip, moves with Y + e Y'.
+        let yc = if p.tip_offset == 0.0 {
+            yl
+        } else {
+            yl + p.tip_offset * y1l
+        };
         let mass =
-            p.ir * v[0] * v[0] + p.rho_a * int + p.tip_mass * yl * yl + p.tip_inertia * y1l * y1l;
+            p.ir * v[0] * v[0] + p.rho_a * int + p.tip_mass * yc * yc + p.tip_inertia * y1l * y1l;
         modes.push(VehicleMode {
             omega,
             theta: v[0],

@@ -475,9 +475,7 @@ impl Plant {
     // lumped tip mass and inertia, which the element masses leave out, are added here.
     #[inline]
     fn kinetic_from(&self, theta_dot: f64, qd: &[f64], elements: f64, mr_qd: f64) -> f64 {
-        let tip_of = |p: &PlantParams, n: usize| {
-            p.tip_mass * qd[n - 2] * qd[n - 2] + p.tip_inertia * qd[n - 1] * qd[n - 1]
-        };
+        let tip_of = |p: &PlantParams, n: usize| Self::tip_kinetic(p, qd[n - 2], qd[n - 1]);
         let tip = if self.more.is_empty() {
             tip_of(&self.params, self.dofs())
         } else {
@@ -485,6 +483,20 @@ impl Plant {
         };
         let vmv = 2.0 * elements + tip;
         0.5 * (self.i_beam * theta_dot * theta_dot + 2.0 * theta_dot * mr_qd + vmv)
+    }
+
+    /// Twice the tip body's kinetic energy that the element masses leave out, from the tip's
+    /// rates `(wdot, wdot')`: `m (wdot + e wdot')^2 + J wdot'^2` (the hub's part is in
+    /// `r^T M r` and `M r`).
+    #[inline]
+    pub(crate) fn tip_kinetic(p: &PlantParams, w: f64, slope: f64) -> f64 {
+        // e = 0 keeps the paper plant's sum to the bit.
+        let v = if p.tip_offset == 0.0 {
+            w
+        } else {
+            w + p.tip_offset * slope
+        };
+        p.tip_mass * v * v + p.tip_inertia * slope * slope
     }
 
     /// [`Plant::angular_momentum`] from `(M r)^T qdot`.

@@ -31,8 +31,10 @@ pub struct PlantParams {
     pub rayleigh_beta: f64,
     /// Point mass at the tip (kg).
     pub tip_mass: f64,
-    /// Rotary inertia of the tip mass (kg m^2).
+    /// Rotary inertia of the tip body about its centre of mass (kg m^2).
     pub tip_inertia: f64,
+    /// The tip body's centre of mass beyond the tip, along the beam's axis (m).
+    pub tip_offset: f64,
     /// Optional constant point force.
     pub force: Option<PointForce>,
 }
@@ -51,6 +53,7 @@ impl PlantParams {
             rayleigh_beta: 0.0,
             tip_mass: 0.0,
             tip_inertia: 0.0,
+            tip_offset: 0.0,
             force: None,
         }
     }

@@ -12,7 +12,7 @@
 //! eta = 0.005
 //! elements = 64
 //! grading = 0.25            # optional, as mesh.grading
-//! # optional: rayleigh_alpha, rayleigh_beta, tip_mass, tip_inertia, as in [plant]
+//! # optional: rayleigh_alpha, rayleigh_beta, tip_mass, tip_inertia, tip_offset, as in [plant]
 //! [[beam]]                  # beam 2, and so on
 //! root_angle = 3.141592653589793
 //! ...
@@ -88,6 +88,7 @@ pub(super) fn normalize(s: &mut ScenarioSpec, v: &mut Validator) -> (bool, f64, 
         ("rayleigh_beta", p.rayleigh_beta),
         ("tip_mass", p.tip_mass),
         ("tip_inertia", p.tip_inertia),
+        ("tip_offset", p.tip_offset),
     ] {
         if x != 0.0 {
             v.push(
@@ -116,7 +117,7 @@ pub(super) fn normalize(s: &mut ScenarioSpec, v: &mut Validator) -> (bool, f64, 
         Some(b1.eta),
     );
     (p.rayleigh_alpha, p.rayleigh_beta) = (b1.rayleigh_alpha, b1.rayleigh_beta);
-    (p.tip_mass, p.tip_inertia) = (b1.tip_mass, b1.tip_inertia);
+    (p.tip_mass, p.tip_inertia, p.tip_offset) = (b1.tip_mass, b1.tip_inertia, b1.tip_offset);
     (p.ea, p.eta_axial) = (b1.ea, b1.eta_axial);
     s.mesh = Some(MeshSpec {
         elements: b1.elements,
@@ -156,6 +157,7 @@ pub(super) fn parse_more(
             v.non_negative(&k("rayleigh_beta"), b.rayleigh_beta);
             v.non_negative(&k("tip_mass"), b.tip_mass);
             v.non_negative(&k("tip_inertia"), b.tip_inertia);
+            v.non_negative(&k("tip_offset"), b.tip_offset);
             if !(b.grading > 0.0 && b.grading <= 1.0) {
                 v.push(
                     &k("grading"),
@@ -187,6 +189,7 @@ pub(super) fn parse_more(
                     rayleigh_beta: b.rayleigh_beta,
                     tip_mass: b.tip_mass,
                     tip_inertia: b.tip_inertia,
+                    tip_offset: b.tip_offset,
                     force: None,
                 },
                 root_angle: b.root_angle,

@@ -9,7 +9,8 @@
 //! EI = 0.045                  # bending stiffness (N m^2)
 //! rhoA = 0.2                  # mass per unit length (kg/m)
 //! eta = 0.005                 # Kelvin-Voigt damping time (s)
-//! # optional: rayleigh_alpha (1/s), rayleigh_beta (s), tip_mass (kg), tip_inertia (kg m^2)
+//! # optional: rayleigh_alpha (1/s), rayleigh_beta (s), tip_mass (kg), tip_inertia (kg m^2,
+//! # about the tip body's centre of mass), tip_offset (m: that centre beyond the tip)
 //! model = "linear"            # the paper's linear hybrid model (the default), or
 //!                             # "nonlinear": the geometrically exact beam, which needs
 //! # EA (N) and takes eta_axial (s, Kelvin-Voigt time of the stretch, default 0); or
@@ -207,6 +208,7 @@ impl Scenario {
         v.non_negative("plant.rayleigh_beta", p.rayleigh_beta);
         v.non_negative("plant.tip_mass", p.tip_mass);
         v.non_negative("plant.tip_inertia", p.tip_inertia);
+        v.non_negative("plant.tip_offset", p.tip_offset);
 
         let model = match p.model.as_deref().unwrap_or("linear") {
             "linear" => {
@@ -237,6 +239,9 @@ impl Scenario {
                         "must be 0 with plant.model = \"nonlinear\": the geometrically exact model has no rotary inertia of sections to carry it",
                     );
                 }
+                if p.tip_offset != 0.0 {
+                    v.push("plant.tip_offset", p.tip_offset, "must be 0 with plant.model = \"nonlinear\": the geometrically exact model carries a point tip mass only");
+                }
                 Some(PlantModel::Nonlinear { ea, eta_axial })
             }
             "linear_softening" => {
@@ -251,6 +256,9 @@ impl Scenario {
                         p.tip_inertia,
                         "must be 0 with plant.model = \"linear_softening\", which carries no rotary inertia",
                     );
+                }
+                if p.tip_offset != 0.0 {
+                    v.push("plant.tip_offset", p.tip_offset, "must be 0 with plant.model = \"linear_softening\", which carries a point tip mass only");
                 }
                 Some(PlantModel::Softening)
             }
@@ -494,6 +502,7 @@ impl Scenario {
             rayleigh_beta: p.rayleigh_beta,
             tip_mass: p.tip_mass,
             tip_inertia: p.tip_inertia,
+            tip_offset: p.tip_offset,
             force,
         };
         let nonlinear = model.filter(|m| *m != PlantModel::Linear).map(|m| m.name());

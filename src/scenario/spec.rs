@@ -28,6 +28,8 @@ pub(super) struct PlantSpec {
     pub(super) tip_mass: f64,
     #[serde(default)]
     pub(super) tip_inertia: f64,
+    #[serde(default)]
+    pub(super) tip_offset: f64,
     /// `"linear"` (the default), `"nonlinear"` or `"linear_softening"`.
     pub(super) model: Option<String>,
     #[serde(rename = "EA")]
@@ -230,6 +232,8 @@ pub(super) struct BeamSpec {
     pub(super) tip_mass: f64,
     #[serde(default)]
     pub(super) tip_inertia: f64,
+    #[serde(default)]
+    pub(super) tip_offset: f64,
     #[serde(rename = "EA")]
     pub(super) ea: Option<f64>,
     pub(super) eta_axial: Option<f64>,

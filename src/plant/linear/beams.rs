@@ -55,6 +55,13 @@ impl Plant {
             let tip = o + mesh.dofs() - 2;
             mass.add(tip, tip, p.tip_mass);
             mass.add(tip + 1, tip + 1, p.tip_inertia);
+            // A tip body whose centre of mass is e beyond the tip moves with V_w + e V_w'
+            // (linearized): 1/2 m (V_w + e V_w')^2 adds m [[0, e], [e, e^2]].
+            if p.tip_offset != 0.0 {
+                let e = p.tip_offset;
+                mass.add(tip, tip + 1, p.tip_mass * e);
+                mass.add(tip + 1, tip + 1, p.tip_mass * e * e);
+            }
             rigid.extend(mesh.rigid_rotation());
             clamped.extend((0..FIRST_FREE).map(|d| o + d));
             if let Some(pf) = p.force {
@@ -185,8 +192,7 @@ impl Plant {
         let r = b.range();
         let [strain, t, dot] = self.shares.get(k);
         let n = b.offset + b.dofs;
-        let tip = b.params.tip_mass * qd[n - 2] * qd[n - 2]
-            + b.params.tip_inertia * qd[n - 1] * qd[n - 1];
+        let tip = Self::tip_kinetic(b.params, qd[n - 2], qd[n - 1]);
         let kinetic =
             0.5 * (self.i_beams[k] * theta_dot * theta_dot + 2.0 * theta_dot * dot + 2.0 * t + tip);
         let load: f64 = self
