@@ -484,3 +484,29 @@ fn a_tip_body_with_an_offset_has_its_closed_form_frequencies() {
     let f0 = slewlab::analysis::modes::cantilever_hz(&Plant::new(p0, 32)).unwrap()[0];
     assert!((f0 / hz[0] - 1.0).abs() > 1e-2, "{f0} against {}", hz[0]);
 }
+
+// `[uncertainty]` reaches a beam's key as "beam.K.KEY": each sample's beam 2 takes its draw;
+// a beam the file does not have is refused by name.
+#[test]
+fn uncertainty_reaches_a_beams_keys() {
+    let base = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap();
+    let text = format!("{base}\n[uncertainty]\n\"beam.2.EI\" = {{ dist = \"normal\", mean = 0.02, std = 0.002 }}\n");
+    let sc = Scenario::parse(&text, "t", "t", &Overrides::default()).unwrap();
+    assert_eq!(sc.uncertainty[0].path(), "beam.2.EI");
+    for i in 0..3 {
+        let v = slewlab::scenario::uncertainty::draw(&sc.uncertainty, 7, i);
+        let s = slewlab::analysis::montecarlo::sample_scenario(&sc, &v, i, &Overrides::default())
+            .unwrap()
+            .unwrap();
+        assert_eq!(s.more[0].params.ei, v[0], "sample {i}");
+        assert_eq!(s.plant.ei, 0.045, "beam 1 keeps its EI");
+    }
+    let bad = text.replace("beam.2.EI", "beam.3.EI");
+    let e = Scenario::parse(&bad, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`uncertainty.beam.3.EI`") && e.contains("beam.K.KEY"),
+        "{e}"
+    );
+}

@@ -20,6 +20,20 @@ pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, 
         .ok_or_else(|| format!("the scenario has no [{table}] table"))?;
     let parts: Vec<&str> = key.split('.').collect();
     for p in &parts[..parts.len() - 1] {
+        // `beam.2.EI`: an entry of the `[[beam]]` array, 1-based as in the file.
+        if node.is_array() {
+            let list = node.as_array_mut().expect("an array");
+            let n = list.len();
+            node = p
+                .parse::<usize>()
+                .ok()
+                .filter(|&k| k >= 1)
+                .and_then(|k| list.get_mut(k - 1))
+                .ok_or_else(|| {
+                    format!("the scenario's [[{table}]] has no entry {p} (it has {n})")
+                })?;
+            continue;
+        }
         node = node
             .get_mut(*p)
             .ok_or_else(|| format!("the scenario has no [{table}.{p}] table"))?;

@@ -91,7 +91,7 @@ pub(super) fn linear_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
 }
 
 /// [`linear_only`] for an analysis that takes several beams.
-pub(super) fn linear_model_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
+pub(crate) fn linear_model_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     match sc.model {
         crate::scenario::PlantModel::Linear => Ok(()),
         m => Err(CliError::Input(format!(

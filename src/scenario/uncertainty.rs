@@ -9,7 +9,8 @@
 //! ```
 //!
 //! Each name is a key of `[plant]` or of `[law]` (dotted for a law table, e.g.
-//! `filter.D`), with a number there; a run of the scenario itself ignores the table.
+//! `filter.D`), or `"beam.K.KEY"` for beam K's key in `[[beam]]` (issue 28), with a number
+//! there; a run of the scenario itself ignores the table.
 //! Sample `i` draws from its own ChaCha20 stream, `(seed, stream = i)`, so its values
 //! depend on the seed and its index alone, never on which machine or shard draws it.
 
@@ -61,15 +62,15 @@ impl Distribution {
 /// One uncertain key: where it lives and how it is drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Uncertain {
-    /// `plant` or `law`.
+    /// `plant`, `law` or `beam` (an entry of `[[beam]]`).
     pub table: &'static str,
-    /// The key in that table (dotted for a law table).
+    /// The key in that table (dotted for a law table; `2.EI` for beam 2's in `beam`).
     pub key: String,
     pub dist: Distribution,
 }
 
 impl Uncertain {
-    /// `plant.EI`, `law.filter.D`.
+    /// `plant.EI`, `law.filter.D`, `beam.2.EI`.
     pub fn path(&self) -> String {
         format!("{}.{}", self.table, self.key)
     }
@@ -102,14 +103,25 @@ pub(super) fn parse(
     let number_in = |table: &str, key: &str| {
         let mut node = doc.get(table);
         for part in key.split('.') {
-            node = node.and_then(|n| n.get(part));
+            node = node.and_then(|n| match n.as_array() {
+                // An entry of `[[beam]]`, 1-based.
+                Some(list) => part
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&k| k >= 1)
+                    .and_then(|k| list.get(k - 1)),
+                None => n.get(part),
+            });
         }
         node.is_some_and(|n| n.is_float() || n.is_integer())
     };
     let mut out = Vec::new();
     for (name, d) in specs {
         let at = |p: &str| format!("uncertainty.{name}.{p}");
+        // `"beam.2.EI"`: beam 2's EI in `[[beam]]`.
+        let in_beam = name.strip_prefix("beam.").filter(|k| number_in("beam", k));
         let table = match (number_in("plant", name), number_in("law", name)) {
+            _ if in_beam.is_some() => "beam",
             (true, false) => "plant",
             (false, true) => "law",
             (true, true) => {
@@ -124,7 +136,7 @@ pub(super) fn parse(
                 v.push(
                     &format!("uncertainty.{name}"),
                     name.as_str(),
-                    "must name a number of [plant] or [law] (dotted for a law table)",
+                    "must name a number of [plant] or [law] (dotted for a law table), or of a [[beam]] entry as \"beam.K.KEY\" (K from 1)",
                 );
                 continue;
             }
@@ -202,7 +214,7 @@ pub(super) fn parse(
         if let Some(dist) = dist {
             out.push(Uncertain {
                 table,
-                key: name.clone(),
+                key: in_beam.map_or_else(|| name.clone(), str::to_string),
                 dist,
             });
         }

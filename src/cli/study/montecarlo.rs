@@ -51,7 +51,6 @@ pub(super) fn run(a: &MonteCarloArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let base = load(Some(&a.scenario), &ov)?;
-    crate::cli::input::one_beam_only(&base, "`study montecarlo`")?;
     let plan = Plan {
         scenario: Named::of(&base),
         samples: a.samples,

@@ -5,7 +5,7 @@ use super::driver::{execute, list, meta, Common, Def, Named};
 use crate::analysis::decay::decay;
 use crate::analysis::gains::{run_variant, variants};
 use crate::cli::args::{DecayArgs, GainArgs};
-use crate::cli::input::{linear_only, load, CliError};
+use crate::cli::input::{linear_model_only, load, CliError};
 use crate::cli::progress::Progress;
 use crate::io::shards::{Record, StudyMeta};
 use crate::io::TableFile;
@@ -147,7 +147,7 @@ impl Decays {
             .map(|(i, n)| {
                 let source = sources.get(i).cloned().unwrap_or_default();
                 let sc = Scenario::parse(&n.text, &source, &n.name, &plan.ov)?;
-                linear_only(&sc, "`study decay`")?;
+                linear_model_only(&sc, "`study decay`")?;
                 Ok(sc)
             })
             .collect::<Result<Vec<_>, CliError>>()?;
