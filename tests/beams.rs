@@ -510,3 +510,59 @@ fn uncertainty_reaches_a_beams_keys() {
         "{e}"
     );
 }
+
+// Two equal beams at 0 and pi: their antisymmetric modes move no hub angle and no torque on
+// the hub, so the closed loop keeps them as the clamped beam's own poles, which `hub_blind`
+// names; with eta = 0 they sit on the imaginary axis (stable, not asymptotically stable).
+// Unequal beams have none.
+#[test]
+fn equal_beams_in_antisymmetry_are_hub_blind() {
+    use slewlab::analysis::modes::{closed_loop_poles, hub_blind};
+    for eta in [0.005, 0.0] {
+        let mut beams = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+        for b in &mut beams {
+            b.eta = eta;
+        }
+        let sc = Scenario::parse(
+            &scenario(0.25, &beams, &gains(0.3, 0.55), "newmark", 1.0),
+            "t",
+            "t",
+            &Overrides::default(),
+        )
+        .unwrap();
+        let plant = sc.plant();
+        let poles = closed_loop_poles(&plant, &sc.law.controller().law()).unwrap();
+        let slow: Vec<_> = poles.iter().copied().filter(|p| p.norm() < 40.0).collect();
+        let blind = hub_blind(&plant, &slow).unwrap();
+        // The slowest pair is the hub's (rigid-body) mode; the antisymmetric pairs alternate
+        // with the symmetric ones.
+        assert!(
+            !blind[0] && !blind[1],
+            "eta {eta}: the slowest pair moves the hub"
+        );
+        let n = blind.iter().filter(|&&b| b).count();
+        assert!(n >= 4, "eta {eta}: {n} hub-blind poles of {}", slow.len());
+        for (p, _) in slow.iter().zip(&blind).filter(|(_, &b)| b) {
+            if eta == 0.0 {
+                assert!(p.re.abs() < 1e-9 * p.norm(), "undamped and hub-blind: {p}");
+            } else {
+                assert!(p.re < 0.0, "{p}");
+            }
+        }
+    }
+    let sc = Scenario::parse(
+        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(16),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let poles = closed_loop_poles(&sc.plant(), &sc.law.controller().law()).unwrap();
+    assert!(
+        hub_blind(&sc.plant(), &poles).unwrap().iter().all(|&b| !b),
+        "unequal beams: none"
+    );
+}

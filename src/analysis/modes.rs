@@ -650,3 +650,35 @@ pub fn spectrum(
         exact_poles,
     })
 }
+
+/// Which of `poles` the hub does not see, with several beams: the poles of one beam clamped at
+/// its root (the hub held), `s^2 + c omega^2 s + omega^2 = 0` with its Kelvin-Voigt time `c`,
+/// to `1e-9` relative. Such a mode moves no hub angle and no torque on the hub (two equal
+/// beams in antisymmetry): no law of theta, thetadot and T reaches it, and it decays only by
+/// the beams' own damping (not at all with eta = 0: stable, not asymptotically). All false
+/// for one beam.
+pub fn hub_blind(plant: &Plant, poles: &[Complex<f64>]) -> Result<Vec<bool>, SolverError> {
+    let mut blind = vec![false; poles.len()];
+    if plant.more.is_empty() {
+        return Ok(blind);
+    }
+    for b in plant.parts() {
+        let one = Plant::with_mesh(b.params.clone(), b.mesh.clone());
+        let c = b.damp_stiff();
+        for f in cantilever_hz(&one)? {
+            let w2 = (std::f64::consts::TAU * f).powi(2);
+            // The roots of s^2 + c w^2 s + w^2, the upper one of an oscillatory pair.
+            let disc = Complex::new(c * c * w2 * w2 - 4.0 * w2, 0.0).sqrt();
+            for r in [(-c * w2 + disc) / 2.0, (-c * w2 - disc) / 2.0] {
+                for (p, hit) in poles.iter().zip(&mut blind) {
+                    let q = if p.im < 0.0 { p.conj() } else { *p };
+                    let r = if r.im < 0.0 { r.conj() } else { r };
+                    if (q - r).norm() <= 1e-9 * r.norm().max(1e-300) {
+                        *hit = true;
+                    }
+                }
+            }
+        }
+    }
+    Ok(blind)
+}

@@ -178,7 +178,10 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         }
     }
     println!("\nclosed-loop poles, sorted by |s| (1/s)");
+    let blind = crate::analysis::modes::hub_blind(&plant, &poles[..poles.len().min(count)])
+        .map_err(|e| CliError::Run(e.to_string()))?;
     for (i, s) in poles.iter().take(count).enumerate() {
+        let tag = if blind[i] { "  hub-blind" } else { "" };
         let zeta = if s.norm() > 0.0 {
             -s.re / s.norm()
         } else {
@@ -187,22 +190,28 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         let fe = format!("{:+.12e} {:+.12e}i", s.re, s.im);
         match ex_poles.get(i) {
             Some(Some(e)) => println!(
-                "  {:>3}  FE {fe}  exact {:+.12e} {:+.12e}i  rel. diff {:.2e}  zeta {zeta:.4}",
+                "  {:>3}  FE {fe}  exact {:+.12e} {:+.12e}i  rel. diff {:.2e}  zeta {zeta:.4}{tag}",
                 i + 1,
                 e.re,
                 e.im,
                 (s - e).norm() / e.norm()
             ),
             Some(None) => println!(
-                "  {:>3}  FE {fe}  exact (no convergence)  zeta {zeta:.4}",
+                "  {:>3}  FE {fe}  exact (no convergence)  zeta {zeta:.4}{tag}",
                 i + 1
             ),
             None => println!(
-                "  {:>3}  {fe}  |s| = {:.6e}  zeta {zeta:.4}",
+                "  {:>3}  {fe}  |s| = {:.6e}  zeta {zeta:.4}{tag}",
                 i + 1,
                 s.norm()
             ),
         }
+    }
+    let n_blind = blind.iter().filter(|&&b| b).count();
+    if n_blind > 0 {
+        println!(
+            "  {n_blind} of these (hub-blind) are a beam's own clamped modes: they move no hub angle and no torque on the hub\n  (equal beams in antisymmetry), so no law of theta, thetadot and T reaches them; they decay only by the beams'\n  own damping, and with eta = 0 not at all: the loop is then stable but not asymptotically stable"
+        );
     }
     if poles.len() < count {
         let bk = plant.damp_stiff();
