@@ -566,3 +566,57 @@ fn equal_beams_in_antisymmetry_are_hub_blind() {
         "unequal beams: none"
     );
 }
+
+// The loop broken at the torque input with two beams: Z(s) = T / theta sums the beams', and
+// 1 + L vanishes at the closed-loop poles that `modes` finds (to 1e-8; measured 8e-10 at
+// N = 64 + 40 by `slewlab loop`).
+#[test]
+fn the_two_beam_loop_closes_at_the_modes_poles() {
+    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap();
+    let sc = Scenario::parse(
+        &text,
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(16),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (plant, ctrl) = (sc.plant(), sc.law.controller());
+    let lp = slewlab::analysis::margins::Loop::new(&plant, ctrl.law(), ctrl.weights()).unwrap();
+    let poles = slewlab::analysis::modes::closed_loop_poles(&plant, &ctrl.law()).unwrap();
+    for p in poles.iter().take(6) {
+        let l = lp.at(*p).unwrap().l;
+        assert!(
+            (l + 1.0).norm() < 1e-8,
+            "|1 + L({p})| = {:e}",
+            (l + 1.0).norm()
+        );
+    }
+    // Not a test that cannot fail: away from a pole 1 + L does not vanish.
+    let off = poles[0] + nalgebra::Complex::new(0.05, 0.0);
+    assert!((lp.at(off).unwrap().l + 1.0).norm() > 1e-3);
+}
+
+// `loop` and `design` count the clamped poles with one Kelvin-Voigt time: beams that differ
+// in it are refused by name, exit status 2.
+#[test]
+fn loop_refuses_beams_of_different_damping() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b2 = B::benchmark(3.0, 4);
+    b2.eta = 0.01;
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4), b2],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    );
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = common::slewlab(dir.path(), &["loop", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("`beam.2.eta` + rayleigh_beta = 0.01"), "{err}");
+}

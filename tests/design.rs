@@ -84,6 +84,9 @@ fn the_pole_count_equals_the_count_of_every_eigenvalue() {
         "fig5_filter",
         "fig6_observer",
         "fig9_integral_force",
+        // Two beams (issue 28): Z(s) = T / theta sums the beams', and the clamped count
+        // runs over both.
+        "spacecraft_two_arrays",
     ] {
         let text = scenario_text(name);
         for n in [4, 16] {

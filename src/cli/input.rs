@@ -117,6 +117,27 @@ pub(crate) fn one_beam_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     )))
 }
 
+/// Refuses several beams with different damping for an analysis built on the beams'
+/// return function `Z(s) = T / theta` (`loop`, `design`): their clamped poles are counted
+/// with one Kelvin-Voigt time and no mass-proportional damping, which several beams share
+/// only when they have the same.
+pub(crate) fn beams_share_damping(sc: &Scenario, what: &str) -> Result<(), CliError> {
+    let c1 = sc.plant.eta + sc.plant.rayleigh_beta;
+    for (k, b) in sc.more.iter().enumerate() {
+        let c = b.params.eta + b.params.rayleigh_beta;
+        if c != c1 {
+            return Err(CliError::Input(format!(
+                "{}: `beam.{}.eta` + rayleigh_beta = {}: {what} with several beams needs every beam's eta + rayleigh_beta equal to beam 1's ({})",
+                sc.name,
+                k + 2,
+                crate::short(c),
+                crate::short(c1)
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The PNG that goes beside the HDF5 output `out`, refused before any work if it exists and
 /// `force` is not set.
 pub(super) fn png_beside(out: &Path, force: bool) -> Result<PathBuf, CliError> {

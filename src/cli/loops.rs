@@ -4,7 +4,7 @@
 //! Bode and Nyquist PNGs.
 
 use super::args::LoopArgs;
-use super::input::{linear_only, load, refuse_existing, CliError};
+use super::input::{beams_share_damping, linear_model_only, load, refuse_existing, CliError};
 use crate::analysis::design::certify::decay_rate_found;
 use crate::analysis::margins::{log_grid, margins_on, Loop, Margins};
 use crate::io::TableFile;
@@ -64,7 +64,8 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
-    linear_only(&sc, "the loop's frequency response")?;
+    linear_model_only(&sc, "the loop's frequency response")?;
+    beams_share_damping(&sc, "the loop's frequency response")?;
     if sc.implementation.is_some() {
         return Err(CliError::Input(format!(
             "{}: the scenario has an [implementation] (a sampled law): `loop` is the continuous law's; see `modes --sample-period` for the sampled loop",
