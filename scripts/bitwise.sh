@@ -19,12 +19,19 @@ command -v h5diff >/dev/null || { echo "bitwise.sh: h5diff not found (apt-get in
 mkdir -p "$work/old" "$work/new"
 
 # Every scenario, the nonlinear, prescribed, sampled and uncertainty ones included (a
-# scheme a scenario refuses is compared by its error message), but those with several
-# beams (`[[beam]]`, issue 28), which no binary before them reads.
+# scheme a scenario refuses is compared by its error message), but those that use keys the
+# old binary does not know (`[[beam]]`, `tip_offset`: issue 28), which it refuses as such
+# ("is not a key here"); they are listed as new.
 scenarios=()
 for f in "$here"/data/scenarios/*.toml; do
-  grep -q '^\[\[beam\]\]' "$f" || scenarios+=("$f")
+  if "$old" run "$f" --t-end 0.001 --out "$work/probe.h5" --force >/dev/null 2>"$work/probe.err" ||
+    ! grep -q 'is not a key here\|unknown field' "$work/probe.err"; then
+    scenarios+=("$f")
+  else
+    echo "new: $(basename "$f" .toml) (the old binary does not know its keys)"
+  fi
 done
+rm -f "$work/probe.h5" "$work/probe.err"
 cases=()
 for sc in default "${scenarios[@]}"; do
   for integ in newmark hht gauss radau; do

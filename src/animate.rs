@@ -37,13 +37,32 @@ pub struct Options {
 /// Each beam's tip colour, beam 1 first (pure colours, which a GIF palette keeps).
 pub const TIP_COLOURS: [RGBColor; 4] = [RED, BLUE, RGBColor(0, 160, 0), MAGENTA];
 
-/// The stored shape each frame shows: the nearest to `k speed / fps`.
-pub fn frame_indices(time: &[f64], fps: u32, speed: f64) -> Vec<usize> {
+/// Most frames a GIF takes.
+pub const MAX_FRAMES: usize = 20_000;
+
+/// A GIF's frame delay in centiseconds for `fps`, and the rate it plays at: GIF delays are
+/// whole centiseconds, so 40 fps plays at 100/3.
+pub fn frame_delay(fps: u32) -> (u16, f64) {
+    let cs = (100.0 / f64::from(fps.max(1))).round().max(1.0) as u16;
+    (cs, 100.0 / f64::from(cs))
+}
+
+/// How many frames `time` takes at `fps` and `speed` (at the rate the GIF plays).
+pub fn frame_count(time: &[f64], fps: u32, speed: f64) -> f64 {
     let (Some(&t0), Some(&t1)) = (time.first(), time.last()) else {
+        return 0.0;
+    };
+    ((t1 - t0) * frame_delay(fps).1 / speed + 1e-9).floor() + 1.0
+}
+
+/// The stored shape each frame shows: the nearest to `k speed / rate`, with the rate the GIF
+/// plays at ([`frame_delay`]). At most [`MAX_FRAMES`].
+pub fn frame_indices(time: &[f64], fps: u32, speed: f64) -> Vec<usize> {
+    let Some(&t0) = time.first() else {
         return Vec::new();
     };
-    let step = speed / f64::from(fps);
-    let frames = ((t1 - t0) / step + 1e-9).floor() as usize + 1;
+    let step = speed / frame_delay(fps).1;
+    let frames = (frame_count(time, fps, speed) as usize).min(MAX_FRAMES);
     let mut j = 0;
     (0..frames)
         .map(|k| {
@@ -85,7 +104,8 @@ pub fn write_gif(path: &Path, sh: &Shapes, o: &Options) -> Result<usize, PlotErr
     };
     register_embedded_font();
     let frames = frame_indices(&sh.time, o.fps, o.speed);
-    let delay = (1000 / o.fps.max(1)).max(10);
+    // plotters takes milliseconds and writes whole centiseconds.
+    let delay = 10 * u32::from(frame_delay(o.fps).0);
     let root = BitMapBackend::gif(path, o.size, delay)
         .map_err(|e| err(&e))?
         .into_drawing_area();

@@ -164,6 +164,24 @@ fn animate_refuses_bad_input() {
         ],
     ));
     let f = h5.to_str().unwrap();
+    let shaped_h5 = dir.path().join("shaped.h5");
+    let shaped = shaped_h5.to_str().unwrap().to_string();
+    succeeded(&slewlab(
+        dir.path(),
+        &[
+            "run",
+            &sc,
+            "--elements",
+            "4",
+            "--t-end",
+            "0.1",
+            "--save-shapes",
+            "0.01",
+            "--out",
+            &shaped,
+            "-q",
+        ],
+    ));
     for (args, says) in [
         (vec!["animate", f], "run the scenario with --save-shapes DT"),
         (
@@ -173,6 +191,7 @@ fn animate_refuses_bad_input() {
         (vec!["animate", f, "--size", "10x10"], "`--size` = 10x10"),
         (vec!["animate", f, "--scale=-1"], "`--scale` = -1"),
         (vec!["animate", f, "--fps", "0"], "`--fps` = 0"),
+        (vec!["animate", &shaped, "--speed", "1e-9"], "at most 20000"),
     ] {
         let out = slewlab(dir.path(), &args);
         let err = String::from_utf8_lossy(&out.stderr);

@@ -268,6 +268,44 @@ fn bad_beams_are_refused_with_their_keys() {
         e.contains("`plant.EI` = 0.1: belongs to each [[beam]]") && e.contains("`[mesh]`"),
         "{e}"
     );
+    // Beam 1's root angle is checked like the others'; beam 2's axial keys belong to the
+    // nonlinear model; an --integrator flag is named as the flag.
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    )
+    .replacen("root_angle = 0.0", "root_angle = nan", 1)
+    .replacen("root_angle = 3.0", "root_angle = 3.0\nEA = 1e4", 1);
+    let ov = Overrides {
+        integrator: Some("hht".into()),
+        ..Default::default()
+    };
+    let e = Scenario::parse(&text, "t", "t", &ov)
+        .unwrap_err()
+        .to_string();
+    for key in [
+        "`beam.1.root_angle` = NaN",
+        "`beam.2.EA` = 10000",
+        "`--integrator` = \"hht\"",
+    ] {
+        assert!(e.contains(key), "{key} missing from:\n{e}");
+    }
+    // A beam's element count is not a number to draw.
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    )
+        + "[uncertainty]\n\"beam.2.elements\" = { dist = \"uniform\", low = 3.0, high = 5.0 }\n";
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`uncertainty.beam.2.elements`"), "{e}");
     // The nonlinear model does not carry several beams yet.
     let text = scenario(
         0.25,

@@ -77,6 +77,16 @@ pub fn run(a: &AnimateArgs) -> Result<(), CliError> {
         .unwrap_or_else(|| a.file.with_extension("gif"));
     refuse_existing(&[&out], a.force)?;
     let shapes = Shapes::read(&a.file).map_err(CliError::Input)?;
+    let frames = crate::animate::frame_count(&shapes.time, a.fps, a.speed);
+    if frames > crate::animate::MAX_FRAMES as f64 {
+        return Err(CliError::Input(format!(
+            "`--speed` = {}: {} s at {} fps take {frames:.0} frames; at most {} (raise --speed or lower --fps)",
+            crate::short(a.speed),
+            crate::short(shapes.time.last().unwrap_or(&0.0) - shapes.time[0]),
+            a.fps,
+            crate::animate::MAX_FRAMES
+        )));
+    }
     let o = Options {
         frame,
         fps: a.fps,
@@ -92,7 +102,7 @@ pub fn run(a: &AnimateArgs) -> Result<(), CliError> {
             out.display(),
             size.0,
             size.1,
-            a.fps,
+            crate::short(crate::animate::frame_delay(a.fps).1),
             crate::short(a.speed),
             t0.elapsed().as_secs_f64()
         );

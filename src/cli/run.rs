@@ -121,6 +121,12 @@ pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
                     source.display()
                 )));
             }
+            if f.has("shapes") {
+                return Err(CliError::Input(format!(
+                    "{} stores shapes (`--save-shapes`), which a resumed run does not continue yet: run it again with --save-shapes; the file is left as it was",
+                    source.display()
+                )));
+            }
             if !f.has("checkpoint") && side.is_none() {
                 return Err(CliError::Input(format!(
                     "{} (status {status}) has no checkpoint: only runs stopped by a signal, or run with --checkpoint-every K, can be resumed",

@@ -162,11 +162,22 @@ impl Shapes {
         let root_angle = get("mesh/root_angle")?;
         let w: Vec<Vec<f64>> = w2.rows().into_iter().map(|r| r.to_vec()).collect();
         if w.len() != time.len()
+            || theta.len() != time.len()
+            || time.is_empty()
             || w.first().is_some_and(|r| r.len() != x.len())
             || beam_nodes.iter().sum::<usize>() != x.len()
+            || beam_nodes.len() != root_angle.len()
+            || beam_nodes.iter().any(|&n| n < 2)
+            || !time
+                .iter()
+                .chain(&theta)
+                .chain(&x)
+                .chain(&root_angle)
+                .chain(w.iter().flatten())
+                .all(|v| v.is_finite())
         {
             return Err(format!(
-                "{}: shapes/w, shapes/time and mesh/ do not agree in size",
+                "{}: shapes/ and mesh/ do not agree in size, a beam has fewer than 2 nodes, or a value is not finite",
                 path.display()
             ));
         }

@@ -109,6 +109,7 @@ pub(super) fn normalize(s: &mut ScenarioSpec, v: &mut Validator) -> (bool, f64, 
     }
     let mut beams = beams.into_iter();
     let b1 = beams.next().expect("one beam at least");
+    v.finite("beam.1.root_angle", b1.root_angle);
     (p.l0, p.l, p.ei, p.rho_a, p.eta) = (
         Some(b1.l0),
         Some(b1.l),
@@ -158,6 +159,12 @@ pub(super) fn parse_more(
             v.non_negative(&k("tip_mass"), b.tip_mass);
             v.non_negative(&k("tip_inertia"), b.tip_inertia);
             v.non_negative(&k("tip_offset"), b.tip_offset);
+            // Several beams run with the linear model only (see `check_several`).
+            for (key, x) in [("EA", b.ea), ("eta_axial", b.eta_axial)] {
+                if let Some(x) = x {
+                    v.push(&k(key), x, "applies only with plant.model = \"nonlinear\", which does not carry several beams yet");
+                }
+            }
             if !(b.grading > 0.0 && b.grading <= 1.0) {
                 v.push(
                     &k("grading"),
@@ -208,7 +215,7 @@ pub(super) fn check_several(
     more: &[MoreBeam],
     beam_1: &PlantParams,
     model: Option<&str>,
-    integrator: &str,
+    (integrator, ikey): (&str, &str),
     ablation: bool,
     v: &mut Validator,
 ) {
@@ -224,7 +231,7 @@ pub(super) fn check_several(
     }
     if integrator == "hht" {
         v.push(
-            "time.integrator",
+            ikey,
             "\"hht\"",
             "several beams run with \"newmark\", \"gauss\" or \"radau\"",
         );

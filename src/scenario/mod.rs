@@ -510,7 +510,7 @@ impl Scenario {
             &more,
             &plant,
             nonlinear,
-            &integrator_name,
+            (&integrator_name, ikey),
             ablation.any(),
             &mut v,
         );

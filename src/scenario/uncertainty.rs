@@ -119,7 +119,10 @@ pub(super) fn parse(
     for (name, d) in specs {
         let at = |p: &str| format!("uncertainty.{name}.{p}");
         // `"beam.2.EI"`: beam 2's EI in `[[beam]]`.
-        let in_beam = name.strip_prefix("beam.").filter(|k| number_in("beam", k));
+        // A count is not a number to draw: a beam's `elements` is refused below.
+        let in_beam = name
+            .strip_prefix("beam.")
+            .filter(|k| number_in("beam", k) && !k.ends_with(".elements"));
         let table = match (number_in("plant", name), number_in("law", name)) {
             _ if in_beam.is_some() => "beam",
             (true, false) => "plant",

@@ -152,6 +152,7 @@ impl Collocation {
                 r[0] = f2[0] + f;
                 r[1] = f2[1] + f;
             }
+            p.clear_inner_roots(&mut rs[..border], 2);
         }
         let moment = -p.internal_moment(st.theta_dot, &st.qd);
         for i in 0..2 {

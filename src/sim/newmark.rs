@@ -185,6 +185,8 @@ impl Newmark {
         };
         if !direct {
             self.rhs[FIRST_FREE..n].copy_from_slice(&self.fint[FIRST_FREE..]);
+            // The other beams' roots are rows of the identity: nothing on the right.
+            p.clear_inner_roots(&mut self.rhs[FIRST_FREE..n], 1);
         }
         fill_border_rhs(
             &mut self.rhs[FIRST_FREE..],

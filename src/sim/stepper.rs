@@ -253,6 +253,7 @@ impl Instantaneous {
             fint.iter_mut().for_each(|v| *v = 0.0);
             p.internal_force_add(-1.0, st.theta_dot, &st.q, &st.qd, fint);
             rhs[FIRST_FREE..n].copy_from_slice(&fint[FIRST_FREE..]);
+            p.clear_inner_roots(&mut rhs[FIRST_FREE..n], 1);
         }
         let moment = -p.internal_moment(st.theta_dot, &st.qd);
         let known_t = match self.ablation.root_forces {
