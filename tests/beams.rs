@@ -658,3 +658,106 @@ fn loop_refuses_beams_of_different_damping() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("`beam.2.eta` + rayleigh_beta = 0.01"), "{err}");
 }
+
+// The exact characteristic roots of the two-beam hybrid PDE (`modes --exact`: each beam adds
+// two unknowns and two tip rows, and the T_i sum in the hub row), refined from a coarse
+// FE mesh (N = 16 + 10): the four slowest closed-loop pairs of spacecraft_two_arrays against
+// the independent Ritz reference, to 1e-9 relative (measured 7e-11 at most; the reference's
+// own error is 9e-11). The cantilever roots are each beam's own, to 1e-9: `refine` stops at the
+// determinant's round-off floor, which rises with the mode (measured 3.1e-11 at the eighth).
+#[test]
+fn two_arrays_exact_roots_match_the_reference() {
+    use slewlab::analysis::exact::{refine_hz, ExactModel, Problem};
+    use slewlab::analysis::modes::spectrum;
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/reference/spacecraft_two_arrays.toml"
+    ))
+    .unwrap();
+    let r: toml::Value = toml::from_str(&text).unwrap();
+    let col = |k: &str| -> Vec<f64> {
+        r["poles"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    };
+    let sc = Scenario::parse(
+        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(16),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let sp = spectrum(&sc, 8, true, &mut |_, _, _| {}).unwrap();
+    for (a, b) in col("re").iter().zip(&col("im")) {
+        let want = nalgebra::Complex::new(*a, *b);
+        let got = sp
+            .exact_poles
+            .iter()
+            .flatten()
+            .min_by(|p, q| (**p - want).norm().total_cmp(&(**q - want).norm()))
+            .unwrap();
+        let rel = (got - want).norm() / want.norm();
+        assert!(rel < 1e-9, "pole {want}: exact root {got}, {rel:e} relative");
+    }
+    // Clamped, the beams decouple: every root is one beam's alone.
+    let mut alone = vec![];
+    for p in std::iter::once(&sc.plant).chain(sc.more.iter().map(|b| &b.params)) {
+        let mut p = p.clone();
+        (p.eta, p.rayleigh_alpha, p.rayleigh_beta) = (0.0, 0.0, 0.0);
+        alone.push(ExactModel::new(&p, Problem::Clamped));
+    }
+    for (fe, ex) in sp.cantilever_hz.iter().zip(&sp.exact_cantilever_hz) {
+        let ex = ex.expect("converges");
+        let own = alone
+            .iter()
+            .filter_map(|m| refine_hz(m, *fe))
+            .map(|f| (f - ex).abs() / ex)
+            .fold(f64::INFINITY, f64::min);
+        assert!(own < 1e-9, "{ex} Hz is no beam's own root ({own:e})");
+    }
+}
+
+// The half hub in the exact roots: two identical beams at 0 and pi on I_r, with c and k, have
+// the roots of one beam on I_r / 2 with c / 2 and k / 2 (the symmetric motions) and the
+// beam's clamped roots (the antisymmetric, hub-blind ones). Each one-beam root refined on the
+// two-beam determinant stays where it is, to 1e-10 relative.
+#[test]
+fn the_half_hub_has_the_two_beam_exact_roots() {
+    use slewlab::analysis::exact::{ExactModel, Problem};
+    use slewlab::analysis::modes::spectrum;
+    let (ir, c, k) = (0.25, 0.3, 0.55);
+    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
+    let s2 = parse(&scenario(ir, &two, &gains(c, k), "newmark", 1.0));
+    let s1 = parse(&one_beam(
+        ir / 2.0,
+        &two[0],
+        &gains(c / 2.0, k / 2.0),
+        "newmark",
+        1.0,
+    ));
+    let law2 = s2.law.controller().law();
+    let more: Vec<_> = s2.more.iter().map(|b| b.params.clone()).collect();
+    let twin = ExactModel::with_beams(&s2.plant, &more, Problem::ClosedLoop(law2));
+    let sp1 = spectrum(&s1, 6, true, &mut |_, _, _| {}).unwrap();
+    let mut roots: Vec<_> = sp1.exact_poles.iter().map(|p| p.expect("converges")).collect();
+    // The antisymmetric pairs: the clamped beam's damped roots.
+    let clamped = ExactModel::new(&s1.plant, Problem::Clamped);
+    let n1 = roots.len();
+    for f in sp1.cantilever_hz.iter().take(3) {
+        let s0 = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
+        roots.extend(clamped.refine(s0).map(|(r, _)| r));
+    }
+    assert_eq!(roots.len(), n1 + 3, "the clamped roots converge");
+    for want in roots {
+        let (got, _) = twin.refine(want).expect("converges");
+        let rel = (got - want).norm() / want.norm();
+        assert!(rel < 1e-10, "{want}: refined on two beams to {got} ({rel:e})");
+    }
+}

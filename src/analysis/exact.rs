@@ -20,6 +20,10 @@
 //! `tau = G_theta(s) Theta + G_T(s) T` (from its [`LinearLaw`]), the hub row multiplied by
 //! `det(sI - A)` of the law. A root of the 3 x 3 determinant is a closed-loop pole; complex
 //! Newton iteration refines an FE pole to it.
+//!
+//! Several beams on the pinned hub (`[[beam]]`) each add their own two unknowns and two tip
+//! rows, and their `T_i` sum in the hub row: the determinant is `(1 + 2 n)` square for `n`
+//! beams. A beam's root angle enters no equation.
 
 use crate::control::LinearLaw;
 use crate::plant::PlantParams;
@@ -41,7 +45,10 @@ pub enum Problem {
 /// The continuum model's parameters (the point force does not affect roots).
 #[derive(Debug, Clone)]
 pub struct ExactModel {
+    /// The hub and beam 1.
     pub p: PlantParams,
+    /// Beams 2, 3, ... (their `ir` unused).
+    pub more: Vec<PlantParams>,
     pub problem: Problem,
 }
 
@@ -83,8 +90,14 @@ fn factorial(n: usize) -> f64 {
 
 impl ExactModel {
     pub fn new(p: &PlantParams, problem: Problem) -> Self {
+        Self::with_beams(p, &[], problem)
+    }
+
+    /// The hub of `p` carrying beam 1 (of `p`) and the beams `more`.
+    pub fn with_beams(p: &PlantParams, more: &[PlantParams], problem: Problem) -> Self {
         Self {
             p: p.clone(),
+            more: more.to_vec(),
             problem,
         }
     }
@@ -125,44 +138,35 @@ impl ExactModel {
         (pgth, pgt, p)
     }
 
-    /// The characteristic matrix at `s`.
+    /// The characteristic matrix at `s`: unknowns `Theta` and each beam's `(Y0'', Y0''')`,
+    /// rows each beam's two tip conditions and the hub's equation, whose `T` is the sum of
+    /// the beams' `l0_i S0_i - M0_i` (a beam's root angle enters no equation of a pinned hub).
+    /// Clamped, the hub row and `Theta` drop out and the beams decouple.
     pub fn matrix(&self, s: C) -> DMatrix<C> {
-        let p = &self.p;
-        let mu = (s * (p.eta + p.rayleigh_beta) + 1.0) * p.ei;
-        let sa2 = s * s + s * p.rayleigh_alpha;
-        let b4 = -sa2 * p.rho_a / mu;
-        let [k1, k2, k3, k4] = krylov(b4, p.l);
-        let l0 = p.l0;
-        // Y, Y', Y'', Y''' at the tip, per unknown (Theta, Y0'', Y0''').
-        let y = [k1 * l0 + k2, k3, k4];
-        let y1 = [b4 * k4 * l0 + k1, k2, k3];
-        let y2 = [b4 * (k3 * l0 + k4), k1, k2];
-        let y3 = [b4 * (k2 * l0 + k3), b4 * k4, k1];
-        let mut m = DMatrix::from_element(3, 3, C::new(0.0, 0.0));
-        for j in 0..3 {
-            if p.tip_offset == 0.0 {
-                m[(0, j)] = mu * y2[j] + sa2 * p.tip_inertia * y1[j];
-                m[(1, j)] = mu * y3[j] - sa2 * p.tip_mass * y[j];
-            } else {
-                // The tip body's centre of mass e beyond the tip moves with Y + e Y'.
-                let e = p.tip_offset;
-                let yc = y[j] + y1[j] * e;
-                m[(0, j)] = mu * y2[j] + sa2 * (y1[j] * p.tip_inertia + yc * (p.tip_mass * e));
-                m[(1, j)] = mu * y3[j] - sa2 * p.tip_mass * yc;
-            }
-        }
-        // Hub row: (I_r s^2 - G_theta) Theta + (1 - G_T) mu (l0 Y0''' - Y0'') = 0.
-        // Multiplied by det(sI - A) of the law (see `law_tf`).
+        let nb = 1 + self.more.len();
+        let n = 1 + 2 * nb;
+        let mut m = DMatrix::from_element(n, n, C::new(0.0, 0.0));
+        // Hub row: (I_r s^2 - G_theta) Theta + (1 - G_T) sum_i mu_i (l0_i Y0'''_i - Y0''_i)
+        // = 0, multiplied by det(sI - A) of the law (see `law_tf`).
         let (pgth, pgt, pd) = match &self.problem {
             Problem::ClosedLoop(law) => Self::law_tf(law, s),
             _ => (C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(1.0, 0.0)),
         };
-        m[(2, 0)] = pd * s * s * p.ir - pgth;
-        m[(2, 1)] = -(pd - pgt) * mu;
-        m[(2, 2)] = (pd - pgt) * mu * l0;
+        let hub = 2 * nb;
+        m[(hub, 0)] = pd * s * s * self.p.ir - pgth;
+        for (i, p) in std::iter::once(&self.p).chain(&self.more).enumerate() {
+            let (rows, mu) = tip_rows(p, s);
+            for (r, row) in rows.iter().enumerate() {
+                m[(2 * i + r, 0)] = row[0];
+                m[(2 * i + r, 1 + 2 * i)] = row[1];
+                m[(2 * i + r, 2 + 2 * i)] = row[2];
+            }
+            m[(hub, 1 + 2 * i)] = -(pd - pgt) * mu;
+            m[(hub, 2 + 2 * i)] = (pd - pgt) * mu * p.l0;
+        }
         if self.problem == Problem::Clamped {
             // Theta = 0: drop the hub row and the Theta column.
-            return m.view((0, 1), (2, 2)).into_owned();
+            return m.view((0, 1), (n - 1, n - 1)).into_owned();
         }
         m
     }
@@ -202,6 +206,35 @@ impl ExactModel {
         }
         None
     }
+}
+
+/// One beam's two tip conditions at `s`, per unknown `(Theta, Y0'', Y0''')`, and its
+/// complex modulus `mu`.
+fn tip_rows(p: &PlantParams, s: C) -> ([[C; 3]; 2], C) {
+    let mu = (s * (p.eta + p.rayleigh_beta) + 1.0) * p.ei;
+    let sa2 = s * s + s * p.rayleigh_alpha;
+    let b4 = -sa2 * p.rho_a / mu;
+    let [k1, k2, k3, k4] = krylov(b4, p.l);
+    let l0 = p.l0;
+    // Y, Y', Y'', Y''' at the tip, per unknown.
+    let y = [k1 * l0 + k2, k3, k4];
+    let y1 = [b4 * k4 * l0 + k1, k2, k3];
+    let y2 = [b4 * (k3 * l0 + k4), k1, k2];
+    let y3 = [b4 * (k2 * l0 + k3), b4 * k4, k1];
+    let mut rows = [[C::new(0.0, 0.0); 3]; 2];
+    for j in 0..3 {
+        if p.tip_offset == 0.0 {
+            rows[0][j] = mu * y2[j] + sa2 * p.tip_inertia * y1[j];
+            rows[1][j] = mu * y3[j] - sa2 * p.tip_mass * y[j];
+        } else {
+            // The tip body's centre of mass e beyond the tip moves with Y + e Y'.
+            let e = p.tip_offset;
+            let yc = y[j] + y1[j] * e;
+            rows[0][j] = mu * y2[j] + sa2 * (y1[j] * p.tip_inertia + yc * (p.tip_mass * e));
+            rows[1][j] = mu * y3[j] - sa2 * p.tip_mass * yc;
+        }
+    }
+    (rows, mu)
 }
 
 /// Refines undamped frequencies (Hz) on the imaginary axis.

@@ -33,7 +33,7 @@ pub use super::pencil::{
     stiffness_factor_entries, FeMatrices, Layout, LoopT, Pencil, PencilKind, Triplets,
 };
 use crate::control::LinearLaw;
-use crate::plant::Plant;
+use crate::plant::{Plant, PlantParams};
 use nalgebra::Complex;
 use slewlab_solvers::arnoldi::{arnoldi_converge, Converge};
 use slewlab_solvers::eigen::{
@@ -619,9 +619,19 @@ pub fn spectrum(
     undamped.rayleigh_alpha = 0.0;
     undamped.rayleigh_beta = 0.0;
     let (exact_open_hz, exact_cantilever_hz, exact_poles) = if exact {
-        let free = ExactModel::new(&undamped, Problem::FreeHub);
-        let clamped = ExactModel::new(&undamped, Problem::Clamped);
-        let closed = ExactModel::new(&sc.plant, Problem::ClosedLoop(law.clone()));
+        let damped: Vec<_> = sc.more.iter().map(|b| b.params.clone()).collect();
+        let more: Vec<_> = damped
+            .iter()
+            .map(|p| PlantParams {
+                eta: 0.0,
+                rayleigh_alpha: 0.0,
+                rayleigh_beta: 0.0,
+                ..p.clone()
+            })
+            .collect();
+        let free = ExactModel::with_beams(&undamped, &more, Problem::FreeHub);
+        let clamped = ExactModel::with_beams(&undamped, &more, Problem::Clamped);
+        let closed = ExactModel::with_beams(&sc.plant, &damped, Problem::ClosedLoop(law.clone()));
         (
             modes
                 .iter()

@@ -111,7 +111,7 @@ pub(crate) fn one_beam_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     }
     Err(CliError::Input(format!(
         "{}: `[[beam]]` = {} beams: {what} analyses the one-beam plant only, so far (issue 28); \
-         `run` and the studies of runs (mesh, dt, gains) take several beams",
+         `run`, `modes` (`--exact` too), the studies of runs, `study decay`, `study montecarlo`, `loop` and `design` take several beams",
         sc.name,
         1 + sc.more.len()
     )))

@@ -20,11 +20,10 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&args.scenario), &ov)?;
-    // The spinning, sampled and exact analyses are the one-beam plant's.
+    // The spinning and sampled analyses are the one-beam plant's.
     for (set, flag) in [
         (args.spin.is_some(), "`modes --spin`"),
         (args.sample_period.is_some(), "`modes --sample-period`"),
-        (args.exact, "`modes --exact`"),
     ] {
         if set {
             one_beam_only(&sc, flag)?;
