@@ -761,3 +761,46 @@ fn the_half_hub_has_the_two_beam_exact_roots() {
         assert!(rel < 1e-10, "{want}: refined on two beams to {got} ({rel:e})");
     }
 }
+
+// export-ss with two beams: X holds both beams' free DOFs, C and D gain beam 2's S0, M0 and
+// tip rows, and the law's T sums l0_k S0_k - M0_k. Closed with Eq. 71, the exported model has
+// `modes`' closed-loop poles, to 1e-9 relative at 8 + 5 elements (the one-beam export's
+// tolerance: the dense eigensolver's accuracy on A's N^4 spread).
+#[test]
+fn the_two_beam_export_closes_at_the_modes_poles() {
+    use slewlab::analysis::export::{close, law_blocks, open_loop, output_names};
+    use slewlab::analysis::modes::closed_loop_poles;
+    let sc = Scenario::parse(
+        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(8),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let plant = sc.plant();
+    let ss = open_loop(&plant).unwrap();
+    assert_eq!(ss.c.nrows(), output_names(2).len());
+    assert_eq!(output_names(2)[5].0, "S0_2");
+    assert_eq!(ss.a.nrows(), 2 * (1 + 2 * plant.elements()));
+    let ctrl = sc.law.controller();
+    let f = close(&ss, &law_blocks(ctrl.as_ref()));
+    let dense = slewlab::solvers::eigen::eigenvalues(&f).unwrap();
+    let mut poles = closed_loop_poles(&plant, &ctrl.law()).unwrap();
+    poles.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    for s in poles.iter().take(10) {
+        let near = dense
+            .iter()
+            .map(|p| (p - s).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near / s.norm() < 1e-9, "{s}: {:.2e}", near / s.norm());
+    }
+    // Beam 2's tip row reads its own tip: the stiffness alone, in a static state.
+    let tip2 = output_names(2)
+        .iter()
+        .position(|o| o.0 == "tip_deflection_2")
+        .unwrap();
+    assert_eq!(ss.c.row(tip2).iter().filter(|v| **v != 0.0).count(), 1);
+}

@@ -350,7 +350,7 @@ fn the_exported_state_space_closed_with_eq71_gives_the_modes_poles() {
     // The root element's consistent mass makes S0 jump with tau: D is O(h), not 0.
     assert!(ss.d[2].abs() > 1e-6, "{}", ss.d[2]);
     let ctrl = sc.law.controller();
-    let f = close(&ss, &law_blocks(ctrl.as_ref()), sc.plant.l0);
+    let f = close(&ss, &law_blocks(ctrl.as_ref()));
     let dense = slewlab::solvers::eigen::eigenvalues(&f).unwrap();
     let mut poles = closed_loop_poles(&plant, &ctrl.law()).unwrap();
     poles.sort_by(|a, b| a.norm().total_cmp(&b.norm()));

@@ -14,6 +14,11 @@
 //! The law's blocks: `tau = D_law y_law + C_law xi`, `xi' = A_law xi + B_law y_law`, with
 //! `y_law = (theta, thetadot, T)` and `T = l0 S0 - M0`; `b_tau` is how its states see the
 //! torque (an observer's hub model), already substituted into `A_law` and `B_law`.
+//!
+//! Several beams (`[[beam]]`): `q_free` holds every beam's free DOFs in turn (beam 1 first,
+//! the other roots left out, as [`super::modes`] orders them), and each beam `k >= 2` adds
+//! three outputs after the five, `S0_k`, `M0_k` and `tip_deflection_k` in its own frame. The
+//! law's `T` is then `sum_k (l0_k S0_k - M0_k)`.
 
 use super::modes::FeMatrices;
 use super::AnalysisError;
@@ -41,6 +46,31 @@ pub struct StateSpace {
     pub b: DVector<f64>,
     pub c: DMatrix<f64>,
     pub d: DVector<f64>,
+    /// Each beam's `l0` (beam 1 first), which weigh its `S0` in `T`.
+    pub l0: Vec<f64>,
+}
+
+impl StateSpace {
+    /// The rows of `C` and `D` of beam `k`'s (0-based) `S0` and `M0`.
+    pub fn root_rows(k: usize) -> (usize, usize) {
+        if k == 0 {
+            (2, 3)
+        } else {
+            (OUTPUTS.len() + 3 * (k - 1), OUTPUTS.len() + 3 * (k - 1) + 1)
+        }
+    }
+}
+
+/// The names and units of the rows of `C` and `D` for `beams` beams: [`OUTPUTS`], then
+/// `S0_k`, `M0_k` and `tip_deflection_k` of each beam `k >= 2`.
+pub fn output_names(beams: usize) -> Vec<(String, &'static str)> {
+    let mut out: Vec<_> = OUTPUTS.iter().map(|&(n, u)| (n.to_string(), u)).collect();
+    for k in 2..=beams {
+        for (n, u) in OUTPUTS[2..].iter() {
+            out.push((format!("{n}_{k}"), *u));
+        }
+    }
+    out
 }
 
 /// The law's blocks (see the module docs).
@@ -95,10 +125,18 @@ pub fn open_loop(plant: &Plant) -> Result<StateSpace, AnalysisError> {
     b.rows_mut(n, n).copy_from(&me);
     // The outputs of a state x and a torque, through the accelerations x' gives.
     let dofs = plant.dofs();
-    let outputs = |x: &DVector<f64>, xd: &DVector<f64>| -> [f64; 5] {
+    let nb = plant.parts().count();
+    let ny = output_names(nb).len();
+    let free: Vec<(usize, usize)> = (FIRST_FREE..dofs)
+        .filter_map(|d| plant.compact(d).map(|c| (d, 1 + c)))
+        .collect();
+    let mut more = vec![(0.0, 0.0); nb - 1];
+    let mut outputs = |x: &DVector<f64>, xd: &DVector<f64>| -> Vec<f64> {
         let full = |v: &[f64]| {
             let mut q = vec![0.0; dofs];
-            q[FIRST_FREE..].copy_from_slice(&v[1..]);
+            for &(d, c) in &free {
+                q[d] = v[c];
+            }
             q
         };
         let (q, qd, qdd) = (
@@ -107,17 +145,22 @@ pub fn open_loop(plant: &Plant) -> Result<StateSpace, AnalysisError> {
             full(&xd.as_slice()[n..]),
         );
         let ((s0, m0), _) = plant.root_reaction(xd[n], &qdd, x[n], &q, &qd, 1.0, 0.0, [0.0; 2]);
-        [x[0], x[n], s0, m0, plant.tip_deflection(&q)]
+        let mut y = vec![x[0], x[n], s0, m0, plant.tip_deflection(&q)];
+        plant.more_root_forces(xd[n], &qdd, x[n], &q, &qd, &mut more);
+        for (k, &(s, m)) in more.iter().enumerate() {
+            y.extend([s, m, plant.tip_deflection_of(k + 1, &q)]);
+        }
+        y
     };
-    let mut cm = DMatrix::zeros(5, 2 * n);
+    let mut cm = DMatrix::zeros(ny, 2 * n);
     for j in 0..2 * n {
         let mut x = DVector::zeros(2 * n);
         x[j] = 1.0;
         // A e_j is A's column j.
         let xd = a.column(j).into_owned();
         let y = outputs(&x, &xd);
-        for r in 0..5 {
-            cm[(r, j)] = y[r];
+        for (r, v) in y.into_iter().enumerate() {
+            cm[(r, j)] = v;
         }
     }
     let yd = outputs(&DVector::zeros(2 * n), &b);
@@ -126,6 +169,7 @@ pub fn open_loop(plant: &Plant) -> Result<StateSpace, AnalysisError> {
         b,
         c: cm,
         d: DVector::from_column_slice(&yd),
+        l0: plant.parts().map(|b| b.params.l0).collect(),
     })
 }
 
@@ -148,17 +192,22 @@ pub fn law_blocks(ctrl: &dyn Controller) -> LawBlocks {
     }
 }
 
-/// `ss` closed with `law` (its `T = l0 S0 - M0` formed from the outputs): the closed-loop
-/// state matrix over `(x, xi)`.
-pub fn close(ss: &StateSpace, law: &LawBlocks, l0: f64) -> DMatrix<f64> {
+/// `ss` closed with `law` (its `T = sum_k (l0_k S0_k - M0_k)` formed from the outputs): the
+/// closed-loop state matrix over `(x, xi)`.
+pub fn close(ss: &StateSpace, law: &LawBlocks) -> DMatrix<f64> {
     let nx = ss.a.nrows();
     let ns = law.a.nrows();
     // y_law = Cy x + Dy tau, with rows theta, thetadot, T.
     let mut cy = DMatrix::zeros(3, nx);
     cy.row_mut(0).copy_from(&ss.c.row(0));
     cy.row_mut(1).copy_from(&ss.c.row(1));
-    cy.row_mut(2).copy_from(&(ss.c.row(2) * l0 - ss.c.row(3)));
-    let dy = DVector::from_column_slice(&[ss.d[0], ss.d[1], l0 * ss.d[2] - ss.d[3]]);
+    let mut dy = DVector::from_column_slice(&[ss.d[0], ss.d[1], 0.0]);
+    for (k, &l0) in ss.l0.iter().enumerate() {
+        let (rs, rm) = StateSpace::root_rows(k);
+        let t = ss.c.row(rs) * l0 - ss.c.row(rm);
+        cy.set_row(2, &(cy.row(2) + t));
+        dy[2] += l0 * ss.d[rs] - ss.d[rm];
+    }
     // tau = Dl (Cy x + Dy tau) + Cl xi  =>  tau = (Dl Cy x + Cl xi) / (1 - Dl Dy).
     let s = 1.0 / (1.0 - (law.d.row(0) * &dy)[0]);
     let kx = (law.d.row(0) * &cy) * s;

@@ -2,8 +2,8 @@
 //! ([`crate::analysis::export`]).
 
 use super::args::ExportArgs;
-use super::input::{linear_only, load, CliError};
-use crate::analysis::export::{law_blocks, open_loop, OUTPUTS};
+use super::input::{linear_model_only, load, CliError};
+use crate::analysis::export::{law_blocks, open_loop, output_names};
 use crate::io::TableFile;
 use crate::scenario::Overrides;
 use nalgebra::DMatrix;
@@ -19,7 +19,7 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
-    linear_only(&sc, "`export-ss`")?;
+    linear_model_only(&sc, "`export-ss`")?;
     let plant = sc.plant();
     let ss = open_loop(&plant)?;
     let ctrl = sc.law.controller();
@@ -27,10 +27,26 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     let t = TableFile::create(&a.out, a.force)?;
     let nx = ss.a.nrows();
     let n = nx / 2;
-    let names: Vec<String> = OUTPUTS
+    let nb = 1 + sc.more.len();
+    let outputs = output_names(nb);
+    let ny = outputs.len();
+    let names: Vec<String> = outputs
         .iter()
         .map(|o| format!("{} ({})", o.0, o.1))
         .collect();
+    // With several beams, X holds each beam's free DOFs in turn, in its own frame.
+    let dofs_of = if nb == 1 {
+        "w (m) and w' (1) at nodes 1..N in the hub frame".to_string()
+    } else {
+        let each: Vec<String> = plant
+            .parts()
+            .map(|b| format!("beam {}'s {}", b.index + 1, b.dofs - 2))
+            .collect();
+        format!(
+            "{}: w (m) and w' (1) at nodes 1..N of each beam in turn, in its own frame (x along the beam from its root, w counterclockwise)",
+            each.join(", ")
+        )
+    };
     t.attr("/", "software", "slewlab")?;
     t.attr("/", "scenario", &sc.text)?;
     t.num("/", "l0", sc.plant.l0)?;
@@ -39,7 +55,7 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "/",
         "state",
         &format!(
-            "x = (X, X'), X = (theta (rad), then the {} free beam DOFs: w (m) and w' (1) at nodes 1..N in the hub frame); {nx} states",
+            "x = (X, X'), X = (theta (rad), then the {} free beam DOFs: {dofs_of}); {nx} states",
             n - 1
         ),
     )?;
@@ -59,17 +75,11 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "per N m",
         "x' = A x + B tau",
     )?;
-    t.matrix(
-        "ss/C",
-        5,
-        nx,
-        &rows(&ss.c),
-        "rows: theta (rad), theta_dot (rad/s), S0 (N), M0 (N m), tip_deflection (m)",
-        "y = C x + D tau",
-    )?;
+    let c_rows = format!("rows: {}", names.join(", "));
+    t.matrix("ss/C", ny, nx, &rows(&ss.c), &c_rows, "y = C x + D tau")?;
     t.matrix(
         "ss/D",
-        5,
+        ny,
         1,
         ss.d.as_slice(),
         "rows as C's, per N m",
@@ -83,8 +93,22 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "m",
         "node positions from the hub centre; node 0, the clamped root, has no state",
     )?;
+    for b in plant.parts().skip(1) {
+        t.dataset(
+            &format!("ss/beam/{}/node_x", b.index + 1),
+            &b.mesh.node_positions(),
+            "m",
+            "beam's node positions from the hub centre along its axis; node 0, the clamped root, has no state",
+        )?;
+        // Its S0 weighs in T with its own l0.
+        t.num(&format!("ss/beam/{}", b.index + 1), "l0", b.params.l0)?;
+    }
     let ns = law.a.nrows();
-    let law_doc = "tau = D y + C xi, xi' = A xi + B y, y = (theta, thetadot, T), T = l0 S0 - M0";
+    let law_doc = if nb == 1 {
+        "tau = D y + C xi, xi' = A xi + B y, y = (theta, thetadot, T), T = l0 S0 - M0"
+    } else {
+        "tau = D y + C xi, xi' = A xi + B y, y = (theta, thetadot, T), T = sum_k (l0_k S0_k - M0_k) over the beams"
+    };
     t.matrix("law/A", ns, ns, &rows(&law.a), "1/s", law_doc)?;
     t.matrix(
         "law/B",
@@ -114,9 +138,14 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     t.attr("law", "description", &ctrl.describe())?;
     let p = t.finish()?;
     println!(
-        "wrote {}: the FE model ({} elements, {nx} states; D of S0, M0 = {:.3e}, {:.3e}) and the law ({ns} states)",
+        "wrote {}: the FE model ({} elements{}, {nx} states; D of S0, M0 = {:.3e}, {:.3e}) and the law ({ns} states)",
         p.display(),
-        sc.elements,
+        plant.elements(),
+        if nb > 1 {
+            format!(" on {nb} beams, {ny} outputs")
+        } else {
+            String::new()
+        },
         ss.d[2],
         ss.d[3]
     );
