@@ -804,3 +804,86 @@ fn the_two_beam_export_closes_at_the_modes_poles() {
         .unwrap();
     assert_eq!(ss.c.row(tip2).iter().filter(|v| **v != 0.0).count(), 1);
 }
+
+// The sampled loop with several beams (`modes --sample-period`, `study sampling`): the FE
+// modes over every beam's free DOFs, T = tau - I_r thetaddot the sum of the root torques.
+// Twin beams on I_r sampled at 0.02 s have every sampled pole of one beam on I_r / 2 with c / 2
+// and k / 2, and the rest are the clamped beam's own, e^{s Ts} of s^2 + c w^2 s + w^2 = 0
+// (hub-blind: no sample reaches them), each to 1e-9 (round-off of the dense eigenvalues).
+#[test]
+fn twin_beams_sampled_have_the_half_hub_poles_and_their_own() {
+    use slewlab::analysis::modes::cantilever_hz;
+    use slewlab::analysis::sampled::sampled_loop;
+    let (ir, c, k, ts) = (0.25, 0.3, 0.55, 0.02);
+    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
+    let s2 = parse(&scenario(ir, &two, &gains(c, k), "radau", 1.0));
+    let s1 = parse(&one_beam(
+        ir / 2.0,
+        &two[0],
+        &gains(c / 2.0, k / 2.0),
+        "radau",
+        1.0,
+    ));
+    let z2 = sampled_loop(&s2, ts).unwrap().poles;
+    let z1 = sampled_loop(&s1, ts).unwrap().poles;
+    let mut unmatched: Vec<bool> = vec![true; z2.len()];
+    let mut take = |want: nalgebra::Complex<f64>, what: &str| {
+        let (i, d) = z2
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| unmatched[*i])
+            .map(|(i, z)| (i, (z - want).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("a pole left");
+        assert!(d < 1e-9, "{what} {want}: nearest twin pole {:.2e} away", d);
+        unmatched[i] = false;
+    };
+    for z in &z1 {
+        take(*z, "half-hub pole");
+    }
+    let one = s1.plant();
+    let cw = two[0].eta;
+    for f in cantilever_hz(&one).unwrap() {
+        let w2 = (std::f64::consts::TAU * f).powi(2);
+        let disc = nalgebra::Complex::new(cw * cw * w2 * w2 - 4.0 * w2, 0.0).sqrt();
+        for s in [(-cw * w2 + disc) / 2.0, (-cw * w2 - disc) / 2.0] {
+            take((s * ts).exp(), "clamped pole");
+        }
+    }
+    assert!(unmatched.iter().all(|u| !u), "every twin pole accounted for");
+}
+
+// A sampled two-array run (Ts = 0.02 s, Radau, N = 16 + 10) decays at the analysis's rate,
+// -2 ln(rho) / Ts, fitted over 100-200 s where the slowest pair dominates: within 5%, as the
+// one-beam test (its oscillation, 19 s a period, over five periods; measured 1.1e-4).
+#[test]
+fn a_sampled_two_array_run_decays_at_the_analysis_rate() {
+    use slewlab::analysis::decay::log_slope;
+    use slewlab::analysis::sampled::sampled_loop;
+    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap()
+        + "\n[implementation]\nsample_period = 0.02\ndelay = 0.0\ndiscretization = \"zoh\"\n";
+    let sc = Scenario::parse(
+        &text,
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(16),
+            t_end: Some(200.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let rho = sampled_loop(&sc, 0.02).unwrap().spectral_radius;
+    let predicted = -2.0 * rho.ln() / 0.02;
+    let mut sim = sc.simulation().unwrap();
+    let mut rec = Recorder::every(100);
+    sim.run(&mut [&mut rec]).unwrap();
+    let (t, m) = (rec.signal("time"), rec.signal("lyapunov/M"));
+    let i = t.partition_point(|&x| x < 100.0);
+    let fitted = -log_slope(&t[i..], &m[i..]);
+    assert!(
+        (fitted / predicted - 1.0).abs() < 0.05,
+        "fitted {fitted}, predicted {predicted}"
+    );
+}

@@ -32,6 +32,10 @@
 //! with `tau_- = c_{k-1}` for `d < Ts` and `c_{k-2}` for `d = Ts`. The state
 //! `(x, xi, c_{k-1}[, c_{k-2}])` moves by one matrix; its eigenvalues are the sampled poles.
 //! Saturation, quantization and noise are left out: the analysis is of the linear loop.
+//!
+//! Several beams (`[[beam]]`) enter through the same FE matrices over every beam's free
+//! DOFs, and `T = tau - I_r thetaddot` is then the sum of their root torques. Their damping
+//! stays modal only when they share one Kelvin-Voigt time, which the analysis requires.
 
 use super::gains::{run_variant, GainRun};
 use super::modes::{stiffness_factor, FeMatrices};
@@ -67,11 +71,28 @@ impl ModalPlant {
                 plant.params.rayleigh_alpha
             )));
         }
-        if plant.mesh.elements > MAX_ELEMENTS {
+        if plant.elements() > MAX_ELEMENTS {
             return Err(AnalysisError::Input(format!(
-                "`mesh.elements` (or `--elements`) = {}: the sampled analysis is dense, O(N^3) a period; at most {MAX_ELEMENTS} elements",
-                plant.mesh.elements
+                "`mesh.elements` (or `--elements`) = {}: the sampled analysis is dense, O(N^3) a period; at most {MAX_ELEMENTS} elements{}",
+                plant.mesh.elements,
+                if plant.more.is_empty() {
+                    String::new()
+                } else {
+                    format!(" over all beams ({} here)", plant.elements())
+                }
             )));
+        }
+        // Several beams stay modal only with one Kelvin-Voigt time: C = (eta + beta_R) K.
+        let bk = plant.damp_stiff();
+        for b in plant.parts().skip(1) {
+            if b.damp_stiff() != bk {
+                return Err(AnalysisError::Input(format!(
+                    "`beam.{}.eta` + rayleigh_beta = {}: the sampled analysis with several beams needs every beam's eta + rayleigh_beta equal to beam 1's ({}), so that the damping stays modal",
+                    b.index + 1,
+                    crate::short(b.damp_stiff()),
+                    crate::short(bk)
+                )));
+            }
         }
         let fe = FeMatrices::new(plant);
         let m = fe.mass();
@@ -99,7 +120,6 @@ impl ModalPlant {
             omega.push(s);
             vecs.push(u.column(k).into_owned());
         }
-        let bk = plant.damp_stiff();
         let mut p = Vec::with_capacity(n);
         for v in &vecs {
             let phi = lt

@@ -138,11 +138,11 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     t.attr("law", "description", &ctrl.describe())?;
     let p = t.finish()?;
     println!(
-        "wrote {}: the FE model ({} elements{}, {nx} states; D of S0, M0 = {:.3e}, {:.3e}) and the law ({ns} states)",
+        "wrote {}: the FE model ({} elements, {nx} states{}; D of S0, M0 = {:.3e}, {:.3e}) and the law ({ns} states)",
         p.display(),
-        plant.elements(),
+        sc.elements_label(),
         if nb > 1 {
-            format!(" on {nb} beams, {ny} outputs")
+            format!(", {ny} outputs")
         } else {
             String::new()
         },

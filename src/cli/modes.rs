@@ -20,14 +20,9 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&args.scenario), &ov)?;
-    // The spinning and sampled analyses are the one-beam plant's.
-    for (set, flag) in [
-        (args.spin.is_some(), "`modes --spin`"),
-        (args.sample_period.is_some(), "`modes --sample-period`"),
-    ] {
-        if set {
-            one_beam_only(&sc, flag)?;
-        }
+    // The spinning analysis is the one-beam plant's.
+    if args.spin.is_some() {
+        one_beam_only(&sc, "`modes --spin`")?;
     }
     if let Some(omega) = args.spin {
         return spinning(&sc, omega, args);
@@ -88,20 +83,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     println!(
         "slewlab modes: {}, {} elements{}, law {}",
         sc.name,
-        if sc.more.is_empty() {
-            sc.elements.to_string()
-        } else {
-            let each: Vec<String> = std::iter::once(sc.elements)
-                .chain(sc.more.iter().map(|b| b.elements))
-                .map(|e| e.to_string())
-                .collect();
-            format!(
-                "{} ({} on beams 1-{})",
-                plant.elements(),
-                each.join(" + "),
-                each.len()
-            )
-        },
+        sc.elements_label(),
         if sc.grading < 1.0 {
             format!(" graded ({})", sc.grading)
         } else {
@@ -325,7 +307,7 @@ fn sampled(sc: &crate::scenario::Scenario, ts: f64, args: &ModesArgs) -> Result<
     println!(
         "slewlab modes --sample-period: {}, {} elements, law {}",
         sc.name,
-        sc.elements,
+        sc.elements_label(),
         sc.law.controller().describe()
     );
     println!(

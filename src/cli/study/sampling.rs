@@ -61,7 +61,6 @@ pub(super) fn run(a: &SamplingArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
-    crate::cli::input::one_beam_only(&sc, "`study sampling`")?;
     let plan = Plan {
         scenario: Named::of(&sc),
         periods,
@@ -109,7 +108,7 @@ impl Def for Sampling {
         println!(
             "sampled loop of {} ({} elements, delay {} s, {} on the law's states, T sampled at t_k-), runs to t = {} s in parallel",
             sc.name,
-            sc.elements,
+            sc.elements_label(),
             delay,
             how.name(),
             sc.config.t_end
