@@ -887,3 +887,87 @@ fn a_sampled_two_array_run_decays_at_the_analysis_rate() {
         "fitted {fitted}, predicted {predicted}"
     );
 }
+
+// The paper's truncated exact-modes model with several beams (`compare-modal`): each mode has
+// both beams' shapes, from the null vector of the two-beam characteristic matrix.
+// Twin beams: the vehicle modes alternate between antisymmetric (Theta = 0, hub-blind) and
+// symmetric ones, which are the half hub's; the twins' modal run with 2m modes is the half
+// hub's with m, theta equal and tau twice, and the beams' root forces alike. The tolerances
+// are the closed-form shapes' precision, which cancel terms of size e^(beta l) (see
+// `compare::MAX_MODES`; the twins' come from a null vector, the half hub's from a cross
+// product): 1e-11, 1e-10 and 1e-6 of the peaks (measured 6.7e-13, 2.0e-11 and 7.1e-8).
+#[test]
+fn the_twin_modal_model_is_the_half_hubs() {
+    use slewlab::analysis::modal::{vehicle_modes_exact, vehicle_modes_exact_beams, ModalModel};
+    use slewlab::analysis::modes::vehicle_modes;
+    let (ir, c, k) = (0.25, 0.3, 0.55);
+    let two = [B::benchmark(0.0, 16), B::benchmark(std::f64::consts::PI, 16)];
+    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
+    let s2 = parse(&scenario(ir, &two, &gains(c, k), "radau", 3.0));
+    let s1 = parse(&one_beam(
+        ir / 2.0,
+        &two[0],
+        &gains(c / 2.0, k / 2.0),
+        "radau",
+        3.0,
+    ));
+    let hz = |sc: &Scenario| -> Vec<f64> {
+        vehicle_modes(&sc.plant())
+            .unwrap()
+            .iter()
+            .map(|m| m.hz)
+            .collect()
+    };
+    let more: Vec<_> = s2.more.iter().map(|b| b.params.clone()).collect();
+    let m2 = vehicle_modes_exact_beams(&s2.plant, &more, &hz(&s2), 8).unwrap();
+    let m1 = vehicle_modes_exact(&s1.plant, &hz(&s1), 4).unwrap();
+    for (i, m) in m2.iter().enumerate().skip(1) {
+        let blind = m.theta.abs() < 1e-9;
+        assert_eq!(blind, i % 2 == 1, "mode {i}: Theta = {:e}", m.theta);
+    }
+    let run = |model: &ModalModel, sc: &Scenario| {
+        let mut law = sc.law.controller();
+        model.run(law.as_mut(), sc.initial.theta, 0.0, 0.002, 1500, 1)
+    };
+    let t2 = run(&ModalModel::with_beams(&s2.plant, &more, m2).unwrap(), &s2);
+    let t1 = run(&ModalModel::new(&s1.plant, m1).unwrap(), &s1);
+    let th = common::max_diff(&t1.theta, &t2.theta);
+    assert!(th < 1e-11 * max_abs(&t1.theta), "theta differs by {th:e}");
+    let twice: Vec<f64> = t1.tau.iter().map(|x| 2.0 * x).collect();
+    let d = common::max_diff(&twice, &t2.tau);
+    assert!(d < 1e-10 * max_abs(&twice), "tau differs by {d:e}");
+    for (s0, m0) in &t2.more_roots {
+        let ds = common::max_diff(s0, &t2.root_shear);
+        let dm = common::max_diff(m0, &t2.root_moment);
+        assert!(ds < 1e-6 * max_abs(s0) && dm < 1e-6 * max_abs(m0), "{ds:e} {dm:e}");
+    }
+}
+
+// Without the root-force loop (b = a), a few exact modes of the two arrays reproduce the FE
+// response, as for one beam: the theta error falls with every doubling of the modes, to
+// below 1e-6 rad at 8 (measured 4.9e-3, 1.8e-4, 5.9e-6, 6.6e-8 rad at 1, 2, 4, 8 modes). A wrong
+// shape or modal mass of either beam would stall it.
+#[test]
+fn a_few_two_beam_modes_reproduce_the_fe_response_without_the_loop() {
+    use slewlab::analysis::compare::compare_modal;
+    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml"))
+        .unwrap()
+        .replace("b = 21.0", "b = 1.0");
+    let sc = Scenario::parse(
+        &text,
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(128),
+            t_end: Some(3.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let cmp = compare_modal(&sc, &[1, 2, 4, 8]).unwrap();
+    let e: Vec<f64> = cmp.truncations.iter().map(|t| t.theta_abs).collect();
+    for w in e.windows(2) {
+        assert!(w[1] < w[0], "theta errors must fall with modes: {e:?}");
+    }
+    assert!(e[3] < 1e-6, "8 modes: theta error {:e} rad", e[3]);
+}

@@ -1,8 +1,9 @@
 //! The paper's truncated exact-modes model against the converged FE model
 //! (`slewlab compare-modal`): the maximum errors of theta, thetadot, M0, S0, tau and M for
-//! each number of modes kept.
+//! each number of modes kept. With several beams, `M0` and `S0` are beam 1's, and each
+//! further beam's are compared too ([`Truncation::more_errors`]).
 
-use super::modal::{vehicle_modes_exact, ModalModel, ModalTrace, VehicleMode};
+use super::modal::{vehicle_modes_exact_beams, ModalModel, ModalTrace, VehicleMode};
 use super::modes::{vehicle_modes_by, Method};
 use super::AnalysisError;
 use crate::scenario::Scenario;
@@ -42,6 +43,9 @@ pub struct Truncation {
     pub errors: [f64; 6],
     /// The maximum over time of `|theta_modal - theta_FE|` (rad).
     pub theta_abs: f64,
+    /// [`rel_err`] of `M0` and `S0` of beams 2, 3, ... (`beam/<k>/root_moment`,
+    /// `beam/<k>/root_shear`).
+    pub more_errors: Vec<[f64; 2]>,
 }
 
 /// The comparison: the FE reference's record, the exact modes used and each truncation.
@@ -61,11 +65,12 @@ pub fn compare_modal(sc: &Scenario, counts: &[usize]) -> Result<ModalComparison,
     let nmax = counts.iter().copied().max().unwrap_or(1);
     let fe_modes = vehicle_modes_by(&sc.plant(), Method::Auto, nmax + 1, &mut |_| {})?;
     let guesses: Vec<f64> = fe_modes.iter().map(|m| m.hz).collect();
-    let modes = vehicle_modes_exact(&sc.plant, &guesses, nmax)
+    let more: Vec<_> = sc.more.iter().map(|b| b.params.clone()).collect();
+    let modes = vehicle_modes_exact_beams(&sc.plant, &more, &guesses, nmax)
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     let mut truncations = Vec::new();
     for &n in counts {
-        let model = ModalModel::new(&sc.plant, modes[..=n].to_vec())
+        let model = ModalModel::with_beams(&sc.plant, &more, modes[..=n].to_vec())
             .map_err(|e| AnalysisError::Input(e.to_string()))?;
         let mut law = sc.law.controller();
         let tr = model.run(
@@ -90,11 +95,23 @@ pub fn compare_modal(sc: &Scenario, counts: &[usize]) -> Result<ModalComparison,
             .iter()
             .zip(rec.signal("hub/theta"))
             .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        let more_errors = tr
+            .more_roots
+            .iter()
+            .enumerate()
+            .map(|(k, (s0, m0))| {
+                [
+                    rel_err(m0, rec.signal(&format!("beam/{}/root_moment", k + 2))),
+                    rel_err(s0, rec.signal(&format!("beam/{}/root_shear", k + 2))),
+                ]
+            })
+            .collect();
         truncations.push(Truncation {
             modes: n,
             trace: tr,
             errors,
             theta_abs,
+            more_errors,
         });
     }
     Ok(ModalComparison {

@@ -18,6 +18,11 @@
 //! is linear, `z' = F z + g(t)`, and is advanced with the exact matrix exponential of `F`
 //! over each step (inputs held at the step's midpoint), so the comparison carries no time
 //! discretization error beyond that of the inputs.
+//!
+//! Several beams on the pinned hub (`[[beam]]`): each mode has every beam's shape, from the
+//! null vector of the several-beam characteristic matrix; the modal mass sums the hub's and
+//! every beam's, and `T` the beams' `l0_k S0_k - M0_k`. The damping stays modal when the
+//! beams share one Kelvin-Voigt time, which the model requires.
 
 use super::exact::{krylov, ExactModel, Problem};
 use crate::control::{Controller, LinearLaw};
@@ -33,6 +38,8 @@ pub struct VehicleMode {
     /// `Y''(l0)` and `Y'''(l0)`.
     pub curvature: f64,
     pub shear: f64,
+    /// Those of beams 2, 3, ... (none for one beam).
+    pub more: Vec<(f64, f64)>,
     pub mass: f64,
 }
 
@@ -47,6 +54,10 @@ pub enum ModalError {
         "the modal model keeps damping modal only without Rayleigh alpha (rayleigh_alpha = {0})"
     )]
     RayleighAlpha(f64),
+    #[error(
+        "`beam.{beam}.eta` + rayleigh_beta = {value}: the modal model of several beams keeps damping modal only with every beam's equal to beam 1's ({first})"
+    )]
+    Damping { beam: usize, value: f64, first: f64 },
 }
 
 /// `Y`, `Y'` at `xi` of a mode with root values `(Theta, Y0'', Y0''')`, and `beta^4`.
@@ -73,20 +84,69 @@ pub fn vehicle_modes_exact(
     guesses_hz: &[f64],
     n: usize,
 ) -> Result<Vec<VehicleMode>, ModalError> {
-    let mut undamped = p.clone();
-    undamped.eta = 0.0;
-    undamped.rayleigh_beta = 0.0;
-    undamped.rayleigh_alpha = 0.0;
-    let model = ExactModel::new(&undamped, Problem::FreeHub);
-    let rigid_mass = p.ir
-        + p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0
+    vehicle_modes_exact_beams(p, &[], guesses_hz, n)
+}
+
+/// `m` plus a beam's rigid-rotation inertia about the hub centre: its own and its tip
+/// body's.
+fn add_rigid_inertia(m: f64, p: &PlantParams) -> f64 {
+    m + p.rho_a * ((p.l0 + p.l).powi(3) - p.l0.powi(3)) / 3.0
         + p.tip_mass * (p.l0 + p.l + p.tip_offset).powi(2)
-        + p.tip_inertia;
+        + p.tip_inertia
+}
+
+/// A beam's share of a mode's modal mass, `int rhoA Y^2 + m Y_c(L)^2 + J Y'(L)^2`, by
+/// composite Gauss-Legendre (40 panels, 5 points), and its tip deflection in the hub frame,
+/// `Y(L) - (l0 + l) Theta`.
+fn beam_mass(p: &PlantParams, b4: f64, v: [f64; 3]) -> (f64, f64) {
+    let panels = 40;
+    let h = p.l / panels as f64;
+    let mut int = 0.0;
+    for k in 0..panels {
+        for (xg, wg) in GL5 {
+            let xi = h * (k as f64 + 0.5 * (xg + 1.0));
+            let (y, _) = shape(p, b4, v, xi);
+            int += 0.5 * h * wg * y * y;
+        }
+    }
+    let (yl, y1l) = shape(p, b4, v, p.l);
+    // The tip body's centre, tip_offset beyond the tip, moves with Y + e Y'.
+    let yc = if p.tip_offset == 0.0 {
+        yl
+    } else {
+        yl + p.tip_offset * y1l
+    };
+    (
+        p.rho_a * int + p.tip_mass * yc * yc + p.tip_inertia * y1l * y1l,
+        yl - (p.l0 + p.l) * v[0],
+    )
+}
+
+/// [`vehicle_modes_exact`] of the hub of `p` carrying beam 1 (of `p`) and the beams `more`.
+pub fn vehicle_modes_exact_beams(
+    p: &PlantParams,
+    more: &[PlantParams],
+    guesses_hz: &[f64],
+    n: usize,
+) -> Result<Vec<VehicleMode>, ModalError> {
+    let still = |p: &PlantParams| PlantParams {
+        eta: 0.0,
+        rayleigh_beta: 0.0,
+        rayleigh_alpha: 0.0,
+        ..p.clone()
+    };
+    let undamped = still(p);
+    let others: Vec<PlantParams> = more.iter().map(still).collect();
+    let model = ExactModel::with_beams(&undamped, &others, Problem::FreeHub);
+    let rigid_mass = more
+        .iter()
+        .fold(add_rigid_inertia(p.ir, p), add_rigid_inertia);
     let mut modes = vec![VehicleMode {
         omega: 0.0,
         theta: 1.0,
         curvature: 0.0,
         shear: 0.0,
+        more: vec![(0.0, 0.0); more.len()],
         mass: rigid_mass,
     }];
     for (i, &g) in guesses_hz.iter().take(n).enumerate() {
@@ -103,6 +163,10 @@ pub fn vehicle_modes_exact(
                 mode: i + 1,
                 guess_hz: g,
             });
+        }
+        if !more.is_empty() {
+            modes.push(several_beams_mode(&model, omega));
+            continue;
         }
         let m = model.matrix(Complex::new(0.0, omega));
         // The null vector: the cross product of the two tip rows (real at s = j w).
@@ -147,15 +211,60 @@ pub fn vehicle_modes_exact(
             theta: v[0],
             curvature: v[1],
             shear: v[2],
+            more: vec![],
             mass,
         });
     }
     Ok(modes)
 }
 
+/// A vehicle mode of several beams at its exact `omega`: the null vector of the (real, at
+/// `s = j omega`) characteristic matrix, the right singular vector of its smallest singular
+/// value, scaled to a unit tip deflection (hub frame) on the beam that moves most.
+fn several_beams_mode(model: &ExactModel, omega: f64) -> VehicleMode {
+    let m = model.matrix(Complex::new(0.0, omega)).map(|z| z.re);
+    let svd = m.svd(false, true);
+    let vt = svd.v_t.expect("asked for V^T");
+    let k = (0..svd.singular_values.len())
+        .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+        .expect("a square matrix");
+    let x: Vec<f64> = vt.row(k).iter().copied().collect();
+    let beams: Vec<&PlantParams> = std::iter::once(&model.p).chain(&model.more).collect();
+    let b4 = |p: &PlantParams| p.rho_a * omega * omega / p.ei;
+    let v = |i: usize| [x[0], x[1 + 2 * i], x[2 + 2 * i]];
+    let tips: Vec<f64> = beams
+        .iter()
+        .enumerate()
+        .map(|(i, p)| beam_mass(p, b4(p), v(i)).1)
+        .collect();
+    let big = tips
+        .iter()
+        .copied()
+        .max_by(|a, b| a.abs().total_cmp(&b.abs()))
+        .expect("a beam");
+    let x: Vec<f64> = x.iter().map(|c| c / big).collect();
+    let v = |i: usize| [x[0], x[1 + 2 * i], x[2 + 2 * i]];
+    let mass = model.p.ir * x[0] * x[0]
+        + beams
+            .iter()
+            .enumerate()
+            .map(|(i, p)| beam_mass(p, b4(p), v(i)).0)
+            .sum::<f64>();
+    VehicleMode {
+        omega,
+        theta: x[0],
+        curvature: x[1],
+        shear: x[2],
+        more: (1..beams.len()).map(|i| (x[1 + 2 * i], x[2 + 2 * i])).collect(),
+        mass,
+    }
+}
+
 /// A truncated modal model closed by a law.
 pub struct ModalModel {
     pub p: PlantParams,
+    /// Beams 2, 3, ...
+    pub more: Vec<PlantParams>,
     pub modes: Vec<VehicleMode>,
     /// `Y_i(x_f)` of each mode (absolute deflection at the force).
     load_shape: Vec<f64>,
@@ -170,45 +279,107 @@ pub struct ModalTrace {
     pub tau: Vec<f64>,
     pub root_shear: Vec<f64>,
     pub root_moment: Vec<f64>,
+    /// `(S0, M0)` of beams 2, 3, ... (none for one beam).
+    pub more_roots: Vec<(Vec<f64>, Vec<f64>)>,
     pub lyapunov: Vec<f64>,
 }
 
 impl ModalModel {
     pub fn new(p: &PlantParams, modes: Vec<VehicleMode>) -> Result<Self, ModalError> {
+        Self::with_beams(p, &[], modes)
+    }
+
+    /// The model of the hub of `p` carrying beam 1 (of `p`) and the beams `more`, with modes
+    /// from [`vehicle_modes_exact_beams`].
+    pub fn with_beams(
+        p: &PlantParams,
+        more: &[PlantParams],
+        modes: Vec<VehicleMode>,
+    ) -> Result<Self, ModalError> {
         if p.rayleigh_alpha != 0.0 {
             return Err(ModalError::RayleighAlpha(p.rayleigh_alpha));
         }
+        let first = p.eta + p.rayleigh_beta;
+        for (k, b) in more.iter().enumerate() {
+            let value = b.eta + b.rayleigh_beta;
+            if value != first || b.rayleigh_alpha != 0.0 {
+                return Err(ModalError::Damping {
+                    beam: k + 2,
+                    value,
+                    first,
+                });
+            }
+        }
+        // The point force's beam (`more` holds it when not beam 1) and its shape there.
+        let on = std::iter::once(p)
+            .chain(more)
+            .enumerate()
+            .find(|(_, b)| b.force.is_some());
         let load_shape = modes
             .iter()
-            .map(|m| match p.force {
-                Some(f) if m.omega > 0.0 => {
-                    let b4 = p.rho_a * m.omega * m.omega / p.ei;
-                    shape(p, b4, [m.theta, m.curvature, m.shear], f.x_f - p.l0).0
+            .map(|m| match on {
+                Some((k, b)) if m.omega > 0.0 => {
+                    let f = b.force.expect("found by its force");
+                    let (curv, shear) = if k == 0 {
+                        (m.curvature, m.shear)
+                    } else {
+                        m.more[k - 1]
+                    };
+                    let b4 = b.rho_a * m.omega * m.omega / b.ei;
+                    shape(b, b4, [m.theta, curv, shear], f.x_f - b.l0).0
                 }
-                Some(f) => f.x_f,
+                Some((_, b)) => b.force.expect("found by its force").x_f,
                 None => 0.0,
             })
             .collect();
         Ok(Self {
             p: p.clone(),
+            more: more.to_vec(),
             modes,
             load_shape,
         })
+    }
+
+    /// The point force's magnitude, on whichever beam carries it.
+    fn force(&self) -> Option<f64> {
+        std::iter::once(&self.p)
+            .chain(&self.more)
+            .find_map(|b| b.force.map(|f| f.f))
     }
 
     fn n(&self) -> usize {
         self.modes.len()
     }
 
-    /// `T = l0 S0 - M0` as coefficients of `(eta, eta')`, and `(S0, M0)` coefficients.
+    /// `T = sum_k (l0_k S0_k - M0_k)` as coefficients of `(eta, eta')`, and `(S0, M0)`
+    /// coefficients of beam 1.
     fn root_rows(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
         let bk = self.p.eta + self.p.rayleigh_beta;
         let ei = self.p.ei;
         let s: Vec<f64> = self.modes.iter().map(|m| ei * m.shear).collect();
         let mo: Vec<f64> = self.modes.iter().map(|m| ei * m.curvature).collect();
-        let t: Vec<f64> = s.iter().zip(&mo).map(|(a, b)| self.p.l0 * a - b).collect();
+        let mut t: Vec<f64> = s.iter().zip(&mo).map(|(a, b)| self.p.l0 * a - b).collect();
+        for (k, (srow, mrow)) in self.more_root_rows().into_iter().enumerate() {
+            let l0 = self.more[k].l0;
+            for (ti, (a, b)) in t.iter_mut().zip(srow.iter().zip(&mrow)) {
+                *ti += l0 * a - b;
+            }
+        }
         let tv: Vec<f64> = t.iter().map(|x| x * bk).collect();
         (t, tv, s, mo)
+    }
+
+    /// `(S0, M0)` coefficients of beams 2, 3, ...
+    fn more_root_rows(&self) -> Vec<(Vec<f64>, Vec<f64>)> {
+        self.more
+            .iter()
+            .enumerate()
+            .map(|(k, b)| {
+                let s = self.modes.iter().map(|m| b.ei * m.more[k].1).collect();
+                let mo = self.modes.iter().map(|m| b.ei * m.more[k].0).collect();
+                (s, mo)
+            })
+            .collect()
     }
 
     /// Runs the law from rest in the hub frame at `theta0`, `theta_dot0`, for `steps` of `dt`,
@@ -227,6 +398,8 @@ impl ModalModel {
         let ns = ll.n_states();
         let dim = 2 * n + ns;
         let (t, tv, srow, mrow) = self.root_rows();
+        let more_rows = self.more_root_rows();
+        let force = self.force();
         let bk = self.p.eta + self.p.rayleigh_beta;
         let th: Vec<f64> = self.modes.iter().map(|m| m.theta).collect();
         // tau = d_theta theta + d_rate thetadot + d_T T + c.xi + u: a row over z.
@@ -282,7 +455,7 @@ impl ModalModel {
             let mut g = DVector::zeros(dim);
             for i in 0..n {
                 let m = &self.modes[i];
-                let q = self.p.force.map_or(0.0, |pf| pf.f * self.load_shape[i]);
+                let q = force.map_or(0.0, |f| f * self.load_shape[i]);
                 g[n + i] = (m.theta * u + q) / m.mass;
             }
             for k in 0..ns {
@@ -291,7 +464,10 @@ impl ModalModel {
             (g, u)
         };
         let (a, b) = law.weights();
-        let mut tr = ModalTrace::default();
+        let mut tr = ModalTrace {
+            more_roots: vec![(vec![], vec![]); self.more.len()],
+            ..Default::default()
+        };
         let record = |tr: &mut ModalTrace,
                       z: &DVector<f64>,
                       time: f64,
@@ -311,7 +487,7 @@ impl ModalModel {
             }
             let h_hub = 0.5 * self.p.ir * rate * rate;
             let u_load: f64 = -(0..n)
-                .map(|i| self.p.force.map_or(0.0, |pf| pf.f * self.load_shape[i]) * z[i])
+                .map(|i| force.map_or(0.0, |f| f * self.load_shape[i]) * z[i])
                 .sum::<f64>();
             let h_beam = energy - h_hub + u_load;
             tr.time.push(time);
@@ -320,6 +496,10 @@ impl ModalModel {
             tr.tau.push(tau);
             tr.root_shear.push(s0);
             tr.root_moment.push(m0);
+            for ((srow, mrow), (s, m)) in more_rows.iter().zip(&mut tr.more_roots) {
+                s.push((0..n).map(|i| srow[i] * (z[i] + bk * z[n + i])).sum());
+                m.push((0..n).map(|i| mrow[i] * (z[i] + bk * z[n + i])).sum());
+            }
             tr.lyapunov
                 .push(a * h_hub + b * h_beam + law.potential(time, theta, rate, &xi));
         };

@@ -2,7 +2,7 @@
 //! converged FE model ([`crate::analysis::compare`]): the table, the HDF5 file and the PNG.
 
 use super::args::CompareArgs;
-use super::input::{linear_only, load, png_beside, CliError};
+use super::input::{linear_model_only, load, png_beside, CliError};
 use crate::analysis::compare::{compare_modal, MAX_MODES, SIGNALS};
 use crate::io::TableFile;
 use crate::plot::{loglog, Series};
@@ -33,7 +33,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
-    linear_only(&sc, "`compare-modal`")?;
+    linear_model_only(&sc, "`compare-modal`")?;
     let out = a
         .out
         .clone()
@@ -47,15 +47,20 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         "compare-modal: {} to t = {} s; FE reference N = {} ({}); errors are max over time relative to the FE peak",
         sc.name,
         sc.config.t_end,
-        sc.elements,
+        sc.elements_label(),
         sc.config.integrator.describe()
     );
     print!("{:>6}", "modes");
     for (n, _, _) in SIGNALS {
         print!(" {n:>11}");
     }
+    // Each further beam's root forces, after beam 1's (M0, S0).
+    for k in 2..=1 + sc.more.len() {
+        print!(" {:>11} {:>11}", format!("M0_{k}"), format!("S0_{k}"));
+    }
     println!(" {:>14}", "theta (rad)");
     let mut errors = vec![Vec::new(); SIGNALS.len()];
+    let mut more_errors = vec![[Vec::new(), Vec::new()]; sc.more.len()];
     let mut theta_abs = Vec::new();
     for t in &cmp.truncations {
         let (n, tr) = (t.modes, &t.trace);
@@ -63,6 +68,12 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         for (k, e) in t.errors.iter().enumerate() {
             errors[k].push(*e);
             print!(" {e:>11.3e}");
+        }
+        for (e, all) in t.more_errors.iter().zip(&mut more_errors) {
+            for (x, v) in e.iter().zip(all.iter_mut()) {
+                v.push(*x);
+                print!(" {x:>11.3e}");
+            }
         }
         theta_abs.push(t.theta_abs);
         println!(" {:>14.3e}", t.theta_abs);
@@ -81,6 +92,21 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
             "N",
             "modal model, from the modal sum",
         )?;
+        for (k, (s0, m0)) in tr.more_roots.iter().enumerate() {
+            let b = format!("{g}/beam/{}", k + 2);
+            table.dataset(
+                &format!("{b}/root_moment"),
+                m0,
+                "N m",
+                "modal model, from the modal sum",
+            )?;
+            table.dataset(
+                &format!("{b}/root_shear"),
+                s0,
+                "N",
+                "modal model, from the modal sum",
+            )?;
+        }
     }
     let freq: Vec<f64> = modes[1..]
         .iter()
@@ -94,7 +120,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         "reference",
         &format!(
             "FE, N = {}, {}",
-            sc.elements,
+            sc.elements_label(),
             sc.config.integrator.describe()
         ),
     )?;
@@ -120,6 +146,24 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
             "FE reference",
         )?;
     }
+    for (k, e) in more_errors.iter().enumerate() {
+        for ((name, path, units), v) in [
+            ("M0", "root_moment", "N m"),
+            ("S0", "root_shear", "N"),
+        ]
+        .iter()
+        .zip(e)
+        {
+            let at = format!("beam/{}/{path}", k + 2);
+            table.dataset(
+                &format!("errors/{name}_{}", k + 2),
+                v,
+                "1",
+                &format!("beam {}: max over time |modal - FE| / max |FE| ({units})", k + 2),
+            )?;
+            table.dataset(&format!("reference/{at}"), rec.signal(&at), units, "FE reference")?;
+        }
+    }
     table.dataset(
         "errors/theta_abs",
         &theta_abs,
@@ -139,7 +183,8 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         &png,
         &format!(
             "truncated exact modes vs FE (N = {}): {}",
-            sc.elements, sc.name
+            sc.elements_label(),
+            sc.name
         ),
         "flexible modes kept",
         "max error / FE peak",

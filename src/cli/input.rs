@@ -85,12 +85,6 @@ pub(super) fn load(path: Option<&Path>, ov: &Overrides) -> Result<Scenario, CliE
 /// Refuses a geometrically exact scenario for an analysis of the linear model (its modes,
 /// its modal solution, its predicted decay), which would otherwise answer for the model the
 /// scenario did not ask for.
-pub(super) fn linear_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
-    one_beam_only(sc, what)?;
-    linear_model_only(sc, what)
-}
-
-/// [`linear_only`] for an analysis that takes several beams.
 pub(crate) fn linear_model_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     match sc.model {
         crate::scenario::PlantModel::Linear => Ok(()),
