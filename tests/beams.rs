@@ -74,7 +74,7 @@ fn one_beam(ir: f64, b: &B, law: &str, integrator: &str, t_end: f64) -> String {
 // DOFs), so the tolerances are a few hundred ulps of the peaks.
 #[test]
 fn two_identical_beams_are_one_beam_on_half_the_hub() {
-    for integrator in ["newmark", "radau", "gauss"] {
+    for integrator in ["newmark", "hht", "radau", "gauss"] {
         let (ir, c, k) = (0.25, 0.3, 0.55);
         let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
         let (s2, r2) = run_text(&scenario(ir, &two, &gains(c, k), integrator, 3.0));
@@ -125,7 +125,7 @@ fn the_hub_balances_the_sum_of_the_root_torques() {
     let mut b2 = B::benchmark(std::f64::consts::PI, 6);
     (b2.l, b2.ei, b2.rho_a, b2.tip_mass) = (0.6, 0.02, 0.15, 0.01);
     let beams = [B::benchmark(0.0, 10), b2];
-    for integrator in ["newmark", "gauss", "radau"] {
+    for integrator in ["newmark", "hht", "gauss", "radau"] {
         let (s, r) = run_text(&scenario(ir, &beams, &gains(0.3, 0.55), integrator, 4.0));
         let (tau, thdd) = (r.signal("hub/torque"), r.signal("hub/theta_ddot"));
         let t = |i: usize, k: usize| {
@@ -146,7 +146,8 @@ fn the_hub_balances_the_sum_of_the_root_torques() {
             .fold(0.0, f64::max);
         assert!(d < 1e-13 * max_abs(hb), "{integrator}: H_beam {d:e}");
         assert_eq!(s.violations, 0, "{integrator}");
-        if integrator != "radau" {
+        // Radau IIA and HHT dissipate numerically: no identity to hold.
+        if integrator != "radau" && integrator != "hht" {
             assert!(
                 s.max_identity_residual <= s.tolerance,
                 "{integrator}: {:e}",
@@ -237,7 +238,7 @@ fn bad_beams_are_refused_with_their_keys() {
         0.25,
         &[B::benchmark(0.0, 0), b2],
         &gains(0.3, 0.55),
-        "hht",
+        "newmark",
         1.0,
     ) + "[force]\nf = 0.1\nx_f = 0.5\nbeam = 3\n";
     let e = Scenario::parse(&text, "t", "t", &Overrides::default())
@@ -247,7 +248,6 @@ fn bad_beams_are_refused_with_their_keys() {
         "`beam.2.EI` = -1",
         "`beam.1.elements` = 0",
         "`force.beam` = 3",
-        "`time.integrator` = \"hht\"",
     ] {
         assert!(e.contains(key), "{key} missing from:\n{e}");
     }
@@ -269,7 +269,7 @@ fn bad_beams_are_refused_with_their_keys() {
         "{e}"
     );
     // Beam 1's root angle is checked like the others'; beam 2's axial keys belong to the
-    // nonlinear model; an --integrator flag is named as the flag.
+    // nonlinear model.
     let text = scenario(
         0.25,
         &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
@@ -279,18 +279,10 @@ fn bad_beams_are_refused_with_their_keys() {
     )
     .replacen("root_angle = 0.0", "root_angle = nan", 1)
     .replacen("root_angle = 3.0", "root_angle = 3.0\nEA = 1e4", 1);
-    let ov = Overrides {
-        integrator: Some("hht".into()),
-        ..Default::default()
-    };
-    let e = Scenario::parse(&text, "t", "t", &ov)
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
         .unwrap_err()
         .to_string();
-    for key in [
-        "`beam.1.root_angle` = NaN",
-        "`beam.2.EA` = 10000",
-        "`--integrator` = \"hht\"",
-    ] {
+    for key in ["`beam.1.root_angle` = NaN", "`beam.2.EA` = 10000"] {
         assert!(e.contains(key), "{key} missing from:\n{e}");
     }
     // A beam's element count is not a number to draw.

@@ -226,12 +226,10 @@ pub(super) fn parse_more(
 /// What several beams cannot run with yet, each a problem naming its key: `more` holds
 /// beams 2, ...; `beam_1` is beam 1's parameters. `nonlinear` is the plant's model name
 /// when it is not the linear one.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn check_several(
     more: &[MoreBeam],
     beam_1: &PlantParams,
     model: Option<&str>,
-    (integrator, ikey): (&str, &str),
     ablation: bool,
     v: &mut Validator,
 ) {
@@ -243,13 +241,6 @@ pub(super) fn check_several(
             "plant.model",
             format!("\"{m}\""),
             "several beams run with the linear model only, so far (issue 28)",
-        );
-    }
-    if integrator == "hht" {
-        v.push(
-            ikey,
-            "\"hht\"",
-            "several beams run with \"newmark\", \"gauss\" or \"radau\"",
         );
     }
     if ablation {

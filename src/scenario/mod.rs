@@ -510,7 +510,6 @@ impl Scenario {
             &more,
             &plant,
             nonlinear,
-            (&integrator_name, ikey),
             ablation.any(),
             &mut v,
         );

@@ -289,12 +289,15 @@ impl Newmark {
         st.s0 = s0;
         st.m0 = m0;
         if !p.more.is_empty() {
-            p.more_root_forces(
+            // HHT's history holds the last level's internal forces at every root's rows.
+            p.more_root_forces_hht(
                 st.theta_ddot,
                 &st.qdd[..n],
                 st.theta_dot,
                 &st.q,
                 &st.qd,
+                (s, alpha),
+                &self.hist.fint_prev,
                 &mut st.more_roots,
             );
         }

@@ -206,7 +206,7 @@ impl Plant {
 
     #[inline]
     /// `(S0, M0)` of beams 2, 3, ... into `out`, by consistent reaction recovery from their
-    /// root rows at a time level (unweighted: several beams run without HHT).
+    /// unweighted root rows at a time level (HHT's: [`Plant::more_root_forces_hht`]).
     pub fn more_root_forces(
         &self,
         theta_ddot: f64,
@@ -223,6 +223,29 @@ impl Plant {
             let ri = self.root_internal_of(b, theta_dot, q, qd);
             let rm = self.root_inertial_of(b.offset, theta_ddot, qdd);
             *o = self.root_forces([rm[0] + ri[0], rm[1] + ri[1]]);
+        }
+    }
+
+    /// [`Plant::more_root_forces`] from HHT's weighted root rows, `M (r thetaddot + qddot) +
+    /// s g(n+1) - alpha g(n)` with `g = C V + K q - F`, as beam 1's
+    /// ([`Plant::root_reaction`]): `prev` holds `g(n)` over all DOFs, HHT's history.
+    #[allow(clippy::too_many_arguments)]
+    pub fn more_root_forces_hht(
+        &self,
+        theta_ddot: f64,
+        qdd: &[f64],
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        (s, alpha): (f64, f64),
+        prev: &[f64],
+        out: &mut [(f64, f64)],
+    ) {
+        for (b, o) in self.parts().skip(1).zip(out) {
+            let ri = self.root_internal_of(b, theta_dot, q, qd);
+            let rm = self.root_inertial_of(b.offset, theta_ddot, qdd);
+            let g = |i: usize| rm[i] + s * ri[i] - alpha * prev[b.offset + i];
+            *o = self.root_forces([g(0), g(1)]);
         }
     }
 
