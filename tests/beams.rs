@@ -963,3 +963,88 @@ fn a_few_two_beam_modes_reproduce_the_fe_response_without_the_loop() {
     }
     assert!(e[3] < 1e-6, "8 modes: theta error {:e} rad", e[3]);
 }
+
+// Mass-proportional (Rayleigh alpha) damping, one value for all beams: the half hub still
+// holds under every scheme (drag acts on each beam's absolute velocity, so the twins' drag is
+// twice the one beam's), and the torque balance T_1 + T_2 = tau - I_r thetaddot to round-off.
+#[test]
+fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
+    let drag = |t: String| t.replace("eta = 0.005\n", "eta = 0.005\nrayleigh_alpha = 0.05\n");
+    for integrator in ["newmark", "hht", "radau", "gauss"] {
+        let (ir, c, k) = (0.25, 0.3, 0.55);
+        let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+        let (s2, r2) = run_text(&drag(scenario(ir, &two, &gains(c, k), integrator, 3.0)));
+        let (_, r1) = run_text(&drag(one_beam(
+            ir / 2.0,
+            &two[0],
+            &gains(c / 2.0, k / 2.0),
+            integrator,
+            3.0,
+        )));
+        let th = common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"));
+        assert!(th < 1e-12, "{integrator}: theta differs by {th:e}");
+        let twice = |a: &[f64]| a.iter().map(|x| 2.0 * x).collect::<Vec<_>>();
+        for path in ["hub/torque", "lyapunov/M"] {
+            let (a, b) = (twice(r1.signal(path)), r2.signal(path));
+            let d = common::max_diff(&a, b);
+            assert!(d < 1e-11 * max_abs(&a), "{integrator}: {path} differs by {d:e}");
+        }
+        let a = r1.signal("beam/root_shear");
+        let d = common::max_diff(a, r2.signal("beam/2/root_shear"));
+        assert!(d < 1e-10 * max_abs(a), "{integrator}: beam 2's S0 differs by {d:e}");
+        let (tau, thdd) = (r2.signal("hub/torque"), r2.signal("hub/theta_ddot"));
+        let t = |i: usize, n: usize| {
+            0.1 * r2.signal(&format!("beam/{i}/root_shear"))[n]
+                - r2.signal(&format!("beam/{i}/root_moment"))[n]
+        };
+        let worst = (0..r2.len())
+            .map(|n| (t(1, n) + t(2, n) - (tau[n] - ir * thdd[n])).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-13 * max_abs(tau), "{integrator}: balance {worst:e}");
+        assert_eq!(s2.violations, 0, "{integrator}");
+        // The drag's dissipation 2 alpha T_beam is in the identity: exact under Newmark and
+        // Gauss.
+        if integrator == "newmark" || integrator == "gauss" {
+            assert!(
+                s2.max_identity_residual <= s2.tolerance,
+                "{integrator}: identity residual {:e}",
+                s2.max_identity_residual
+            );
+        }
+        // The drag is there: without it the hub moves otherwise.
+        let (_, r0) = run_text(&scenario(ir, &two, &gains(c, k), integrator, 3.0));
+        let dd = common::max_diff(r0.signal("hub/theta"), r2.signal("hub/theta"));
+        assert!(dd > 1e-4, "{integrator}: drag changes theta by {dd:e}");
+    }
+    // One value for all: a beam with another is refused, by its key.
+    let two = [B::benchmark(0.0, 4), B::benchmark(std::f64::consts::PI, 4)];
+    let text = drag(scenario(0.25, &two, &gains(0.3, 0.55), "radau", 1.0))
+        .replacen("rayleigh_alpha = 0.05", "rayleigh_alpha = 0.1", 2)
+        .replacen("rayleigh_alpha = 0.1", "rayleigh_alpha = 0.05", 1);
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`beam.2.rayleigh_alpha` = 0.1: must equal beam 1's (0.05)"),
+        "{e}"
+    );
+    // The closed-loop poles (`modes`) of the twins with drag have the half hub's, to 1e-9.
+    use slewlab::analysis::modes::closed_loop_poles;
+    let (ir, c, k) = (0.25, 0.3, 0.55);
+    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
+    let s2 = parse(&drag(scenario(ir, &two, &gains(c, k), "radau", 1.0)));
+    let s1 = parse(&drag(one_beam(
+        ir / 2.0,
+        &two[0],
+        &gains(c / 2.0, k / 2.0),
+        "radau",
+        1.0,
+    )));
+    let p2 = closed_loop_poles(&s2.plant(), &s2.law.controller().law()).unwrap();
+    let p1 = closed_loop_poles(&s1.plant(), &s1.law.controller().law()).unwrap();
+    for want in p1.iter().filter(|p| p.norm() < 100.0) {
+        let near = p2.iter().map(|p| (p - want).norm()).fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-9 * want.norm(), "{want}: nearest twin pole {near:e} away");
+    }
+}

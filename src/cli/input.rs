@@ -113,8 +113,8 @@ pub(crate) fn one_beam_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
 
 /// Refuses several beams with different damping for an analysis built on the beams'
 /// return function `Z(s) = T / theta` (`loop`, `design`): their clamped poles are counted
-/// with one Kelvin-Voigt time and no mass-proportional damping, which several beams share
-/// only when they have the same.
+/// with one Kelvin-Voigt time and one mass-proportional damping. Every beam has the same
+/// `rayleigh_alpha` (the scenario requires it); the Kelvin-Voigt times are checked here.
 pub(crate) fn beams_share_damping(sc: &Scenario, what: &str) -> Result<(), CliError> {
     let c1 = sc.plant.eta + sc.plant.rayleigh_beta;
     for (k, b) in sc.more.iter().enumerate() {

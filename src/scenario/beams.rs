@@ -254,11 +254,14 @@ pub(super) fn check_several(
         .chain(more.iter().map(|b| &b.params))
         .enumerate()
     {
-        if b.rayleigh_alpha != 0.0 {
+        if b.rayleigh_alpha != beam_1.rayleigh_alpha {
             v.push(
                 &format!("beam.{}.rayleigh_alpha", i + 1),
                 b.rayleigh_alpha,
-                "must be 0 with several beams: mass-proportional damping of several beams is not built yet",
+                &format!(
+                    "must equal beam 1's ({}): several beams take one mass-proportional damping",
+                    crate::short(beam_1.rayleigh_alpha)
+                ),
             );
         }
     }
