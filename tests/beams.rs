@@ -651,6 +651,49 @@ fn loop_refuses_beams_of_different_damping() {
     assert!(err.contains("`beam.2.eta` + rayleigh_beta = 0.01"), "{err}");
 }
 
+// What takes one beam only, as a user meets it: the sampled analysis and compare-modal with
+// beams of different Kelvin-Voigt times (their damping would not stay modal), and
+// `modes --spin` and `compare-models` with several beams, each refused by name with exit 2.
+#[test]
+fn the_one_beam_analyses_refuse_several_beams_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b2 = B::benchmark(3.0, 4);
+    b2.eta = 0.01;
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4), b2],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    );
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let sc = path.to_str().unwrap();
+    for (args, says) in [
+        (
+            vec!["modes", sc, "--sample-period", "0.02"],
+            "`beam.2.eta` + rayleigh_beta = 0.01",
+        ),
+        (
+            vec!["compare-modal", sc, "--modes", "2"],
+            "`beam.2.eta` + rayleigh_beta = 0.01",
+        ),
+        (
+            vec!["modes", sc, "--spin", "1"],
+            "`modes --spin` analyses the one-beam plant",
+        ),
+        (
+            vec!["compare-models", sc],
+            "`compare-models` analyses the one-beam plant",
+        ),
+    ] {
+        let out = common::slewlab(dir.path(), &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}
+
 // The exact characteristic roots of the two-beam hybrid PDE (`modes --exact`: each beam adds
 // two unknowns and two tip rows, and the T_i sum in the hub row), refined from a coarse
 // FE mesh (N = 16 + 10): the four slowest closed-loop pairs of spacecraft_two_arrays against
@@ -695,7 +738,10 @@ fn two_arrays_exact_roots_match_the_reference() {
             .min_by(|p, q| (**p - want).norm().total_cmp(&(**q - want).norm()))
             .unwrap();
         let rel = (got - want).norm() / want.norm();
-        assert!(rel < 1e-9, "pole {want}: exact root {got}, {rel:e} relative");
+        assert!(
+            rel < 1e-9,
+            "pole {want}: exact root {got}, {rel:e} relative"
+        );
     }
     // Clamped, the beams decouple: every root is one beam's alone.
     let mut alone = vec![];
@@ -738,7 +784,11 @@ fn the_half_hub_has_the_two_beam_exact_roots() {
     let more: Vec<_> = s2.more.iter().map(|b| b.params.clone()).collect();
     let twin = ExactModel::with_beams(&s2.plant, &more, Problem::ClosedLoop(law2));
     let sp1 = spectrum(&s1, 6, true, &mut |_, _, _| {}).unwrap();
-    let mut roots: Vec<_> = sp1.exact_poles.iter().map(|p| p.expect("converges")).collect();
+    let mut roots: Vec<_> = sp1
+        .exact_poles
+        .iter()
+        .map(|p| p.expect("converges"))
+        .collect();
     // The antisymmetric pairs: the clamped beam's damped roots.
     let clamped = ExactModel::new(&s1.plant, Problem::Clamped);
     let n1 = roots.len();
@@ -750,7 +800,10 @@ fn the_half_hub_has_the_two_beam_exact_roots() {
     for want in roots {
         let (got, _) = twin.refine(want).expect("converges");
         let rel = (got - want).norm() / want.norm();
-        assert!(rel < 1e-10, "{want}: refined on two beams to {got} ({rel:e})");
+        assert!(
+            rel < 1e-10,
+            "{want}: refined on two beams to {got} ({rel:e})"
+        );
     }
 }
 
@@ -843,7 +896,10 @@ fn twin_beams_sampled_have_the_half_hub_poles_and_their_own() {
             take((s * ts).exp(), "clamped pole");
         }
     }
-    assert!(unmatched.iter().all(|u| !u), "every twin pole accounted for");
+    assert!(
+        unmatched.iter().all(|u| !u),
+        "every twin pole accounted for"
+    );
 }
 
 // A sampled two-array run (Ts = 0.02 s, Radau, N = 16 + 10) decays at the analysis's rate,
@@ -893,7 +949,10 @@ fn the_twin_modal_model_is_the_half_hubs() {
     use slewlab::analysis::modal::{vehicle_modes_exact, vehicle_modes_exact_beams, ModalModel};
     use slewlab::analysis::modes::vehicle_modes;
     let (ir, c, k) = (0.25, 0.3, 0.55);
-    let two = [B::benchmark(0.0, 16), B::benchmark(std::f64::consts::PI, 16)];
+    let two = [
+        B::benchmark(0.0, 16),
+        B::benchmark(std::f64::consts::PI, 16),
+    ];
     let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
     let s2 = parse(&scenario(ir, &two, &gains(c, k), "radau", 3.0));
     let s1 = parse(&one_beam(
@@ -931,7 +990,10 @@ fn the_twin_modal_model_is_the_half_hubs() {
     for (s0, m0) in &t2.more_roots {
         let ds = common::max_diff(s0, &t2.root_shear);
         let dm = common::max_diff(m0, &t2.root_moment);
-        assert!(ds < 1e-6 * max_abs(s0) && dm < 1e-6 * max_abs(m0), "{ds:e} {dm:e}");
+        assert!(
+            ds < 1e-6 * max_abs(s0) && dm < 1e-6 * max_abs(m0),
+            "{ds:e} {dm:e}"
+        );
     }
 }
 
@@ -987,11 +1049,17 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
         for path in ["hub/torque", "lyapunov/M"] {
             let (a, b) = (twice(r1.signal(path)), r2.signal(path));
             let d = common::max_diff(&a, b);
-            assert!(d < 1e-11 * max_abs(&a), "{integrator}: {path} differs by {d:e}");
+            assert!(
+                d < 1e-11 * max_abs(&a),
+                "{integrator}: {path} differs by {d:e}"
+            );
         }
         let a = r1.signal("beam/root_shear");
         let d = common::max_diff(a, r2.signal("beam/2/root_shear"));
-        assert!(d < 1e-10 * max_abs(a), "{integrator}: beam 2's S0 differs by {d:e}");
+        assert!(
+            d < 1e-10 * max_abs(a),
+            "{integrator}: beam 2's S0 differs by {d:e}"
+        );
         let (tau, thdd) = (r2.signal("hub/torque"), r2.signal("hub/theta_ddot"));
         let t = |i: usize, n: usize| {
             0.1 * r2.signal(&format!("beam/{i}/root_shear"))[n]
@@ -1000,7 +1068,10 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
         let worst = (0..r2.len())
             .map(|n| (t(1, n) + t(2, n) - (tau[n] - ir * thdd[n])).abs())
             .fold(0.0, f64::max);
-        assert!(worst < 1e-13 * max_abs(tau), "{integrator}: balance {worst:e}");
+        assert!(
+            worst < 1e-13 * max_abs(tau),
+            "{integrator}: balance {worst:e}"
+        );
         assert_eq!(s2.violations, 0, "{integrator}");
         // The drag's dissipation 2 alpha T_beam is in the identity: exact under Newmark and
         // Gauss.
@@ -1044,7 +1115,13 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
     let p2 = closed_loop_poles(&s2.plant(), &s2.law.controller().law()).unwrap();
     let p1 = closed_loop_poles(&s1.plant(), &s1.law.controller().law()).unwrap();
     for want in p1.iter().filter(|p| p.norm() < 100.0) {
-        let near = p2.iter().map(|p| (p - want).norm()).fold(f64::INFINITY, f64::min);
-        assert!(near < 1e-9 * want.norm(), "{want}: nearest twin pole {near:e} away");
+        let near = p2
+            .iter()
+            .map(|p| (p - want).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            near < 1e-9 * want.norm(),
+            "{want}: nearest twin pole {near:e} away"
+        );
     }
 }

@@ -3,7 +3,7 @@
 //! each number of modes kept. With several beams, `M0` and `S0` are beam 1's, and each
 //! further beam's are compared too ([`Truncation::more_errors`]).
 
-use super::modal::{vehicle_modes_exact_beams, ModalModel, ModalTrace, VehicleMode};
+use super::modal::{check_damping, vehicle_modes_exact_beams, ModalModel, ModalTrace, VehicleMode};
 use super::modes::{vehicle_modes_by, Method};
 use super::AnalysisError;
 use crate::scenario::Scenario;
@@ -59,13 +59,15 @@ pub struct ModalComparison {
 /// Runs the FE reference of `sc` and the modal model with each of `counts` flexible modes
 /// (each from 1 to [`MAX_MODES`]).
 pub fn compare_modal(sc: &Scenario, counts: &[usize]) -> Result<ModalComparison, AnalysisError> {
+    let more: Vec<_> = sc.more.iter().map(|b| b.params.clone()).collect();
+    // Before the FE run, which may take a while.
+    check_damping(&sc.plant, &more).map_err(|e| AnalysisError::Input(e.to_string()))?;
     let mut sim = sc.simulation()?;
     let mut rec = Recorder::every(1);
     sim.run(&mut [&mut rec])?;
     let nmax = counts.iter().copied().max().unwrap_or(1);
     let fe_modes = vehicle_modes_by(&sc.plant(), Method::Auto, nmax + 1, &mut |_| {})?;
     let guesses: Vec<f64> = fe_modes.iter().map(|m| m.hz).collect();
-    let more: Vec<_> = sc.more.iter().map(|b| b.params.clone()).collect();
     let modes = vehicle_modes_exact_beams(&sc.plant, &more, &guesses, nmax)
         .map_err(|e| AnalysisError::Failed(e.to_string()))?;
     let mut truncations = Vec::new();

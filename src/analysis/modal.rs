@@ -255,9 +255,31 @@ fn several_beams_mode(model: &ExactModel, omega: f64) -> VehicleMode {
         theta: x[0],
         curvature: x[1],
         shear: x[2],
-        more: (1..beams.len()).map(|i| (x[1 + 2 * i], x[2 + 2 * i])).collect(),
+        more: (1..beams.len())
+            .map(|i| (x[1 + 2 * i], x[2 + 2 * i]))
+            .collect(),
         mass,
     }
+}
+
+/// Whether the damping of the hub of `p` with beam 1 (of `p`) and the beams `more` stays
+/// modal: stiffness-proportional only, with one Kelvin-Voigt time for all beams.
+pub fn check_damping(p: &PlantParams, more: &[PlantParams]) -> Result<(), ModalError> {
+    if p.rayleigh_alpha != 0.0 {
+        return Err(ModalError::RayleighAlpha(p.rayleigh_alpha));
+    }
+    let first = p.eta + p.rayleigh_beta;
+    for (k, b) in more.iter().enumerate() {
+        let value = b.eta + b.rayleigh_beta;
+        if value != first {
+            return Err(ModalError::Damping {
+                beam: k + 2,
+                value,
+                first,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A truncated modal model closed by a law.
@@ -296,20 +318,7 @@ impl ModalModel {
         more: &[PlantParams],
         modes: Vec<VehicleMode>,
     ) -> Result<Self, ModalError> {
-        if p.rayleigh_alpha != 0.0 {
-            return Err(ModalError::RayleighAlpha(p.rayleigh_alpha));
-        }
-        let first = p.eta + p.rayleigh_beta;
-        for (k, b) in more.iter().enumerate() {
-            let value = b.eta + b.rayleigh_beta;
-            if value != first || b.rayleigh_alpha != 0.0 {
-                return Err(ModalError::Damping {
-                    beam: k + 2,
-                    value,
-                    first,
-                });
-            }
-        }
+        check_damping(p, more)?;
         // The point force's beam (`more` holds it when not beam 1) and its shape there.
         let on = std::iter::once(p)
             .chain(more)

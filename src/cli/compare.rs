@@ -147,21 +147,26 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         )?;
     }
     for (k, e) in more_errors.iter().enumerate() {
-        for ((name, path, units), v) in [
-            ("M0", "root_moment", "N m"),
-            ("S0", "root_shear", "N"),
-        ]
-        .iter()
-        .zip(e)
+        for ((name, path, units), v) in [("M0", "root_moment", "N m"), ("S0", "root_shear", "N")]
+            .iter()
+            .zip(e)
         {
             let at = format!("beam/{}/{path}", k + 2);
             table.dataset(
                 &format!("errors/{name}_{}", k + 2),
                 v,
                 "1",
-                &format!("beam {}: max over time |modal - FE| / max |FE| ({units})", k + 2),
+                &format!(
+                    "beam {}: max over time |modal - FE| / max |FE| ({units})",
+                    k + 2
+                ),
             )?;
-            table.dataset(&format!("reference/{at}"), rec.signal(&at), units, "FE reference")?;
+            table.dataset(
+                &format!("reference/{at}"),
+                rec.signal(&at),
+                units,
+                "FE reference",
+            )?;
         }
     }
     table.dataset(

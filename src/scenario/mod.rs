@@ -506,13 +506,7 @@ impl Scenario {
             force,
         };
         let nonlinear = model.filter(|m| *m != PlantModel::Linear).map(|m| m.name());
-        beams::check_several(
-            &more,
-            &plant,
-            nonlinear,
-            ablation.any(),
-            &mut v,
-        );
+        beams::check_several(&more, &plant, nonlinear, ablation.any(), &mut v);
         beams::place_force(force, force_on, &mut plant, &mut more);
         if has_beams {
             beams::rename_beam_1(&mut v.problems[first_beam_problem..]);
