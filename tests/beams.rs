@@ -648,7 +648,10 @@ fn loop_refuses_beams_of_different_damping() {
     let out = common::slewlab(dir.path(), &["loop", path.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("`beam.2.eta` + rayleigh_beta = 0.01"), "{err}");
+    assert!(
+        err.contains("`beam.2.eta` + `beam.2.rayleigh_beta` = 0.01"),
+        "{err}"
+    );
 }
 
 // What takes one beam only, as a user meets it: the sampled analysis and compare-modal with
@@ -672,11 +675,11 @@ fn the_one_beam_analyses_refuse_several_beams_by_name() {
     for (args, says) in [
         (
             vec!["modes", sc, "--sample-period", "0.02"],
-            "`beam.2.eta` + rayleigh_beta = 0.01",
+            "`beam.2.eta` + `beam.2.rayleigh_beta` = 0.01",
         ),
         (
             vec!["compare-modal", sc, "--modes", "2"],
-            "`beam.2.eta` + rayleigh_beta = 0.01",
+            "`beam.2.eta` + `beam.2.rayleigh_beta` = 0.01",
         ),
         (
             vec!["modes", sc, "--spin", "1"],
@@ -697,9 +700,8 @@ fn the_one_beam_analyses_refuse_several_beams_by_name() {
 // The exact characteristic roots of the two-beam hybrid PDE (`modes --exact`: each beam adds
 // two unknowns and two tip rows, and the T_i sum in the hub row), refined from a coarse
 // FE mesh (N = 16 + 10): the four slowest closed-loop pairs of spacecraft_two_arrays against
-// the independent Ritz reference, to 1e-9 relative (measured 7e-11 at most; the reference's
-// own error is 9e-11). The cantilever roots are each beam's own, to 1e-9: `refine` stops at the
-// determinant's round-off floor, which rises with the mode (measured 3.1e-11 at the eighth).
+// the independent Ritz reference, to 1e-9 relative (measured 7.9e-11 at most; the reference's
+// own error is 9e-11).
 #[test]
 fn two_arrays_exact_roots_match_the_reference() {
     use slewlab::analysis::exact::{refine_hz, ExactModel, Problem};
@@ -743,21 +745,25 @@ fn two_arrays_exact_roots_match_the_reference() {
             "pole {want}: exact root {got}, {rel:e} relative"
         );
     }
-    // Clamped, the beams decouple: every root is one beam's alone.
-    let mut alone = vec![];
-    for p in std::iter::once(&sc.plant).chain(sc.more.iter().map(|b| &b.params)) {
-        let mut p = p.clone();
+    // Clamped, the beams decouple: the FE cantilever frequencies of the two-beam plant are
+    // the union of the beams' exact roots (each refined on its own beam), within the coarse
+    // mesh's error (measured 8.3e-7 at the first, 1.1e-3 at the eighth; order 4 in h).
+    let beam_2_first = {
+        let mut p = sc.more[0].params.clone();
         (p.eta, p.rayleigh_alpha, p.rayleigh_beta) = (0.0, 0.0, 0.0);
-        alone.push(ExactModel::new(&p, Problem::Clamped));
-    }
+        refine_hz(&ExactModel::new(&p, Problem::Clamped), sp.cantilever_hz[1]).unwrap()
+    };
+    assert_eq!(
+        sp.exact_cantilever_hz[1],
+        Some(beam_2_first),
+        "beam 2's first root second"
+    );
     for (fe, ex) in sp.cantilever_hz.iter().zip(&sp.exact_cantilever_hz) {
         let ex = ex.expect("converges");
-        let own = alone
-            .iter()
-            .filter_map(|m| refine_hz(m, *fe))
-            .map(|f| (f - ex).abs() / ex)
-            .fold(f64::INFINITY, f64::min);
-        assert!(own < 1e-9, "{ex} Hz is no beam's own root ({own:e})");
+        assert!(
+            (fe - ex).abs() < 2e-3 * ex,
+            "FE {fe} Hz against exact {ex} Hz"
+        );
     }
 }
 
@@ -842,12 +848,30 @@ fn the_two_beam_export_closes_at_the_modes_poles() {
             .fold(f64::INFINITY, f64::min);
         assert!(near / s.norm() < 1e-9, "{s}: {:.2e}", near / s.norm());
     }
-    // Beam 2's tip row reads its own tip: the stiffness alone, in a static state.
+    // Beam 2's tip row reads its own tip DOF, w at its last node, and nothing else.
     let tip2 = output_names(2)
         .iter()
         .position(|o| o.0 == "tip_deflection_2")
         .unwrap();
+    let tip_dof = plant.parts().nth(1).map(|b| b.offset + b.dofs - 2).unwrap();
+    let col = 1 + plant.compact(tip_dof).unwrap();
+    assert_eq!(ss.c[(tip2, col)], 1.0);
     assert_eq!(ss.c.row(tip2).iter().filter(|v| **v != 0.0).count(), 1);
+    // The export's one input is the torque: a point force on beam 2 is refused, as on beam 1.
+    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap()
+        + "[force]\nf = 0.1\nx_f = 0.3\nbeam = 2\n";
+    let sc = Scenario::parse(
+        &text,
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(8),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e = open_loop(&sc.plant()).unwrap_err().to_string();
+    assert!(e.contains("[force]"), "{e}");
 }
 
 // The sampled loop with several beams (`modes --sample-period`, `study sampling`): the FE
@@ -937,31 +961,20 @@ fn a_sampled_two_array_run_decays_at_the_analysis_rate() {
 }
 
 // The paper's truncated exact-modes model with several beams (`compare-modal`): each mode has
-// both beams' shapes, from the null vector of the two-beam characteristic matrix.
-// Twin beams: the vehicle modes alternate between antisymmetric (Theta = 0, hub-blind) and
-// symmetric ones, which are the half hub's; the twins' modal run with 2m modes is the half
-// hub's with m, theta equal and tau twice, and the beams' root forces alike. The tolerances
-// are the closed-form shapes' precision, which cancel terms of size e^(beta l) (see
-// `compare::MAX_MODES`; the twins' come from a null vector, the half hub's from a cross
-// product): 1e-11, 1e-10 and 1e-6 of the peaks (measured 6.7e-13, 2.0e-11 and 7.1e-8).
+// every beam's shape, from a null vector of the several-beam characteristic matrix.
+// n equal beams at 2 pi j / n: the vehicle modes come in groups of n - 1 hub-blind ones
+// (Theta = 0, a repeated frequency for n = 3, whose repeats take orthogonal null vectors) and
+// one symmetric, the 1/n hub's (one beam on I_r / n with c / n and k / n); the modal run with
+// n m modes is the 1/n hub's with m, theta equal, tau n times, the beams' root forces alike.
+// The tolerances are the closed-form shapes' precision, which cancel terms of size e^(beta l)
+// (see `compare::MAX_MODES`; these come from null vectors, the one beam's from a cross
+// product): 1e-11, 1e-10 and 1e-6 of the peaks (measured for twins 6.7e-13, 2.0e-11, 7.1e-8).
 #[test]
-fn the_twin_modal_model_is_the_half_hubs() {
+fn equal_beams_modal_model_is_the_shared_hubs() {
     use slewlab::analysis::modal::{vehicle_modes_exact, vehicle_modes_exact_beams, ModalModel};
     use slewlab::analysis::modes::vehicle_modes;
     let (ir, c, k) = (0.25, 0.3, 0.55);
-    let two = [
-        B::benchmark(0.0, 16),
-        B::benchmark(std::f64::consts::PI, 16),
-    ];
     let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
-    let s2 = parse(&scenario(ir, &two, &gains(c, k), "radau", 3.0));
-    let s1 = parse(&one_beam(
-        ir / 2.0,
-        &two[0],
-        &gains(c / 2.0, k / 2.0),
-        "radau",
-        3.0,
-    ));
     let hz = |sc: &Scenario| -> Vec<f64> {
         vehicle_modes(&sc.plant())
             .unwrap()
@@ -969,31 +982,56 @@ fn the_twin_modal_model_is_the_half_hubs() {
             .map(|m| m.hz)
             .collect()
     };
-    let more: Vec<_> = s2.more.iter().map(|b| b.params.clone()).collect();
-    let m2 = vehicle_modes_exact_beams(&s2.plant, &more, &hz(&s2), 8).unwrap();
-    let m1 = vehicle_modes_exact(&s1.plant, &hz(&s1), 4).unwrap();
-    for (i, m) in m2.iter().enumerate().skip(1) {
-        let blind = m.theta.abs() < 1e-9;
-        assert_eq!(blind, i % 2 == 1, "mode {i}: Theta = {:e}", m.theta);
-    }
-    let run = |model: &ModalModel, sc: &Scenario| {
-        let mut law = sc.law.controller();
-        model.run(law.as_mut(), sc.initial.theta, 0.0, 0.002, 1500, 1)
-    };
-    let t2 = run(&ModalModel::with_beams(&s2.plant, &more, m2).unwrap(), &s2);
-    let t1 = run(&ModalModel::new(&s1.plant, m1).unwrap(), &s1);
-    let th = common::max_diff(&t1.theta, &t2.theta);
-    assert!(th < 1e-11 * max_abs(&t1.theta), "theta differs by {th:e}");
-    let twice: Vec<f64> = t1.tau.iter().map(|x| 2.0 * x).collect();
-    let d = common::max_diff(&twice, &t2.tau);
-    assert!(d < 1e-10 * max_abs(&twice), "tau differs by {d:e}");
-    for (s0, m0) in &t2.more_roots {
-        let ds = common::max_diff(s0, &t2.root_shear);
-        let dm = common::max_diff(m0, &t2.root_moment);
+    for n in [2usize, 3] {
+        let beams: Vec<B> = (0..n)
+            .map(|j| B::benchmark(std::f64::consts::TAU * j as f64 / n as f64, 16))
+            .collect();
+        let nf = n as f64;
+        let sn = parse(&scenario(ir, &beams, &gains(c, k), "radau", 3.0));
+        let s1 = parse(&one_beam(
+            ir / nf,
+            &beams[0],
+            &gains(c / nf, k / nf),
+            "radau",
+            3.0,
+        ));
+        let more: Vec<_> = sn.more.iter().map(|b| b.params.clone()).collect();
+        let mn = vehicle_modes_exact_beams(&sn.plant, &more, &hz(&sn), 4 * n).unwrap();
+        let m1 = vehicle_modes_exact(&s1.plant, &hz(&s1), 4).unwrap();
+        for (i, m) in mn.iter().enumerate().skip(1) {
+            let blind = m.theta.abs() < 1e-9;
+            assert_eq!(
+                blind,
+                i % n != 0,
+                "{n} beams, mode {i}: Theta = {:e}",
+                m.theta
+            );
+        }
+        let run = |model: &ModalModel, sc: &Scenario| {
+            let mut law = sc.law.controller();
+            model.run(law.as_mut(), sc.initial.theta, 0.0, 0.002, 1500, 1)
+        };
+        let tn = run(&ModalModel::with_beams(&sn.plant, &more, mn).unwrap(), &sn);
+        let t1 = run(&ModalModel::new(&s1.plant, m1).unwrap(), &s1);
+        let th = common::max_diff(&t1.theta, &tn.theta);
         assert!(
-            ds < 1e-6 * max_abs(s0) && dm < 1e-6 * max_abs(m0),
-            "{ds:e} {dm:e}"
+            th < 1e-11 * max_abs(&t1.theta),
+            "{n} beams: theta differs by {th:e}"
         );
+        let times: Vec<f64> = t1.tau.iter().map(|x| nf * x).collect();
+        let d = common::max_diff(&times, &tn.tau);
+        assert!(
+            d < 1e-10 * max_abs(&times),
+            "{n} beams: tau differs by {d:e}"
+        );
+        for (s0, m0) in &tn.more_roots {
+            let ds = common::max_diff(s0, &tn.root_shear);
+            let dm = common::max_diff(m0, &tn.root_moment);
+            assert!(
+                ds < 1e-6 * max_abs(s0) && dm < 1e-6 * max_abs(m0),
+                "{n} beams: {ds:e} {dm:e}"
+            );
+        }
     }
 }
 
@@ -1002,7 +1040,7 @@ fn the_twin_modal_model_is_the_half_hubs() {
 // below 1e-6 rad at 8 (measured 4.9e-3, 1.8e-4, 5.9e-6, 6.6e-8 rad at 1, 2, 4, 8 modes). A wrong
 // shape or modal mass of either beam would stall it.
 #[test]
-fn a_few_two_beam_modes_reproduce_the_fe_response_without_the_loop() {
+fn a_few_two_beam_modes_reproduce_the_fe_response() {
     use slewlab::analysis::compare::compare_modal;
     let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml"))
         .unwrap()
@@ -1024,6 +1062,44 @@ fn a_few_two_beam_modes_reproduce_the_fe_response_without_the_loop() {
         assert!(w[1] < w[0], "theta errors must fall with modes: {e:?}");
     }
     assert!(e[3] < 1e-6, "8 modes: theta error {:e} rad", e[3]);
+    // Beam 2's root forces, from its own modal sums with its own EI and shapes, converge to
+    // the FE's too, more slowly as modal sums of shear do (measured M0_2 1.1, 7.4e-2, 1.4e-2,
+    // 5.3e-3 and S0_2 1.2, 0.30, 0.11, 6.5e-2 of their peaks).
+    for k in 0..2 {
+        let f: Vec<f64> = cmp
+            .truncations
+            .iter()
+            .map(|t| t.more_errors[0][k])
+            .collect();
+        for w in f.windows(2) {
+            assert!(w[1] < w[0], "beam 2's errors must fall with modes: {f:?}");
+        }
+        assert!(f[3] < 0.1 * f[0], "{f:?}");
+    }
+    // With the root-force loop (b = 21), T from the modal sums of both beams (each with its
+    // l0 and EI): the theta error still falls with the modes (measured 1.2e-1, 3.0e-2,
+    // 8.9e-3, 2.6e-3 rad at N = 32 + 20 over 10 s; one beam's at 4 modes is 2.2e-3).
+    let sc = Scenario::parse(
+        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
+        "t",
+        "t",
+        &Overrides {
+            elements: Some(32),
+            t_end: Some(10.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let cmp = compare_modal(&sc, &[1, 2, 4, 8]).unwrap();
+    let e: Vec<f64> = cmp.truncations.iter().map(|t| t.theta_abs).collect();
+    for w in e.windows(2) {
+        assert!(
+            w[1] < w[0],
+            "b = 21: theta errors must fall with modes: {e:?}"
+        );
+    }
+    // The loop through the modal sums keeps it far above the a = b model's (the paper's error).
+    assert!(e[3] < 1e-2 && e[3] > 1e-4, "b = 21, 8 modes: {e:?}");
 }
 
 // Mass-proportional (Rayleigh alpha) damping, one value for all beams: the half hub still

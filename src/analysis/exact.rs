@@ -237,6 +237,31 @@ fn tip_rows(p: &PlantParams, s: C) -> ([[C; 3]; 2], C) {
     (rows, mu)
 }
 
+/// Refines an undamped vehicle frequency (rad/s, free hub) from `w0`. A frequency that two
+/// or more equal beams share when clamped is one whose modes the hub does not see
+/// (`Theta = 0`): a multiple root of the vehicle determinant for three or more, where Newton
+/// crawls, so it is taken from the beams' own simple clamped roots (equal to 1e-12).
+pub fn refine_vehicle_omega(free: &ExactModel, w0: f64) -> Option<f64> {
+    if !free.more.is_empty() {
+        let roots: Vec<f64> = std::iter::once(&free.p)
+            .chain(&free.more)
+            .filter_map(|p| ExactModel::new(p, Problem::Clamped).refine(C::new(0.0, w0)))
+            .map(|(s, _)| s.im.abs())
+            .filter(|w| (w - w0).abs() <= 1e-3 * w0)
+            .collect();
+        let shared = roots.iter().enumerate().find_map(|(a, &x)| {
+            roots[a + 1..]
+                .iter()
+                .any(|&y| (x - y).abs() <= 1e-12 * x)
+                .then_some(x)
+        });
+        if shared.is_some() {
+            return shared;
+        }
+    }
+    free.refine(C::new(0.0, w0)).map(|(s, _)| s.im.abs())
+}
+
 /// Refines undamped frequencies (Hz) on the imaginary axis.
 pub fn refine_hz(model: &ExactModel, hz: f64) -> Option<f64> {
     let w = 2.0 * std::f64::consts::PI * hz;

@@ -85,13 +85,18 @@ pub struct LawBlocks {
 
 /// The open-loop state space of `plant`.
 pub fn open_loop(plant: &Plant) -> Result<StateSpace, AnalysisError> {
-    if plant.mesh.elements > MAX_ELEMENTS {
+    if plant.elements() > MAX_ELEMENTS {
         return Err(AnalysisError::Input(format!(
-            "`mesh.elements` (or `--elements`) = {}: the export is dense; at most {MAX_ELEMENTS} elements",
-            plant.mesh.elements
+            "{}: the export is dense; at most {MAX_ELEMENTS} elements{}",
+            plant.elements_setting(),
+            if plant.more.is_empty() {
+                ""
+            } else {
+                " over all beams"
+            }
         )));
     }
-    if plant.params.force.is_some() {
+    if plant.parts().any(|b| b.params.force.is_some()) {
         return Err(AnalysisError::Input(
             "[force]: the export has the torque as its one input; remove the point force".into(),
         ));

@@ -24,7 +24,7 @@
 //! every beam's, and `T` the beams' `l0_k S0_k - M0_k`. The damping stays modal when the
 //! beams share one Kelvin-Voigt time, which the model requires.
 
-use super::exact::{krylov, ExactModel, Problem};
+use super::exact::{krylov, refine_vehicle_omega, ExactModel, Problem};
 use crate::control::{Controller, LinearLaw};
 use crate::plant::PlantParams;
 use nalgebra::{Complex, DMatrix, DVector};
@@ -55,9 +55,13 @@ pub enum ModalError {
     )]
     RayleighAlpha(f64),
     #[error(
-        "`beam.{beam}.eta` + rayleigh_beta = {value}: the modal model of several beams keeps damping modal only with every beam's equal to beam 1's ({first})"
+        "`beam.{beam}.eta` + `beam.{beam}.rayleigh_beta` = {value}: the modal model of several beams keeps damping modal only with every beam's equal to beam 1's ({first})"
     )]
-    Damping { beam: usize, value: f64, first: f64 },
+    Damping {
+        beam: usize,
+        value: String,
+        first: String,
+    },
 }
 
 /// `Y`, `Y'` at `xi` of a mode with root values `(Theta, Y0'', Y0''')`, and `beta^4`.
@@ -151,13 +155,10 @@ pub fn vehicle_modes_exact_beams(
     }];
     for (i, &g) in guesses_hz.iter().take(n).enumerate() {
         let w0 = 2.0 * std::f64::consts::PI * g;
-        let (s, _) = model
-            .refine(Complex::new(0.0, w0))
-            .ok_or(ModalError::Root {
-                mode: i + 1,
-                guess_hz: g,
-            })?;
-        let omega = s.im.abs();
+        let omega = refine_vehicle_omega(&model, w0).ok_or(ModalError::Root {
+            mode: i + 1,
+            guess_hz: g,
+        })?;
         if (omega - w0).abs() > 1e-3 * w0 {
             return Err(ModalError::Root {
                 mode: i + 1,
@@ -165,7 +166,13 @@ pub fn vehicle_modes_exact_beams(
             });
         }
         if !more.is_empty() {
-            modes.push(several_beams_mode(&model, omega));
+            // Equal beams repeat a frequency (their hub-blind modes): each repeat takes the
+            // next singular vector of the null space, orthogonal to the ones before.
+            let repeat = modes
+                .iter()
+                .filter(|m| (m.omega - omega).abs() <= 1e-9 * omega)
+                .count();
+            modes.push(several_beams_mode(&model, omega, repeat));
             continue;
         }
         let m = model.matrix(Complex::new(0.0, omega));
@@ -218,16 +225,19 @@ pub fn vehicle_modes_exact_beams(
     Ok(modes)
 }
 
-/// A vehicle mode of several beams at its exact `omega`: the null vector of the (real, at
+/// A vehicle mode of several beams at its exact `omega`: a null vector of the (real, at
 /// `s = j omega`) characteristic matrix, the right singular vector of its smallest singular
-/// value, scaled to a unit tip deflection (hub frame) on the beam that moves most.
-fn several_beams_mode(model: &ExactModel, omega: f64) -> VehicleMode {
+/// value (of its `repeat + 1`-th smallest, for a frequency that equal beams repeat), scaled to
+/// a unit tip deflection (hub frame) on the beam that moves most. Equal beams have equal
+/// masses per shape, so singular vectors orthogonal in the root unknowns are modes orthogonal
+/// in the mass.
+fn several_beams_mode(model: &ExactModel, omega: f64, repeat: usize) -> VehicleMode {
     let m = model.matrix(Complex::new(0.0, omega)).map(|z| z.re);
     let svd = m.svd(false, true);
     let vt = svd.v_t.expect("asked for V^T");
-    let k = (0..svd.singular_values.len())
-        .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
-        .expect("a square matrix");
+    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+    order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
+    let k = order[repeat.min(order.len() - 1)];
     let x: Vec<f64> = vt.row(k).iter().copied().collect();
     let beams: Vec<&PlantParams> = std::iter::once(&model.p).chain(&model.more).collect();
     let b4 = |p: &PlantParams| p.rho_a * omega * omega / p.ei;
@@ -274,8 +284,8 @@ pub fn check_damping(p: &PlantParams, more: &[PlantParams]) -> Result<(), ModalE
         if value != first {
             return Err(ModalError::Damping {
                 beam: k + 2,
-                value,
-                first,
+                value: crate::short(value),
+                first: crate::short(first),
             });
         }
     }

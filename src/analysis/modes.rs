@@ -591,7 +591,7 @@ pub fn spectrum(
     exact: bool,
     progress: &mut dyn FnMut(Stage, usize, usize),
 ) -> Result<Spectrum, SolverError> {
-    use super::exact::{refine_hz, ExactModel, Problem};
+    use super::exact::{refine_hz, refine_vehicle_omega, ExactModel, Problem};
     use crate::sim::RootForces;
     let plant = sc.plant();
     let auto = Method::Auto;
@@ -630,17 +630,34 @@ pub fn spectrum(
             })
             .collect();
         let free = ExactModel::with_beams(&undamped, &more, Problem::FreeHub);
-        let clamped = ExactModel::with_beams(&undamped, &more, Problem::Clamped);
+        // Clamped, the beams decouple: each root is refined on its own beam's determinant,
+        // where it is simple (equal beams share theirs, a multiple root of the product).
+        let clamped: Vec<_> = std::iter::once(&undamped)
+            .chain(&more)
+            .map(|p| ExactModel::new(p, Problem::Clamped))
+            .collect();
         let closed = ExactModel::with_beams(&sc.plant, &damped, Problem::ClosedLoop(law.clone()));
         (
             modes
                 .iter()
                 .take(count)
-                .map(|m| refine_hz(&free, m.hz))
+                .map(|m| {
+                    let tau = std::f64::consts::TAU;
+                    if more.is_empty() {
+                        refine_hz(&free, m.hz)
+                    } else {
+                        refine_vehicle_omega(&free, tau * m.hz).map(|w| w / tau)
+                    }
+                })
                 .collect(),
             cant.iter()
                 .take(count)
-                .map(|&f| refine_hz(&clamped, f))
+                .map(|&f| {
+                    clamped
+                        .iter()
+                        .filter_map(|m| refine_hz(m, f))
+                        .min_by(|a, b| (a - f).abs().total_cmp(&(b - f).abs()))
+                })
                 .collect(),
             poles
                 .iter()

@@ -67,19 +67,20 @@ impl ModalPlant {
     pub fn new(plant: &Plant) -> Result<Self, AnalysisError> {
         if plant.params.rayleigh_alpha != 0.0 {
             return Err(AnalysisError::Input(format!(
-                "plant.rayleigh_alpha = {}: the sampled analysis needs stiffness-proportional damping (Kelvin-Voigt eta, rayleigh_beta), which stays modal; rayleigh_alpha acts on the beam and not the hub",
+                "{} = {}: the sampled analysis needs stiffness-proportional damping (Kelvin-Voigt eta, rayleigh_beta), which stays modal; rayleigh_alpha acts on the beam and not the hub",
+                if plant.more.is_empty() {
+                    "plant.rayleigh_alpha"
+                } else {
+                    "`beam.1.rayleigh_alpha`"
+                },
                 plant.params.rayleigh_alpha
             )));
         }
         if plant.elements() > MAX_ELEMENTS {
             return Err(AnalysisError::Input(format!(
-                "`mesh.elements` (or `--elements`) = {}: the sampled analysis is dense, O(N^3) a period; at most {MAX_ELEMENTS} elements{}",
-                plant.mesh.elements,
-                if plant.more.is_empty() {
-                    String::new()
-                } else {
-                    format!(" over all beams ({} here)", plant.elements())
-                }
+                "{}: the sampled analysis is dense, O(N^3) a period; at most {MAX_ELEMENTS} elements{}",
+                plant.elements_setting(),
+                if plant.more.is_empty() { "" } else { " over all beams" }
             )));
         }
         // Several beams stay modal only with one Kelvin-Voigt time: C = (eta + beta_R) K.
@@ -87,10 +88,10 @@ impl ModalPlant {
         for b in plant.parts().skip(1) {
             if b.damp_stiff() != bk {
                 return Err(AnalysisError::Input(format!(
-                    "`beam.{}.eta` + rayleigh_beta = {}: the sampled analysis with several beams needs every beam's eta + rayleigh_beta equal to beam 1's ({}), so that the damping stays modal",
-                    b.index + 1,
+                    "`beam.{k}.eta` + `beam.{k}.rayleigh_beta` = {}: the sampled analysis with several beams needs every beam's eta + rayleigh_beta equal to beam 1's ({}), so that the damping stays modal",
                     crate::short(b.damp_stiff()),
-                    crate::short(bk)
+                    crate::short(bk),
+                    k = b.index + 1,
                 )));
             }
         }

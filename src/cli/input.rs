@@ -105,7 +105,7 @@ pub(crate) fn one_beam_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
     }
     Err(CliError::Input(format!(
         "{}: `[[beam]]` = {} beams: {what} analyses the one-beam plant only, so far (issue 28); \
-         `run`, `modes` (`--exact` too), the studies of runs, `study decay`, `study montecarlo`, `loop` and `design` take several beams",
+         of the analyses only `modes --spin` and `compare-models` are so, every other takes several beams",
         sc.name,
         1 + sc.more.len()
     )))
@@ -121,11 +121,11 @@ pub(crate) fn beams_share_damping(sc: &Scenario, what: &str) -> Result<(), CliEr
         let c = b.params.eta + b.params.rayleigh_beta;
         if c != c1 {
             return Err(CliError::Input(format!(
-                "{}: `beam.{}.eta` + rayleigh_beta = {}: {what} with several beams needs every beam's eta + rayleigh_beta equal to beam 1's ({})",
+                "{}: `beam.{k}.eta` + `beam.{k}.rayleigh_beta` = {}: {what} with several beams needs every beam's eta + rayleigh_beta equal to beam 1's ({})",
                 sc.name,
-                k + 2,
                 crate::short(c),
-                crate::short(c1)
+                crate::short(c1),
+                k = k + 2,
             )));
         }
     }

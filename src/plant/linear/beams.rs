@@ -157,6 +157,23 @@ impl Plant {
         i < FIRST_FREE || (!self.more.is_empty() && self.clamped.contains(&i))
     }
 
+    /// The element counts as a setting names them: `` `mesh.elements` (or `--elements`) = N ``,
+    /// or with several beams each `beam.K.elements` and their total.
+    pub fn elements_setting(&self) -> String {
+        if self.more.is_empty() {
+            return format!("`mesh.elements` (or `--elements`) = {}", self.mesh.elements);
+        }
+        let each: Vec<String> = self
+            .parts()
+            .map(|b| format!("`beam.{}.elements` = {}", b.index + 1, b.mesh.elements))
+            .collect();
+        format!(
+            "{} (or `--elements`): {} in all",
+            each.join(", "),
+            self.elements()
+        )
+    }
+
     /// The clamped DOFs of the roots after beam 1's.
     pub fn inner_roots(&self) -> impl Iterator<Item = usize> + '_ {
         self.clamped[FIRST_FREE..].iter().copied()
