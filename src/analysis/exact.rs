@@ -238,28 +238,33 @@ fn tip_rows(p: &PlantParams, s: C) -> ([[C; 3]; 2], C) {
 }
 
 /// Refines an undamped vehicle frequency (rad/s, free hub) from `w0`. A frequency that two
-/// or more equal beams share when clamped is one whose modes the hub does not see
-/// (`Theta = 0`): a multiple root of the vehicle determinant for three or more, where Newton
-/// crawls, so it is taken from the beams' own simple clamped roots (equal to 1e-12).
+/// or more beams share when clamped is one whose modes the hub does not see (`Theta = 0`,
+/// `sum_i c_i T_i = 0`): a multiple root of the vehicle determinant for three or more equal
+/// beams, where Newton crawls or fails. Such a root is taken from the beams' own simple
+/// clamped roots (equal to 1e-12), unless Newton on the vehicle determinant finds another
+/// root from `w0` (high modes, where vehicle and clamped frequencies draw together).
 pub fn refine_vehicle_omega(free: &ExactModel, w0: f64) -> Option<f64> {
-    if !free.more.is_empty() {
-        let roots: Vec<f64> = std::iter::once(&free.p)
-            .chain(&free.more)
-            .filter_map(|p| ExactModel::new(p, Problem::Clamped).refine(C::new(0.0, w0)))
-            .map(|(s, _)| s.im.abs())
-            .filter(|w| (w - w0).abs() <= 1e-3 * w0)
-            .collect();
-        let shared = roots.iter().enumerate().find_map(|(a, &x)| {
-            roots[a + 1..]
-                .iter()
-                .any(|&y| (x - y).abs() <= 1e-12 * x)
-                .then_some(x)
-        });
-        if shared.is_some() {
-            return shared;
-        }
+    let full = free.refine(C::new(0.0, w0)).map(|(s, _)| s.im.abs());
+    if free.more.is_empty() {
+        return full;
     }
-    free.refine(C::new(0.0, w0)).map(|(s, _)| s.im.abs())
+    let roots: Vec<f64> = std::iter::once(&free.p)
+        .chain(&free.more)
+        .filter_map(|p| ExactModel::new(p, Problem::Clamped).refine(C::new(0.0, w0)))
+        .map(|(s, _)| s.im.abs())
+        .filter(|w| (w - w0).abs() <= 1e-3 * w0)
+        .collect();
+    let shared = roots.iter().enumerate().find_map(|(a, &x)| {
+        roots[a + 1..]
+            .iter()
+            .any(|&y| (x - y).abs() <= 1e-12 * x)
+            .then_some(x)
+    });
+    match (shared, full) {
+        (Some(c), Some(f)) if (f - c).abs() > 1e-6 * c => Some(f),
+        (Some(c), _) => Some(c),
+        (None, f) => f,
+    }
 }
 
 /// Refines undamped frequencies (Hz) on the imaginary axis.
