@@ -38,22 +38,6 @@ pub struct MoreBeam {
     pub grading: f64,
 }
 
-impl super::Scenario {
-    /// The element count for a summary: `N`, or with several beams
-    /// `total (N_1 + N_2 on beams 1-2)`.
-    pub fn elements_label(&self) -> String {
-        if self.more.is_empty() {
-            return self.elements.to_string();
-        }
-        let each: Vec<String> = std::iter::once(self.elements)
-            .chain(self.more.iter().map(|b| b.elements))
-            .map(|e| e.to_string())
-            .collect();
-        let total = self.elements + self.more.iter().map(|b| b.elements).sum::<usize>();
-        format!("{total} ({} on beams 1-{})", each.join(" + "), each.len())
-    }
-}
-
 /// The beam keys of `[plant]`, which `[[beam]]` takes over.
 const BEAM_KEYS: [&str; 5] = ["l0", "l", "EI", "rhoA", "eta"];
 
