@@ -48,6 +48,73 @@ fn scenario(ir: f64, beams: &[B], law: &str, integrator: &str, t_end: f64) -> St
     )
 }
 
+/// spacecraft_two_arrays' scenario file.
+fn two_arrays_text() -> String {
+    std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap()
+}
+
+/// spacecraft_two_arrays with `ov`.
+fn two_arrays(ov: Overrides) -> Scenario {
+    Scenario::parse(&two_arrays_text(), "t", "t", &ov).unwrap()
+}
+
+/// The four slowest closed-loop pairs of spacecraft_two_arrays by the independent reference
+/// (`data/reference/spacecraft_two_arrays.toml`).
+fn reference_poles() -> Vec<nalgebra::Complex<f64>> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/reference/spacecraft_two_arrays.toml"
+    ))
+    .unwrap();
+    let r: toml::Value = toml::from_str(&text).unwrap();
+    let col = |k: &str| -> Vec<f64> {
+        r["poles"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    };
+    let (re, im) = (col("re"), col("im"));
+    re.iter()
+        .zip(&im)
+        .map(|(a, b)| nalgebra::Complex::new(*a, *b))
+        .collect()
+}
+
+/// The one of `poles` nearest `want`.
+fn nearest(
+    poles: &[nalgebra::Complex<f64>],
+    want: nalgebra::Complex<f64>,
+) -> nalgebra::Complex<f64> {
+    *poles
+        .iter()
+        .min_by(|p, q| (**p - want).norm().total_cmp(&(**q - want).norm()))
+        .expect("poles")
+}
+
+/// Twin benchmark beams (8 elements each) at 0 and pi on a hub `ir` under Eq. 71 with `c`
+/// and `k`, and the half hub: one of them on `ir / 2` with `c / 2` and `k / 2` (a and b
+/// unchanged). Returns the two scenario texts.
+fn half_hub(ir: f64, c: f64, k: f64, integrator: &str, t_end: f64) -> (String, String) {
+    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
+    (
+        scenario(ir, &two, &gains(c, k), integrator, t_end),
+        one_beam(
+            ir / 2.0,
+            &two[0],
+            &gains(c / 2.0, k / 2.0),
+            integrator,
+            t_end,
+        ),
+    )
+}
+
+/// A scenario text parsed with no overrides.
+fn parse(text: &str) -> Scenario {
+    Scenario::parse(text, "t", "t", &Overrides::default()).unwrap()
+}
+
 fn run_text(text: &str) -> (RunSummary, Recorder) {
     let s = Scenario::parse(text, "test", "test", &Overrides::default()).expect("valid scenario");
     let mut sim = s.simulation().expect("set-up");
@@ -76,15 +143,9 @@ fn one_beam(ir: f64, b: &B, law: &str, integrator: &str, t_end: f64) -> String {
 fn two_identical_beams_are_one_beam_on_half_the_hub() {
     for integrator in ["newmark", "hht", "radau", "gauss"] {
         let (ir, c, k) = (0.25, 0.3, 0.55);
-        let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
-        let (s2, r2) = run_text(&scenario(ir, &two, &gains(c, k), integrator, 3.0));
-        let (s1, r1) = run_text(&one_beam(
-            ir / 2.0,
-            &two[0],
-            &gains(c / 2.0, k / 2.0),
-            integrator,
-            3.0,
-        ));
+        let (two, half) = half_hub(ir, c, k, integrator, 3.0);
+        let (s2, r2) = run_text(&two);
+        let (s1, r1) = run_text(&half);
         assert_eq!(r1.len(), r2.len());
         let th = common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"));
         assert!(th < 1e-12, "{integrator}: theta differs by {th:e}");
@@ -285,6 +346,19 @@ fn bad_beams_are_refused_with_their_keys() {
     for key in ["`beam.1.root_angle` = NaN", "`beam.2.EA` = 10000"] {
         assert!(e.contains(key), "{key} missing from:\n{e}");
     }
+    // A key no beam has is named by its entry, counted from 1.
+    let text = scenario(
+        0.25,
+        &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
+        &gains(0.3, 0.55),
+        "newmark",
+        1.0,
+    )
+    .replacen("root_angle = 3.0", "root_angle = 3.0\nEIx = 2.0", 1);
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`beam.2.EIx` = (set): is not a key here"), "{e}");
     // A beam's element count is not a number to draw.
     let text = scenario(
         0.25,
@@ -357,8 +431,7 @@ fn two_arrays_match_the_independent_reference() {
             .collect()
     };
     let own = r["self_difference"]["theta"].as_float().unwrap();
-    let (_, rec) =
-        run_text(&std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap());
+    let (_, rec) = run_text(&two_arrays_text());
     let every = 50; // the table's 0.05 s in steps of 1 ms
     let at = |path: &str| -> Vec<f64> { rec.signal(path).iter().step_by(every).copied().collect() };
     let t = col("t");
@@ -398,37 +471,12 @@ fn two_arrays_match_the_independent_reference() {
 // 8.8e-11 to 8.8e-8; the reference's own error is 9e-11).
 #[test]
 fn two_arrays_poles_match_the_independent_reference() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/data/reference/spacecraft_two_arrays.toml"
-    ))
-    .unwrap();
-    let r: toml::Value = toml::from_str(&text).unwrap();
-    let col = |k: &str| -> Vec<f64> {
-        r["poles"][k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_float().unwrap())
-            .collect()
-    };
-    let (re, im) = (col("re"), col("im"));
-    let sc = Scenario::parse(
-        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
-        "t",
-        "t",
-        &Overrides::default(),
-    )
-    .unwrap();
+    let sc = two_arrays(Overrides::default());
     let poles =
         slewlab::analysis::modes::closed_loop_poles(&sc.plant(), &sc.law.controller().law())
             .unwrap();
-    for (a, b) in re.iter().zip(&im) {
-        let want = nalgebra::Complex::new(*a, *b);
-        let got = poles
-            .iter()
-            .min_by(|p, q| (**p - want).norm().total_cmp(&(**q - want).norm()))
-            .unwrap();
+    for want in reference_poles() {
+        let got = nearest(&poles, want);
         let rel = (got - want).norm() / want.norm();
         assert!(
             rel < 1e-6,
@@ -519,7 +567,7 @@ fn a_tip_body_with_an_offset_has_its_closed_form_frequencies() {
 // a beam the file does not have is refused by name.
 #[test]
 fn uncertainty_reaches_a_beams_keys() {
-    let base = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap();
+    let base = two_arrays_text();
     let text = format!("{base}\n[uncertainty]\n\"beam.2.EI\" = {{ dist = \"normal\", mean = 0.02, std = 0.002 }}\n");
     let sc = Scenario::parse(&text, "t", "t", &Overrides::default()).unwrap();
     assert_eq!(sc.uncertainty[0].path(), "beam.2.EI");
@@ -580,16 +628,10 @@ fn equal_beams_in_antisymmetry_are_hub_blind() {
             }
         }
     }
-    let sc = Scenario::parse(
-        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
-        "t",
-        "t",
-        &Overrides {
-            elements: Some(16),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let sc = two_arrays(Overrides {
+        elements: Some(16),
+        ..Default::default()
+    });
     let poles = closed_loop_poles(&sc.plant(), &sc.law.controller().law()).unwrap();
     assert!(
         hub_blind(&sc.plant(), &poles).unwrap().iter().all(|&b| !b),
@@ -602,7 +644,7 @@ fn equal_beams_in_antisymmetry_are_hub_blind() {
 // N = 64 + 40 by `slewlab loop`).
 #[test]
 fn the_two_beam_loop_closes_at_the_modes_poles() {
-    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap();
+    let text = two_arrays_text();
     let sc = Scenario::parse(
         &text,
         "t",
@@ -706,39 +748,14 @@ fn the_one_beam_analyses_refuse_several_beams_by_name() {
 fn two_arrays_exact_roots_match_the_reference() {
     use slewlab::analysis::exact::{refine_hz, ExactModel, Problem};
     use slewlab::analysis::modes::spectrum;
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/data/reference/spacecraft_two_arrays.toml"
-    ))
-    .unwrap();
-    let r: toml::Value = toml::from_str(&text).unwrap();
-    let col = |k: &str| -> Vec<f64> {
-        r["poles"][k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_float().unwrap())
-            .collect()
-    };
-    let sc = Scenario::parse(
-        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
-        "t",
-        "t",
-        &Overrides {
-            elements: Some(16),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let sc = two_arrays(Overrides {
+        elements: Some(16),
+        ..Default::default()
+    });
     let sp = spectrum(&sc, 8, true, &mut |_, _, _| {}).unwrap();
-    for (a, b) in col("re").iter().zip(&col("im")) {
-        let want = nalgebra::Complex::new(*a, *b);
-        let got = sp
-            .exact_poles
-            .iter()
-            .flatten()
-            .min_by(|p, q| (**p - want).norm().total_cmp(&(**q - want).norm()))
-            .unwrap();
+    let exact: Vec<_> = sp.exact_poles.iter().flatten().copied().collect();
+    for want in reference_poles() {
+        let got = nearest(&exact, want);
         let rel = (got - want).norm() / want.norm();
         assert!(
             rel < 1e-9,
@@ -776,16 +793,9 @@ fn the_half_hub_has_the_two_beam_exact_roots() {
     use slewlab::analysis::exact::{ExactModel, Problem};
     use slewlab::analysis::modes::spectrum;
     let (ir, c, k) = (0.25, 0.3, 0.55);
-    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
-    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
-    let s2 = parse(&scenario(ir, &two, &gains(c, k), "newmark", 1.0));
-    let s1 = parse(&one_beam(
-        ir / 2.0,
-        &two[0],
-        &gains(c / 2.0, k / 2.0),
-        "newmark",
-        1.0,
-    ));
+    let (two, half) = half_hub(ir, c, k, "newmark", 1.0);
+    let s2 = parse(&two);
+    let s1 = parse(&half);
     let law2 = s2.law.controller().law();
     let more: Vec<_> = s2.more.iter().map(|b| b.params.clone()).collect();
     let twin = ExactModel::with_beams(&s2.plant, &more, Problem::ClosedLoop(law2));
@@ -821,16 +831,10 @@ fn the_half_hub_has_the_two_beam_exact_roots() {
 fn the_two_beam_export_closes_at_the_modes_poles() {
     use slewlab::analysis::export::{close, law_blocks, open_loop, output_names};
     use slewlab::analysis::modes::closed_loop_poles;
-    let sc = Scenario::parse(
-        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
-        "t",
-        "t",
-        &Overrides {
-            elements: Some(8),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let sc = two_arrays(Overrides {
+        elements: Some(8),
+        ..Default::default()
+    });
     let plant = sc.plant();
     let ss = open_loop(&plant).unwrap();
     assert_eq!(ss.c.nrows(), output_names(2).len());
@@ -858,8 +862,7 @@ fn the_two_beam_export_closes_at_the_modes_poles() {
     assert_eq!(ss.c[(tip2, col)], 1.0);
     assert_eq!(ss.c.row(tip2).iter().filter(|v| **v != 0.0).count(), 1);
     // The export's one input is the torque: a point force on beam 2 is refused, as on beam 1.
-    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap()
-        + "[force]\nf = 0.1\nx_f = 0.3\nbeam = 2\n";
+    let text = two_arrays_text() + "[force]\nf = 0.1\nx_f = 0.3\nbeam = 2\n";
     let sc = Scenario::parse(
         &text,
         "t",
@@ -884,16 +887,9 @@ fn twin_beams_sampled_have_the_half_hub_poles_and_their_own() {
     use slewlab::analysis::modes::cantilever_hz;
     use slewlab::analysis::sampled::sampled_loop;
     let (ir, c, k, ts) = (0.25, 0.3, 0.55, 0.02);
-    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
-    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
-    let s2 = parse(&scenario(ir, &two, &gains(c, k), "radau", 1.0));
-    let s1 = parse(&one_beam(
-        ir / 2.0,
-        &two[0],
-        &gains(c / 2.0, k / 2.0),
-        "radau",
-        1.0,
-    ));
+    let (two, half) = half_hub(ir, c, k, "radau", 1.0);
+    let s2 = parse(&two);
+    let s1 = parse(&half);
     let z2 = sampled_loop(&s2, ts).unwrap().poles;
     let z1 = sampled_loop(&s1, ts).unwrap().poles;
     let mut unmatched: Vec<bool> = vec![true; z2.len()];
@@ -912,7 +908,7 @@ fn twin_beams_sampled_have_the_half_hub_poles_and_their_own() {
         take(*z, "half-hub pole");
     }
     let one = s1.plant();
-    let cw = two[0].eta;
+    let cw = B::benchmark(0.0, 8).eta;
     for f in cantilever_hz(&one).unwrap() {
         let w2 = (std::f64::consts::TAU * f).powi(2);
         let disc = nalgebra::Complex::new(cw * cw * w2 * w2 - 4.0 * w2, 0.0).sqrt();
@@ -933,7 +929,7 @@ fn twin_beams_sampled_have_the_half_hub_poles_and_their_own() {
 fn a_sampled_two_array_run_decays_at_the_analysis_rate() {
     use slewlab::analysis::decay::log_slope;
     use slewlab::analysis::sampled::sampled_loop;
-    let text = std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap()
+    let text = two_arrays_text()
         + "\n[implementation]\nsample_period = 0.02\ndelay = 0.0\ndiscretization = \"zoh\"\n";
     let sc = Scenario::parse(
         &text,
@@ -974,7 +970,6 @@ fn equal_beams_modal_model_is_the_shared_hubs() {
     use slewlab::analysis::modal::{vehicle_modes_exact, vehicle_modes_exact_beams, ModalModel};
     use slewlab::analysis::modes::vehicle_modes;
     let (ir, c, k) = (0.25, 0.3, 0.55);
-    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
     let hz = |sc: &Scenario| -> Vec<f64> {
         vehicle_modes(&sc.plant())
             .unwrap()
@@ -1079,17 +1074,11 @@ fn a_few_two_beam_modes_reproduce_the_fe_response() {
     // With the root-force loop (b = 21), T from the modal sums of both beams (each with its
     // l0 and EI): the theta error still falls with the modes (measured 1.2e-1, 3.0e-2,
     // 8.9e-3, 2.6e-3 rad at N = 32 + 20 over 10 s; one beam's at 4 modes is 2.2e-3).
-    let sc = Scenario::parse(
-        &std::fs::read_to_string(common::scenario("spacecraft_two_arrays.toml")).unwrap(),
-        "t",
-        "t",
-        &Overrides {
-            elements: Some(32),
-            t_end: Some(10.0),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let sc = two_arrays(Overrides {
+        elements: Some(32),
+        t_end: Some(10.0),
+        ..Default::default()
+    });
     let cmp = compare_modal(&sc, &[1, 2, 4, 8]).unwrap();
     let e: Vec<f64> = cmp.truncations.iter().map(|t| t.theta_abs).collect();
     for w in e.windows(2) {
@@ -1110,15 +1099,9 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
     let drag = |t: String| t.replace("eta = 0.005\n", "eta = 0.005\nrayleigh_alpha = 0.05\n");
     for integrator in ["newmark", "hht", "radau", "gauss"] {
         let (ir, c, k) = (0.25, 0.3, 0.55);
-        let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
-        let (s2, r2) = run_text(&drag(scenario(ir, &two, &gains(c, k), integrator, 3.0)));
-        let (_, r1) = run_text(&drag(one_beam(
-            ir / 2.0,
-            &two[0],
-            &gains(c / 2.0, k / 2.0),
-            integrator,
-            3.0,
-        )));
+        let (two, half) = half_hub(ir, c, k, integrator, 3.0);
+        let (s2, r2) = run_text(&drag(two.clone()));
+        let (_, r1) = run_text(&drag(half));
         let th = common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"));
         assert!(th < 1e-12, "{integrator}: theta differs by {th:e}");
         let twice = |a: &[f64]| a.iter().map(|x| 2.0 * x).collect::<Vec<_>>();
@@ -1159,7 +1142,7 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
             );
         }
         // The drag is there: without it the hub moves otherwise.
-        let (_, r0) = run_text(&scenario(ir, &two, &gains(c, k), integrator, 3.0));
+        let (_, r0) = run_text(&two);
         let dd = common::max_diff(r0.signal("hub/theta"), r2.signal("hub/theta"));
         assert!(dd > 1e-4, "{integrator}: drag changes theta by {dd:e}");
     }
@@ -1178,16 +1161,9 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
     // The closed-loop poles (`modes`) of the twins with drag have the half hub's, to 1e-9.
     use slewlab::analysis::modes::closed_loop_poles;
     let (ir, c, k) = (0.25, 0.3, 0.55);
-    let two = [B::benchmark(0.0, 8), B::benchmark(std::f64::consts::PI, 8)];
-    let parse = |t: &str| Scenario::parse(t, "t", "t", &Overrides::default()).unwrap();
-    let s2 = parse(&drag(scenario(ir, &two, &gains(c, k), "radau", 1.0)));
-    let s1 = parse(&drag(one_beam(
-        ir / 2.0,
-        &two[0],
-        &gains(c / 2.0, k / 2.0),
-        "radau",
-        1.0,
-    )));
+    let (two, half) = half_hub(ir, c, k, "radau", 1.0);
+    let s2 = parse(&drag(two));
+    let s1 = parse(&drag(half));
     let p2 = closed_loop_poles(&s2.plant(), &s2.law.controller().law()).unwrap();
     let p1 = closed_loop_poles(&s1.plant(), &s1.law.controller().law()).unwrap();
     for want in p1.iter().filter(|p| p.norm() < 100.0) {

@@ -99,10 +99,9 @@ fn add_rigid_inertia(m: f64, p: &PlantParams) -> f64 {
         + p.tip_inertia
 }
 
-/// A beam's share of a mode's modal mass, `int rhoA Y^2 + m Y_c(L)^2 + J Y'(L)^2`, by
-/// composite Gauss-Legendre (40 panels, 5 points), and its tip deflection in the hub frame,
-/// `Y(L) - (l0 + l) Theta`.
-fn beam_mass(p: &PlantParams, b4: f64, v: [f64; 3]) -> (f64, f64) {
+/// `acc` plus a beam's share of a mode's modal mass, `int rhoA Y^2 + m Y_c(L)^2 + J Y'(L)^2`,
+/// by composite Gauss-Legendre (40 panels, 5 points).
+fn add_beam_mass(acc: f64, p: &PlantParams, b4: f64, v: [f64; 3]) -> f64 {
     let panels = 40;
     let h = p.l / panels as f64;
     let mut int = 0.0;
@@ -120,10 +119,12 @@ fn beam_mass(p: &PlantParams, b4: f64, v: [f64; 3]) -> (f64, f64) {
     } else {
         yl + p.tip_offset * y1l
     };
-    (
-        p.rho_a * int + p.tip_mass * yc * yc + p.tip_inertia * y1l * y1l,
-        yl - (p.l0 + p.l) * v[0],
-    )
+    acc + p.rho_a * int + p.tip_mass * yc * yc + p.tip_inertia * y1l * y1l
+}
+
+/// A beam's tip deflection in the hub frame, `w(L) = Y(L) - (l0 + l) Theta`.
+fn tip_w(p: &PlantParams, b4: f64, v: [f64; 3]) -> f64 {
+    shape(p, b4, v, p.l).0 - (p.l0 + p.l) * v[0]
 }
 
 /// [`vehicle_modes_exact`] of the hub of `p` carrying beam 1 (of `p`) and the beams `more`.
@@ -187,32 +188,12 @@ pub fn vehicle_modes_exact_beams(
             r0[0] * r1[1] - r0[1] * r1[0],
         ];
         let b4 = undamped.rho_a * omega * omega / undamped.ei;
-        // Normalize to a unit tip deflection in the hub frame, w(L) = Y(L) - (l0 + l) Theta.
-        let (yl, _) = shape(&undamped, b4, v, p.l);
-        let wl = yl - (p.l0 + p.l) * v[0];
+        // Normalize to a unit tip deflection in the hub frame.
+        let wl = tip_w(&undamped, b4, v);
         for x in v.iter_mut() {
             *x /= wl;
         }
-        // Modal mass by composite Gauss-Legendre (40 panels, 5 points).
-        let panels = 40;
-        let h = p.l / panels as f64;
-        let mut int = 0.0;
-        for k in 0..panels {
-            for (xg, wg) in GL5 {
-                let xi = h * (k as f64 + 0.5 * (xg + 1.0));
-                let (y, _) = shape(&undamped, b4, v, xi);
-                int += 0.5 * h * wg * y * y;
-            }
-        }
-        let (yl, y1l) = shape(&undamped, b4, v, p.l);
-        // The tip body's centre, tip_offset beyond the tip, moves with Y + e Y'.
-        let yc = if p.tip_offset == 0.0 {
-            yl
-        } else {
-            yl + p.tip_offset * y1l
-        };
-        let mass =
-            p.ir * v[0] * v[0] + p.rho_a * int + p.tip_mass * yc * yc + p.tip_inertia * y1l * y1l;
+        let mass = add_beam_mass(p.ir * v[0] * v[0], &undamped, b4, v);
         modes.push(VehicleMode {
             omega,
             theta: v[0],
@@ -242,24 +223,20 @@ fn several_beams_mode(model: &ExactModel, omega: f64, repeat: usize) -> VehicleM
     let beams: Vec<&PlantParams> = std::iter::once(&model.p).chain(&model.more).collect();
     let b4 = |p: &PlantParams| p.rho_a * omega * omega / p.ei;
     let v = |i: usize| [x[0], x[1 + 2 * i], x[2 + 2 * i]];
-    let tips: Vec<f64> = beams
+    let big = beams
         .iter()
         .enumerate()
-        .map(|(i, p)| beam_mass(p, b4(p), v(i)).1)
-        .collect();
-    let big = tips
-        .iter()
-        .copied()
+        .map(|(i, p)| tip_w(p, b4(p), v(i)))
         .max_by(|a, b| a.abs().total_cmp(&b.abs()))
         .expect("a beam");
     let x: Vec<f64> = x.iter().map(|c| c / big).collect();
     let v = |i: usize| [x[0], x[1 + 2 * i], x[2 + 2 * i]];
-    let mass = model.p.ir * x[0] * x[0]
-        + beams
-            .iter()
-            .enumerate()
-            .map(|(i, p)| beam_mass(p, b4(p), v(i)).0)
-            .sum::<f64>();
+    let mass = beams
+        .iter()
+        .enumerate()
+        .fold(model.p.ir * x[0] * x[0], |m, (i, p)| {
+            add_beam_mass(m, p, b4(p), v(i))
+        });
     VehicleMode {
         omega,
         theta: x[0],

@@ -64,7 +64,7 @@ pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), Cl
         Some(d) if d.is_finite() && d >= sc.config.dt => Some((d / sc.config.dt).round() as u64),
         Some(d) => {
             return Err(CliError::Input(format!(
-                "`--save-shapes` = {d}: must be a time step dt = {} s or longer",
+                "`--save-shapes` = {d}: must be a finite time step, dt = {} s or longer",
                 crate::short(sc.config.dt)
             )))
         }

@@ -312,20 +312,32 @@ pub(super) fn parse_spec(text: &str) -> Result<(ScenarioSpec, Vec<Problem>), Str
                     .find('\n')
                     .map_or(t.len(), |i| span.start + i);
                 let line = t[..start].matches('\n').count() + 1;
-                let table = t[..start]
+                let header = t[..start]
                     .lines()
                     .rev()
                     .map(str::trim)
                     .find(|l| l.starts_with('['))
-                    .map(|l| {
-                        l.split(']')
-                            .next()
-                            .unwrap_or("")
-                            .trim_start_matches('[')
-                            .trim()
-                    })
-                    .unwrap_or("")
-                    .to_string();
+                    .unwrap_or("");
+                let name_of = |l: &str| {
+                    l.split(']')
+                        .next()
+                        .unwrap_or("")
+                        .trim_start_matches('[')
+                        .trim()
+                        .to_string()
+                };
+                let name = name_of(header);
+                // An entry of an array of tables (`[[beam]]`) is named by its number, from 1.
+                let table = if header.starts_with("[[") {
+                    let k = t[..start]
+                        .lines()
+                        .map(str::trim)
+                        .filter(|l| l.starts_with("[[") && name_of(l) == name)
+                        .count();
+                    format!("{name}.{k}")
+                } else {
+                    name
+                };
                 let key = if table.is_empty() {
                     field
                 } else {

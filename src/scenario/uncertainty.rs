@@ -136,10 +136,16 @@ pub(super) fn parse(
                 continue;
             }
             (false, false) => {
+                let beams = doc
+                    .get("beam")
+                    .and_then(|b| b.as_array())
+                    .map_or(0, Vec::len);
                 v.push(
                     &format!("uncertainty.{name}"),
                     name.as_str(),
-                    "must name a number of [plant] or [law] (dotted for a law table), or of a [[beam]] entry as \"beam.K.KEY\" (K from 1)",
+                    &format!(
+                        "must name a number of [plant] or [law] (dotted for a law table), or of a [[beam]] entry as \"beam.K.KEY\" (K from 1 to the {beams} entries here)"
+                    ),
                 );
                 continue;
             }

@@ -221,9 +221,9 @@ impl Plant {
         kinetic + strain + load
     }
 
-    #[inline]
     /// `(S0, M0)` of beams 2, 3, ... into `out`, by consistent reaction recovery from their
     /// unweighted root rows at a time level (HHT's: [`Plant::more_root_forces_hht`]).
+    #[inline]
     pub fn more_root_forces(
         &self,
         theta_ddot: f64,
@@ -233,14 +233,7 @@ impl Plant {
         qd: &[f64],
         out: &mut [(f64, f64)],
     ) {
-        if self.more.is_empty() {
-            return;
-        }
-        for (b, o) in self.parts().skip(1).zip(out) {
-            let ri = self.root_internal_of(b, theta_dot, q, qd);
-            let rm = self.root_inertial_of(b.offset, theta_ddot, qdd);
-            *o = self.root_forces([rm[0] + ri[0], rm[1] + ri[1]]);
-        }
+        self.more_roots_weighted(theta_ddot, qdd, theta_dot, q, qd, None, out);
     }
 
     /// [`Plant::more_root_forces`] from HHT's weighted root rows, `M (r thetaddot + qddot) +
@@ -258,10 +251,29 @@ impl Plant {
         prev: &[f64],
         out: &mut [(f64, f64)],
     ) {
+        let hht = Some((s, alpha, prev));
+        self.more_roots_weighted(theta_ddot, qdd, theta_dot, q, qd, hht, out);
+    }
+
+    // The two above: the root rows unweighted, or with HHT's weights and history.
+    #[allow(clippy::too_many_arguments)]
+    fn more_roots_weighted(
+        &self,
+        theta_ddot: f64,
+        qdd: &[f64],
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        hht: Option<(f64, f64, &[f64])>,
+        out: &mut [(f64, f64)],
+    ) {
         for (b, o) in self.parts().skip(1).zip(out) {
             let ri = self.root_internal_of(b, theta_dot, q, qd);
             let rm = self.root_inertial_of(b.offset, theta_ddot, qdd);
-            let g = |i: usize| rm[i] + s * ri[i] - alpha * prev[b.offset + i];
+            let g = |i: usize| match hht {
+                None => rm[i] + ri[i],
+                Some((s, alpha, prev)) => rm[i] + s * ri[i] - alpha * prev[b.offset + i],
+            };
             *o = self.root_forces([g(0), g(1)]);
         }
     }
