@@ -104,7 +104,8 @@ pub struct CompareModelsArgs {
     /// The geometrically exact scenario (plant.model = "nonlinear"); the linear and the
     /// softening models run from it.
     pub scenario: PathBuf,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// End time in seconds (overrides time.t_end).
@@ -160,7 +161,8 @@ pub struct MonteCarloArgs {
     /// Seed of the samples' streams: sample i draws from stream i of this seed.
     #[arg(long)]
     pub seed: u64,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// Time step in seconds (overrides time.dt).
@@ -185,7 +187,8 @@ pub struct SamplingArgs {
     /// Sample periods in seconds (comma-separated), each a multiple of time.dt for its run.
     #[arg(long)]
     pub periods: String,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// End time of the runs in seconds (overrides time.t_end).
@@ -213,7 +216,8 @@ pub struct GainArgs {
     /// End time in seconds (overrides time.t_end).
     #[arg(long = "t-end")]
     pub t_end: Option<f64>,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// Output HDF5 file [default: slewlab-study-gains-NAME.h5].
@@ -234,7 +238,8 @@ pub struct LoopArgs {
     /// Frequencies on the grid (log-spaced) that bracket the crossovers.
     #[arg(long, default_value_t = 2000)]
     pub points: usize,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// Print the margins as JSON.
@@ -302,7 +307,8 @@ pub struct DesignArgs {
     /// stream i, as in `study montecarlo`.
     #[arg(long)]
     pub sample_seed: Option<u64>,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// The designed scenario [default: NAME.designed.toml]; its HDF5 history and PNG go
@@ -323,7 +329,8 @@ pub struct DecayArgs {
     /// Scenario files (TOML).
     #[arg(required = true)]
     pub scenarios: Vec<PathBuf>,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// End time in seconds (overrides time.t_end).
@@ -341,7 +348,8 @@ pub struct DecayArgs {
 pub struct StudyArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// Element counts (mesh study: a comma-separated list, e.g. 4,8,16,32; dt study: one).
+    /// Element counts (mesh study: a comma-separated list, e.g. 4,8,16,32; dt study: one); with
+    /// several beams beam 1's, the others scaled in proportion, so that all refine together.
     #[arg(long)]
     pub elements: Option<String>,
     /// Time steps in seconds (dt study: a comma-separated list, e.g. 0.004,0.002,0.001;
@@ -366,7 +374,8 @@ pub struct StudyArgs {
 pub struct ModesArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// How many frequencies and poles to print (and refine with --exact).
@@ -399,7 +408,8 @@ pub struct ModesArgs {
 /// Options shared by `run` and the default run.
 #[derive(Args, Debug, Default, Clone)]
 pub struct RunOptions {
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// Time step in seconds (overrides time.dt).
@@ -450,7 +460,8 @@ pub struct RunOptions {
 pub struct ExportArgs {
     /// Scenario file (TOML), linear model.
     pub scenario: PathBuf,
-    /// Number of beam elements (overrides mesh.elements).
+    /// Number of beam elements (overrides mesh.elements); with several beams beam 1's, the
+    /// others scaled in proportion.
     #[arg(long)]
     pub elements: Option<i64>,
     /// Output HDF5 file.
