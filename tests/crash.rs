@@ -346,3 +346,41 @@ fn a_new_run_clears_a_stale_checkpoint() {
     ));
     assert!(!dir.path().join("s.h5.checkpoint").exists());
 }
+
+/// A value changed on disk before the checkpoint, in a crashed file that still opens and
+/// reads well: the rows do not hash to what the checkpoint recorded, so `resume` keeps
+/// none of them (status rebuilt, rows lost) rather than finishing a file that claims
+/// `complete` with a wrong value in it.
+#[test]
+fn rows_changed_on_disk_are_not_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let (want, _) = reference(dir.path());
+    run_limited(dir.path(), "h.h5");
+    let partial = dir.path().join("h.h5.partial");
+    let mut bytes = std::fs::read(&partial).unwrap();
+    let theta = &want.iter().find(|(n, _)| n == "hub/theta").unwrap().1;
+    // A row of hub/theta whose bit pattern occurs once in the file: its stored value.
+    let at = (10..400)
+        .find_map(|row| {
+            let pat = theta[row].to_le_bytes();
+            let mut hits = bytes.windows(8).enumerate().filter(|(_, w)| *w == pat);
+            match (hits.next(), hits.next()) {
+                (Some((i, _)), None) => Some(i),
+                _ => None,
+            }
+        })
+        .expect("a row of hub/theta stored once");
+    bytes[at] ^= 0x01;
+    std::fs::write(&partial, &bytes).unwrap();
+    let r = slewlab(dir.path(), &["resume", "h.h5", "-q"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(
+        err.contains("not the run's") && err.contains("rebuilding"),
+        "{err}"
+    );
+    let path = dir.path().join("h.h5");
+    assert_eq!(status(&path), "rebuilt");
+    let f = hdf5::File::open(&path).unwrap();
+    assert!(f.attr("rows_lost").unwrap().read_scalar::<u64>().unwrap() > 0);
+}

@@ -36,6 +36,7 @@
 //! run ends, so a reader never sees a half-written file under the final name, and `status`
 //! reads `running` until the end.
 
+use super::salvage::RowHash;
 use crate::sim::{Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
@@ -82,6 +83,10 @@ pub struct Hdf5Writer {
     /// `--save-shapes`: a shape every this many steps, and its datasets once created.
     shapes_every: Option<u64>,
     shapes: Option<super::shapes::ShapeSets>,
+    /// The hash of each time series' rows so far (`datasets`, then `law_sets`, then
+    /// `states`), which each checkpoint records; a resumed file's start from `resumed_hashes`.
+    hashes: Vec<RowHash>,
+    resumed_hashes: Vec<(String, RowHash)>,
 }
 
 impl std::fmt::Debug for Hdf5Writer {
@@ -148,11 +153,28 @@ impl Hdf5Writer {
             reason,
         };
         if source != partial {
+            // Closed by the run itself (interrupted): continued in place.
             std::fs::rename(source, &partial)
                 .map_err(|e| fail(format!("renaming to {}: {e}", partial.display())))?;
+        } else {
+            // Crashed: what it holds goes to a new file (see `salvage`'s docs).
+            let mut tmp = partial.as_os_str().to_owned();
+            tmp.push(".salvage");
+            let tmp = PathBuf::from(tmp);
+            super::salvage::salvage(&partial, &tmp, side.map(|s| s.rows)).map_err(|e| {
+                let _ = std::fs::remove_file(&tmp);
+                fail(format!("copying what it holds: {}", hdf5_reason(&e)))
+            })?;
+            std::fs::rename(&tmp, &partial).map_err(|e| {
+                fail(format!(
+                    "renaming {} to {}: {e}",
+                    tmp.display(),
+                    partial.display()
+                ))
+            })?;
         }
         let file = hdf5::File::open_rw(&partial).map_err(|e| fail(hdf5_reason(&e)))?;
-        let read = || -> hdf5::Result<(Checkpoint, u64, u64, String)> {
+        let read = || -> hdf5::Result<(Checkpoint, u64, u64, String, Vec<(String, RowHash)>)> {
             let (cp, rows) = match side {
                 Some(sc) => (
                     Checkpoint {
@@ -163,14 +185,16 @@ impl Hdf5Writer {
                 ),
                 None => (
                     checkpoint_of(&file)?,
-                    file.group("checkpoint")?.attr("rows")?.read_scalar()?,
+                    super::salvage::checkpoint_rows(&file)?,
                 ),
             };
-            let held = file.dataset("time")?.size() as u64;
-            if held < rows {
-                return Err(hdf5::Error::from(format!(
-                    "the file holds {held} rows, fewer than the checkpoint's {rows}"
-                )));
+            let (combined, hashes) = super::salvage::rows_hash(&file, rows)?;
+            if let Some(want) = side.and_then(|s| s.rows_hash) {
+                if combined != want {
+                    return Err(hdf5::Error::from(format!(
+                        "its first {rows} rows are not the run's (their hash is {combined:016x}, the checkpoint's {want:016x})"
+                    )));
+                }
             }
             let every: u64 = file.attr("save_every")?.read_scalar()?;
             let text = file.attr("scenario")?.read_scalar::<VarLenUnicode>()?;
@@ -179,12 +203,13 @@ impl Hdf5Writer {
                 file.delete_attr("status_reason")?;
             }
             file.flush()?;
-            Ok((cp, rows, every, text.to_string()))
+            Ok((cp, rows, every, text.to_string(), hashes))
         };
-        let (cp, rows, every, text) = read().map_err(|e| fail(hdf5_reason(&e)))?;
+        let (cp, rows, every, text, hashes) = read().map_err(|e| fail(hdf5_reason(&e)))?;
         let mut w = Self::from_file(path, partial, file, &text, every);
         w.written = rows as usize;
         w.resumed = true;
+        w.resumed_hashes = hashes;
         Ok((w, cp))
     }
 
@@ -218,6 +243,8 @@ impl Hdf5Writer {
             rows_lost: 0,
             shapes_every: None,
             shapes: None,
+            hashes: Vec::new(),
+            resumed_hashes: Vec::new(),
         }
     }
 
@@ -248,7 +275,36 @@ impl Hdf5Writer {
             self.law_sets.push(ds);
             self.law_bufs.push(Vec::with_capacity(CHUNK));
         }
+        let sets = self
+            .datasets
+            .iter()
+            .chain(&self.law_sets)
+            .chain(&self.states);
+        self.hashes = sets
+            .map(|ds| {
+                let name = ds.name();
+                self.resumed_hashes
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, h)| *h)
+                    .ok_or_else(|| hdf5::Error::from(format!("{name} has no hash of its rows")))
+            })
+            .collect::<hdf5::Result<_>>()?;
         Ok(())
+    }
+
+    // The hash of every time series' rows so far, which a checkpoint records.
+    fn rows_hash(&self) -> u64 {
+        let sets = self
+            .datasets
+            .iter()
+            .chain(&self.law_sets)
+            .chain(&self.states);
+        super::salvage::combine(
+            sets.map(|ds| ds.name())
+                .zip(self.hashes.iter().copied())
+                .collect(),
+        )
     }
 
     // Every saved row goes to the file, then the checkpoint replaces the last one, so that
@@ -391,6 +447,8 @@ impl Hdf5Writer {
             self.law_sets.push(ds);
             self.law_bufs.push(Vec::with_capacity(CHUNK));
         }
+        let series = self.datasets.len() + self.law_sets.len() + usize::from(self.states.is_some());
+        self.hashes = vec![RowHash::default(); series];
         if let Some(every) = self.shapes_every {
             let (sets, attrs) = super::shapes::ShapeSets::create(&f, info, every)?;
             for (ds, units, description) in attrs {
@@ -434,6 +492,7 @@ impl Hdf5Writer {
         let named = |ds: &hdf5::Dataset, e: hdf5::Error| {
             hdf5::Error::from(format!("dataset {}: {}", ds.name(), hdf5_reason(&e)))
         };
+        let mut hashes = self.hashes.iter_mut();
         for (ds, buf) in self
             .datasets
             .iter()
@@ -443,6 +502,7 @@ impl Hdf5Writer {
             ds.resize(b)
                 .and_then(|_| ds.write_slice(&buf[..], a..b))
                 .map_err(|e| named(ds, e))?;
+            hashes.next().expect("a hash a series").push(buf);
             buf.clear();
         }
         if let Some(ds) = &self.states {
@@ -450,6 +510,10 @@ impl Hdf5Writer {
             ds.resize((b, self.n_states))
                 .and_then(|_| ds.write_slice(arr, (a..b, 0..self.n_states)))
                 .map_err(|e| named(ds, e))?;
+            hashes
+                .next()
+                .expect("a hash a series")
+                .push(&self.state_buf);
             self.state_buf.clear();
         }
         self.written = b;
@@ -624,6 +688,7 @@ impl Observer for Hdf5Writer {
             step: c.step,
             rows: self.written as u64,
             save_every: self.every,
+            rows_hash: Some(self.rows_hash()),
             scenario: self.scenario_text.clone(),
             run_options: self.run_options.clone(),
             values: c.values.clone(),

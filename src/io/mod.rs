@@ -4,6 +4,7 @@
 
 mod hdf5_writer;
 mod reader;
+mod salvage;
 pub mod shapes;
 pub mod shards;
 pub mod sidecar;

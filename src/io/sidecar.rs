@@ -6,8 +6,9 @@
 //! moment leaves either the old checkpoint or the new one, whole. The run's HDF5 file is
 //! flushed before, so the rows the checkpoint counts are on disk when it is.
 //!
-//! Format (little-endian): the line `slewlab checkpoint 1\n`; `step`, `rows`, `save_every`
-//! (u64); the scenario text and the run options (JSON), each as a u64 length and UTF-8
+//! Format (little-endian): the line `slewlab checkpoint 2\n`; `step`, `rows`, `save_every`,
+//! `rows_hash` (u64; the hash of the rows the checkpoint counts, [`super::salvage`]; version
+//! 1, read still, has none); the scenario text and the run options (JSON), each as a u64 length and UTF-8
 //! bytes; the number of named vectors (u64), then for each its name (length and bytes), its
 //! length (u64) and its values (f64); and last the FNV-1a 64-bit hash of everything before
 //! it. A file whose hash does not match is refused: one flipped byte is caught.
@@ -19,7 +20,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-const MAGIC: &[u8] = b"slewlab checkpoint 1\n";
+const MAGIC: &[u8] = b"slewlab checkpoint 2\n";
+/// Written before the rows' hash: read, with no hash.
+const MAGIC_1: &[u8] = b"slewlab checkpoint 1\n";
 
 /// A checkpoint with what is needed to rebuild the run's file from it.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +31,9 @@ pub struct Sidecar {
     /// Rows of the time series saved up to the checkpoint.
     pub rows: u64,
     pub save_every: u64,
+    /// The hash of the time series' first `rows` rows ([`super::salvage::rows_hash`]), by
+    /// which a resume knows the rows a crashed file still holds are the run's.
+    pub rows_hash: Option<u64>,
     pub scenario: String,
     pub run_options: String,
     pub values: Vec<(String, Vec<f64>)>,
@@ -60,6 +66,8 @@ impl Sidecar {
         for x in [self.step, self.rows, self.save_every] {
             b.extend_from_slice(&x.to_le_bytes());
         }
+        // A sidecar is always written with its hash; `None` only comes from version 1.
+        b.extend_from_slice(&self.rows_hash.unwrap_or(0).to_le_bytes());
         put_str(&mut b, &self.scenario);
         put_str(&mut b, &self.run_options);
         b.extend_from_slice(&(self.values.len() as u64).to_le_bytes());
@@ -76,7 +84,8 @@ impl Sidecar {
     }
 
     fn decode(b: &[u8]) -> Result<Self, String> {
-        if b.len() < MAGIC.len() + 8 || !b.starts_with(MAGIC) {
+        let version_1 = b.starts_with(MAGIC_1);
+        if b.len() < MAGIC.len() + 8 || !(b.starts_with(MAGIC) || version_1) {
             return Err("not a slewlab checkpoint".into());
         }
         let (body, tail) = b.split_at(b.len() - 8);
@@ -92,6 +101,11 @@ impl Sidecar {
             Ok(u64::from_le_bytes(s.try_into().expect("8 bytes")))
         };
         let (step, rows, save_every) = (u64_(&mut at)?, u64_(&mut at)?, u64_(&mut at)?);
+        let rows_hash = if version_1 {
+            None
+        } else {
+            Some(u64_(&mut at)?)
+        };
         let string = |at: &mut usize| -> Result<String, String> {
             let n = u64_(at)? as usize;
             let s = body.get(*at..*at + n).ok_or_else(short)?;
@@ -117,6 +131,7 @@ impl Sidecar {
             step,
             rows,
             save_every,
+            rows_hash,
             scenario,
             run_options,
             values,
@@ -170,6 +185,7 @@ mod tests {
             step: 1234,
             rows: 124,
             save_every: 10,
+            rows_hash: Some(0x0123_4567_89ab_cdef),
             scenario: "name = \"x\"\n".into(),
             run_options: "{}".into(),
             values: vec![
@@ -186,6 +202,26 @@ mod tests {
         assert_eq!(d, s);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&d.values[0].1), bits(&s.values[0].1));
+    }
+
+    #[test]
+    fn a_version_1_checkpoint_is_read_without_a_rows_hash() {
+        let v2 = sample().encode();
+        let head = MAGIC.len() + 24;
+        let mut v1 = Vec::from(MAGIC_1);
+        v1.extend_from_slice(&v2[MAGIC.len()..head]);
+        v1.extend_from_slice(&v2[head + 8..v2.len() - 8]);
+        let h = fnv1a(&v1);
+        v1.extend_from_slice(&h.to_le_bytes());
+        let d = Sidecar::decode(&v1).unwrap();
+        assert_eq!(d.rows_hash, None);
+        assert_eq!(
+            d,
+            Sidecar {
+                rows_hash: None,
+                ..sample()
+            }
+        );
     }
 
     #[test]
