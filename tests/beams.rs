@@ -236,24 +236,7 @@ fn undamped_free_beams_conserve_energy_and_angular_momentum() {
             integrator,
             6.0,
         ));
-        let start = r.signal("time").iter().position(|&t| t > 0.2).unwrap();
-        let e: Vec<f64> = r
-            .signal("lyapunov/H_hub")
-            .iter()
-            .zip(r.signal("lyapunov/H_beam"))
-            .map(|(a, b)| a + b)
-            .collect();
-        let h = r.signal("diagnostics/angular_momentum");
-        for (what, v) in [("energy", &e[start..]), ("angular momentum", &h[start..])] {
-            let (lo, hi) = v
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(l, u), &x| (l.min(x), u.max(x)));
-            assert!(
-                hi - lo < 1e-12 * hi.abs(),
-                "{integrator}: {what} drifts by {:e}",
-                (hi - lo) / hi.abs()
-            );
-        }
+        assert_conserved(&r, 1e-12, integrator);
     }
 }
 
@@ -282,6 +265,29 @@ fn a_negligible_beam_tends_to_the_one_beam_run() {
         (ratio / 100.0 - 1.0).abs() < 0.05,
         "{d1:e} / {d2:e} = {ratio}"
     );
+}
+
+/// Energy and angular momentum of a run constant after its pulse (t > 0.2 s), to `tol`
+/// relative.
+fn assert_conserved(r: &Recorder, tol: f64, what_run: &str) {
+    let start = r.signal("time").iter().position(|&t| t > 0.2).unwrap();
+    let e: Vec<f64> = r
+        .signal("lyapunov/H_hub")
+        .iter()
+        .zip(r.signal("lyapunov/H_beam"))
+        .map(|(a, b)| a + b)
+        .collect();
+    let h = r.signal("diagnostics/angular_momentum");
+    for (what, v) in [("energy", &e[start..]), ("angular momentum", &h[start..])] {
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, u), &x| (l.min(x), u.max(x)));
+        assert!(
+            hi - lo < tol * hi.abs(),
+            "{what_run}: {what} drifts by {:e}",
+            (hi - lo) / hi.abs()
+        );
+    }
 }
 
 impl Clone for B {
@@ -372,7 +378,7 @@ fn bad_beams_are_refused_with_their_keys() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("`uncertainty.beam.2.elements`"), "{e}");
-    // The nonlinear model does not carry several beams yet.
+    // The nonlinear model needs every beam's EA, and carries point tip masses only.
     let text = scenario(
         0.25,
         &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
@@ -380,14 +386,22 @@ fn bad_beams_are_refused_with_their_keys() {
         "newmark",
         1.0,
     )
-    .replace("Ir = 0.25\n", "Ir = 0.25\nmodel = \"nonlinear\"\n");
+    .replace("Ir = 0.25\n", "Ir = 0.25\nmodel = \"nonlinear\"\n")
+    .replacen(
+        "root_angle = 3.0",
+        "root_angle = 3.0\ntip_inertia = 0.01",
+        1,
+    );
     let e = Scenario::parse(&text, "t", "t", &Overrides::default())
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("`plant.model` = \"nonlinear\": several beams"),
-        "{e}"
-    );
+    for key in [
+        "`beam.1.EA` = (missing)",
+        "`beam.2.EA` = (missing)",
+        "`beam.2.tip_inertia` = 0.01: must be 0 with plant.model = \"nonlinear\"",
+    ] {
+        assert!(e.contains(key), "{key} missing from:\n{e}");
+    }
 }
 
 // A point force names its beam, and acts there: a force on beam 2 at its tip moves beam 2's
@@ -1176,4 +1190,167 @@ fn rayleigh_alpha_on_every_beam_keeps_the_half_hub() {
             "{want}: nearest twin pole {near:e} away"
         );
     }
+}
+
+/// `text` (a scenario of `scenario` or `one_beam`) under the geometrically exact model
+/// (`model` "nonlinear", with EA = 1e4 N on every beam, or "linear_softening").
+fn exact_model(text: &str, model: &str) -> String {
+    let ea = if model == "nonlinear" {
+        "EA = 10000.0\n"
+    } else {
+        ""
+    };
+    let plant_keys = if text.contains("[[beam]]") { "" } else { ea };
+    text.replacen(
+        "[plant]\n",
+        &format!("[plant]\nmodel = \"{model}\"\n{plant_keys}"),
+        1,
+    )
+    .replace("[[beam]]\n", &format!("[[beam]]\n{ea}"))
+    .replace("integrator = \"radau\"", "integrator = \"newmark\"")
+}
+
+// The geometrically exact models with two identical beams at 0 and pi are the one-beam
+// model on half the hub with half the gains, as the linear one is. Both runs solve the same
+// equations to Newton's tolerance (1e-14 of the step's motion) from different round-off.
+#[test]
+fn exact_twin_beams_are_one_beam_on_half_the_hub() {
+    for model in ["nonlinear", "linear_softening"] {
+        let (two, half) = half_hub(0.25, 0.3, 0.55, "newmark", 3.0);
+        let (s2, r2) = run_text(&exact_model(&two, model));
+        let (s1, r1) = run_text(&exact_model(&half, model));
+        let th = common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"));
+        assert!(th < 1e-11, "{model}: theta differs by {th:e}");
+        let twice = |a: &[f64]| a.iter().map(|x| 2.0 * x).collect::<Vec<_>>();
+        for path in ["hub/torque", "lyapunov/M"] {
+            let (a, b) = (twice(r1.signal(path)), r2.signal(path));
+            let d = common::max_diff(&a, b);
+            assert!(d < 1e-10 * max_abs(&a), "{model}: {path} differs by {d:e}");
+        }
+        let mut pairs = vec![
+            ("beam/root_shear", "root_shear"),
+            ("beam/root_moment", "root_moment"),
+            ("beam/tip_deflection", "tip_deflection"),
+            ("lyapunov/H_beam", "H_beam"),
+        ];
+        if model == "nonlinear" {
+            pairs.extend([
+                ("beam/tip_axial", "tip_axial"),
+                ("beam/root_axial_force", "root_axial_force"),
+            ]);
+        }
+        for i in 1..=2 {
+            for (one, name) in &pairs {
+                let path = format!("beam/{i}/{name}");
+                // beam 1's axial signals are the one-beam paths.
+                let path = if i == 1 && name.contains("axial") {
+                    one.to_string()
+                } else {
+                    path
+                };
+                let a = r1.signal(one);
+                let b: Vec<f64> = if *name == "H_beam" {
+                    r2.signal(&path).iter().map(|x| 2.0 * x).collect()
+                } else {
+                    r2.signal(&path).to_vec()
+                };
+                let a = if *name == "H_beam" {
+                    twice(a)
+                } else {
+                    a.to_vec()
+                };
+                let d = common::max_diff(&a, &b);
+                assert!(d < 1e-9 * max_abs(&a), "{model}: {path} differs by {d:e}");
+            }
+        }
+        assert_eq!((s1.violations, s2.violations), (0, 0), "{model}");
+        assert!(s2.max_identity_residual <= s2.tolerance, "{model}");
+    }
+}
+
+// Unequal exact beams: the hub balances T_1 + T_2 (mid-step values) to Newton's tolerance,
+// each beam's H_beam adds up to lyapunov/H_beam, and with no damping and no torque after a
+// pulse the discrete-gradient midpoint step conserves energy and angular momentum.
+#[test]
+fn exact_unequal_beams_balance_the_hub_and_conserve() {
+    let ir = 0.25;
+    let mut b1 = B::benchmark(0.0, 8);
+    let mut b2 = B::benchmark(2.0, 5);
+    (b2.l, b2.ei, b2.rho_a, b2.tip_mass) = (0.5, 0.01, 0.3, 0.02);
+    let (_, r) = run_text(&exact_model(
+        &scenario(
+            ir,
+            &[b1.clone(), b2.clone()],
+            &gains(0.3, 0.55),
+            "newmark",
+            3.0,
+        ),
+        "nonlinear",
+    ));
+    let (tau, thdd) = (r.signal("hub/torque"), r.signal("hub/theta_ddot"));
+    let t = |i: usize, k: usize| {
+        0.1 * r.signal(&format!("beam/{i}/root_shear"))[k]
+            - r.signal(&format!("beam/{i}/root_moment"))[k]
+    };
+    // Row 0 holds the instantaneous values, rows after it a step's mid-step ones.
+    let worst = (0..r.len())
+        .map(|k| (t(1, k) + t(2, k) - (tau[k] - ir * thdd[k])).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-9 * max_abs(tau),
+        "{worst:e} of {:e}",
+        max_abs(tau)
+    );
+    let hb = r.signal("lyapunov/H_beam");
+    let (h1, h2) = (r.signal("beam/1/H_beam"), r.signal("beam/2/H_beam"));
+    let d = (0..r.len())
+        .map(|k| (hb[k] - h1[k] - h2[k]).abs())
+        .fold(0.0, f64::max);
+    assert!(d < 1e-13 * max_abs(hb), "H_beam {d:e}");
+    assert!(max_abs(r.signal("beam/2/tip_axial")) > 0.0);
+
+    (b1.eta, b2.eta) = (0.0, 0.0);
+    let law =
+        "kind = \"open_loop\"\ntable = [[0.0, 0.2], [0.1, 0.2], [0.1000001, 0.0], [10.0, 0.0]]";
+    let (_, r) = run_text(&exact_model(
+        &scenario(ir, &[b1, b2], law, "newmark", 6.0),
+        "nonlinear",
+    ));
+    assert_conserved(&r, 1e-11, "midpoint");
+}
+
+// A negligible exact beam leaves the one-beam exact run, in proportion to its size.
+#[test]
+fn a_negligible_exact_beam_tends_to_the_one_beam_run() {
+    let b1 = B::benchmark(0.0, 8);
+    let (_, r1) = run_text(&exact_model(
+        &one_beam(0.25, &b1, &gains(0.3, 0.55), "newmark", 3.0),
+        "nonlinear",
+    ));
+    let diff = |eps: f64| {
+        let mut b2 = B::benchmark(1.0, 4);
+        (b2.ei, b2.rho_a) = (0.045 * eps, 0.2 * eps);
+        // Its axial stiffness goes with the rest, so that its axial modes stay where they are.
+        let text = exact_model(
+            &scenario(
+                0.25,
+                &[B::benchmark(0.0, 8), b2],
+                &gains(0.3, 0.55),
+                "newmark",
+                3.0,
+            ),
+            "nonlinear",
+        );
+        let at = text.rfind("EA = 10000.0").unwrap();
+        let text = format!("{}EA = {:?}{}", &text[..at], 1e4 * eps, &text[at + 12..]);
+        let (_, r2) = run_text(&text);
+        common::max_diff(r1.signal("hub/theta"), r2.signal("hub/theta"))
+    };
+    let (d1, d2) = (diff(1e-3), diff(1e-5));
+    assert!(d1 > 0.0 && d1 < 1e-3, "{d1:e}");
+    let ratio = d1 / d2;
+    assert!(
+        (ratio / 100.0 - 1.0).abs() < 0.05,
+        "{d1:e} / {d2:e} = {ratio}"
+    );
 }

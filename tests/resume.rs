@@ -155,15 +155,23 @@ fn a_resumed_sampled_run_repeats_the_uninterrupted_one() {
 /// beam's clamped root is refused.
 #[test]
 fn a_resumed_run_of_two_beams_repeats_the_uninterrupted_one() {
-    let text = std::fs::read_to_string(scenario("spacecraft_two_arrays.toml")).unwrap();
-    for integrator in ["newmark", "gauss", "radau"] {
+    let linear = std::fs::read_to_string(scenario("spacecraft_two_arrays.toml")).unwrap();
+    let exact = std::fs::read_to_string(scenario("spacecraft_two_arrays_nonlinear.toml")).unwrap();
+    // Beam 2's root `w` in the layout: two DOFs a node in the linear model, four in the
+    // geometrically exact one (`u, u', w, w'`).
+    for (text, integrator, root_w) in [
+        (&linear, "newmark", 2 * 9 + 2 + 1),
+        (&linear, "gauss", 2 * 9 + 2 + 1),
+        (&linear, "radau", 2 * 9 + 2 + 1),
+        (&exact, "newmark", 4 * 10 + 2),
+    ] {
         let ov = slewlab::scenario::Overrides {
             elements: Some(9),
             t_end: Some(0.6),
             integrator: Some(integrator.into()),
             ..Default::default()
         };
-        let sc = slewlab::scenario::Scenario::parse(&text, "t", "t", &ov).unwrap();
+        let sc = slewlab::scenario::Scenario::parse(text, "t", "t", &ov).unwrap();
         let sim = || {
             let mut s = sc.clone();
             s.config.checkpoint_every = 250;
@@ -190,16 +198,15 @@ fn a_resumed_run_of_two_beams_repeats_the_uninterrupted_one() {
             assert_eq!(bits(&a.0), bits(&b.0), "{integrator}: q");
         }
         // Beam 2's root moves in this checkpoint: refused by name.
-        let n1 = 2 * 9 + 2;
         let mut bad = checkpoint.clone();
         let q = bad.values.iter_mut().find(|(k, _)| k == "q").unwrap();
-        q.1[n1 + 1] = 1e-3;
+        q.1[root_w] = 1e-3;
         let err = sim()
             .resume(&mut [&mut Recorder::every(1)], &bad)
             .unwrap_err()
             .to_string();
         assert!(
-            err.contains(&format!("clamped DOF {}", n1 + 1)),
+            err.contains(&format!("clamped DOF {root_w}")),
             "{integrator}: {err}"
         );
     }

@@ -271,6 +271,26 @@ impl PlanarBeam {
         );
     }
 
+    /// `x^T M x` for the element masses `elem` of [`PlanarBeam::mass_mul_add`], element by
+    /// element, without forming `M x`.
+    pub fn mass_quad(&self, elem: &[[[f64; 4]; 4]], x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (e, me) in elem.iter().enumerate() {
+            let d = element_dofs(e);
+            for c in [0, 4] {
+                let xe = [x[d[c]], x[d[c + 1]], x[d[c + 2]], x[d[c + 3]]];
+                for i in 0..4 {
+                    s += xe[i]
+                        * (me[i][0] * xe[0]
+                            + me[i][1] * xe[1]
+                            + me[i][2] * xe[2]
+                            + me[i][3] * xe[3]);
+                }
+            }
+        }
+        s
+    }
+
     /// The consistent mass of `rho_a`, the same Hermite matrix on both components, with
     /// half-bandwidth 7.
     pub fn mass(&self, rho_a: f64) -> SymBand {

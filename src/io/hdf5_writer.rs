@@ -174,7 +174,9 @@ impl Hdf5Writer {
             })?;
         }
         let file = hdf5::File::open_rw(&partial).map_err(|e| fail(hdf5_reason(&e)))?;
-        let read = || -> hdf5::Result<(Checkpoint, u64, u64, String, Vec<(String, RowHash)>)> {
+        // The checkpoint, its rows, save_every, the scenario and the rows' hashes.
+        type Held = (Checkpoint, u64, u64, String, Vec<(String, RowHash)>);
+        let read = || -> hdf5::Result<Held> {
             let (cp, rows) = match side {
                 Some(sc) => (
                     Checkpoint {

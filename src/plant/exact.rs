@@ -26,6 +26,15 @@
 //! Kelvin-Voigt damping acts on the curvature rate with `eta` (plus `rayleigh_beta`) and
 //! on the stretch rate with `eta_axial`; `rayleigh_alpha` is a drag on the absolute
 //! velocity. A rotary tip inertia is refused: the model has no rotary inertia of sections.
+//!
+//! # Several beams (issue 28)
+//! Beams 2, 3, ... follow beam 1 in every vector, each in its own frame (x from the hub
+//! centre along the beam, w counterclockwise), as in the linear model. On a pinned hub a
+//! beam's root angle enters no equation: each beam is the one-beam model in its own
+//! rotating frame, and the beams meet only in the hub's `I_r thetadot' = tau - sum_i T_i`.
+//! Each root's clamped rows give its `T_i = (J r_m)^T g` over them, so `T`, summed over
+//! every constrained row, is the hub's load as for one beam. The passes go beam by beam
+//! over one layout; the mass is block diagonal, so the Newton matrix keeps its band.
 
 use super::mechanics::Mechanics;
 use super::params::{EndOfStep, PlantParams};
@@ -62,6 +71,50 @@ pub struct ExactPlant {
     pub constrained: Vec<usize>,
     /// `"nonlinear"` or `"linear_softening"`.
     pub name: &'static str,
+    /// Beams 2, 3, ... (none for the paper's plant).
+    pub more: Vec<ExactBeam>,
+    /// Every root's axial DOF `u_0`, whose absolute velocity the clamp holds at zero.
+    clamped_rate: Vec<usize>,
+    /// Each beam's share of the last strain pass (several beams only).
+    shares: crate::plant::parts::Shares,
+}
+
+/// A beam after the first, in its own frame, with where its DOFs and Gauss points start.
+#[derive(Debug, Clone)]
+pub struct ExactBeam {
+    /// Its parameters (`ir` unused).
+    pub params: PlantParams,
+    pub eta_axial: f64,
+    pub beam: PlanarBeam,
+    pub elem_mass: Vec<[[f64; 4]; 4]>,
+    pub root_angle: f64,
+    pub offset: usize,
+    pub points: usize,
+}
+
+/// One beam of the plant as the passes see it.
+#[derive(Clone, Copy)]
+pub struct ExactPart<'a> {
+    pub params: &'a PlantParams,
+    pub beam: &'a PlanarBeam,
+    pub elem_mass: &'a [[[f64; 4]; 4]],
+    /// The Kelvin-Voigt times `(eta_axial, eta + rayleigh_beta)`.
+    pub kv: [f64; 2],
+    /// Its first DOF and first Gauss point.
+    pub offset: usize,
+    pub points: usize,
+}
+
+impl ExactPart<'_> {
+    /// Its DOFs' range in the plant's vectors.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.offset..self.offset + self.beam.dofs()
+    }
+
+    /// Its Gauss points' range in the plant's invariants.
+    pub fn point_range(&self) -> std::ops::Range<usize> {
+        self.points..self.points + self.beam.points()
+    }
 }
 
 /// `out = J x`, the quarter turn of every node's `(u, u', w, w')`.
@@ -93,11 +146,29 @@ pub fn turned_from(k: usize) -> (usize, f64) {
 impl ExactPlant {
     /// Discretizes the plant on `mesh`. The caller has checked `tip_inertia == 0`.
     pub fn new(params: PlantParams, ea: f64, eta_axial: f64, mesh: Mesh) -> Self {
+        Self::with_beams(params, ea, eta_axial, mesh, Vec::new())
+    }
+
+    /// The plant with beams 2, 3, ... after beam 1, each `(params, EA, eta_axial, mesh,
+    /// root_angle)`: see the module docs. The caller has checked every `tip_inertia == 0`.
+    pub fn with_beams(
+        params: PlantParams,
+        ea: f64,
+        eta_axial: f64,
+        mesh: Mesh,
+        more: Vec<(PlantParams, f64, f64, Mesh, f64)>,
+    ) -> Self {
         let beam = PlanarBeam::new(mesh, ea, params.ei);
-        let n = beam.dofs();
-        let mut free = vec![1];
-        free.extend(4..n);
-        Self::build(params, eta_axial, beam, free, "nonlinear")
+        let more = more
+            .into_iter()
+            .map(|(p, ea, eta_a, m, angle)| {
+                let b = PlanarBeam::new(m, ea, p.ei);
+                (p, eta_a, b, angle)
+            })
+            .collect();
+        // Every node's DOFs but the root's u, w, w'.
+        let free = |n: usize| std::iter::once(1).chain(4..n).collect();
+        Self::build(params, eta_axial, beam, more, free, "nonlinear")
     }
 
     /// The classic linearization that keeps the centrifugal softening but not the
@@ -106,42 +177,97 @@ impl ExactPlant {
     /// `1/2 int rhoA [(w_t + x thetadot)^2 + thetadot^2 w^2]`, in the beam's and in the hub's
     /// equations (the `u` rows' reactions enter `T`).
     pub fn softening(params: PlantParams, mesh: Mesh) -> Self {
+        Self::softening_beams(params, mesh, Vec::new())
+    }
+
+    /// [`ExactPlant::softening`] with beams 2, 3, ..., each `(params, mesh, root_angle)`.
+    pub fn softening_beams(
+        params: PlantParams,
+        mesh: Mesh,
+        more: Vec<(PlantParams, Mesh, f64)>,
+    ) -> Self {
         let beam = PlanarBeam::linear(mesh, 0.0, params.ei);
-        let n = beam.dofs();
-        let free: Vec<usize> = (4..n).filter(|i| i % NODE_DOFS >= 2).collect();
-        Self::build(params, 0.0, beam, free, "linear_softening")
+        let more = more
+            .into_iter()
+            .map(|(p, m, angle)| {
+                let b = PlanarBeam::linear(m, 0.0, p.ei);
+                (p, 0.0, b, angle)
+            })
+            .collect();
+        let free = |n: usize| (4..n).filter(|i| i % NODE_DOFS >= 2).collect();
+        Self::build(params, 0.0, beam, more, free, "linear_softening")
     }
 
     fn build(
         params: PlantParams,
         eta_axial: f64,
         beam: PlanarBeam,
-        free: Vec<usize>,
+        more: Vec<(PlantParams, f64, PlanarBeam, f64)>,
+        free_of: impl Fn(usize) -> Vec<usize>,
         name: &'static str,
     ) -> Self {
-        let n = beam.dofs();
-        let constrained = (0..n).filter(|i| !free.contains(i)).collect();
-        let ea = beam.ea;
-        let elem_mass = (0..beam.mesh.elements)
-            .map(|e| slewlab_solvers::hermite::element_mass(params.rho_a, beam.mesh.h(e)))
+        let elem_mass_of = |p: &PlantParams, b: &PlanarBeam| -> Vec<[[f64; 4]; 4]> {
+            (0..b.mesh.elements)
+                .map(|e| slewlab_solvers::hermite::element_mass(p.rho_a, b.mesh.h(e)))
+                .collect()
+        };
+        let (mut offset, mut points) = (beam.dofs(), beam.points());
+        let more: Vec<ExactBeam> = more
+            .into_iter()
+            .map(|(p, eta_axial, b, root_angle)| {
+                let e = ExactBeam {
+                    elem_mass: elem_mass_of(&p, &b),
+                    params: p,
+                    eta_axial,
+                    root_angle,
+                    offset,
+                    points,
+                    beam: b,
+                };
+                offset += e.beam.dofs();
+                points += e.beam.points();
+                e
+            })
             .collect();
-        let mut mass = beam.mass(params.rho_a);
-        mass.add(n - 4, n - 4, params.tip_mass);
-        mass.add(n - 2, n - 2, params.tip_mass);
-        let mut rigid = vec![0.0; n];
-        for i in 0..beam.mesh.nodes() {
-            rigid[NODE_DOFS * i] = beam.mesh.node_x(i);
-            rigid[NODE_DOFS * i + 1] = 1.0;
-        }
+        let n = offset;
+        let ea = beam.ea;
+        let elem_mass = elem_mass_of(&params, &beam);
+        // One beam keeps its band as it was built; several fill one band, block by block.
+        let mut mass = if more.is_empty() {
+            beam.mass(params.rho_a)
+        } else {
+            SymBand::zeros(n, 7)
+        };
+        let (mut rigid, mut free, mut clamped_rate) = (vec![0.0; n], Vec::new(), Vec::new());
         let (mut load, mut load_u, mut load_moment) = (Vec::new(), Vec::new(), 0.0);
-        if let Some(pf) = params.force {
-            let (du, dw, nv) = beam.point_interpolation(pf.x_f);
-            for k in 0..4 {
-                load.push((dw[k], pf.f * nv[k]));
-                load_u.push((du[k], pf.f * nv[k]));
+        let parts = std::iter::once((&params, &beam, 0))
+            .chain(more.iter().map(|b| (&b.params, &b.beam, b.offset)));
+        for (p, b, o) in parts {
+            let nb = b.dofs();
+            if o > 0 || !more.is_empty() {
+                for (i, k, v) in b.mass(p.rho_a).upper_entries() {
+                    mass.add(o + i, o + k, v);
+                }
             }
-            load_moment = pf.f * pf.x_f;
+            mass.add(o + nb - 4, o + nb - 4, p.tip_mass);
+            mass.add(o + nb - 2, o + nb - 2, p.tip_mass);
+            for i in 0..b.mesh.nodes() {
+                rigid[o + NODE_DOFS * i] = b.mesh.node_x(i);
+                rigid[o + NODE_DOFS * i + 1] = 1.0;
+            }
+            free.extend(free_of(nb).into_iter().map(|i| o + i));
+            clamped_rate.push(o + CLAMPED[0]);
+            if let Some(pf) = p.force {
+                let (du, dw, nv) = b.point_interpolation(pf.x_f);
+                for k in 0..4 {
+                    load.push((o + dw[k], pf.f * nv[k]));
+                    load_u.push((o + du[k], pf.f * nv[k]));
+                }
+                load_moment += pf.f * pf.x_f;
+            }
         }
+        let constrained = (0..n).filter(|i| !free.contains(i)).collect();
+        let shares = crate::plant::parts::Shares::new(1 + more.len());
         Self {
             params,
             ea,
@@ -156,12 +282,98 @@ impl ExactPlant {
             free,
             constrained,
             name,
+            more,
+            clamped_rate,
+            shares,
         }
     }
 
-    /// Beam DOFs, four a node.
+    /// Every beam, beam 1 first.
+    pub fn parts(&self) -> impl Iterator<Item = ExactPart<'_>> {
+        let first = ExactPart {
+            params: &self.params,
+            beam: &self.beam,
+            elem_mass: &self.elem_mass,
+            kv: self.kelvin_voigt(),
+            offset: 0,
+            points: 0,
+        };
+        std::iter::once(first).chain(self.more.iter().map(|b| ExactPart {
+            params: &b.params,
+            beam: &b.beam,
+            elem_mass: &b.elem_mass,
+            kv: [b.eta_axial, b.params.eta + b.params.rayleigh_beta],
+            offset: b.offset,
+            points: b.points,
+        }))
+    }
+
+    /// How many beams the hub carries.
+    pub fn beam_count(&self) -> usize {
+        1 + self.more.len()
+    }
+
+    /// Beam DOFs, four a node, over every beam.
     pub fn dofs(&self) -> usize {
-        self.beam.dofs()
+        self.rigid.len()
+    }
+
+    /// Gauss points, over every beam.
+    pub fn points(&self) -> usize {
+        self.parts().map(|b| b.beam.points()).sum()
+    }
+
+    /// The invariants at every Gauss point of `q`, beam by beam.
+    pub fn invariants(&self, q: &[f64], out: &mut [Invariants]) {
+        for b in self.parts() {
+            b.beam.invariants(&q[b.range()], &mut out[b.point_range()]);
+        }
+    }
+
+    /// [`PlanarBeam::step_force`] over every beam, each with its Kelvin-Voigt times over
+    /// `dt`: returns `dt D`.
+    pub fn step_force(
+        &self,
+        q0: &[f64],
+        dq: &[f64],
+        inv0: &[Invariants],
+        inv1: &mut [Invariants],
+        dt: f64,
+        f: &mut [f64],
+    ) -> f64 {
+        let mut d = 0.0;
+        for b in self.parts() {
+            let (r, pr) = (b.range(), b.point_range());
+            d += b.beam.step_force(
+                &q0[r.clone()],
+                &dq[r.clone()],
+                &inv0[pr.clone()],
+                &mut inv1[pr],
+                [b.kv[0] / dt, b.kv[1] / dt],
+                &mut f[r],
+            );
+        }
+        d
+    }
+
+    /// [`PlanarBeam::tangent`] over every beam at `q`, each with the coefficients
+    /// `(1/2 + eta_axial/dt, 1/2 + eta_bending/dt, 1/2)` of its own Kelvin-Voigt times.
+    pub fn tangent(&self, q: &[f64], dt: f64, add: &mut dyn FnMut(usize, usize, f64)) {
+        for b in self.parts() {
+            let o = b.offset;
+            let c = [0.5 + b.kv[0] / dt, 0.5 + b.kv[1] / dt, 0.5];
+            b.beam
+                .tangent(&q[b.range()], c, &mut |i, j, v| add(o + i, o + j, v));
+        }
+    }
+
+    /// [`PlanarBeam::force`] over every beam, each with its Kelvin-Voigt times, at the
+    /// displacements `q` and their hub-frame rates `qt`: the internal force into `f`.
+    pub fn force(&self, q: &[f64], qt: &[f64], f: &mut [f64]) {
+        for b in self.parts() {
+            let r = b.range();
+            b.beam.force(&q[r.clone()], &qt[r.clone()], b.kv, &mut f[r]);
+        }
     }
 
     /// The Kelvin-Voigt times `(eta_axial, eta + rayleigh_beta)`.
@@ -180,13 +392,25 @@ impl ExactPlant {
         }
     }
 
-    /// `y += M x`, element by element (the tip mass included).
+    /// `y += M x`, element by element (the tip masses included).
     pub fn mass_mul_add(&self, x: &[f64], y: &mut [f64]) {
-        self.beam.mass_mul_add(&self.elem_mass, x, y);
-        let n = self.dofs();
-        let m = self.params.tip_mass;
-        y[n - 4] += m * x[n - 4];
-        y[n - 2] += m * x[n - 2];
+        for b in self.parts() {
+            let r = b.range();
+            b.beam
+                .mass_mul_add(b.elem_mass, &x[r.clone()], &mut y[r.clone()]);
+            let m = b.params.tip_mass;
+            y[r.end - 4] += m * x[r.end - 4];
+            y[r.end - 2] += m * x[r.end - 2];
+        }
+    }
+
+    /// Beam `k`'s (0-based) `1/2 V^T M V`, its tip mass included.
+    pub fn kinetic_of(&self, k: usize, v: &[f64]) -> f64 {
+        let b = self.parts().nth(k).expect("a beam of the plant");
+        let r = b.range();
+        let m = b.params.tip_mass;
+        0.5 * (b.beam.mass_quad(b.elem_mass, &v[r.clone()])
+            + m * (v[r.end - 4] * v[r.end - 4] + v[r.end - 2] * v[r.end - 2]))
     }
 
     /// `J (X + q)`.
@@ -208,9 +432,37 @@ impl ExactPlant {
         load.iter().map(|&(i, f)| f * q[i]).sum()
     }
 
-    /// Strain energy of the invariants.
+    /// Strain energy of the invariants, over every beam (each one's kept as its share).
     pub fn strain(&self, inv: &[Invariants]) -> f64 {
-        self.beam.energy(inv)
+        let mut w = 0.0;
+        for (k, b) in self.parts().enumerate() {
+            let e = b.beam.energy(&inv[b.point_range()]);
+            self.shares.set_strain(k, e);
+            w += e;
+        }
+        w
+    }
+
+    /// Beam `k`'s strain energy from the last [`ExactPlant::strain`] pass (several beams).
+    pub fn strain_of(&self, k: usize) -> f64 {
+        self.shares.get(k)[0]
+    }
+
+    /// Beam `k`'s (0-based) tip deflection `w(l0 + l)` and axial displacement `u(l0 + l)`,
+    /// in its own frame.
+    pub fn tip_of(&self, k: usize, q: &[f64]) -> (f64, f64) {
+        let end = self
+            .parts()
+            .nth(k)
+            .expect("a beam of the plant")
+            .range()
+            .end;
+        (q[end - 2], q[end - 4])
+    }
+
+    /// Beam `k`'s first DOF.
+    pub fn offset_of(&self, k: usize) -> usize {
+        self.parts().nth(k).expect("a beam of the plant").offset
     }
 
     /// `1/2 V^T M V`.
@@ -227,8 +479,8 @@ impl ExactPlant {
 
     /// The energies of a state from scratch (allocates: not for the step loop).
     pub fn energies(&self, q: &[f64], v: &[f64]) -> EndOfStep {
-        let mut inv = vec![Invariants::default(); self.beam.points()];
-        self.beam.invariants(q, &mut inv);
+        let mut inv = vec![Invariants::default(); self.points()];
+        self.invariants(q, &mut inv);
         EndOfStep {
             strain: self.strain(&inv),
             kinetic: self.kinetic(v),
@@ -245,15 +497,15 @@ impl ExactPlant {
         v
     }
 
-    /// The axial displacement of the tip, `u(l0 + l)` (m).
+    /// The axial displacement of beam 1's tip, `u(l0 + l)` (m).
     pub fn tip_axial(&self, q: &[f64]) -> f64 {
-        q[self.dofs() - 4]
+        q[self.beam.dofs() - 4]
     }
 }
 
 impl Mechanics for ExactPlant {
     fn elements(&self) -> usize {
-        self.beam.mesh.elements
+        self.parts().map(|b| b.beam.mesh.elements).sum()
     }
 
     fn dofs(&self) -> usize {
@@ -268,14 +520,16 @@ impl Mechanics for ExactPlant {
         // The root moves with the hub: only its axial velocity is zero (and under the
         // softening model, V_u = -thetadot w is not zero either).
         if self.name == "nonlinear" {
-            &CLAMPED[..1]
+            &self.clamped_rate
         } else {
             &[]
         }
     }
 
     fn node_positions(&self) -> Vec<f64> {
-        self.beam.mesh.node_positions()
+        self.parts()
+            .flat_map(|b| b.beam.mesh.node_positions())
+            .collect()
     }
 
     fn h_hub(&self, theta_dot: f64) -> f64 {
@@ -291,7 +545,35 @@ impl Mechanics for ExactPlant {
     }
 
     fn tip_deflection(&self, q: &[f64]) -> f64 {
-        q[self.dofs() - 2]
+        q[self.beam.dofs() - 2]
+    }
+
+    fn beam_count(&self) -> usize {
+        ExactPlant::beam_count(self)
+    }
+
+    fn tip_deflection_of(&self, k: usize, q: &[f64]) -> f64 {
+        self.tip_of(k, q).0
+    }
+
+    fn h_beam_of(&self, k: usize, theta: f64, _theta_dot: f64, q: &[f64], qd: &[f64]) -> f64 {
+        let b = self.parts().nth(k).expect("a beam of the plant");
+        let r = b.range();
+        let u = b.params.force.map_or(0.0, |pf| {
+            let on: f64 = self
+                .load
+                .iter()
+                .filter(|(i, _)| r.contains(i))
+                .map(|&(i, f)| f * q[i])
+                .sum();
+            -(on + pf.f * pf.x_f * theta)
+        });
+        let strain = if self.more.is_empty() {
+            self.energies(q, qd).strain
+        } else {
+            self.strain_of(k)
+        };
+        self.kinetic_of(k, qd) + strain + u
     }
 
     fn angular_momentum(

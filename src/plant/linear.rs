@@ -705,6 +705,18 @@ impl Mechanics for Plant {
         Plant::tip_deflection(self, q)
     }
 
+    fn beam_count(&self) -> usize {
+        Plant::beam_count(self)
+    }
+
+    fn tip_deflection_of(&self, k: usize, q: &[f64]) -> f64 {
+        Plant::tip_deflection_of(self, k, q)
+    }
+
+    fn h_beam_of(&self, k: usize, theta: f64, theta_dot: f64, q: &[f64], qd: &[f64]) -> f64 {
+        Plant::h_beam_of(self, k, theta, theta_dot, q, qd)
+    }
+
     fn angular_momentum(
         &self,
         theta_dot: f64,

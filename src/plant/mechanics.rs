@@ -28,6 +28,14 @@ pub trait Mechanics {
     fn load_potential(&self, theta: f64, q: &[f64]) -> f64;
     /// The tip's deflection in the hub frame (m).
     fn tip_deflection(&self, q: &[f64]) -> f64;
+    /// How many beams the hub carries.
+    fn beam_count(&self) -> usize;
+    /// Beam `k`'s (0-based) tip deflection, in its own frame.
+    fn tip_deflection_of(&self, k: usize, q: &[f64]) -> f64;
+    /// Beam `k`'s `H_beam` (kinetic, strain and point-force energy). With several beams its
+    /// strain energy is the share of the plant's last energy pass, which must be of this
+    /// state.
+    fn h_beam_of(&self, k: usize, theta: f64, theta_dot: f64, q: &[f64], qd: &[f64]) -> f64;
     /// The angular momentum about O; `end`, when given, holds the state's energies from
     /// [`Mechanics::state_energies`] or a stepper's own passes, which spares a pass.
     fn angular_momentum(

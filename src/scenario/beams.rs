@@ -36,6 +36,9 @@ pub struct MoreBeam {
     pub root_angle: f64,
     pub elements: usize,
     pub grading: f64,
+    /// Its axial stiffness and Kelvin-Voigt time of the stretch (the nonlinear model's).
+    pub ea: Option<f64>,
+    pub eta_axial: f64,
 }
 
 /// The beam keys of `[plant]`, which `[[beam]]` takes over.
@@ -159,12 +162,11 @@ pub(super) fn parse_more(
             v.non_negative(&k("tip_mass"), b.tip_mass);
             v.non_negative(&k("tip_inertia"), b.tip_inertia);
             v.non_negative(&k("tip_offset"), b.tip_offset);
-            // Several beams run with the linear model only (see `check_several`).
-            for (key, x) in [("EA", b.ea), ("eta_axial", b.eta_axial)] {
-                if let Some(x) = x {
-                    v.push(&k(key), x, "applies only with plant.model = \"nonlinear\", which does not carry several beams yet");
-                }
+            // Whether the model takes them is `check_several`'s.
+            if let Some(x) = b.ea {
+                v.positive(&k("EA"), x);
             }
+            v.non_negative(&k("eta_axial"), b.eta_axial.unwrap_or(0.0));
             if !(b.grading > 0.0 && b.grading <= 1.0) {
                 v.push(
                     &k("grading"),
@@ -202,6 +204,8 @@ pub(super) fn parse_more(
                 root_angle: b.root_angle,
                 elements: n.max(1) as usize,
                 grading: b.grading,
+                ea: b.ea,
+                eta_axial: b.eta_axial.unwrap_or(0.0),
             }
         })
         .collect()
@@ -220,12 +224,44 @@ pub(super) fn check_several(
     if more.is_empty() {
         return;
     }
-    if let Some(m) = model {
-        v.push(
-            "plant.model",
-            format!("\"{m}\""),
-            "several beams run with the linear model only, so far (issue 28)",
-        );
+    for (i, b) in more.iter().enumerate() {
+        let k = |key: &str| format!("beam.{}.{key}", i + 2);
+        match model {
+            Some("nonlinear") => {
+                if b.ea.is_none() {
+                    v.push(
+                        &k("EA"),
+                        "(missing)",
+                        "the nonlinear model needs each beam's axial stiffness EA (N) > 0",
+                    );
+                }
+            }
+            _ => {
+                let what = model.map_or("linear".to_string(), |m| format!("\"{m}\""));
+                if let Some(x) = b.ea {
+                    v.push(
+                        &k("EA"),
+                        x,
+                        &format!("applies only with plant.model = \"nonlinear\", not {what}"),
+                    );
+                }
+                if b.eta_axial != 0.0 {
+                    v.push(
+                        &k("eta_axial"),
+                        b.eta_axial,
+                        &format!("applies only with plant.model = \"nonlinear\", not {what}"),
+                    );
+                }
+            }
+        }
+        if let Some(m) = model {
+            if b.params.tip_inertia != 0.0 {
+                v.push(&k("tip_inertia"), b.params.tip_inertia, &format!("must be 0 with plant.model = \"{m}\": the model carries a point tip mass only"));
+            }
+            if b.params.tip_offset != 0.0 {
+                v.push(&k("tip_offset"), b.params.tip_offset, &format!("must be 0 with plant.model = \"{m}\": the model carries a point tip mass only"));
+            }
+        }
     }
     if ablation {
         v.push(

@@ -574,17 +574,28 @@ impl Scenario {
 
     /// The plant on the scenario's (possibly graded) mesh.
     pub fn plant(&self) -> Plant {
-        let mesh = Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading);
         let more = self
-            .more
-            .iter()
-            .map(|b| {
-                let p = &b.params;
-                let m = Mesh::graded(p.l0, p.l, b.elements, b.grading);
-                (p.clone(), m, b.root_angle)
-            })
-            .collect();
-        Plant::with_beams(self.plant.clone(), mesh, self.root_angle, more)
+            .more_meshes()
+            .map(|(b, m)| (b.params.clone(), m, b.root_angle));
+        Plant::with_beams(
+            self.plant.clone(),
+            self.mesh(),
+            self.root_angle,
+            more.collect(),
+        )
+    }
+
+    /// Beam 1's (possibly graded) mesh.
+    fn mesh(&self) -> Mesh {
+        Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading)
+    }
+
+    /// Beams 2, 3, ... with their meshes.
+    fn more_meshes(&self) -> impl Iterator<Item = (&MoreBeam, Mesh)> {
+        self.more.iter().map(|b| {
+            let p = &b.params;
+            (b, Mesh::graded(p.l0, p.l, b.elements, b.grading))
+        })
     }
 
     /// The geometrically exact plant on the scenario's mesh, when the scenario asks for it.
@@ -592,12 +603,29 @@ impl Scenario {
         match self.model {
             PlantModel::Linear => None,
             PlantModel::Nonlinear { ea, eta_axial } => {
-                let mesh = Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading);
-                Some(ExactPlant::new(self.plant.clone(), ea, eta_axial, mesh))
+                let more = self.more_meshes().map(|(b, m)| {
+                    let ea =
+                        b.ea.expect("validated: every beam has EA under the nonlinear model");
+                    (b.params.clone(), ea, b.eta_axial, m, b.root_angle)
+                });
+                let p = self.plant.clone();
+                Some(ExactPlant::with_beams(
+                    p,
+                    ea,
+                    eta_axial,
+                    self.mesh(),
+                    more.collect(),
+                ))
             }
             PlantModel::Softening => {
-                let mesh = Mesh::graded(self.plant.l0, self.plant.l, self.elements, self.grading);
-                Some(ExactPlant::softening(self.plant.clone(), mesh))
+                let more = self
+                    .more_meshes()
+                    .map(|(b, m)| (b.params.clone(), m, b.root_angle));
+                Some(ExactPlant::softening_beams(
+                    self.plant.clone(),
+                    self.mesh(),
+                    more.collect(),
+                ))
             }
         }
     }

@@ -4,7 +4,7 @@
 //! beams are beam 1's.
 
 use super::stepper::State;
-use crate::plant::Plant;
+use crate::plant::Mechanics;
 
 /// Most beams a hub carries: the recorded paths are static.
 pub const MAX_BEAMS: usize = 8;
@@ -41,8 +41,8 @@ pub const BEAM_SIGNALS: [[(&str, &str, &str); 4]; MAX_BEAMS] =
     beam_signals!(1, 2, 3, 4, 5, 6, 7, 8);
 
 /// The signals recorded per beam: none for one beam.
-pub fn signals(p: &Plant) -> Vec<(&'static str, &'static str, &'static str)> {
-    if p.more.is_empty() {
+pub fn signals(p: &dyn Mechanics) -> Vec<(&'static str, &'static str, &'static str)> {
+    if p.beam_count() == 1 {
         return Vec::new();
     }
     BEAM_SIGNALS[..p.beam_count()]
@@ -55,8 +55,8 @@ pub fn signals(p: &Plant) -> Vec<(&'static str, &'static str, &'static str)> {
 /// Their values at the state `st`, in the order of [`signals`]: four per beam. `fresh`
 /// says the plant's last energy pass was of this state (a step's own); otherwise one is
 /// made here, since each beam's `H_beam` comes from that pass's shares.
-pub fn values(p: &Plant, st: &State, fresh: bool, out: &mut [f64]) {
-    if p.more.is_empty() {
+pub fn values(p: &dyn Mechanics, st: &State, fresh: bool, out: &mut [f64]) {
+    if p.beam_count() == 1 {
         return;
     }
     if !fresh {

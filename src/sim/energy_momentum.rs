@@ -39,6 +39,7 @@
 //! the motion). That iterate is kept, uncorrected: the recorded forces and the predicted
 //! change are its own, from the residual just evaluated.
 
+use super::beams::MAX_BEAMS;
 use super::error::SimError;
 use super::stepper::{energies_at, History, Model, State, Stepper};
 use crate::control::Midpoint;
@@ -55,8 +56,13 @@ pub const NEWTON_TOL: f64 = 1e-14;
 /// Iterations before a step is declared not converged.
 pub const MAX_ITERATIONS: usize = 40;
 
-/// The signals this stepper records beside the common ones.
-pub const SIGNALS: &[(&str, &str, &str)] = &[
+/// The signals this stepper records beside the common ones; with several beams, beams 2, 3,
+/// ...'s axial ones follow ([`signals_for`]).
+pub const SIGNALS: &[(&str, &str, &str)] = ALL_SIGNALS.split_at(4).0;
+
+macro_rules! axial_signals {
+    ($($i:literal),*) => {
+        [
     (
         "beam/tip_axial",
         "m",
@@ -77,7 +83,29 @@ pub const SIGNALS: &[(&str, &str, &str)] = &[
         "1",
         "Newton iterations of the step (solves)",
     ),
-];
+    $(
+        (
+            concat!("beam/", $i, "/tip_axial"),
+            "m",
+            "beam's u(l0 + l), along its own axis",
+        ),
+        (
+            concat!("beam/", $i, "/root_axial_force"),
+            "N",
+            "beam's axial root force, tension positive (mid-step)",
+        ),
+    )*
+        ]
+    };
+}
+
+const ALL_SIGNALS: [(&str, &str, &str); 4 + 2 * (MAX_BEAMS - 1)] =
+    axial_signals!(2, 3, 4, 5, 6, 7, 8);
+
+/// The stepper's signals for a hub with `beams` beams.
+pub fn signals_for(beams: usize) -> &'static [(&'static str, &'static str, &'static str)] {
+    &ALL_SIGNALS[..4 + 2 * (beams - 1)]
+}
 
 /// What a step's mid-step residual gives besides the residual itself.
 #[derive(Debug, Clone, Copy, Default)]
@@ -122,6 +150,8 @@ pub struct EnergyMomentum {
     end_of_step: Option<(u64, EndOfStep)>,
     /// Tip axial displacement, axial root force, force power, iterations.
     signals: [f64; 4],
+    /// Beams 2, 3, ...'s tip axial displacement and axial root force.
+    more_signals: Vec<f64>,
     factorizations: usize,
     /// A step that did not converge, reported by the loop as a divergence.
     pub failure: Option<String>,
@@ -139,7 +169,7 @@ impl EnergyMomentum {
         }
         let constrained = p.constrained.clone();
         let nc = constrained.len();
-        let pts = p.beam.points();
+        let pts = p.points();
         Ok(Self {
             dt,
             free,
@@ -165,6 +195,7 @@ impl EnergyMomentum {
             e: vec![0.0; ns],
             end_of_step: None,
             signals: [0.0; 4],
+            more_signals: vec![0.0; 2 * p.more.len()],
             factorizations: 0,
             failure: None,
         })
@@ -207,15 +238,7 @@ impl EnergyMomentum {
         for &(i, f) in &p.load {
             self.g[i] -= f;
         }
-        let kv = p.kelvin_voigt();
-        let diss = p.beam.step_force(
-            &st.q,
-            &self.dq,
-            &self.inv0,
-            &mut self.inv1,
-            [kv[0] / dt, kv[1] / dt],
-            &mut self.g,
-        );
+        let diss = p.step_force(&st.q, &self.dq, &self.inv0, &mut self.inv1, dt, &mut self.g);
         // T = (J r_m)^T g over the constrained rows: the free rows vanish at the solution.
         let t_root: f64 = self
             .constrained
@@ -312,9 +335,7 @@ impl EnergyMomentum {
                 let (j, s) = turned_from(c);
                 full(r, j, c2 * s * v);
             });
-            let kv = p.kelvin_voigt();
-            p.beam
-                .tangent(qm, [0.5 + kv[0] / dt, 0.5 + kv[1] / dt, 0.5], &mut full);
+            p.tangent(qm, dt, &mut full);
         }
         // The levers' own dependence on the step: d (J r_m)_c / d dq_j = J_cj / 2.
         for (k, &c) in self.constrained.iter().enumerate() {
@@ -375,7 +396,7 @@ impl EnergyMomentum {
         let n = p.dofs();
         let nb = self.nb();
         if self.inv_for != Some(st.step) {
-            p.beam.invariants(&st.q, &mut self.inv0);
+            p.invariants(&st.q, &mut self.inv0);
             self.inv_for = Some(st.step);
         }
         // The guess from the state alone, so that a resumed run takes the same iterates:
@@ -492,6 +513,14 @@ impl EnergyMomentum {
         // S0 and the moment: the moment's lever on w'_0 is (J r_m)[w'_0] = 1 + u'_0m.
         st.s0 = self.g[2];
         st.m0 = -self.jr[3] * self.g[3];
+        root_forces(
+            p,
+            &self.g,
+            &self.jr,
+            &st.q,
+            &mut st.more_roots,
+            &mut self.more_signals,
+        );
         st.step += 1;
         std::mem::swap(&mut self.inv0, &mut self.inv1);
         self.inv_for = Some(st.step);
@@ -533,7 +562,7 @@ impl EnergyMomentum {
         p.turned_line(&st.q, &mut self.jr);
         let qt: Vec<f64> = (0..n).map(|i| st.qd[i] - w * self.jr[i]).collect();
         let mut g0 = vec![0.0; n];
-        p.beam.force(&st.q, &qt, p.kelvin_voigt(), &mut g0);
+        p.force(&st.q, &qt, &mut g0);
         quarter_turn(&st.qd, &mut self.tmp);
         for i in 0..n {
             self.y[i] = w * self.tmp[i] + pp.rayleigh_alpha * st.qd[i];
@@ -618,6 +647,14 @@ impl EnergyMomentum {
         st.qdd.copy_from_slice(&acc);
         st.s0 = g0[2];
         st.m0 = -self.jr[3] * g0[3];
+        root_forces(
+            p,
+            &g0,
+            &self.jr,
+            &st.q,
+            &mut st.more_roots,
+            &mut self.more_signals,
+        );
         self.signals = [
             p.tip_axial(&st.q),
             -g0[0],
@@ -626,6 +663,28 @@ impl EnergyMomentum {
         ];
         self.inv_for = None;
         Ok(())
+    }
+}
+
+/// Beams 2, 3, ...'s root forces `(S0, M0)` from their clamped rows of `g`, with the levers
+/// `jr` (`J r_m` in a step, `J r` at an instant), and their axial signals at `q`.
+fn root_forces(
+    p: &ExactPlant,
+    g: &[f64],
+    jr: &[f64],
+    q: &[f64],
+    roots: &mut [(f64, f64)],
+    signals: &mut [f64],
+) {
+    for (k, (r, s)) in roots
+        .iter_mut()
+        .zip(signals.chunks_exact_mut(2))
+        .enumerate()
+    {
+        let o = p.offset_of(k + 1);
+        *r = (g[o + 2], -jr[o + 3] * g[o + 3]);
+        s[0] = p.tip_of(k + 1, q).1;
+        s[1] = -g[o];
     }
 }
 
@@ -680,11 +739,12 @@ impl Stepper for EnergyMomentum {
     }
 
     fn signals(&self) -> &'static [(&'static str, &'static str, &'static str)] {
-        SIGNALS
+        signals_for(1 + self.more_signals.len() / 2)
     }
 
     fn signal_values(&self, out: &mut [f64]) {
-        out.copy_from_slice(&self.signals);
+        out[..4].copy_from_slice(&self.signals);
+        out[4..].copy_from_slice(&self.more_signals);
     }
 
     fn describe(&self) -> Option<&'static str> {

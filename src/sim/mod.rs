@@ -174,7 +174,10 @@ impl Simulation {
         }
         let sig_buf = vec![0.0; model.controller.signals().len()];
         let sampled = usize::from(model.controller.implementation().is_some());
-        let per_beam = beams::signals(&model.plant).len();
+        let per_beam = match &model.exact {
+            Some(e) => beams::signals(e).len(),
+            None => beams::signals(&model.plant).len(),
+        };
         let model_buf = vec![0.0; stepper.signals().len() + per_beam + sampled];
         Ok(Self {
             model,
@@ -258,7 +261,7 @@ impl Simulation {
     /// The stepper's signals, and a sampled run's record of where `M` rose.
     fn model_signals(&self) -> Vec<(&'static str, &'static str, &'static str)> {
         let mut s = self.stepper.signals().to_vec();
-        s.extend(beams::signals(&self.model.plant));
+        s.extend(beams::signals(self.mechanics()));
         if self.sampled() {
             s.push((
                 "lyapunov/rose",
@@ -284,7 +287,11 @@ impl Simulation {
         self.stepper.signal_values(&mut self.model_buf[..n]);
         if !self.model.plant.more.is_empty() {
             let fresh = self.stepper.end_energies(st.step).is_some();
-            beams::values(&self.model.plant, st, fresh, &mut self.model_buf[n..]);
+            let p: &dyn Mechanics = match &self.model.exact {
+                Some(e) => e,
+                None => &self.model.plant,
+            };
+            beams::values(p, st, fresh, &mut self.model_buf[n..]);
         }
     }
 

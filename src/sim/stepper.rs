@@ -63,6 +63,7 @@ impl State {
         Self {
             qd: p.rigid_velocity(theta_dot),
             qdd: vec![0.0; n],
+            more_roots: vec![(0.0, 0.0); p.more.len()],
             ..Self::resting(n, ns, theta, theta_dot, xi)
         }
     }
