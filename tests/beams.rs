@@ -1354,3 +1354,36 @@ fn a_negligible_exact_beam_tends_to_the_one_beam_run() {
         "{d1:e} / {d2:e} = {ratio}"
     );
 }
+
+// spacecraft_two_arrays_nonlinear (N = 64 + 40, dt = 1 ms, 30 s) against the independent
+// two-beam strain-coordinate Ritz model (data/reference/spacecraft_two_arrays_nonlinear.toml):
+// theta within the 1e-5 rad (measured 3.2e-7; the linear model is 2.7e-4 away), and
+// the strict monitor passes.
+#[test]
+fn two_exact_arrays_match_the_independent_reference() {
+    let text =
+        std::fs::read_to_string(common::scenario("spacecraft_two_arrays_nonlinear.toml")).unwrap();
+    let mut s = parse(&text);
+    s.config.strict_lyapunov = true;
+    let mut sim = s.simulation().unwrap();
+    let mut rec = Recorder::every(1);
+    let sum = sim.run(&mut [&mut rec]).unwrap();
+    assert_eq!(sum.violations, 0);
+    let table: toml::Value = toml::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/data/reference/spacecraft_two_arrays_nonlinear.toml"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let (t, th) = (rec.signal("time"), rec.signal("hub/theta"));
+    let mut worst: f64 = 0.0;
+    for row in table["row"].as_array().unwrap() {
+        let tr = row["t"].as_float().unwrap();
+        let k = (tr / 1e-3).round() as usize;
+        assert!((t[k] - tr).abs() < 1e-9);
+        worst = worst.max((th[k] - row["theta"].as_float().unwrap()).abs());
+    }
+    assert!(worst < 1e-5, "theta is {worst:e} rad from the reference");
+}
