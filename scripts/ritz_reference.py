@@ -32,13 +32,15 @@ Cases:
           over 0-30 s.
     two   spacecraft_two_arrays_nonlinear (issue 28): fig4's beam and a shorter one on the
           pinned hub under the same law; theta and both tip deflections every 0.25 s.
+    free  spacecraft_free (issue 28): the same two beams on a free hub of 2 kg, its
+          translation a degree of freedom; theta, the hub centre and both tip deflections.
 
 Each case runs at two resolutions (nphi, neps, quadrature nodes, rtol), in parallel, and
 prints the largest difference between them, which bounds the coarser run's error and so,
 conservatively, the finer one's. With --toml FILE it writes the finer run as a reference
 table. Measured here, both levels at once on 2 cores: kane 7 minutes, fig4 9 minutes.
 
-Usage: scripts/ritz_reference.py kane|fig4|two [--toml FILE]   (needs numpy and scipy)
+Usage: scripts/ritz_reference.py kane|fig4|two|free [--toml FILE]   (needs numpy and scipy)
 """
 import argparse
 import sys
@@ -77,9 +79,9 @@ class Beam:
         self.Kphi = p["EI"] * (self.dpsi.T * wk) @ self.dpsi
         self.Keps = p["EA"] * (self.chi.T * wk) @ self.chi
 
-    def system(self, z, zd, thd):
-        """Mass blocks and the forces other than thetaddot's and tau's, for the absolute
-        acceleration A = G zdd + thetaddot z x R + c, G = dR/dz."""
+    def kinematics(self, z, zd, thd):
+        """R, G = dR/dz, and c, the acceleration's terms other than G zdd and thetaddot z x R
+        (A = G zdd + thetaddot z x R + c), at the Gauss nodes; and rhoA times the weights."""
         p, npi = self.p, self.n_phi
         a, e = z[:npi], z[npi:]
         ad, ed = zd[:npi], zd[npi:]
@@ -116,7 +118,15 @@ class Beam:
         # z x R = (-Ry, Rx); c = d/dt(G) zd + 2 thetadot z x R_t - thetadot^2 R.
         cx = gqx - 2 * thd * Rdy - thd**2 * Rx
         cy = gqy + 2 * thd * Rdx - thd**2 * Ry
-        wr = p["rhoA"] * self.w
+        return Rx, Ry, Gx, Gy, cx, cy, p["rhoA"] * self.w
+
+    def system(self, z, zd, thd):
+        """Mass blocks and the forces other than thetaddot's and tau's, for the absolute
+        acceleration A = G zdd + thetaddot z x R + c, G = dR/dz."""
+        p, npi = self.p, self.n_phi
+        a, e = z[:npi], z[npi:]
+        ad, ed = zd[:npi], zd[npi:]
+        Rx, Ry, Gx, Gy, cx, cy, wr = self.kinematics(z, zd, thd)
         WGx, WGy = wr[:, None] * Gx, wr[:, None] * Gy
         Mbb = Gx.T @ WGx + Gy.T @ WGy
         Mbt = -WGx.T @ Ry + WGy.T @ Rx
@@ -125,6 +135,15 @@ class Beam:
         fb = -(WGx.T @ cx + WGy.T @ cy) - fint
         ft = -(wr @ (-Ry * cx + Rx * cy))
         return Mbb, Mbt, Mtt, fb, ft
+
+    def translation_terms(self, z, zd, thd):
+        """What a free hub's translation needs of this beam, in its frame: int rhoA G (2 x n),
+        int rhoA z x R (2,), int rhoA c (2,) with c of `kinematics`, and the mass int rhoA."""
+        Rx, Ry, Gx, Gy, cx, cy, wr = self.kinematics(z, zd, thd)
+        G = np.stack([wr @ Gx, wr @ Gy])
+        zr = np.array([-(wr @ Ry), wr @ Rx])
+        cc = np.array([wr @ cx, wr @ cy])
+        return G, zr, cc, wr.sum()
 
     def tip(self, z):
         a, e = z[: self.n_phi], z[self.n_phi :]
@@ -267,7 +286,77 @@ def run_two(n_phi, n_eps, m, rtol):
     return ts, out
 
 
+def rot(a):
+    return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+
+def run_free(n_phi, n_eps, m, rtol):
+    """spacecraft_free: the two arrays on a hub of mass m_h that translates freely, its
+    centre of mass at its centre. The hub centre's inertial position X_h is two more
+    unknowns; with a_h = Rot(-theta) X_h'' (hub components) beam k's points accelerate by
+    A_k + Rot(-phi_k) a_h, and the hub's translation obeys
+    m_h a_h + sum_k Rot(phi_k) int rhoA (A_k + Rot(-phi_k) a_h) = 0 (no net external force:
+    tau is a pure torque). slewlab instead eliminates the translation through the fixed
+    centre of mass; this keeps it as a degree of freedom."""
+    beams = [Beam(FIG4, n_phi, n_eps, m), Beam(ARRAY2, n_phi, n_eps, m)]
+    angles = [0.0, np.pi]
+    ns = [b.n for b in beams]
+    n = sum(ns)
+    g = FIG4_LAW
+    ir, mh = FIG4["Ir"], 2.0
+    progress = Progress(f"free {n_phi}/{n_eps}", 30.0)
+    N = n + 3  # theta, z, a_h
+
+    def rhs(t, y):
+        progress(t)
+        th, z, X = y[0], y[1 : n + 1], y[n + 1 : n + 3]
+        thd, zd, Xd = y[n + 3], y[n + 4 : 2 * n + 4], y[2 * n + 4 : 2 * n + 6]
+        M = np.zeros((N, N))
+        f = np.zeros(N)
+        M[0, 0] = ir - (g["b"] - g["a"]) * ir / g["b"]
+        f[0] = (-g["c"] * th - g["k"] * thd) / g["b"]
+        h = slice(n + 1, n + 3)
+        M[h, h] = mh * np.eye(2)
+        o = 0
+        for b, nb, phi in zip(beams, ns, angles):
+            Mbb, Mbt, Mtt, fb, ft = b.system(z[o : o + nb], zd[o : o + nb], thd)
+            G, zr, cc, mk = b.translation_terms(z[o : o + nb], zd[o : o + nb], thd)
+            Rk = rot(phi)  # beam frame -> hub frame; a_k = Rk^T a_h
+            r = slice(1 + o, 1 + o + nb)
+            M[0, 0] += Mtt
+            M[0, r] = Mbt
+            M[r, 0] = Mbt
+            M[r, r] = Mbb
+            f[0] += ft
+            f[r] = fb
+            # Beam rows: + int rhoA G^T a_k; hub row: + (int rhoA z x R) . a_k.
+            M[r, h] += G.T @ Rk.T
+            M[0, h] += zr @ Rk.T
+            # Translation rows: Rk int rhoA (G zdd + thetaddot z x R + c) + m_k a_h.
+            M[h, r] += Rk @ G
+            M[h, 0] += Rk @ zr
+            M[h, h] += mk * np.eye(2)
+            f[h] -= Rk @ cc
+            o += nb
+        acc = np.linalg.solve(M, f)
+        Xdd = rot(th) @ acc[n + 1 : n + 3]
+        return np.concatenate([[thd], zd, Xd, [acc[0]], acc[1 : n + 1], Xdd])
+
+    ts = np.round(np.arange(0, 121) * 0.25, 10)
+    y0 = np.zeros(2 * n + 6)
+    y0[0] = g["theta0"]
+    sol = solve_ivp(rhs, (0, 30), y0, method="DOP853", t_eval=ts, rtol=rtol, atol=rtol * 1e-3)
+    assert sol.success, sol.message
+    out = {"theta": sol.y[0], "hub_x": sol.y[n + 1], "hub_y": sol.y[n + 2]}
+    o = 0
+    for i, (b, nb) in enumerate(zip(beams, ns)):
+        out[f"tip_deflection_{i + 1}"] = np.array([b.tip(sol.y[1 + o : 1 + o + nb, k])[1] for k in range(len(ts))])
+        o += nb
+    return ts, out
+
+
 CASES = {
+    "free": (run_free, [(5, 3, 28, 1e-9), (7, 4, 36, 1e-9)]),
     "two": (run_two, [(5, 3, 28, 1e-9), (7, 4, 36, 1e-9)]),
     "kane": (run_kane, [(8, 4, 48, 1e-10), (10, 5, 56, 1e-10)]),
     "fig4": (run_fig4, [(7, 4, 36, 1e-10), (9, 5, 44, 1e-10)]),
@@ -310,7 +399,7 @@ def write_toml(args, levels, ts, results):
     lv = levels[-1]
     diffs = {k: float(np.max(np.abs(fine[k] - results[-2][k]))) for k in keys}
     with open(args.toml, "w") as f:
-        name = {"kane": "spinup_kane", "fig4": "fig4_nonlinear", "two": "spacecraft_two_arrays_nonlinear"}[args.case]
+        name = {"kane": "spinup_kane", "fig4": "fig4_nonlinear", "two": "spacecraft_two_arrays_nonlinear", "free": "spacecraft_free"}[args.case]
         f.write(f"# Independent reference for scenario {name}\n")
         f.write("# Generated by scripts/ritz_reference.py " + args.case + " (see its docstring): a spectral\n")
         f.write("# Ritz model in strain coordinates (phi' and eps in Legendre polynomials), scipy DOP853.\n")

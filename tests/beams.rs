@@ -222,12 +222,7 @@ fn the_hub_balances_the_sum_of_the_root_torques() {
 // (Newmark and Gauss conserve both for a linear plant; Radau dissipates).
 #[test]
 fn undamped_free_beams_conserve_energy_and_angular_momentum() {
-    let mut b1 = B::benchmark(0.0, 8);
-    let mut b2 = B::benchmark(2.0, 5);
-    (b1.eta, b2.eta) = (0.0, 0.0);
-    (b2.l, b2.ei, b2.rho_a, b2.tip_mass) = (0.5, 0.01, 0.3, 0.02);
-    let law =
-        "kind = \"open_loop\"\ntable = [[0.0, 0.2], [0.1, 0.2], [0.1000001, 0.0], [10.0, 0.0]]";
+    let ([b1, b2], law) = undamped_pulse();
     for integrator in ["newmark", "gauss"] {
         let (_, r) = run_text(&scenario(
             0.25,
@@ -265,6 +260,18 @@ fn a_negligible_beam_tends_to_the_one_beam_run() {
         (ratio / 100.0 - 1.0).abs() < 0.05,
         "{d1:e} / {d2:e} = {ratio}"
     );
+}
+
+/// Two unequal undamped beams (the second at 2 rad, with a tip mass) and a torque pulse of
+/// 0.1 s, after which nothing acts.
+fn undamped_pulse() -> ([B; 2], &'static str) {
+    let mut b1 = B::benchmark(0.0, 8);
+    let mut b2 = B::benchmark(2.0, 5);
+    (b1.eta, b2.eta) = (0.0, 0.0);
+    (b2.l, b2.ei, b2.rho_a, b2.tip_mass) = (0.5, 0.01, 0.3, 0.02);
+    let law =
+        "kind = \"open_loop\"\ntable = [[0.0, 0.2], [0.1, 0.2], [0.1000001, 0.0], [10.0, 0.0]]";
+    ([b1, b2], law)
 }
 
 /// Energy and angular momentum of a run constant after its pulse (t > 0.2 s), to `tol`
@@ -1355,35 +1362,162 @@ fn a_negligible_exact_beam_tends_to_the_one_beam_run() {
     );
 }
 
+/// A scenario of data/scenarios run whole in strict mode, and its reference table's rows
+/// against it: the largest difference of each `(column, path)`.
+fn against_reference(scenario: &str, reference: &str, columns: &[(&str, &str)]) -> Vec<f64> {
+    let text = std::fs::read_to_string(common::scenario(scenario)).unwrap();
+    let mut s = parse(&text);
+    s.config.strict_lyapunov = true;
+    let mut sim = s.simulation().unwrap();
+    let mut rec = Recorder::every(1);
+    let sum = sim.run(&mut [&mut rec]).unwrap();
+    assert_eq!(sum.violations, 0, "{scenario}");
+    let table: toml::Value = toml::from_str(
+        &std::fs::read_to_string(format!(
+            "{}/data/reference/{reference}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let t = rec.signal("time");
+    let dt = s.config.dt;
+    columns
+        .iter()
+        .map(|(col, path)| {
+            let v = rec.signal(path);
+            let mut worst: f64 = 0.0;
+            for row in table["row"].as_array().unwrap() {
+                let tr = row["t"].as_float().unwrap();
+                let k = (tr / dt).round() as usize;
+                assert!((t[k] - tr).abs() < 1e-9);
+                worst = worst.max((v[k] - row[*col].as_float().unwrap()).abs());
+            }
+            worst
+        })
+        .collect()
+}
+
+// spacecraft_free against the independent Ritz model that keeps the hub's translation as two
+// degrees of freedom (data/reference/spacecraft_free.toml), where slewlab eliminates it
+// through the fixed centre of mass: theta within the 1e-5 rad (measured 3.0e-7; the
+// pinned hub is 1.9e-2 away) and the hub centre within 1e-7 m (measured 4.8e-9 of its 4.6 cm).
+#[test]
+fn the_free_hub_matches_the_independent_reference() {
+    let d = against_reference(
+        "spacecraft_free.toml",
+        "spacecraft_free.toml",
+        &[
+            ("theta", "hub/theta"),
+            ("hub_x", "hub/x"),
+            ("hub_y", "hub/y"),
+        ],
+    );
+    assert!(d[0] < 1e-5, "theta is {:e} rad from the reference", d[0]);
+    assert!(
+        d[1] < 1e-7 && d[2] < 1e-7,
+        "the hub is ({:e}, {:e}) m off",
+        d[1],
+        d[2]
+    );
+}
+
 // spacecraft_two_arrays_nonlinear (N = 64 + 40, dt = 1 ms, 30 s) against the independent
 // two-beam strain-coordinate Ritz model (data/reference/spacecraft_two_arrays_nonlinear.toml):
 // theta within the 1e-5 rad (measured 3.2e-7; the linear model is 2.7e-4 away), and
 // the strict monitor passes.
 #[test]
 fn two_exact_arrays_match_the_independent_reference() {
-    let text =
-        std::fs::read_to_string(common::scenario("spacecraft_two_arrays_nonlinear.toml")).unwrap();
-    let mut s = parse(&text);
-    s.config.strict_lyapunov = true;
-    let mut sim = s.simulation().unwrap();
-    let mut rec = Recorder::every(1);
-    let sum = sim.run(&mut [&mut rec]).unwrap();
-    assert_eq!(sum.violations, 0);
-    let table: toml::Value = toml::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/data/reference/spacecraft_two_arrays_nonlinear.toml"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
-    let (t, th) = (rec.signal("time"), rec.signal("hub/theta"));
-    let mut worst: f64 = 0.0;
-    for row in table["row"].as_array().unwrap() {
-        let tr = row["t"].as_float().unwrap();
-        let k = (tr / 1e-3).round() as usize;
-        assert!((t[k] - tr).abs() < 1e-9);
-        worst = worst.max((th[k] - row["theta"].as_float().unwrap()).abs());
+    let d = against_reference(
+        "spacecraft_two_arrays_nonlinear.toml",
+        "spacecraft_two_arrays_nonlinear.toml",
+        &[("theta", "hub/theta")],
+    );
+    assert!(d[0] < 1e-5, "theta is {:e} rad from the reference", d[0]);
+}
+
+/// `text` on a free hub of `mass` kg.
+fn on_free_hub(text: &str, mass: f64) -> String {
+    format!("{text}[hub]\nfree = true\nmass = {mass:?}\n")
+}
+
+// Two identical beams at 0 and pi from a symmetric start: the hub has nothing to push it
+// off its centre, so it stays at the origin and the run is the pinned one, to round-off.
+#[test]
+fn a_free_hub_with_twin_beams_stays_put_and_is_the_pinned_run() {
+    let (two, _) = half_hub(0.25, 0.3, 0.55, "newmark", 3.0);
+    let pinned = exact_model(&two, "nonlinear");
+    let (_, rp) = run_text(&pinned);
+    let (s, rf) = run_text(&on_free_hub(&pinned, 2.0));
+    let th = common::max_diff(rp.signal("hub/theta"), rf.signal("hub/theta"));
+    assert!(th < 1e-12, "theta differs by {th:e}");
+    for path in ["hub/x", "hub/y", "lyapunov/H_translation"] {
+        let m = max_abs(rf.signal(path));
+        assert!(m < 1e-14, "{path} reaches {m:e}");
     }
-    assert!(worst < 1e-5, "theta is {worst:e} rad from the reference");
+    assert_eq!(s.violations, 0);
+}
+
+// Unequal beams on a free hub, undamped, after a torque pulse: energy and angular momentum
+// (about the fixed centre of mass) stay constant; the hub, pushed around, moves. Its
+// position comes from the configuration and its velocity from the momenta: the positions'
+// differences match the mean velocities to second order in dt.
+#[test]
+fn a_free_hub_conserves_and_its_position_follows_its_velocity() {
+    let ([b1, b2], law) = undamped_pulse();
+    let text = on_free_hub(
+        &exact_model(&scenario(0.25, &[b1, b2], law, "newmark", 6.0), "nonlinear"),
+        1.5,
+    );
+    let (_, r) = run_text(&text);
+    assert_conserved(&r, 1e-11, "free hub");
+    assert!(max_abs(r.signal("hub/x")) > 1e-3 && max_abs(r.signal("hub/y")) > 1e-3);
+    // The kinematic mismatch (x_{n+1} - x_n)/dt - (v_n + v_{n+1})/2, at dt and dt/2.
+    let mismatch = |dt: f64| {
+        let mut s = parse(&text);
+        s.config = slewlab::sim::SimConfig { dt, ..s.config };
+        let mut sim = s.simulation().unwrap();
+        let mut rec = Recorder::every(1);
+        sim.run(&mut [&mut rec]).unwrap();
+        let mut worst: f64 = 0.0;
+        for (x, v) in [("hub/x", "hub/vx"), ("hub/y", "hub/vy")] {
+            let (x, v) = (rec.signal(x), rec.signal(v));
+            for k in 0..x.len() - 1 {
+                worst = worst.max(((x[k + 1] - x[k]) / dt - 0.5 * (v[k] + v[k + 1])).abs());
+            }
+        }
+        (worst, max_abs(rec.signal("hub/vx")))
+    };
+    let (m1, vmax) = mismatch(0.002);
+    let (m2, _) = mismatch(0.001);
+    assert!(m1 < 1e-5 * vmax, "{m1:e} against a speed of {vmax:e}");
+    let order = (m1 / m2).log2();
+    eprintln!(
+        "kinematic mismatch {m1:e} (dt = 2 ms), {m2:e} (1 ms), order {order:.2}, speed {vmax:e}"
+    );
+    assert!((order - 2.0).abs() < 0.3, "{m1:e} -> {m2:e}: order {order}");
+}
+
+// A free hub belongs to the geometrically exact model, needs its mass, and takes no external
+// force: each refused by its key.
+#[test]
+fn a_free_hub_is_refused_where_it_does_not_apply() {
+    let (two, _) = half_hub(0.25, 0.3, 0.55, "newmark", 1.0);
+    let e = Scenario::parse(&on_free_hub(&two, 2.0), "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`hub.free` = true: a free hub belongs to the geometrically exact model"),
+        "{e}"
+    );
+    let text = exact_model(&two, "nonlinear") + "[hub]\nfree = true\n";
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`hub.mass` = (missing)"), "{e}");
+    let text = on_free_hub(&exact_model(&two, "nonlinear"), 2.0) + "[force]\nx_f = 1.0\nf = 0.1\n";
+    let e = Scenario::parse(&text, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a free hub takes no point force"), "{e}");
 }

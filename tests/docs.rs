@@ -60,6 +60,7 @@ fn the_hdf5_guide_names_everything_a_run_writes() {
         "fig4_saturated",
         "spacecraft_two_arrays",
         "spacecraft_two_arrays_nonlinear",
+        "spacecraft_free",
     ];
     // A beam's group by its index: `beam/2/root_shear` is the guide's `beam/<i>/root_shear`.
     let per_beam = |path: &str| -> Option<String> {

@@ -37,7 +37,7 @@
 //! over one layout; the mass is block diagonal, so the Newton matrix keeps its band.
 
 use super::mechanics::Mechanics;
-use super::params::{EndOfStep, PlantParams};
+use super::params::{dot, EndOfStep, PlantParams};
 use slewlab_solvers::band::SymBand;
 use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::planar::{Invariants, PlanarBeam, NODE_DOFS};
@@ -77,6 +77,39 @@ pub struct ExactPlant {
     clamped_rate: Vec<usize>,
     /// Each beam's share of the last strain pass (several beams only).
     shares: crate::plant::parts::Shares,
+    /// The hub's translation, when it floats free ([`ExactPlant::set_free_hub`]).
+    pub free_hub: Option<FreeHub>,
+    /// Beam 1's root angle in the hub frame (rad).
+    pub root_angle: f64,
+}
+
+/// A hub that floats free (issue 28), eliminated through the system's fixed centre of mass.
+///
+/// With no external force the centre of mass stays put, so the hub centre's velocity in hub
+/// components is `-E^T M V / m`: `E`'s two columns are the nodal vectors of a rigid
+/// translation along the hub's x and y (in each beam's own frame), `m` the whole system's
+/// mass and `V` the beams' velocity relative to the hub centre (the pinned model's unknown).
+/// The kinetic energy of hub, translation and beams is then
+/// `1/2 I_r thetadot^2 + 1/2 V^T (M - B B^T / m) V`, `B = M E`: the pinned model's with a
+/// constant, symmetric positive definite mass that commutes with the quarter turn `J` (a
+/// rigid translation turns into another). So the energy-consistent step, its identity and its
+/// angular momentum (now about the centre of mass) carry over as they are; the rank-2 term
+/// enters the Newton matrix as two bordered unknowns. The hub centre follows from the
+/// configuration, `X_h = X_cm - R(theta) B^T (X + q) / m`, and the centre of mass is where
+/// the undeformed system at rest with its hub at the origin puts it.
+#[derive(Debug, Clone)]
+pub struct FreeHub {
+    /// The hub's mass and the whole system's (kg).
+    pub hub_mass: f64,
+    pub total: f64,
+    /// `B = M E`, its two columns.
+    pub b: [Vec<f64>; 2],
+    /// `J B`, the columns turned.
+    pub jb: [Vec<f64>; 2],
+    /// The centre of mass in the inertial frame (m).
+    pub centre: [f64; 2],
+    /// Each beam's mass, its tip mass included (kg).
+    pub beam_mass: Vec<f64>,
 }
 
 /// A beam after the first, in its own frame, with where its DOFs and Gauss points start.
@@ -285,6 +318,110 @@ impl ExactPlant {
             more,
             clamped_rate,
             shares,
+            free_hub: None,
+            root_angle: 0.0,
+        }
+    }
+
+    /// Lets the hub of mass `hub_mass` float free, starting at the origin with the hub angle
+    /// `theta0` and the beams undeformed (see [`FreeHub`]).
+    pub fn set_free_hub(&mut self, hub_mass: f64, theta0: f64) {
+        self.free_hub = None;
+        let n = self.dofs();
+        let mut e = [vec![0.0; n], vec![0.0; n]];
+        for b in self.parts() {
+            let phi = self.root_angle_of(b.offset);
+            // A hub-frame translation (1, 0) is (cos phi, -sin phi) in the beam's frame.
+            let dirs = [[phi.cos(), -phi.sin()], [phi.sin(), phi.cos()]];
+            for (col, d) in e.iter_mut().zip(dirs) {
+                for node in b.range().step_by(NODE_DOFS) {
+                    col[node] = d[0];
+                    col[node + 2] = d[1];
+                }
+            }
+        }
+        let mut b = [vec![0.0; n], vec![0.0; n]];
+        for (bi, ei) in b.iter_mut().zip(&e) {
+            self.mass_mul_add(ei, bi);
+        }
+        let total = hub_mass + dot(&e[0], &b[0]);
+        let beam_mass = self
+            .parts()
+            .map(|p| dot(&e[0][p.range()], &b[0][p.range()]))
+            .collect();
+        let mut jb = [vec![0.0; n], vec![0.0; n]];
+        for (j, bi) in jb.iter_mut().zip(&b) {
+            quarter_turn(bi, j);
+        }
+        let c = [
+            dot(&b[0], &self.rigid) / total,
+            dot(&b[1], &self.rigid) / total,
+        ];
+        let (s, co) = theta0.sin_cos();
+        self.free_hub = Some(FreeHub {
+            hub_mass,
+            total,
+            b,
+            jb,
+            centre: [co * c[0] - s * c[1], s * c[0] + co * c[1]],
+            beam_mass,
+        });
+    }
+
+    /// The root angle of the beam whose DOFs start at `offset`.
+    fn root_angle_of(&self, offset: usize) -> f64 {
+        if offset == 0 {
+            self.root_angle
+        } else {
+            self.more
+                .iter()
+                .find(|b| b.offset == offset)
+                .map_or(0.0, |b| b.root_angle)
+        }
+    }
+
+    /// `y += M x` with the band (the free hub's rank-2 term included): for the set-up
+    /// passes, not the step's residual ([`ExactPlant::mass_mul_add`]).
+    pub fn mass_band_mul_add(&self, x: &[f64], y: &mut [f64]) {
+        self.mass.mul_add(1.0, x, y);
+        self.free_term(x, y);
+    }
+
+    // The free hub's `- B (B^T x) / m` added to `y`.
+    #[inline]
+    fn free_term(&self, x: &[f64], y: &mut [f64]) {
+        if let Some(f) = &self.free_hub {
+            for col in &f.b {
+                let s = dot(col, x) / f.total;
+                for (yi, bi) in y.iter_mut().zip(col) {
+                    *yi -= s * bi;
+                }
+            }
+        }
+    }
+
+    /// The hub centre's inertial position at `theta`, `q` (free hub), from the fixed centre
+    /// of mass.
+    pub fn hub_position(&self, theta: f64, q: &[f64]) -> [f64; 2] {
+        let Some(f) = &self.free_hub else {
+            return [0.0, 0.0];
+        };
+        let mut c = [0.0; 2];
+        for (ci, col) in c.iter_mut().zip(&f.b) {
+            *ci = (dot(col, &self.rigid) + dot(col, q)) / f.total;
+        }
+        let (s, co) = theta.sin_cos();
+        [
+            f.centre[0] - (co * c[0] - s * c[1]),
+            f.centre[1] - (s * c[0] + co * c[1]),
+        ]
+    }
+
+    /// The hub centre's velocity in hub components, `-B^T V / m` (free hub).
+    pub fn hub_velocity(&self, v: &[f64]) -> [f64; 2] {
+        match &self.free_hub {
+            Some(f) => [-dot(&f.b[0], v) / f.total, -dot(&f.b[1], v) / f.total],
+            None => [0.0, 0.0],
         }
     }
 
@@ -402,6 +539,7 @@ impl ExactPlant {
             y[r.end - 4] += m * x[r.end - 4];
             y[r.end - 2] += m * x[r.end - 2];
         }
+        self.free_term(x, y);
     }
 
     /// Beam `k`'s (0-based) `1/2 V^T M V`, its tip mass included.
@@ -465,16 +603,25 @@ impl ExactPlant {
         self.parts().nth(k).expect("a beam of the plant").offset
     }
 
-    /// `1/2 V^T M V`.
+    /// `1/2 V^T M V` (with a free hub, the translation's energy included).
     pub fn kinetic(&self, v: &[f64]) -> f64 {
-        0.5 * self.mass.quad(v)
+        let t = 0.5 * self.mass.quad(v);
+        match &self.free_hub {
+            Some(f) => t - f.b.iter().map(|c| dot(c, v).powi(2)).sum::<f64>() / (2.0 * f.total),
+            None => t,
+        }
     }
 
-    /// The beam's angular momentum about O, `int rhoA r x v = (J r)^T M V`.
+    /// The beams' angular momentum about O, `int rhoA r x v = (J r)^T M V` (with a free hub,
+    /// about the centre of mass, the translation's included).
     pub fn beam_angular_momentum(&self, q: &[f64], v: &[f64]) -> f64 {
         let mut jr = vec![0.0; q.len()];
         self.turned_line(q, &mut jr);
-        self.mass.bilinear(&jr, v)
+        let l = self.mass.bilinear(&jr, v);
+        match &self.free_hub {
+            Some(f) => l - f.b.iter().map(|c| dot(c, &jr) * dot(c, v)).sum::<f64>() / f.total,
+            None => l,
+        }
     }
 
     /// The energies of a state from scratch (allocates: not for the step loop).
@@ -573,7 +720,20 @@ impl Mechanics for ExactPlant {
         } else {
             self.strain_of(k)
         };
-        self.kinetic_of(k, qd) + strain + u
+        let kinetic = match &self.free_hub {
+            // Its absolute velocity is V + E v_h: 1/2 V^T M_k V + v_h . B_k^T V + 1/2 m_k |v_h|^2.
+            Some(f) => {
+                let vh = self.hub_velocity(qd);
+                let cross: f64 = (0..2)
+                    .map(|i| vh[i] * dot(&f.b[i][r.clone()], &qd[r.clone()]))
+                    .sum();
+                self.kinetic_of(k, qd)
+                    + cross
+                    + 0.5 * f.beam_mass[k] * (vh[0] * vh[0] + vh[1] * vh[1])
+            }
+            None => self.kinetic_of(k, qd),
+        };
+        kinetic + strain + u
     }
 
     fn angular_momentum(

@@ -23,7 +23,7 @@
 //! along the beam from the hub centre, `w` counterclockwise. `--elements N` sets beam 1's
 //! count and scales the others' in proportion.
 
-use super::spec::{BeamSpec, MeshSpec, ScenarioSpec, MAX_ELEMENTS};
+use super::spec::{BeamSpec, HubSpec, MeshSpec, ScenarioSpec, MAX_ELEMENTS};
 use super::validator::{Problem, Validator};
 use crate::plant::{PlantParams, PointForce};
 use crate::sim::beams::MAX_BEAMS;
@@ -332,4 +332,61 @@ pub(super) fn place_force(
         }
         _ => {}
     }
+}
+
+/// Validates `[hub]`: a free hub needs its mass, the geometrically exact model, and no
+/// external force on the system (no point force, no drag on the absolute velocity), so
+/// that its centre of mass stays put. Returns the free hub's mass.
+pub(super) fn parse_hub(
+    hub: Option<&HubSpec>,
+    model: Option<&str>,
+    beam_1: &PlantParams,
+    more: &[MoreBeam],
+    v: &mut Validator,
+) -> Option<f64> {
+    let h = hub?;
+    if !h.free {
+        if let Some(m) = h.mass {
+            v.push("hub.mass", m, "applies only with hub.free = true");
+        }
+        return None;
+    }
+    let before = v.problems.len();
+    match h.mass {
+        Some(m) => v.positive("hub.mass", m),
+        None => v.push(
+            "hub.mass",
+            "(missing)",
+            "a free hub needs its mass (kg) > 0",
+        ),
+    }
+    if let Some(m) = model.filter(|m| *m != "nonlinear") {
+        v.push(
+            "hub.free",
+            "true",
+            &format!("a free hub belongs to the geometrically exact model (plant.model = \"nonlinear\"), not \"{m}\": the rigid rotation of unequal beams moves the hub nonlinearly in theta"),
+        );
+    }
+    let forced = beam_1.force.is_some() || more.iter().any(|b| b.params.force.is_some());
+    if forced {
+        v.push("[force]", "(set)", "a free hub takes no point force: it would move the system's centre of mass, which the free hub's model holds fixed");
+    }
+    for (i, a) in std::iter::once(beam_1.rayleigh_alpha)
+        .chain(more.iter().map(|b| b.params.rayleigh_alpha))
+        .enumerate()
+    {
+        if a != 0.0 {
+            let key = if more.is_empty() {
+                "plant.rayleigh_alpha".to_string()
+            } else {
+                format!("beam.{}.rayleigh_alpha", i + 1)
+            };
+            v.push(
+                &key,
+                a,
+                "must be 0 with a free hub: a drag on the absolute velocity is an external force",
+            );
+        }
+    }
+    (v.problems.len() == before).then(|| h.mass.unwrap_or(0.0))
 }

@@ -170,6 +170,8 @@ pub struct Scenario {
     /// `[uncertainty]`: the distributions a Monte Carlo study draws from (a run ignores
     /// them).
     pub uncertainty: Vec<Uncertain>,
+    /// `[hub] free = true`: the hub's mass (kg), when it floats free (issue 28).
+    pub free_hub: Option<f64>,
 }
 
 impl Scenario {
@@ -519,6 +521,8 @@ impl Scenario {
             tip_offset: p.tip_offset,
             force,
         };
+        let model_name = model.map(|m| m.name());
+        let free_hub = beams::parse_hub(s.hub.as_ref(), model_name, &plant, &more, &mut v);
         let nonlinear = model.filter(|m| *m != PlantModel::Linear).map(|m| m.name());
         beams::check_several(&more, &plant, nonlinear, ablation.any(), &mut v);
         beams::place_force(force, force_on, &mut plant, &mut more);
@@ -552,6 +556,7 @@ impl Scenario {
             law: law.expect("validated"),
             implementation,
             uncertainty,
+            free_hub,
         })
     }
 
@@ -600,6 +605,16 @@ impl Scenario {
 
     /// The geometrically exact plant on the scenario's mesh, when the scenario asks for it.
     pub fn exact_plant(&self) -> Option<ExactPlant> {
+        let mut e = self.exact_plant_pinned()?;
+        e.root_angle = self.root_angle;
+        if let Some(m) = self.free_hub {
+            e.set_free_hub(m, self.initial.theta);
+        }
+        Some(e)
+    }
+
+    // The geometrically exact plant on a pinned hub.
+    fn exact_plant_pinned(&self) -> Option<ExactPlant> {
         match self.model {
             PlantModel::Linear => None,
             PlantModel::Nonlinear { ea, eta_axial } => {

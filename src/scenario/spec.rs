@@ -257,6 +257,18 @@ pub(super) struct ScenarioSpec {
     pub(super) numerics: Option<NumericsSpec>,
     pub(super) implementation: Option<ImplementationSpec>,
     pub(super) uncertainty: Option<std::collections::BTreeMap<String, DistSpec>>,
+    /// `[hub]`: a hub that floats free (issue 28).
+    pub(super) hub: Option<HubSpec>,
+}
+
+/// `[hub]`: `free = true` lets the hub translate in the plane; `mass` is then its mass (kg),
+/// with its centre of mass at its centre, about which `plant.Ir` is taken.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct HubSpec {
+    #[serde(default)]
+    pub(super) free: bool,
+    pub(super) mass: Option<f64>,
 }
 
 /// One entry of `[uncertainty]` (issue 20): `dist` and the parameters it takes.

@@ -39,13 +39,16 @@
 //! the motion). That iterate is kept, uncorrected: the recorded forces and the predicted
 //! change are its own, from the residual just evaluated.
 
-use super::beams::MAX_BEAMS;
 use super::error::SimError;
 use super::stepper::{energies_at, History, Model, State, Stepper};
 use crate::control::Midpoint;
 use crate::plant::{dot, quarter_turn, turned_from, EndOfStep, ExactPlant};
 use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::planar::Invariants;
+
+mod outputs;
+use outputs::{free_hub_rows, free_rows, root_forces, HUB_SIGNALS};
+pub use outputs::{signals_for, SIGNALS};
 
 /// Newton's tolerance on the correction, relative to the step's motion `|q| + dt |V|`
 /// (plus `1e-6 L`, for a start at rest). The identity's residual it leaves, about 5e-15
@@ -55,57 +58,6 @@ pub const NEWTON_TOL: f64 = 1e-14;
 
 /// Iterations before a step is declared not converged.
 pub const MAX_ITERATIONS: usize = 40;
-
-/// The signals this stepper records beside the common ones; with several beams, beams 2, 3,
-/// ...'s axial ones follow ([`signals_for`]).
-pub const SIGNALS: &[(&str, &str, &str)] = ALL_SIGNALS.split_at(4).0;
-
-macro_rules! axial_signals {
-    ($($i:literal),*) => {
-        [
-    (
-        "beam/tip_axial",
-        "m",
-        "u(l0 + l): the tip's axial displacement in the hub frame",
-    ),
-    (
-        "beam/root_axial_force",
-        "N",
-        "axial root force N0, tension positive: minus the clamp's reaction on u_0 (mid-step)",
-    ),
-    (
-        "lyapunov/force_power",
-        "W",
-        "the point force's power that U leaves out, f thetadot u(x_f) (mid-step)",
-    ),
-    (
-        "newton/iterations",
-        "1",
-        "Newton iterations of the step (solves)",
-    ),
-    $(
-        (
-            concat!("beam/", $i, "/tip_axial"),
-            "m",
-            "beam's u(l0 + l), along its own axis",
-        ),
-        (
-            concat!("beam/", $i, "/root_axial_force"),
-            "N",
-            "beam's axial root force, tension positive (mid-step)",
-        ),
-    )*
-        ]
-    };
-}
-
-const ALL_SIGNALS: [(&str, &str, &str); 4 + 2 * (MAX_BEAMS - 1)] =
-    axial_signals!(2, 3, 4, 5, 6, 7, 8);
-
-/// The stepper's signals for a hub with `beams` beams.
-pub fn signals_for(beams: usize) -> &'static [(&'static str, &'static str, &'static str)] {
-    &ALL_SIGNALS[..4 + 2 * (beams - 1)]
-}
 
 /// What a step's mid-step residual gives besides the residual itself.
 #[derive(Debug, Clone, Copy, Default)]
@@ -150,8 +102,10 @@ pub struct EnergyMomentum {
     end_of_step: Option<(u64, EndOfStep)>,
     /// Tip axial displacement, axial root force, force power, iterations.
     signals: [f64; 4],
-    /// Beams 2, 3, ...'s tip axial displacement and axial root force.
+    /// A free hub's position and translational energy, then beams 2, 3, ...'s tip axial
+    /// displacement and axial root force.
     more_signals: Vec<f64>,
+    free_hub: bool,
     factorizations: usize,
     /// A step that did not converge, reported by the loop as a divergence.
     pub failure: Option<String>,
@@ -187,7 +141,7 @@ impl EnergyMomentum {
             g: vec![0.0; n],
             jr: vec![0.0; n],
             tmp: vec![0.0; n],
-            z: vec![0.0; p.free.len() + 2 + ns],
+            z: vec![0.0; p.free.len() + 2 + ns + free_rows(p)],
             lu: None,
             freeze: vec![0.0; 2 * n + nc + 2],
             xi1: vec![0.0; ns],
@@ -195,7 +149,8 @@ impl EnergyMomentum {
             e: vec![0.0; ns],
             end_of_step: None,
             signals: [0.0; 4],
-            more_signals: vec![0.0; 2 * p.more.len()],
+            more_signals: vec![0.0; 2 * p.more.len() + 5 * free_rows(p) / 2],
+            free_hub: p.free_hub.is_some(),
             factorizations: 0,
             failure: None,
         })
@@ -251,6 +206,9 @@ impl EnergyMomentum {
         }
         let w_dot = (w1 - st.theta_dot) / dt;
         self.z[nb] = -(pp.ir * w_dot + t_root - tau);
+        // The free hub's rows are linear in the correction, with no residual of their own.
+        let aux = nb + 2 + self.ns;
+        self.z[aux..].iter_mut().for_each(|v| *v = 0.0);
         let t_law = tau - pp.ir * w_dot;
         let t_mid = st.step as f64 * dt + 0.5 * dt;
         let law = &m.law;
@@ -320,7 +278,7 @@ impl EnergyMomentum {
         let c1 = 2.0 / (dt * dt) + alpha / dt - 0.5 * wm * wm;
         let c2 = 2.0 * wm / dt + 0.5 * alpha * wm;
         let band_of = &self.band_of;
-        let mut b = BorderedBuilder::new(nb, 2 + ns, 7);
+        let mut b = BorderedBuilder::new(nb, 2 + ns + free_rows(p), 7);
         {
             // A constrained row enters the hub row with its lever (J r_m)_c.
             let mut full = |i: usize, j: usize, v: f64| {
@@ -351,8 +309,20 @@ impl EnergyMomentum {
         let dy: Vec<f64> = (0..n)
             .map(|i| (1.0 / dt + 0.5 * alpha) * jr[i] + 0.5 * jv[i] + 0.5 * wm * jjr[i])
             .collect();
+        // The band's part of M dy; the free hub's rank-2 part goes through its rows.
         let mut col = vec![0.0; dy.len()];
         p.mass.mul_add(1.0, &dy, &mut col);
+        free_hub_rows(
+            p,
+            &mut b,
+            &self.free,
+            &self.band_of,
+            &self.constrained,
+            &jr,
+            (nb + 2 + ns, hub),
+            |i| c1 * i.0 - c2 * i.1,
+            &dy,
+        );
         for (k, &i) in self.free.iter().enumerate() {
             b.add(k, hub, col[i]);
         }
@@ -517,7 +487,9 @@ impl EnergyMomentum {
             p,
             &self.g,
             &self.jr,
+            st.theta,
             &st.q,
+            &st.qd,
             &mut st.more_roots,
             &mut self.more_signals,
         );
@@ -567,7 +539,7 @@ impl EnergyMomentum {
         for i in 0..n {
             self.y[i] = w * self.tmp[i] + pp.rayleigh_alpha * st.qd[i];
         }
-        p.mass.mul_add(1.0, &self.y, &mut g0);
+        p.mass_band_mul_add(&self.y, &mut g0);
         for &(i, f) in &p.load {
             g0[i] -= f;
         }
@@ -582,12 +554,23 @@ impl EnergyMomentum {
         for &c in &self.constrained {
             known[c] = w * jqt[c];
         }
-        p.mass.mul_add(1.0, &known, &mut g0);
+        p.mass_band_mul_add(&known, &mut g0);
         let mut mcw = vec![0.0; n];
         p.mass.mul_add(1.0, &cw, &mut mcw);
         let band_of = &self.band_of;
         let jr = &self.jr;
-        let mut b = BorderedBuilder::new(nb, 2 + ns, 7);
+        let mut b = BorderedBuilder::new(nb, 2 + ns + free_rows(p), 7);
+        free_hub_rows(
+            p,
+            &mut b,
+            &self.free,
+            &self.band_of,
+            &self.constrained,
+            jr,
+            (nb + 2 + ns, hub),
+            |i| i.0,
+            &cw,
+        );
         p.mass_entries(&mut |r, c, v| {
             let Some(bc) = band_of[c] else { return };
             match band_of[r] {
@@ -595,7 +578,7 @@ impl EnergyMomentum {
                 None => b.add(hub, bc, jr[r] * v),
             }
         });
-        let mut rhs = vec![0.0; nb + 2 + ns];
+        let mut rhs = vec![0.0; nb + 2 + ns + free_rows(p)];
         for (k, &i) in self.free.iter().enumerate() {
             b.add(k, hub, mcw[i]);
             rhs[k] = -g0[i];
@@ -632,7 +615,7 @@ impl EnergyMomentum {
         lu.solve_in_place(&mut rhs);
         st.theta_ddot = rhs[hub];
         st.tau = rhs[itau];
-        st.xid.copy_from_slice(&rhs[itau + 1..]);
+        st.xid.copy_from_slice(&rhs[itau + 1..itau + 1 + ns]);
         let mut acc = vec![0.0; n];
         for (k, &i) in self.free.iter().enumerate() {
             acc[i] = rhs[k];
@@ -640,7 +623,7 @@ impl EnergyMomentum {
         for &c in &self.constrained {
             acc[c] = cw[c] * st.theta_ddot;
         }
-        p.mass.mul_add(1.0, &acc, &mut g0);
+        p.mass_band_mul_add(&acc, &mut g0);
         for &c in &self.constrained {
             acc[c] += known[c];
         }
@@ -651,7 +634,9 @@ impl EnergyMomentum {
             p,
             &g0,
             &self.jr,
+            st.theta,
             &st.q,
+            &st.qd,
             &mut st.more_roots,
             &mut self.more_signals,
         );
@@ -663,28 +648,6 @@ impl EnergyMomentum {
         ];
         self.inv_for = None;
         Ok(())
-    }
-}
-
-/// Beams 2, 3, ...'s root forces `(S0, M0)` from their clamped rows of `g`, with the levers
-/// `jr` (`J r_m` in a step, `J r` at an instant), and their axial signals at `q`.
-fn root_forces(
-    p: &ExactPlant,
-    g: &[f64],
-    jr: &[f64],
-    q: &[f64],
-    roots: &mut [(f64, f64)],
-    signals: &mut [f64],
-) {
-    for (k, (r, s)) in roots
-        .iter_mut()
-        .zip(signals.chunks_exact_mut(2))
-        .enumerate()
-    {
-        let o = p.offset_of(k + 1);
-        *r = (g[o + 2], -jr[o + 3] * g[o + 3]);
-        s[0] = p.tip_of(k + 1, q).1;
-        s[1] = -g[o];
     }
 }
 
@@ -739,7 +702,8 @@ impl Stepper for EnergyMomentum {
     }
 
     fn signals(&self) -> &'static [(&'static str, &'static str, &'static str)] {
-        signals_for(1 + self.more_signals.len() / 2)
+        let hub = if self.free_hub { HUB_SIGNALS.len() } else { 0 };
+        signals_for(1 + (self.more_signals.len() - hub) / 2, self.free_hub)
     }
 
     fn signal_values(&self, out: &mut [f64]) {
