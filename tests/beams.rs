@@ -721,7 +721,7 @@ fn loop_refuses_beams_of_different_damping() {
 // beams of different Kelvin-Voigt times (their damping would not stay modal), and
 // `modes --spin` and `compare-models` with several beams, each refused by name with exit 2.
 #[test]
-fn the_one_beam_analyses_refuse_several_beams_by_name() {
+fn analyses_built_on_one_damping_refuse_beams_of_different_damping() {
     let dir = tempfile::tempdir().unwrap();
     let mut b2 = B::benchmark(3.0, 4);
     b2.eta = 0.01;
@@ -743,14 +743,6 @@ fn the_one_beam_analyses_refuse_several_beams_by_name() {
         (
             vec!["compare-modal", sc, "--modes", "2"],
             "`beam.2.eta` + `beam.2.rayleigh_beta` = 0.01",
-        ),
-        (
-            vec!["modes", sc, "--spin", "1"],
-            "`modes --spin` analyses the one-beam plant",
-        ),
-        (
-            vec!["compare-models", sc],
-            "`compare-models` analyses the one-beam plant",
         ),
     ] {
         let out = common::slewlab(dir.path(), &args);
@@ -1520,4 +1512,83 @@ fn a_free_hub_is_refused_where_it_does_not_apply() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("a free hub takes no point force"), "{e}");
+}
+
+// `modes --spin` with several beams: on a pinned hub at a fixed rate the beams do not
+// interact, so two identical beams have the one beam's spinning spectrum with every
+// frequency twice. And compare-models runs the three models on a two-beam scenario;
+// neither analysis takes a free hub.
+#[test]
+fn spin_and_compare_models_take_several_beams() {
+    let dir = tempfile::tempdir().unwrap();
+    let (two, one) = half_hub(0.25, 0.3, 0.55, "newmark", 0.2);
+    let hz = |text: &str, name: &str| -> Vec<f64> {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = common::slewlab(
+            dir.path(),
+            &[
+                "modes",
+                path.to_str().unwrap(),
+                "--spin",
+                "2",
+                "--count",
+                "8",
+                "--json",
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        j["spinning_hz"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let one = hz(&exact_model(&one, "nonlinear"), "one.toml");
+    let two_text = exact_model(&two, "nonlinear");
+    let two = hz(&two_text, "two.toml");
+    assert_eq!(two.len(), 8);
+    for (k, f) in two.iter().enumerate() {
+        let want = one[k / 2];
+        assert!(
+            (f - want).abs() < 1e-9 * want,
+            "frequency {k}: {f} against {want}"
+        );
+    }
+    let path = dir.path().join("two.toml");
+    let out = common::slewlab(
+        dir.path(),
+        &[
+            "compare-models",
+            path.to_str().unwrap(),
+            "--levels",
+            "0",
+            "--out",
+            "cmp.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let free = dir.path().join("free.toml");
+    std::fs::write(&free, on_free_hub(&two_text, 2.0)).unwrap();
+    for args in [
+        vec!["compare-models", free.to_str().unwrap()],
+        vec!["modes", free.to_str().unwrap(), "--spin", "2"],
+    ] {
+        let out = common::slewlab(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("free"),
+            "{args:?}"
+        );
+    }
 }

@@ -1,5 +1,6 @@
 //! The beam's vibrations about its steady spin (`slewlab modes --spin OMEGA`), for the
-//! models with centrifugal effects ([`crate::plant::ExactPlant`]).
+//! models with centrifugal effects ([`crate::plant::ExactPlant`]); with several beams, every
+//! beam's about its own steady spin (on a pinned hub they do not interact at a fixed rate).
 //!
 //! With the hub rate held at `Omega`, the steady state is the relative equilibrium
 //! `V = Omega J r`, where the beam equations reduce to the static
@@ -60,8 +61,7 @@ fn dense_mass(p: &ExactPlant) -> (DMatrix<f64>, DMatrix<f64>) {
 fn dense_tangent(p: &ExactPlant, q: &[f64]) -> DMatrix<f64> {
     let n = p.dofs();
     let mut k = DMatrix::zeros(n, n);
-    p.beam
-        .tangent(q, [1.0, 1.0, 1.0], &mut |i, j, v| k[(i, j)] += v);
+    p.static_tangent(q, &mut |i, j, v| k[(i, j)] += v);
     k
 }
 
@@ -75,6 +75,13 @@ pub fn spinning_modes(
     omega: f64,
     count: usize,
 ) -> Result<SpinModes, AnalysisError> {
+    if p.free_hub.is_some() {
+        return Err(AnalysisError::Input(
+            "`--spin` holds the hub's rate on a pinned hub: a free hub's steady spin is not \
+             analysed yet (remove [hub] free)"
+                .into(),
+        ));
+    }
     let free = &p.free;
     let nf = free.len();
     if nf > MAX_FREE {
@@ -95,7 +102,7 @@ pub fn spinning_modes(
     let mut iterations = 0;
     let residual = |q: &[f64]| {
         let mut g = vec![0.0; n];
-        p.beam.force(q, &vec![0.0; n], [0.0, 0.0], &mut g);
+        p.force(q, &vec![0.0; n], &mut g);
         let r: Vec<f64> = p.rigid.iter().zip(q).map(|(x, u)| x + u).collect();
         let mut mr = vec![0.0; n];
         p.mass.mul_add(1.0, &r, &mut mr);

@@ -97,20 +97,6 @@ pub(crate) fn linear_model_only(sc: &Scenario, what: &str) -> Result<(), CliErro
     }
 }
 
-/// Refuses a hub carrying several beams for an analysis that has only the one-beam plant so
-/// far (its modes, loop and sampled analyses), which would otherwise answer for beam 1 alone.
-pub(crate) fn one_beam_only(sc: &Scenario, what: &str) -> Result<(), CliError> {
-    if sc.more.is_empty() {
-        return Ok(());
-    }
-    Err(CliError::Input(format!(
-        "{}: `[[beam]]` = {} beams: {what} analyses the one-beam plant only, so far (issue 28); \
-         of the analyses only `modes --spin` and `compare-models` are so, every other takes several beams",
-        sc.name,
-        1 + sc.more.len()
-    )))
-}
-
 /// Refuses several beams with different damping for an analysis built on the beams'
 /// return function `Z(s) = T / theta` (`loop`, `design`): their clamped poles are counted
 /// with one Kelvin-Voigt time and one mass-proportional damping. Every beam has the same

@@ -3,7 +3,7 @@
 //! table or JSON.
 
 use super::args::ModesArgs;
-use super::input::{linear_model_only, load, one_beam_only, CliError};
+use super::input::{linear_model_only, load, CliError};
 use super::progress::Progress;
 use crate::analysis::modes::{spectrum, Stage, BAND_ELEMENTS};
 use crate::scenario::Overrides;
@@ -20,10 +20,6 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&args.scenario), &ov)?;
-    // The spinning analysis is the one-beam plant's.
-    if args.spin.is_some() {
-        one_beam_only(&sc, "`modes --spin`")?;
-    }
     if let Some(omega) = args.spin {
         return spinning(&sc, omega, args);
     }

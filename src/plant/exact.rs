@@ -504,6 +504,17 @@ impl ExactPlant {
         }
     }
 
+    /// The tangent of the strain energy alone at `q` (no Kelvin-Voigt part), every beam's.
+    pub fn static_tangent(&self, q: &[f64], add: &mut dyn FnMut(usize, usize, f64)) {
+        for b in self.parts() {
+            let o = b.offset;
+            b.beam
+                .tangent(&q[b.range()], [1.0, 1.0, 1.0], &mut |i, j, v| {
+                    add(o + i, o + j, v)
+                });
+        }
+    }
+
     /// [`PlanarBeam::force`] over every beam, each with its Kelvin-Voigt times, at the
     /// displacements `q` and their hub-frame rates `qt`: the internal force into `f`.
     pub fn force(&self, q: &[f64], qt: &[f64], f: &mut [f64]) {

@@ -2,8 +2,8 @@
 //! axial ones, a free hub's position), the further roots' forces, and a free hub's bordered
 //! rows in its matrices.
 
-use crate::sim::beams::MAX_BEAMS;
 use crate::plant::{dot, ExactPlant};
+use crate::sim::beams::MAX_BEAMS;
 use slewlab_solvers::bordered::BorderedBuilder;
 
 /// The signals this stepper records beside the common ones; with several beams, beams 2, 3,
