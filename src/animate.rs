@@ -85,7 +85,17 @@ pub fn node_position(sh: &Shapes, o: &Options, s: usize, b: usize, i: usize) -> 
     let (sn, cs) = phi.sin_cos();
     let first: usize = sh.beam_nodes[..b].iter().sum();
     let (x, w) = (sh.x[first + i], o.scale * sh.w[s][first + i]);
-    (x * cs - w * sn, x * sn + w * cs)
+    let (hx, hy) = hub_centre(sh, o, s);
+    (hx + x * cs - w * sn, hy + x * sn + w * cs)
+}
+
+/// Where the drawing puts the hub centre of shape `s`: a free hub's position in the
+/// inertial frame (to scale: the deflection scale is the beams' alone), else the origin.
+pub fn hub_centre(sh: &Shapes, o: &Options, s: usize) -> (f64, f64) {
+    match (&sh.hub, o.frame) {
+        (Some((x, y)), Frame::Inertial) => (x[s], y[s]),
+        _ => (0.0, 0.0),
+    }
 }
 
 /// The half-height of the square view (m): the longest beam with its largest scaled
@@ -93,7 +103,10 @@ pub fn node_position(sh: &Shapes, o: &Options, s: usize, b: usize, i: usize) -> 
 pub fn view_radius(sh: &Shapes, scale: f64) -> f64 {
     let reach = sh.x.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
     let w = sh.w.iter().flatten().fold(0.0f64, |a, &w| a.max(w.abs()));
-    1.12 * (reach + scale * w).max(1e-9)
+    let drift = sh.hub.as_ref().map_or(0.0, |(x, y)| {
+        x.iter().zip(y).fold(0.0f64, |a, (x, y)| a.max(x.hypot(*y)))
+    });
+    1.12 * (reach + scale * w + drift).max(1e-9)
 }
 
 /// Writes the GIF to `path` and returns its number of frames.
@@ -128,10 +141,11 @@ pub fn write_gif(path: &Path, sh: &Shapes, o: &Options) -> Result<usize, PlotErr
         } else {
             0.0
         };
+        let (cx, cy) = hub_centre(sh, o, s);
         let hub: Vec<(f64, f64)> = (0..=48)
             .map(|k| {
                 let a = k as f64 * std::f64::consts::TAU / 48.0;
-                (l0 * a.cos(), l0 * a.sin())
+                (cx + l0 * a.cos(), cy + l0 * a.sin())
             })
             .collect();
         chart
@@ -142,7 +156,7 @@ pub fn write_gif(path: &Path, sh: &Shapes, o: &Options) -> Result<usize, PlotErr
             .map_err(|e| err(&e))?;
         chart
             .draw_series(LineSeries::new(
-                [(0.0, 0.0), (l0 * turn.cos(), l0 * turn.sin())],
+                [(cx, cy), (cx + l0 * turn.cos(), cy + l0 * turn.sin())],
                 BLACK.stroke_width(2),
             ))
             .map_err(|e| err(&e))?;
@@ -189,5 +203,38 @@ mod tests {
         let f = frame_indices(&time, 25, 0.1);
         assert_eq!(f.len(), 751);
         assert_eq!(&f[..3], &[0, 0, 1]);
+    }
+
+    // A free hub's beams are drawn from its moving centre in the inertial frame, and from the
+    // origin in the hub's own.
+    #[test]
+    fn a_free_hub_carries_its_beams_in_the_inertial_frame() {
+        let sh = Shapes {
+            time: vec![0.0, 1.0],
+            theta: vec![0.0, std::f64::consts::FRAC_PI_2],
+            w: vec![vec![0.0; 4], vec![0.0, 0.0, 0.0, 0.1]],
+            x: vec![0.1, 1.1, 0.1, 0.7],
+            beam_nodes: vec![2, 2],
+            root_angle: vec![0.0, std::f64::consts::PI],
+            hub: Some((vec![0.0, 0.03], vec![0.0, -0.04])),
+        };
+        let mut o = Options {
+            frame: Frame::Inertial,
+            fps: 25,
+            speed: 1.0,
+            scale: 1.0,
+            size: (100, 100),
+        };
+        // Beam 2's tip at t = 1: along -y (pi + pi/2), deflected 0.1 counterclockwise (+x),
+        // from the hub at (0.03, -0.04).
+        let (x, y) = node_position(&sh, &o, 1, 1, 1);
+        assert!((x - (0.03 + 0.1)).abs() < 1e-12 && (y - (-0.04 - 0.7)).abs() < 1e-12);
+        o.frame = Frame::Hub;
+        let (x, y) = node_position(&sh, &o, 1, 1, 1);
+        assert!(
+            (x + 0.7).abs() < 1e-12 && (y + 0.1).abs() < 1e-12,
+            "{x} {y}"
+        );
+        assert!(view_radius(&sh, 1.0) > 1.12 * (1.1 + 0.1));
     }
 }

@@ -19,6 +19,9 @@ pub(super) struct ShapeSets {
     buf_theta: Vec<f64>,
     buf_w: Vec<f64>,
     written: usize,
+    /// A free hub's position: where `hub/x` and `hub/y` sit in the model's signals, its
+    /// datasets and buffers.
+    hub: Option<([usize; 2], [hdf5::Dataset; 2], [Vec<f64>; 2])>,
 }
 
 impl ShapeSets {
@@ -63,6 +66,24 @@ impl ShapeSets {
             .shape((0.., nodes))
             .create("w")?;
         attrs.push((w.clone(), "m", "deflection w at every node (mesh/x), one row per stored shape, each beam in its own frame (counterclockwise)"));
+        let at = |path: &str| info.model_signals.iter().position(|m| m.0 == path);
+        let hub = match (at("hub/x"), at("hub/y")) {
+            (Some(ix), Some(iy)) => {
+                let (hx, hy) = (series("hub_x")?, series("hub_y")?);
+                attrs.push((
+                    hx.clone(),
+                    "m",
+                    "a free hub centre's inertial x at each stored shape",
+                ));
+                attrs.push((
+                    hy.clone(),
+                    "m",
+                    "a free hub centre's inertial y at each stored shape",
+                ));
+                Some(([ix, iy], [hx, hy], [Vec::new(), Vec::new()]))
+            }
+            _ => None,
+        };
         let sets = Self {
             every,
             stride: info.dofs / nodes.max(1),
@@ -74,6 +95,7 @@ impl ShapeSets {
             buf_theta: Vec::new(),
             buf_w: Vec::new(),
             written: 0,
+            hub,
         };
         Ok((sets, attrs))
     }
@@ -90,6 +112,11 @@ impl ShapeSets {
         let k = self.stride - 2;
         self.buf_w
             .extend((0..self.nodes).map(|i| s.q[self.stride * i + k]));
+        if let Some((at, _, bufs)) = &mut self.hub {
+            for (b, &i) in bufs.iter_mut().zip(at.iter()) {
+                b.push(s.model_signals[i]);
+            }
+        }
         if self.buf_t.len() >= CHUNK {
             self.flush()?;
         }
@@ -105,6 +132,13 @@ impl ShapeSets {
         for (ds, buf) in [(&self.time, &self.buf_t), (&self.theta, &self.buf_theta)] {
             ds.resize(b)?;
             ds.write_slice(&buf[..], a..b)?;
+        }
+        if let Some((_, sets, bufs)) = &mut self.hub {
+            for (ds, buf) in sets.iter().zip(bufs.iter_mut()) {
+                ds.resize(b)?;
+                ds.write_slice(&buf[..], a..b)?;
+                buf.clear();
+            }
         }
         self.w.resize((b, self.nodes))?;
         let arr = ndarray::ArrayView2::from_shape((n, self.nodes), &self.buf_w[..])
@@ -129,6 +163,8 @@ pub struct Shapes {
     pub x: Vec<f64>,
     pub beam_nodes: Vec<usize>,
     pub root_angle: Vec<f64>,
+    /// A free hub centre's inertial position at each shape (`shapes/hub_x`, `hub_y`).
+    pub hub: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Shapes {
@@ -161,7 +197,17 @@ impl Shapes {
             .collect();
         let root_angle = get("mesh/root_angle")?;
         let w: Vec<Vec<f64>> = w2.rows().into_iter().map(|r| r.to_vec()).collect();
-        if w.len() != time.len()
+        let hub = match f.link_exists("shapes/hub_x") {
+            true => Some((get("shapes/hub_x")?, get("shapes/hub_y")?)),
+            false => None,
+        };
+        let hub_ok = hub.as_ref().is_none_or(|(hx, hy)| {
+            hx.len() == time.len()
+                && hy.len() == time.len()
+                && hx.iter().chain(hy).all(|v| v.is_finite())
+        });
+        if !hub_ok
+            || w.len() != time.len()
             || theta.len() != time.len()
             || time.is_empty()
             || w.first().is_some_and(|r| r.len() != x.len())
@@ -182,6 +228,7 @@ impl Shapes {
             ));
         }
         Ok(Self {
+            hub,
             time,
             theta,
             w,
