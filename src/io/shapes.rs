@@ -19,10 +19,13 @@ pub(super) struct ShapeSets {
     buf_theta: Vec<f64>,
     buf_w: Vec<f64>,
     written: usize,
-    /// A free hub's position: where `hub/x` and `hub/y` sit in the model's signals, its
-    /// datasets and buffers.
-    hub: Option<([usize; 2], [hdf5::Dataset; 2], [Vec<f64>; 2])>,
+    /// A free hub's position at each shape.
+    hub: Option<HubTrack>,
 }
+
+/// Where a free hub's `hub/x` and `hub/y` sit in the model's signals, their shape datasets
+/// and buffers.
+type HubTrack = ([usize; 2], [hdf5::Dataset; 2], [Vec<f64>; 2]);
 
 impl ShapeSets {
     /// Creates `shapes/{time, theta, w}` and the beams' layout, for a shape every `every`
