@@ -245,6 +245,20 @@ fn a_full_disk_stops_the_run_and_resume_finishes_it_to_the_bit() {
     }
     assert!(small.join("disk.h5.checkpoint").exists());
     assert!(!small.join("disk.h5").exists());
+    // Still full: the resume has no room for its copy of the crashed file, and says so
+    // without touching either file (a full disk says nothing of the rows).
+    let partial = small.join("disk.h5.partial");
+    let before = std::fs::read(&partial).unwrap();
+    let r = slewlab(&small, &["resume", "disk.h5", "-q"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success(), "{err}");
+    assert!(
+        err.contains("No space left on device") && err.contains("left as they were"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&partial).unwrap(), before);
+    assert!(small.join("disk.h5.checkpoint").exists());
+    assert!(!small.join("disk.h5.partial.salvage").exists());
     disk.resize(8192);
     succeeded(&slewlab(&small, &["resume", "disk.h5", "-q"]));
     assert_eq!(status(&small.join("disk.h5")), "complete");

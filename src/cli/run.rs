@@ -177,14 +177,14 @@ pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
     let reopened = if source.exists() {
         Hdf5Writer::reopen_at(&a.file, &source, side.as_ref())
     } else {
-        Err(crate::io::OutputError::Write {
+        Err(crate::io::OutputError::Lost {
             path: source.clone(),
-            reason: "missing".into(),
+            reason: "it is missing".into(),
         })
     };
     let (mut writer, cp) = match (reopened, &side) {
         (Ok(w), _) => w,
-        (Err(e), Some(s)) => {
+        (Err(e @ crate::io::OutputError::Lost { .. }), Some(s)) => {
             // The file is lost; its checkpoint is not. A new file from the checkpoint on.
             let before = s.rows - u64::from(s.step.is_multiple_of(s.save_every.max(1))).min(s.rows);
             eprintln!(
@@ -207,7 +207,7 @@ pub(super) fn resume(a: &ResumeArgs) -> Result<(), CliError> {
             w.set_rows_lost(before);
             (w, cp)
         }
-        (Err(e), None) => return Err(e.into()),
+        (Err(e), _) => return Err(e.into()),
     };
     writer.set_run_options(json);
     execute(&sc, sim, writer, Some(&cp), a.quiet)

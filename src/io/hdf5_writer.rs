@@ -56,6 +56,10 @@ pub enum OutputError {
     /// An HDF5 call failed while writing.
     #[error("writing {path}: {reason}")]
     Write { path: PathBuf, reason: String },
+    /// A crashed run file whose rows cannot be kept: unreadable, or not the rows its
+    /// checkpoint counts. A resume rebuilds it from the checkpoint.
+    #[error("{path}: {reason}")]
+    Lost { path: PathBuf, reason: String },
 }
 
 /// Streams a run into an HDF5 file.
@@ -148,35 +152,47 @@ impl Hdf5Writer {
         let mut partial = path.as_os_str().to_owned();
         partial.push(".partial");
         let partial = PathBuf::from(partial);
-        let fail = |reason: String| OutputError::Write {
+        let write = |reason: String| OutputError::Write {
+            path: path.to_path_buf(),
+            reason: format!("{reason}; the files are left as they were"),
+        };
+        let lost = |reason: String| OutputError::Lost {
             path: path.to_path_buf(),
             reason,
         };
-        if source != partial {
-            // Closed by the run itself (interrupted): continued in place.
-            std::fs::rename(source, &partial)
-                .map_err(|e| fail(format!("renaming to {}: {e}", partial.display())))?;
-        } else {
-            // Crashed: what it holds goes to a new file (see `salvage`'s docs).
+        // A crashed file is continued from a copy of what it holds (see `salvage`'s docs), a
+        // closed one (interrupted) in place; either is checked before it takes the partial name.
+        let crashed = source == partial;
+        let work = if crashed {
             let mut tmp = partial.as_os_str().to_owned();
             tmp.push(".salvage");
             let tmp = PathBuf::from(tmp);
-            super::salvage::salvage(&partial, &tmp, side.map(|s| s.rows)).map_err(|e| {
+            if let Err(e) = super::salvage::salvage(&partial, &tmp, side.map(|s| s.rows)) {
                 let _ = std::fs::remove_file(&tmp);
-                fail(format!("copying what it holds: {}", hdf5_reason(&e)))
-            })?;
-            std::fs::rename(&tmp, &partial).map_err(|e| {
-                fail(format!(
-                    "renaming {} to {}: {e}",
-                    tmp.display(),
-                    partial.display()
-                ))
-            })?;
-        }
-        let file = hdf5::File::open_rw(&partial).map_err(|e| fail(hdf5_reason(&e)))?;
+                let reason = format!("copying what it holds: {}", hdf5_reason(&e));
+                // No room for the copy says nothing of the rows: try again once there is.
+                return Err(if out_of_room(&reason) {
+                    write(reason)
+                } else {
+                    lost(reason)
+                });
+            }
+            tmp
+        } else {
+            source.to_path_buf()
+        };
+        let drop_copy = || {
+            if crashed {
+                let _ = std::fs::remove_file(&work);
+            }
+        };
+        let file = hdf5::File::open_rw(&work).map_err(|e| {
+            drop_copy();
+            lost(hdf5_reason(&e))
+        })?;
         // The checkpoint, its rows, save_every, the scenario and the rows' hashes.
         type Held = (Checkpoint, u64, u64, String, Vec<(String, RowHash)>);
-        let read = || -> hdf5::Result<Held> {
+        let check = || -> hdf5::Result<Held> {
             let (cp, rows) = match side {
                 Some(sc) => (
                     Checkpoint {
@@ -200,14 +216,39 @@ impl Hdf5Writer {
             }
             let every: u64 = file.attr("save_every")?.read_scalar()?;
             let text = file.attr("scenario")?.read_scalar::<VarLenUnicode>()?;
+            Ok((cp, rows, every, text.to_string(), hashes))
+        };
+        let (cp, rows, every, text, hashes) = match check() {
+            Ok(h) => h,
+            Err(e) => {
+                drop(file);
+                drop_copy();
+                return Err(lost(hdf5_reason(&e)));
+            }
+        };
+        if work != partial {
+            if let Err(e) = std::fs::rename(&work, &partial) {
+                drop(file);
+                drop_copy();
+                return Err(write(format!(
+                    "renaming {} to {}: {e}",
+                    work.display(),
+                    partial.display()
+                )));
+            }
+            super::sidecar::sync_dir(&partial);
+        }
+        let mark = || -> hdf5::Result<()> {
             set_str_attr(&file, "status", "running")?;
             if file.attr("status_reason").is_ok() {
                 file.delete_attr("status_reason")?;
             }
-            file.flush()?;
-            Ok((cp, rows, every, text.to_string(), hashes))
+            file.flush()
         };
-        let (cp, rows, every, text, hashes) = read().map_err(|e| fail(hdf5_reason(&e)))?;
+        mark().map_err(|e| OutputError::Write {
+            path: path.to_path_buf(),
+            reason: hdf5_reason(&e),
+        })?;
         let mut w = Self::from_file(path, partial, file, &text, every);
         w.written = rows as usize;
         w.resumed = true;
@@ -566,6 +607,13 @@ impl Hdf5Writer {
         f.flush()?;
         Ok(())
     }
+}
+
+/// Whether a failed write ran out of room (a full disk, a quota or a file-size limit).
+fn out_of_room(reason: &str) -> bool {
+    ["No space left", "File too large", "Disk quota exceeded"]
+        .iter()
+        .any(|w| reason.contains(w))
 }
 
 fn ndarray_view(v: &[f64], rows: usize, cols: usize) -> ndarray::ArrayView2<'_, f64> {

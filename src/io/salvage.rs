@@ -5,7 +5,9 @@
 //! contents: it can open and read well and still fail its next write ("addr overflow"), or
 //! worse, place new chunks over old ones. So a crashed file (`NAME.partial`) is never
 //! continued in place: its objects are copied into a new file ([`salvage`]), the time series
-//! cut to the checkpoint's rows, and the copy replaces it.
+//! cut to the checkpoint's rows, and the copy, once checked, replaces it. A copy that finds
+//! no room (a full disk, a file-size limit) leaves both files as they were, to be resumed
+//! once there is room: it says nothing of the rows.
 //!
 //! The rows are checked, not trusted: every run hashes each time series as it writes it,
 //! and the crash-safe checkpoint records the hash of the rows it counts ([`rows_hash`]).
@@ -56,7 +58,9 @@ pub(crate) fn combine(mut series: Vec<(String, RowHash)>) -> u64 {
 }
 
 // The time series of a run file: its extendable datasets, outside the checkpoint and the
-// shapes (which are not resumed).
+// shapes (which are not resumed). They are the writer's `datasets`, `law_sets` and `states`,
+// each extendable and each hashed as it is written; a dataset added to a run file beside
+// them must be fixed-size or under `shapes/`, or be hashed too.
 fn series(g: &hdf5::Group, out: &mut Vec<hdf5::Dataset>) -> hdf5::Result<()> {
     for ds in g.datasets()? {
         if ds.is_resizable() {

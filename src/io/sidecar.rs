@@ -39,6 +39,21 @@ pub struct Sidecar {
     pub values: Vec<(String, Vec<f64>)>,
 }
 
+// The directory that holds `path`.
+fn dir_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Syncs the directory of `path`, so that a rename into it is durable (best effort).
+pub(crate) fn sync_dir(path: &Path) {
+    if let Ok(d) = std::fs::File::open(dir_of(path)) {
+        let _ = d.sync_all();
+    }
+}
+
 /// The sidecar of the run file `out` (its final name).
 pub fn path_for(out: &Path) -> PathBuf {
     let mut p = out.as_os_str().to_owned();
@@ -62,12 +77,18 @@ fn put_str(buf: &mut Vec<u8>, s: &str) {
 
 impl Sidecar {
     fn encode(&self) -> Vec<u8> {
-        let mut b = Vec::from(MAGIC);
+        // Without a rows' hash (one read from version 1), version 1 again.
+        let mut b = Vec::from(if self.rows_hash.is_some() {
+            MAGIC
+        } else {
+            MAGIC_1
+        });
         for x in [self.step, self.rows, self.save_every] {
             b.extend_from_slice(&x.to_le_bytes());
         }
-        // A sidecar is always written with its hash; `None` only comes from version 1.
-        b.extend_from_slice(&self.rows_hash.unwrap_or(0).to_le_bytes());
+        if let Some(h) = self.rows_hash {
+            b.extend_from_slice(&h.to_le_bytes());
+        }
         put_str(&mut b, &self.scenario);
         put_str(&mut b, &self.run_options);
         b.extend_from_slice(&(self.values.len() as u64).to_le_bytes());
@@ -150,11 +171,7 @@ impl Sidecar {
             f.sync_all()?;
         }
         std::fs::rename(&tmp, &path)?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::File::open(dir)?.sync_all()
+        std::fs::File::open(dir_of(&path))?.sync_all()
     }
 
     /// The sidecar of `out`: `Ok(None)` when there is none, an error naming the file when
@@ -215,6 +232,8 @@ mod tests {
         v1.extend_from_slice(&h.to_le_bytes());
         let d = Sidecar::decode(&v1).unwrap();
         assert_eq!(d.rows_hash, None);
+        // And written back as it was read.
+        assert_eq!(d.encode(), v1);
         assert_eq!(
             d,
             Sidecar {

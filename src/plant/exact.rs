@@ -445,6 +445,11 @@ impl ExactPlant {
         }))
     }
 
+    /// The longest beam's length (m).
+    pub fn longest(&self) -> f64 {
+        self.parts().fold(0.0, |a, b| a.max(b.params.l))
+    }
+
     /// How many beams the hub carries.
     pub fn beam_count(&self) -> usize {
         1 + self.more.len()

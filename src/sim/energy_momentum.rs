@@ -397,7 +397,7 @@ impl EnergyMomentum {
         // The step's motion, with a floor of 1e-6 L for a start at rest.
         let motion = st.q.iter().fold(0.0f64, |a, v| a.max(v.abs()))
             + dt * st.qd.iter().fold(0.0f64, |a, v| a.max(v.abs()))
-            + 1e-6 * p.params.l;
+            + 1e-6 * p.longest();
         let mut iterations = 0;
         let mut last = f64::INFINITY;
         // A checkpoint's frozen matrix is rebuilt where it was frozen.
@@ -455,7 +455,7 @@ impl EnergyMomentum {
         // A beam displaced by more than ten lengths has left any model's validity: the
         // softening model does this once the spin passes its first bending frequency.
         let reach = self.q1.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        if reach > 10.0 * p.params.l {
+        if reach > 10.0 * p.longest() {
             return Err(SimError::Step(format!(
                 "the beam diverged at step {}: a displacement of {reach:.3e} m, more than ten \
                  beam lengths",
