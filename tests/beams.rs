@@ -1592,3 +1592,69 @@ fn spin_and_compare_models_take_several_beams() {
         );
     }
 }
+
+// `study gains` sweeps a beam's key too (`beam.2.EI`): the variant at the file's own value
+// is the scenario's run to the bit, and a stiffer or softer beam 2 changes the answer. A beam
+// the file does not have is named in the error.
+#[test]
+fn a_sweep_reaches_a_beams_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = common::scenario("spacecraft_two_arrays.toml");
+    let out = common::slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &sc,
+            "--key",
+            "beam.2.EI",
+            "--values",
+            "0.01,0.02,0.04",
+            "--t-end",
+            "2",
+            "--elements",
+            "8",
+            "--out",
+            "g.h5",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = hdf5::File::open(dir.path().join("g.h5")).unwrap();
+    let key: hdf5::types::VarLenUnicode = f.attr("key").unwrap().read_scalar().unwrap();
+    assert_eq!(key.as_str(), "beam.2.EI");
+    let theta: Vec<f64> = f.dataset("final_theta").unwrap().read_raw().unwrap();
+    let ov = Overrides {
+        elements: Some(8),
+        t_end: Some(2.0),
+        ..Default::default()
+    };
+    let s = two_arrays(ov);
+    let mut sim = s.simulation().unwrap();
+    let sum = sim.run(&mut []).unwrap();
+    assert_eq!(theta[1].to_bits(), sum.final_theta.to_bits(), "{theta:?}");
+    assert!(theta[0] != theta[1] && theta[2] != theta[1], "{theta:?}");
+    let bad = common::slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &sc,
+            "--key",
+            "beam.3.EI",
+            "--values",
+            "1",
+            "--out",
+            "b.h5",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("has no entry 3 (it has 2)"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}

@@ -1,7 +1,7 @@
-//! Gain sweeps: one law parameter over a list of values (`slewlab study gains`, whose
-//! driver runs the variants in parallel or in shards). Each variant is the scenario file with `[law].KEY`
-//! replaced, parsed and validated like any scenario, so a bad value gets the usual error
-//! with its key.
+//! Gain sweeps: one law parameter (or a plant's: `plant.KEY`, `beam.K.KEY`, `hub.mass`) over
+//! a list of values (`slewlab study gains`, whose driver runs the variants in parallel or in
+//! shards). Each variant is the scenario file with the key replaced, parsed and validated
+//! like any scenario, so a bad value gets the usual error with its key.
 
 use super::decay::fitted_rate;
 use super::AnalysisError;
@@ -49,9 +49,25 @@ pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, 
     toml::to_string(&doc).map_err(|e| e.to_string())
 }
 
-/// The scenario text with `[law].key` (dotted for a law table, e.g. `filter.D`) set to `v`.
+/// The table a swept key belongs to and the key in it: `plant.EI`, `beam.2.EI` (a `[[beam]]`
+/// entry, 1-based) and `hub.mass` name a key of the plant; any other key is the law's.
+pub fn split_key(key: &str) -> (&str, &str) {
+    match key.split_once('.') {
+        Some((t @ ("plant" | "beam" | "hub"), rest)) => (t, rest),
+        _ => ("law", key),
+    }
+}
+
+/// A swept key with its table, `law.k` or `beam.2.EI`, as the sweep's output names it.
+pub fn qualified(key: &str) -> String {
+    let (table, rest) = split_key(key);
+    format!("{table}.{rest}")
+}
+
+/// The scenario text with the swept `key` ([`split_key`]) set to `v`.
 pub fn with_gain(text: &str, key: &str, v: f64) -> Result<String, AnalysisError> {
-    with_value(text, "law", key, v)
+    let (table, rest) = split_key(key);
+    with_value(text, table, rest, v)
         .map_err(|e| AnalysisError::Input(format!("`--key` = {key}: {e} to sweep")))
 }
 
@@ -70,7 +86,7 @@ pub fn variants(
             let text = with_gain(&base.text, key, v)?;
             Ok(Scenario::parse(
                 &text,
-                &format!("{source} with law.{key} = {v}"),
+                &format!("{source} with {} = {v}", qualified(key)),
                 &base.name,
                 ov,
             )?)

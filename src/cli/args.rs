@@ -206,7 +206,8 @@ pub struct SamplingArgs {
 pub struct GainArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// The `[law]` key to sweep, e.g. `k`, `c`, `filter.D` (a key of a law table).
+    /// The key to sweep: a `[law]` key, e.g. `k`, `c`, `filter.D` (a key of a law table), or
+    /// a plant's, `plant.EI`, `beam.2.EI` (a `[[beam]]` entry, 1-based) or `hub.mass`.
     #[arg(long)]
     pub key: String,
     /// Its values (comma-separated; negative values allowed). Variants whose stability

@@ -94,8 +94,9 @@ impl Def for Gains {
 
     fn assemble(&self, records: &[Record], out: &Path, _: Option<&Path>) -> Result<(), CliError> {
         let key = &self.plan.key;
+        let named = crate::analysis::gains::qualified(key);
         println!(
-            "gain sweep of law.{key} in {} to t = {} s (variants run in parallel)",
+            "gain sweep of {named} in {} to t = {} s (variants run in parallel)",
             self.base.name, self.base.config.t_end
         );
         println!(
@@ -115,8 +116,13 @@ impl Def for Gains {
         let table = TableFile::create(out, true)?;
         table.attr("/", "software", "slewlab")?;
         table.attr("/", "scenario", &self.base.text)?;
-        table.attr("/", "key", &format!("law.{key}"))?;
-        table.dataset("values", &self.plan.values, "law units", "the swept values")?;
+        table.attr("/", "key", &named)?;
+        let units = if named.starts_with("law.") {
+            "law units"
+        } else {
+            "the key's units"
+        };
+        table.dataset("values", &self.plan.values, units, "the swept values")?;
         for (name, units, what) in GAIN_COLUMNS {
             let col: Vec<f64> = records.iter().map(|r| r.get1(name)).collect();
             table.dataset(name, &col, units, what)?;
