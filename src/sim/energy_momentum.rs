@@ -480,19 +480,7 @@ impl EnergyMomentum {
             st.xid[k] = (self.xi1[k] - st.xi[k]) / dt;
         }
         st.xi.copy_from_slice(&self.xi1);
-        // S0 and the moment: the moment's lever on w'_0 is (J r_m)[w'_0] = 1 + u'_0m.
-        st.s0 = self.g[2];
-        st.m0 = -self.jr[3] * self.g[3];
-        root_forces(
-            p,
-            &self.g,
-            &self.jr,
-            st.theta,
-            &st.q,
-            &st.qd,
-            &mut st.more_roots,
-            &mut self.more_signals,
-        );
+        root_forces(p, &self.g, &self.jr, st, &mut self.more_signals);
         st.step += 1;
         std::mem::swap(&mut self.inv0, &mut self.inv1);
         self.inv_for = Some(st.step);
@@ -628,18 +616,7 @@ impl EnergyMomentum {
             acc[c] += known[c];
         }
         st.qdd.copy_from_slice(&acc);
-        st.s0 = g0[2];
-        st.m0 = -self.jr[3] * g0[3];
-        root_forces(
-            p,
-            &g0,
-            &self.jr,
-            st.theta,
-            &st.q,
-            &st.qd,
-            &mut st.more_roots,
-            &mut self.more_signals,
-        );
+        root_forces(p, &g0, &self.jr, st, &mut self.more_signals);
         self.signals = [
             p.tip_axial(&st.q),
             -g0[0],

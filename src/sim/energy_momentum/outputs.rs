@@ -4,6 +4,7 @@
 
 use crate::plant::{dot, ExactPlant};
 use crate::sim::beams::MAX_BEAMS;
+use crate::sim::stepper::State;
 use slewlab_solvers::bordered::BorderedBuilder;
 
 /// The signals this stepper records beside the common ones; with several beams, beams 2, 3,
@@ -99,19 +100,20 @@ pub fn signals_for(
     }
 }
 
-/// Beams 2, 3, ...'s root forces `(S0, M0)` from their clamped rows of `g`, with the levers
-/// `jr` (`J r_m` in a step, `J r` at an instant), and their axial signals at `q`.
-#[allow(clippy::too_many_arguments)]
+/// Every root's forces `(S0, M0)` from its clamped rows of `g` into `st` (beam 1's as
+/// `st.s0`, `st.m0`), with the levers `jr` (`J r_m` in a step, `J r` at an instant): the
+/// moment's lever on `w'_0` is `1 + u'_0`. And the stepper's further signals at `st`: a free
+/// hub's, then beams 2, 3, ...'s axial ones.
 pub(super) fn root_forces(
     p: &ExactPlant,
     g: &[f64],
     jr: &[f64],
-    theta: f64,
-    q: &[f64],
-    qd: &[f64],
-    roots: &mut [(f64, f64)],
+    st: &mut State,
     signals: &mut [f64],
 ) {
+    st.s0 = g[2];
+    st.m0 = -jr[3] * g[3];
+    let (theta, q, qd) = (st.theta, &st.q, &st.qd);
     let signals = match &p.free_hub {
         Some(f) => {
             let x = p.hub_position(theta, q);
@@ -125,7 +127,8 @@ pub(super) fn root_forces(
         }
         None => signals,
     };
-    for (k, (r, s)) in roots
+    for (k, (r, s)) in st
+        .more_roots
         .iter_mut()
         .zip(signals.chunks_exact_mut(2))
         .enumerate()
