@@ -10,7 +10,8 @@ use crate::scenario::{Overrides, Scenario};
 use crate::sim::record::Recorder;
 
 /// The scenario text with `table.key` (dotted for a key of a sub-table, e.g.
-/// `law.filter.D`) set to `v`; the key must be there already. The error says what is
+/// `law.filter.D`, or for an entry of a list, e.g. `law.b.2`) set to `v`; the key must be
+/// there already. The error says what is
 /// missing, for the caller to put before it the flag or table that named the key.
 pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, String> {
     let mut doc: toml::Value =
@@ -38,10 +39,22 @@ pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, 
             .get_mut(*p)
             .ok_or_else(|| format!("the scenario has no [{table}.{p}] table"))?;
     }
+    let last = parts[parts.len() - 1];
+    // `b.2`: an entry of a list of numbers (a weight per beam), 1-based.
+    if let Some(list) = node.as_array_mut() {
+        let n = list.len();
+        let slot = last
+            .parse::<usize>()
+            .ok()
+            .filter(|&k| k >= 1)
+            .and_then(|k| list.get_mut(k - 1))
+            .ok_or_else(|| format!("the scenario's list has no entry {last} (it has {n})"))?;
+        *slot = toml::Value::Float(v);
+        return toml::to_string(&doc).map_err(|e| e.to_string());
+    }
     let t = node
         .as_table_mut()
         .ok_or_else(|| "not a key of a table".to_string())?;
-    let last = parts[parts.len() - 1];
     if !t.contains_key(last) {
         return Err(format!("the scenario's {table} has no key `{last}`"));
     }

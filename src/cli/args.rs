@@ -206,7 +206,7 @@ pub struct SamplingArgs {
 pub struct GainArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// The key to sweep: a `[law]` key, e.g. `k`, `c`, `filter.D` (a key of a law table), or
+    /// The key to sweep: a `[law]` key, e.g. `k`, `c`, `filter.D` (a key of a law table), `b.2` (beam 2's entry of a weight per beam), or
     /// a plant's, `plant.EI`, `beam.2.EI` (a `[[beam]]` entry, 1-based) or `hub.mass`.
     #[arg(long)]
     pub key: String,

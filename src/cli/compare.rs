@@ -33,6 +33,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_weight(&sc, "`compare-modal`")?;
     linear_model_only(&sc, "`compare-modal`")?;
     let out = a
         .out

@@ -59,6 +59,7 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let base = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_weight(&base, "`design`")?;
     crate::cli::input::beams_share_damping(&base, "`design`")?;
     let source = a.scenario.display().to_string();
     let out = a

@@ -19,6 +19,7 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_weight(&sc, "`export-ss`")?;
     linear_model_only(&sc, "`export-ss`")?;
     let plant = sc.plant();
     let ss = open_loop(&plant)?;

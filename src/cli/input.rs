@@ -97,6 +97,21 @@ pub(crate) fn linear_model_only(sc: &Scenario, what: &str) -> Result<(), CliErro
     }
 }
 
+/// Refuses a weight per beam (`law.b` a list) for an analysis of the closed loop's linear
+/// algebra, which feeds back the total `T` alone: the runs and the studies made of runs take
+/// it (their steps give each beam's `T_i` from its root rows); the analyses do not yet.
+pub(crate) fn one_weight(sc: &Scenario, what: &str) -> Result<(), CliError> {
+    let crate::scenario::LawChoice::Weighted(w) = &sc.law else {
+        return Ok(());
+    };
+    let shown: Vec<String> = w.b.iter().map(|x| crate::short(*x)).collect();
+    Err(CliError::Input(format!(
+        "{}: `law.b` = [{}]: {what} takes one weight b for every beam; a weight per beam runs with `run`, `resume` and the studies of runs (mesh, dt, gains, montecarlo)",
+        sc.name,
+        shown.join(", ")
+    )))
+}
+
 /// Refuses several beams with different damping for an analysis built on the beams'
 /// return function `Z(s) = T / theta` (`loop`, `design`): their clamped poles are counted
 /// with one Kelvin-Voigt time and one mass-proportional damping. Every beam has the same

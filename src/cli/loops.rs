@@ -64,6 +64,7 @@ pub fn run(a: &LoopArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_weight(&sc, "the loop's frequency response")?;
     linear_model_only(&sc, "the loop's frequency response")?;
     beams_share_damping(&sc, "the loop's frequency response")?;
     if sc.implementation.is_some() {

@@ -16,6 +16,7 @@ pub fn run(a: &CompareModelsArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_weight(&sc, "`compare-models`")?;
     if sc.free_hub.is_some() {
         return Err(CliError::Input(format!(
             "{}: `hub.free` = true: compare-models runs the linear and softening models from the scenario, and neither takes a free hub; compare a pinned run with the free one instead",

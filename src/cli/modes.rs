@@ -20,6 +20,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&args.scenario), &ov)?;
+    crate::cli::input::one_weight(&sc, "`modes`")?;
     if let Some(omega) = args.spin {
         return spinning(&sc, omega, args);
     }

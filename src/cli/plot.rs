@@ -217,11 +217,23 @@ fn draw_lyapunov(f: &H5File, stem: &str, out: &Path) -> Result<(), CliError> {
             &t,
             &scaled("lyapunov/H_hub", a)?,
         ),
-        series(
-            &format!("b H_beam (b = {b})"),
-            &t,
-            &scaled("lyapunov/H_beam", b)?,
-        ),
+        match f.vec_attr("lyapunov", "b_beams") {
+            // A weight per beam: sum_i b_i H_beam_i from each beam's own.
+            Some(bw) => {
+                let mut sum = vec![0.0; t.len()];
+                for (k, w) in bw.iter().enumerate() {
+                    let h = scaled(&format!("beam/{}/H_beam", k + 1), *w)?;
+                    sum.iter_mut().zip(h).for_each(|(s, x)| *s += x);
+                }
+                let shown: Vec<String> = bw.iter().map(|x| crate::short(*x)).collect();
+                series(&format!("sum b_i H_beam_i (b = [{}])", shown.join(", ")), &t, &sum)
+            }
+            None => series(
+                &format!("b H_beam (b = {b})"),
+                &t,
+                &scaled("lyapunov/H_beam", b)?,
+            ),
+        },
         series("V(q), the law's potential", &t, &v),
     ];
     if state.iter().any(|s| *s != 0.0) {

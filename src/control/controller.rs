@@ -15,6 +15,12 @@ pub struct LinearLaw {
     pub b_theta: Vec<f64>,
     pub b_rate: Vec<f64>,
     pub b_t: Vec<f64>,
+    /// With a weight per beam (Eq. 4's `b_i`, issue 28): the further coefficients of beam
+    /// 2's, 3's, ... own `T_i = l0_i S0_i - M0_i` in the output row, beyond `d_t` on the
+    /// total `T`, so that `d_t T + sum_i t_beams[i] T_(i+2) = -(1/a) sum_i (b_i - a) T_i`.
+    /// Empty with one weight. Only the output row takes them: no law with states has a
+    /// weight per beam.
+    pub t_beams: Vec<f64>,
     /// The law drives the hub along a prescribed motion instead: its output row is
     /// `thetaddot = u(t)`, and the hub's equation gives the torque the drive needs.
     pub drive: bool,
@@ -100,8 +106,14 @@ pub trait Controller: Send + Sync + std::fmt::Debug {
     fn initial_states(&self, _theta: f64, _theta_dot: f64) -> Vec<f64> {
         Vec::new()
     }
-    /// The weights `(a, b)` of `H_hub` and `H_beam` in the Lyapunov function (Eq. 4).
+    /// The weights `(a, b)` of `H_hub` and `H_beam` in the Lyapunov function (Eq. 4); with a
+    /// weight per beam, `b` is beam 1's ([`Controller::beam_weights`]).
     fn weights(&self) -> (f64, f64);
+    /// Eq. 4's weight of each beam's `H_beam_i`, when they are not all `b`: one per beam,
+    /// beam 1's first. `None` means `b` for every beam.
+    fn beam_weights(&self) -> Option<&[f64]> {
+        None
+    }
     /// Name of the monitored function (`M`, `M_f`, ...).
     fn lyapunov_kind(&self) -> &'static str {
         "M"

@@ -235,6 +235,9 @@ impl Controller for Digital {
     fn weights(&self) -> (f64, f64) {
         self.inner.weights()
     }
+    fn beam_weights(&self) -> Option<&[f64]> {
+        self.inner.beam_weights()
+    }
     fn lyapunov_kind(&self) -> &'static str {
         self.inner.lyapunov_kind()
     }
@@ -396,6 +399,7 @@ mod tests {
                 b_theta: vec![0.2, -0.1],
                 b_rate: vec![0.4, 0.3],
                 b_t: vec![-0.6, 0.2],
+                t_beams: Vec::new(),
                 drive: false,
             },
             vec![0.8, -1.1],

@@ -24,7 +24,7 @@ mod prescribed;
 mod profile;
 mod state_space;
 
-pub use constant_gain::ConstantGain;
+pub use constant_gain::{ConstantGain, WeightedGain};
 pub use controller::{Certificate, Controller, LinearLaw, Midpoint, Sensors, Verdict};
 pub use digital::{zoh_pair, Digital, DiscreteLaw, Discretization, Implementation};
 pub use dynamic::{DiscreteMultiplier, IntegralAction, LowPassRate, MinimalObserver, Prefilter};

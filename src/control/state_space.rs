@@ -174,6 +174,7 @@ impl Controller for StateSpaceLaw {
             b_theta: d.dxi.iter().map(|r| r.th).collect(),
             b_rate: d.dxi.iter().map(|r| r.v).collect(),
             b_t: d.dxi.iter().map(|r| r.t).collect(),
+            t_beams: Vec::new(),
             drive: false,
         }
     }

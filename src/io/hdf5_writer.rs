@@ -504,6 +504,14 @@ impl Hdf5Writer {
         str_attr(&g, "kind", info.lyapunov_kind)?;
         num_attr(&g, "a", info.weights.0)?;
         num_attr(&g, "b", info.weights.1)?;
+        if let Some(bw) = &info.beam_weights {
+            // `b` is then beam 1's.
+            fresh(&g, "b_beams")?;
+            g.new_attr::<f64>()
+                .shape(bw.len())
+                .create("b_beams")?
+                .write(bw)?;
+        }
         Ok(())
     }
 

@@ -23,6 +23,7 @@
 //! along the beam from the hub centre, `w` counterclockwise. `--elements N` sets beam 1's
 //! count and scales the others' in proportion.
 
+use super::law::LawChoice;
 use super::spec::{BeamSpec, HubSpec, MeshSpec, ScenarioSpec, MAX_ELEMENTS};
 use super::validator::{Problem, Validator};
 use crate::plant::{PlantParams, PointForce};
@@ -214,6 +215,48 @@ pub(super) fn parse_more(
 /// What several beams cannot run with yet, each a problem naming its key: `more` holds
 /// beams 2, ...; `beam_1` is beam 1's parameters. `nonlinear` is the plant's model name
 /// when it is not the linear one.
+/// What a weight per beam ([`LawChoice::Weighted`]) runs with: the linear model's steps,
+/// which give each beam's `T_i` from its root rows inside the implicit solve. The
+/// geometrically exact step, a sampled law (its sensor reads the total `T`), the ablations
+/// and mass-proportional damping (its dissipation is not split by beam) are refused.
+pub(super) fn check_weights(
+    law: Option<&LawChoice>,
+    model: Option<&str>,
+    sampled: bool,
+    ablation: bool,
+    beam_1: &PlantParams,
+    v: &mut Validator,
+) {
+    if !matches!(law, Some(LawChoice::Weighted(_))) {
+        return;
+    }
+    let why = "a weight per beam (law.b a list) runs with the linear model";
+    if let Some(m) = model {
+        v.push(
+            "plant.model",
+            format!("\"{m}\""),
+            &format!("{why}; the geometrically exact step takes one weight b"),
+        );
+    }
+    if sampled {
+        v.push(
+            "[implementation]",
+            "(set)",
+            &format!("{why}, continuous: a sampled law's sensor reads the total T"),
+        );
+    }
+    if ablation {
+        v.push("[numerics]", "(set)", &format!("{why}, without the ablations"));
+    }
+    if beam_1.rayleigh_alpha != 0.0 {
+        v.push(
+            "plant.rayleigh_alpha",
+            beam_1.rayleigh_alpha,
+            &format!("{why}, without mass-proportional damping (its dissipation is not split by beam)"),
+        );
+    }
+}
+
 pub(super) fn check_several(
     more: &[MoreBeam],
     beam_1: &PlantParams,

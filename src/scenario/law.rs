@@ -6,7 +6,7 @@ use super::validator::Validator;
 use crate::control::{
     CommandPrefilter, ConstantGain, Controller, DiscreteMultiplier, HubProfile, IntegralAction,
     LowPassRate, LuenbergerObserver, MinimalObserver, OpenLoop, PositiveRealFilter, Prefilter,
-    Prescribed, StateSpaceLaw, StateSpaceSpec, TorqueTable,
+    Prescribed, StateSpaceLaw, StateSpaceSpec, TorqueTable, WeightedGain,
 };
 use nalgebra::DMatrix;
 
@@ -18,6 +18,8 @@ pub enum LawChoice {
     LowPass(LowPassRate),
     Observer(MinimalObserver),
     Prefilter(Prefilter),
+    /// Eq. 71 with a weight per beam (`b` a list whose entries differ).
+    Weighted(WeightedGain),
     Integral(IntegralAction),
     Multiplier(DiscreteMultiplier),
     /// A general state-space law of Sec. III (filter, observer, prefilter or a combination).
@@ -35,6 +37,7 @@ impl LawChoice {
             LawChoice::LowPass(c) => Box::new(*c),
             LawChoice::Observer(c) => Box::new(*c),
             LawChoice::Prefilter(c) => Box::new(*c),
+            LawChoice::Weighted(c) => Box::new(c.clone()),
             LawChoice::Integral(c) => Box::new(*c),
             LawChoice::Multiplier(c) => Box::new(*c),
             LawChoice::StateSpace(c) => Box::new((**c).clone()),
@@ -44,8 +47,14 @@ impl LawChoice {
 }
 
 // `theta0` (the initial angle) is where the prefilter starts; `ir` is the hub inertia the
-// observer is designed with.
-pub(super) fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) -> Option<LawChoice> {
+// observer is designed with; `beams` is how many beams a list of weights `b` must cover.
+pub(super) fn parse_law(
+    l: &LawSpec,
+    ir: f64,
+    theta0: f64,
+    beams: usize,
+    v: &mut Validator,
+) -> Option<LawChoice> {
     let kinds: Vec<&str> = LAW_KEYS.iter().map(|(k, _)| *k).collect();
     let Some((_, keys)) = LAW_KEYS.iter().find(|(k, _)| *k == l.kind) else {
         v.push(
@@ -104,8 +113,14 @@ pub(super) fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) ->
     if general || l.kind == "combined" {
         return parse_state_space(l, (a, b, c, got.get("k").copied()), ir, theta0, v);
     }
+    let weights = weights(l, beams, v);
     Some(match l.kind.as_str() {
-        "constant_gain" => LawChoice::ConstantGain(ConstantGain { a, b, c, k }),
+        "constant_gain" => match weights {
+            Some(b) if b.iter().any(|&x| x != b[0]) => {
+                LawChoice::Weighted(WeightedGain { a, b, c, k })
+            }
+            _ => LawChoice::ConstantGain(ConstantGain { a, b, c, k }),
+        },
         "pr_filter" => LawChoice::LowPass(LowPassRate {
             a,
             b,
@@ -175,6 +190,55 @@ pub(super) fn parse_law(l: &LawSpec, ir: f64, theta0: f64, v: &mut Validator) ->
         }
         other => unreachable!("kind {other} is listed in LAW_KEYS but has no constructor"),
     })
+}
+
+/// `b` as a list, one weight per beam (Eq. 4, issue 28), checked: only Eq. 71 takes one,
+/// since its `T` enters the output row alone; every entry follows `b`'s rule. `None` for one
+/// number. A list whose entries are all equal is one weight: [`parse_law`] makes it one.
+fn weights(l: &LawSpec, beams: usize, v: &mut Validator) -> Option<Vec<f64>> {
+    let Some(OneOrMany::Many(list)) = &l.b else {
+        return None;
+    };
+    let shown = format!(
+        "[{}]",
+        list.iter().map(|x| crate::short(*x)).collect::<Vec<_>>().join(", ")
+    );
+    let general = l.filter.is_some() || l.observer.is_some() || l.prefilter.is_some();
+    if l.kind != "constant_gain" || general {
+        v.push(
+            "law.b",
+            shown.as_str(),
+            &format!(
+                "a list (one weight per beam) is taken by kind \"constant_gain\" only, whose T enters the torque alone; kind \"{}\" takes one number",
+                l.kind
+            ),
+        );
+        return None;
+    }
+    if list.len() != beams {
+        v.push(
+            "law.b",
+            shown.as_str(),
+            &format!(
+                "must have one weight per beam: {beams} entr{} for the {beams} beam{} here",
+                if beams == 1 { "y" } else { "ies" },
+                if beams == 1 { "" } else { "s" }
+            ),
+        );
+        return None;
+    }
+    // The first entry went through `b`'s rule with the other numbers.
+    for (i, &x) in list.iter().enumerate().skip(1) {
+        if !(x > 0.0 && x.is_finite()) {
+            v.push(
+                "law.b",
+                shown.as_str(),
+                &format!("entry {} = {}: every weight must be a finite number > 0", i + 1, x),
+            );
+            return None;
+        }
+    }
+    Some(list.clone())
 }
 
 /// Which blocks each kind may have.

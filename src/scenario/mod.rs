@@ -398,7 +398,7 @@ impl Scenario {
         v.finite("initial.theta", s.initial.theta);
         v.finite("initial.theta_dot", s.initial.theta_dot);
 
-        let law = parse_law(&s.law, p.ir, s.initial.theta, &mut v);
+        let law = parse_law(&s.law, p.ir, s.initial.theta, 1 + more_specs.len(), &mut v);
         let mut more = beams::parse_more(&more_specs, p.ir, elements, mesh.elements, &mut v);
         let force_on = s
             .force
@@ -525,6 +525,8 @@ impl Scenario {
         let free_hub = beams::parse_hub(s.hub.as_ref(), model_name, &plant, &more, &mut v);
         let nonlinear = model.filter(|m| *m != PlantModel::Linear).map(|m| m.name());
         beams::check_several(&more, &plant, nonlinear, ablation.any(), &mut v);
+        let sampled = implementation.is_some();
+        beams::check_weights(law.as_ref(), nonlinear, sampled, ablation.any(), &plant, &mut v);
         beams::place_force(force, force_on, &mut plant, &mut more);
         if has_beams {
             beams::rename_beam_1(&mut v.problems[first_beam_problem..]);

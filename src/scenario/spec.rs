@@ -75,7 +75,8 @@ pub(super) struct InitialSpec {
 pub(super) struct LawSpec {
     pub(super) kind: String,
     pub(super) a: Option<f64>,
-    pub(super) b: Option<f64>,
+    /// One weight, or one per beam (`constant_gain` only).
+    pub(super) b: Option<OneOrMany>,
     pub(super) c: Option<f64>,
     pub(super) k: Option<f64>,
     pub(super) k1: Option<f64>,
@@ -168,12 +169,23 @@ pub(super) enum OneOrMany {
     Many(Vec<f64>),
 }
 
+impl OneOrMany {
+    /// The number, or a list's first entry (NaN for an empty list, which breaks every rule).
+    pub(super) fn first(&self) -> f64 {
+        match self {
+            OneOrMany::One(x) => *x,
+            OneOrMany::Many(v) => v.first().copied().unwrap_or(f64::NAN),
+        }
+    }
+}
+
 impl LawSpec {
     // Every numeric key, by its name in the file.
     pub(super) fn numbers(&self) -> [(&'static str, Option<f64>); 17] {
         [
             ("a", self.a),
-            ("b", self.b),
+            // A list's first entry: its rule holds for every entry (`law::weights`).
+            ("b", self.b.as_ref().map(OneOrMany::first)),
             ("c", self.c),
             ("k", self.k),
             ("k1", self.k1),

@@ -162,6 +162,11 @@ impl Collocation {
             let law = &m.law;
             rs[border + 2 + i] =
                 u + law.d_theta * th_i + law.d_rate * st.theta_dot + dot(&law.c, &st.xi);
+            if !law.t_beams.is_empty() {
+                // A weight per beam: each beam's known torque at the stage's predictor.
+                rs[border + 2 + i] +=
+                    p.torques_known(&law.t_beams, st.theta_dot, &st.q, &st.qd, shift[i]);
+            }
             for k in 0..ns {
                 rs[border + 4 + 2 * k + i] = self.e[k]
                     + dot(&law.a[k * ns..(k + 1) * ns], &st.xi)
@@ -193,6 +198,11 @@ impl Collocation {
                 .for_each(|v| *v = 0.0);
             Some(p.dissipation_pair(rates, &st.qd, &self.pair, coef, &mut self.qbuf))
         };
+        // A weight per beam: what it adds to b D_beam at each stage, from the step's start.
+        let extra = m
+            .controller
+            .beam_weights()
+            .map(|bw| p.extra_dissipation_pair(bw, &st.qd, &rs[..border], coef));
         let mut predicted = 0.0;
         for i in 0..2 {
             for k in 0..ns {
@@ -273,7 +283,8 @@ impl Collocation {
                 d
             }
         };
-        predicted - bw * h * (gb[0] * diss[0] + gb[1] * diss[1])
+        let extra = extra.map_or(0.0, |x| h * (gb[0] * x[0] + gb[1] * x[1]));
+        predicted - bw * h * (gb[0] * diss[0] + gb[1] * diss[1]) - extra
     }
 }
 
@@ -445,6 +456,18 @@ fn assemble_collocation<T>(
                     let id = if k == l { d[i][j] } else { d[i][j] * 0.0 };
                     add(xi(i, k), xi(j, l), id + a[i][j] * -law.a[k * ns + l]);
                 }
+            }
+        }
+        // A weight per beam: beams 2, 3, ... each feed their own T_k back at the stage, from
+        // their root rows coupled across the stages as the beam's rows are.
+        for (k, &w) in law.t_beams.iter().enumerate() {
+            let r = p.torque_row(k + 1);
+            for j in 0..stages {
+                for c in 0..2 {
+                    let v = cm(i, j) * r.mass[c] + ck(i, j, r.bk) * r.stiff[c];
+                    add(tau(i), at(r.dofs[c] - FIRST_FREE, j), v * -w);
+                }
+                add(tau(i), th(j), cm(i, j) * (-w * r.hub));
             }
         }
         add(th(i), tau(i), -one);

@@ -244,6 +244,7 @@ impl Simulation {
             equation: c.equation(),
             lyapunov_kind: c.lyapunov_kind(),
             weights: c.weights(),
+            beam_weights: c.beam_weights().map(<[f64]>::to_vec),
             state_count: self.model.law.n_states(),
             integrator: self.cfg.integrator,
             certificate: c.certificate(),
@@ -329,14 +330,21 @@ impl Simulation {
         let t = st.step as f64 * self.cfg.dt;
         let potential = c.potential(t, st.theta, st.theta_dot, &st.xi);
         let state_terms = c.state_terms(t, st.theta, st.theta_dot, &st.xi);
+        // A weight per beam: sum_k b_k H_k = b H_beam + sum_(k>=1) (b_k - b) H_k.
+        let (extra, extra_scale) = c.beam_weights().map_or((0.0, 0.0), |bw| {
+            (1..bw.len()).fold((0.0, 0.0), |(x, y), k| {
+                let hk = p.h_beam_of(k, st.theta, st.theta_dot, &st.q, &st.qd);
+                (x + (bw[k] - b) * hk, y + (bw[k] - b).abs() * hk.abs())
+            })
+        });
         Energies {
             h_hub,
             h_beam: ke + se + u,
             potential,
             state_terms,
-            m: a * h_hub + b * (ke + se + u) + potential,
+            m: a * h_hub + b * (ke + se + u) + potential + extra,
             // Size of the terms: M's round-off is relative to them, not to M.
-            scale: a * h_hub + b * (ke + se + u.abs()) + potential.abs(),
+            scale: a * h_hub + b * (ke + se + u.abs()) + potential.abs() + extra_scale,
             end,
         }
     }

@@ -49,6 +49,12 @@ pub struct Newmark {
     end_of_step: Option<(u64, EndOfStep)>,
     xi_prev: Vec<f64>,
     e: Vec<f64>,
+    /// A weight per beam ([`crate::control::LinearLaw::t_beams`]): its steps read the
+    /// predicted root rows, so they are not direct.
+    weighted: bool,
+    /// With a weight per beam, the step's start velocities and then its midpoint ones, for
+    /// each beam's dissipation; empty otherwise.
+    qd_mid: Vec<f64>,
 }
 
 impl Newmark {
@@ -87,6 +93,8 @@ impl Newmark {
             end_of_step: None,
             xi_prev: vec![0.0; ns],
             e: vec![0.0; ns],
+            weighted: !m.law.t_beams.is_empty(),
+            qd_mid: if m.law.t_beams.is_empty() { Vec::new() } else { vec![0.0; n] },
         })
     }
 
@@ -96,6 +104,7 @@ impl Newmark {
     fn direct(&self, p: &Plant) -> bool {
         self.nm.alpha == 0.0
             && p.damp_mass() == 0.0
+            && !self.weighted
             && self.ablation.root_forces != RootForces::ShapeDerivatives
     }
 
@@ -183,6 +192,18 @@ impl Newmark {
             } => derivative_torque(p, &self.qbuf, &self.qd_prev),
             _ => 0.0,
         };
+        // A weight per beam: each beam's known torque from its root rows of the right-hand
+        // side, -(s g(pred) - alpha g(n)), before they become rows of the identity.
+        let known_beams: f64 = (0..m.law.t_beams.len())
+            .map(|k| {
+                let b = p.part(k + 1);
+                let o = b.offset;
+                -m.law.t_beams[k] * (b.params.l0 * self.fint[o] + self.fint[o + 1])
+            })
+            .sum();
+        if self.weighted {
+            self.qd_mid.copy_from_slice(&st.qd);
+        }
         if !direct {
             self.rhs[FIRST_FREE..n].copy_from_slice(&self.fint[FIRST_FREE..]);
             // The other beams' roots are rows of the identity: nothing on the right.
@@ -201,6 +222,9 @@ impl Newmark {
             &mut self.e,
             known_t,
         );
+        if self.weighted {
+            self.rhs[n + 1] += known_beams;
+        }
         self.lu.solve_in_place(&mut self.rhs[FIRST_FREE..]);
 
         st.theta_ddot = self.rhs[n];
@@ -333,7 +357,16 @@ impl Newmark {
                 p.dissipation(rate_mid, &self.qd_prev)
             }
         };
-        dt * (m.controller.rate(&mid) - b * dissipation)
+        let extra = match m.controller.beam_weights() {
+            Some(bw) => {
+                for (v, qd) in self.qd_mid.iter_mut().zip(&st.qd) {
+                    *v = 0.5 * (*v + qd);
+                }
+                p.extra_dissipation(bw, &self.qd_mid)
+            }
+            None => 0.0,
+        };
+        dt * (m.controller.rate(&mid) - b * dissipation - extra)
     }
 }
 

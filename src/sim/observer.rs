@@ -221,6 +221,8 @@ pub struct RunInfo {
     pub lyapunov_kind: &'static str,
     /// The weights `(a, b)` of `H_hub` and `H_beam` in the monitored function.
     pub weights: (f64, f64),
+    /// A weight per beam (beam 1's first), when the law has one.
+    pub beam_weights: Option<Vec<f64>>,
     pub state_count: usize,
     pub integrator: Integrator,
     /// The law's stability condition, checked.

@@ -274,6 +274,9 @@ impl Instantaneous {
             e,
             known_t,
         );
+        if !m.law.t_beams.is_empty() {
+            rhs[n + 1] += p.torques_known(&m.law.t_beams, st.theta_dot, &st.q, &st.qd, 0.0);
+        }
         self.lu.solve_in_place(&mut rhs[FIRST_FREE..]);
         std::mem::swap(&mut st.qdd, rhs);
         st.theta_ddot = st.qdd[n];
@@ -418,6 +421,17 @@ pub fn assemble(
     add(itau, ith, -law.d_theta * cu - law.d_rate * cv);
     add(itau, itau, 1.0);
     t_terms(add, itau, law.d_t);
+    // A weight per beam: beams 2, 3, ... each feed their own T_k back, from their root rows
+    // with the coefficients of the beam's rows here (the scenario allows it only with the
+    // method's loop).
+    for (k, &w) in law.t_beams.iter().enumerate() {
+        let r = p.torque_row(k + 1);
+        let ck = s * (cv * r.bk + cu);
+        for j in 0..2 {
+            add(itau, r.dofs[j] - FIRST_FREE, -w * (coef_m * r.mass[j] + ck * r.stiff[j]));
+        }
+        add(itau, ith, -w * coef_m * r.hub);
+    }
     for k in 0..ns {
         add(itau, itau + 1 + k, -law.c[k] * hs);
     }

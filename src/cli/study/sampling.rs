@@ -61,6 +61,7 @@ pub(super) fn run(a: &SamplingArgs) -> Result<(), CliError> {
         ..Default::default()
     };
     let sc = load(Some(&a.scenario), &ov)?;
+    crate::cli::input::one_weight(&sc, "`study sampling`")?;
     let plan = Plan {
         scenario: Named::of(&sc),
         periods,

@@ -154,6 +154,7 @@ impl Decays {
                 let source = sources.get(i).cloned().unwrap_or_default();
                 let sc = Scenario::parse(&n.text, &source, &n.name, &plan.ov)?;
                 linear_model_only(&sc, "`study decay`")?;
+                crate::cli::input::one_weight(&sc, "`study decay`")?;
                 Ok(sc)
             })
             .collect::<Result<Vec<_>, CliError>>()?;

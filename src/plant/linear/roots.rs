@@ -114,3 +114,103 @@ impl Plant {
         self.params.l0 * s0 - m0
     }
 }
+
+/// How beam `k`'s torque `T_k = l0 S0_k - M0_k` depends on a step's unknowns, from its root
+/// rows (consistent reaction recovery, `T_k = l0 g_0 + g_1` of the rows `g` at its clamped
+/// DOFs): the combination `l0 row_0 + row_1` of the mass and stiffness entries on the first
+/// element's free DOFs and of the rigid coupling `M r`. A step's matrix takes them with its
+/// own coefficients, as it takes the beam's free rows.
+#[derive(Debug, Clone, Copy)]
+pub struct TorqueRow {
+    /// The first element's free DOFs.
+    pub dofs: [usize; 2],
+    pub mass: [f64; 2],
+    pub stiff: [f64; 2],
+    /// The coefficient of `thetaddot` (mass-like).
+    pub hub: f64,
+    /// The beam's Kelvin-Voigt time `eta + beta_R`.
+    pub bk: f64,
+}
+
+impl Plant {
+    /// [`TorqueRow`] of beam `k` (0-based).
+    pub fn torque_row(&self, k: usize) -> TorqueRow {
+        let b = self.part(k);
+        let (o, l0) = (b.offset, b.params.l0);
+        let dofs = [o + 2, o + 3];
+        let comb = |m: &slewlab_solvers::band::SymBand, c: usize| {
+            l0 * m.get(o, c) + m.get(o + 1, c)
+        };
+        TorqueRow {
+            dofs,
+            mass: dofs.map(|c| comb(&self.mass, c)),
+            stiff: dofs.map(|c| comb(&self.stiffness, c)),
+            hub: l0 * self.m_r[o] + self.m_r[o + 1],
+            bk: b.damp_stiff(),
+        }
+    }
+
+    /// The part of beam `k`'s `T_k` that a step knows before its solve: `l0 f_0 + f_1` of
+    /// its root rows of `C V + K q - F` at `(theta_dot, q + shift qd, qd)`, a collocation
+    /// stage's predictor (`shift = 0`: the state itself).
+    pub fn torque_known(&self, k: usize, theta_dot: f64, q: &[f64], qd: &[f64], shift: f64) -> f64 {
+        let b = self.part(k);
+        let (am, bk, o) = (self.damp_mass(), b.damp_stiff(), b.offset);
+        let d = |i: usize| q[o + i] + shift * qd[o + i] + bk * qd[o + i];
+        let f = hermite::element_bending_force(b.params.ei, b.mesh.h(0), [d(0), d(1), d(2), d(3)]);
+        let row = |i: usize| {
+            let j = o + i;
+            am * (self.mass.row_dot(j, qd) + self.m_r[j] * theta_dot) + f[i] - self.load_at(j)
+        };
+        b.params.l0 * row(0) + row(1)
+    }
+
+    /// `sum_k w_k` [`Plant::torque_known`]`(k + 1)`: the law's weights `w` of beams 2, 3, ...
+    /// ([`crate::control::LinearLaw::t_beams`]) on their known torques.
+    pub fn torques_known(&self, w: &[f64], theta_dot: f64, q: &[f64], qd: &[f64], shift: f64) -> f64 {
+        w.iter()
+            .enumerate()
+            .map(|(k, &w)| w * self.torque_known(k + 1, theta_dot, q, qd, shift))
+            .sum()
+    }
+
+    /// Beam `k`'s dissipation rate `2 (eta + beta_R) E(v)` at velocities `v` (no
+    /// mass-proportional damping, which a weight per beam refuses).
+    pub fn dissipation_of(&self, k: usize, v: &[f64]) -> f64 {
+        let b = self.part(k);
+        2.0 * b.damp_stiff() * hermite::bending_energy(b.mesh, b.params.ei, &v[b.range()])
+    }
+
+    /// What a weight per beam adds to `b D_beam`: `sum_(k>=1) (b_k - b_0) D_k(v)`, with the
+    /// weights `bw` of every beam (beam 1's first).
+    pub fn extra_dissipation(&self, bw: &[f64], v: &[f64]) -> f64 {
+        (1..bw.len()).map(|k| (bw[k] - bw[0]) * self.dissipation_of(k, v)).sum()
+    }
+
+    /// [`Plant::extra_dissipation`] at two collocation stages, with stage velocities
+    /// `qd + coef_i0 a_0 + coef_i1 a_1` from the free DOFs' interleaved accelerations.
+    pub fn extra_dissipation_pair(
+        &self,
+        bw: &[f64],
+        qd: &[f64],
+        acc_free: &[f64],
+        coef: [[f64; 2]; 2],
+    ) -> [f64; 2] {
+        let mut out = [0.0; 2];
+        for k in 1..bw.len() {
+            let b = self.part(k);
+            let (r, f) = (b.range(), b.free_range());
+            let e = hermite::bending_energy_pair_free(
+                b.mesh,
+                b.params.ei,
+                &qd[r],
+                &acc_free[2 * f.start..2 * f.end],
+                coef,
+            );
+            for i in 0..2 {
+                out[i] += (bw[k] - bw[0]) * 2.0 * b.damp_stiff() * e[i];
+            }
+        }
+        out
+    }
+}
