@@ -133,7 +133,18 @@ pub fn compare_models(
     sc.config.strict_lyapunov = false;
     let (exact, _) = run(&sc)?;
     let mut runs = vec![exact];
-    for m in [PlantModel::Linear, PlantModel::Softening] {
+    // The softening model carries a point tip mass only (its `u` and `u'` are held): with a
+    // tip body (rotary inertia or offset) it is left out, and the comparison is the linear
+    // model's alone.
+    let body = std::iter::once(&sc.plant)
+        .chain(sc.more.iter().map(|b| &b.params))
+        .any(|p| p.tip_inertia != 0.0 || p.tip_offset != 0.0);
+    let others: &[PlantModel] = if body {
+        &[PlantModel::Linear]
+    } else {
+        &[PlantModel::Linear, PlantModel::Softening]
+    };
+    for &m in others {
         runs.push(run(&with_model(&sc, m))?.0);
     }
     let differences = runs[1..]

@@ -82,6 +82,13 @@ pub fn spinning_modes(
                 .into(),
         ));
     }
+    if let Some(t) = p.tips.first() {
+        return Err(AnalysisError::Input(format!(
+            "`--spin`: beam {}'s tip body (tip_inertia or tip_offset) rides on constrained DOFs \
+             that the spinning analysis does not eliminate yet; run it with a point tip mass",
+            t.beam + 1
+        )));
+    }
     let free = &p.free;
     let nf = free.len();
     if nf > MAX_FREE {

@@ -25,7 +25,8 @@
 //! `U` leaves out `f u(x_f) thetadot`, which the steps report as the force's extra power.
 //! Kelvin-Voigt damping acts on the curvature rate with `eta` (plus `rayleigh_beta`) and
 //! on the stretch rate with `eta_axial`; `rayleigh_alpha` is a drag on the absolute
-//! velocity. A rotary tip inertia is refused: the model has no rotary inertia of sections.
+//! velocity. A tip body with an offset or a rotary inertia rides on a director constrained
+//! to the tip's tangent ([`TipBody`]).
 //!
 //! # Several beams (issue 28)
 //! Beams 2, 3, ... follow beam 1 in every vector, each in its own frame (x from the hub
@@ -41,6 +42,10 @@ use super::params::{dot, EndOfStep, PlantParams};
 use slewlab_solvers::band::SymBand;
 use slewlab_solvers::hermite::Mesh;
 use slewlab_solvers::planar::{Invariants, PlanarBeam, NODE_DOFS};
+
+mod free_hub;
+mod tip;
+pub use tip::TipBody;
 
 /// The clamped DOFs of the root node: `u_0`, `w_0`, `w'_0` (`u'_0` is free).
 pub const CLAMPED: [usize; 3] = [0, 2, 3];
@@ -81,6 +86,9 @@ pub struct ExactPlant {
     pub free_hub: Option<FreeHub>,
     /// Beam 1's root angle in the hub frame (rad).
     pub root_angle: f64,
+    /// The tip bodies with an offset or a rotary inertia ([`TipBody`]), each with its
+    /// pseudo-node after its beam's last node.
+    pub tips: Vec<TipBody>,
 }
 
 /// A hub that floats free (issue 28), eliminated through the system's fixed centre of mass.
@@ -177,13 +185,13 @@ pub fn turned_from(k: usize) -> (usize, f64) {
 }
 
 impl ExactPlant {
-    /// Discretizes the plant on `mesh`. The caller has checked `tip_inertia == 0`.
+    /// Discretizes the plant on `mesh`, with a tip body when it has one ([`TipBody`]).
     pub fn new(params: PlantParams, ea: f64, eta_axial: f64, mesh: Mesh) -> Self {
         Self::with_beams(params, ea, eta_axial, mesh, Vec::new())
     }
 
     /// The plant with beams 2, 3, ... after beam 1, each `(params, EA, eta_axial, mesh,
-    /// root_angle)`: see the module docs. The caller has checked every `tip_inertia == 0`.
+    /// root_angle)`: see the module docs.
     pub fn with_beams(
         params: PlantParams,
         ea: f64,
@@ -244,7 +252,15 @@ impl ExactPlant {
                 .map(|e| slewlab_solvers::hermite::element_mass(p.rho_a, b.mesh.h(e)))
                 .collect()
         };
-        let (mut offset, mut points) = (beam.dofs(), beam.points());
+        // A tip body's pseudo-node follows its beam's last node.
+        let body = |p: &PlantParams| {
+            if TipBody::of(0, p, 0, 0).is_some() {
+                NODE_DOFS
+            } else {
+                0
+            }
+        };
+        let (mut offset, mut points) = (beam.dofs() + body(&params), beam.points());
         let more: Vec<ExactBeam> = more
             .into_iter()
             .map(|(p, eta_axial, b, root_angle)| {
@@ -257,7 +273,7 @@ impl ExactPlant {
                     points,
                     beam: b,
                 };
-                offset += e.beam.dofs();
+                offset += e.beam.dofs() + body(&e.params);
                 points += e.beam.points();
                 e
             })
@@ -265,19 +281,22 @@ impl ExactPlant {
         let n = offset;
         let ea = beam.ea;
         let elem_mass = elem_mass_of(&params, &beam);
-        // One beam keeps its band as it was built; several fill one band, block by block.
-        let mut mass = if more.is_empty() {
+        // One beam keeps its band as it was built; several, or a tip body, fill one band,
+        // block by block.
+        let one = more.is_empty() && body(&params) == 0;
+        let mut mass = if one {
             beam.mass(params.rho_a)
         } else {
             SymBand::zeros(n, 7)
         };
         let (mut rigid, mut free, mut clamped_rate) = (vec![0.0; n], Vec::new(), Vec::new());
         let (mut load, mut load_u, mut load_moment) = (Vec::new(), Vec::new(), 0.0);
+        let mut tips = Vec::new();
         let parts = std::iter::once((&params, &beam, 0))
             .chain(more.iter().map(|b| (&b.params, &b.beam, b.offset)));
-        for (p, b, o) in parts {
+        for (k, (p, b, o)) in parts.enumerate() {
             let nb = b.dofs();
-            if o > 0 || !more.is_empty() {
+            if !one {
                 for (i, k, v) in b.mass(p.rho_a).upper_entries() {
                     mass.add(o + i, o + k, v);
                 }
@@ -289,6 +308,18 @@ impl ExactPlant {
                 rigid[o + NODE_DOFS * i + 1] = 1.0;
             }
             free.extend(free_of(nb).into_iter().map(|i| o + i));
+            if let Some(t) = TipBody::of(k, p, o + nb - 4, o + nb) {
+                t.mass_entries(&mut |i, j, v| {
+                    if i <= j {
+                        mass.add(i, j, v);
+                    }
+                });
+                // The director: d = (1, 0) undeformed, its x and y in the slope's slots, after
+                // the beam's free DOFs (the band's order is the DOFs').
+                rigid[t.at + 1] = 1.0;
+                free.extend([t.at + 1, t.at + 3]);
+                tips.push(t);
+            }
             clamped_rate.push(o + CLAMPED[0]);
             if let Some(pf) = p.force {
                 let (du, dw, nv) = b.point_interpolation(pf.x_f);
@@ -320,108 +351,7 @@ impl ExactPlant {
             shares,
             free_hub: None,
             root_angle: 0.0,
-        }
-    }
-
-    /// Lets the hub of mass `hub_mass` float free, starting at the origin with the hub angle
-    /// `theta0` and the beams undeformed (see [`FreeHub`]).
-    pub fn set_free_hub(&mut self, hub_mass: f64, theta0: f64) {
-        self.free_hub = None;
-        let n = self.dofs();
-        let mut e = [vec![0.0; n], vec![0.0; n]];
-        for b in self.parts() {
-            let phi = self.root_angle_of(b.offset);
-            // A hub-frame translation (1, 0) is (cos phi, -sin phi) in the beam's frame.
-            let dirs = [[phi.cos(), -phi.sin()], [phi.sin(), phi.cos()]];
-            for (col, d) in e.iter_mut().zip(dirs) {
-                for node in b.range().step_by(NODE_DOFS) {
-                    col[node] = d[0];
-                    col[node + 2] = d[1];
-                }
-            }
-        }
-        let mut b = [vec![0.0; n], vec![0.0; n]];
-        for (bi, ei) in b.iter_mut().zip(&e) {
-            self.mass_mul_add(ei, bi);
-        }
-        let total = hub_mass + dot(&e[0], &b[0]);
-        let beam_mass = self
-            .parts()
-            .map(|p| dot(&e[0][p.range()], &b[0][p.range()]))
-            .collect();
-        let mut jb = [vec![0.0; n], vec![0.0; n]];
-        for (j, bi) in jb.iter_mut().zip(&b) {
-            quarter_turn(bi, j);
-        }
-        let c = [
-            dot(&b[0], &self.rigid) / total,
-            dot(&b[1], &self.rigid) / total,
-        ];
-        let (s, co) = theta0.sin_cos();
-        self.free_hub = Some(FreeHub {
-            hub_mass,
-            total,
-            b,
-            jb,
-            centre: [co * c[0] - s * c[1], s * c[0] + co * c[1]],
-            beam_mass,
-        });
-    }
-
-    /// The root angle of the beam whose DOFs start at `offset`.
-    fn root_angle_of(&self, offset: usize) -> f64 {
-        if offset == 0 {
-            self.root_angle
-        } else {
-            self.more
-                .iter()
-                .find(|b| b.offset == offset)
-                .map_or(0.0, |b| b.root_angle)
-        }
-    }
-
-    /// `y += M x` with the band (the free hub's rank-2 term included): for the set-up
-    /// passes, not the step's residual ([`ExactPlant::mass_mul_add`]).
-    pub fn mass_band_mul_add(&self, x: &[f64], y: &mut [f64]) {
-        self.mass.mul_add(1.0, x, y);
-        self.free_term(x, y);
-    }
-
-    // The free hub's `- B (B^T x) / m` added to `y`.
-    #[inline]
-    fn free_term(&self, x: &[f64], y: &mut [f64]) {
-        if let Some(f) = &self.free_hub {
-            for col in &f.b {
-                let s = dot(col, x) / f.total;
-                for (yi, bi) in y.iter_mut().zip(col) {
-                    *yi -= s * bi;
-                }
-            }
-        }
-    }
-
-    /// The hub centre's inertial position at `theta`, `q` (free hub), from the fixed centre
-    /// of mass.
-    pub fn hub_position(&self, theta: f64, q: &[f64]) -> [f64; 2] {
-        let Some(f) = &self.free_hub else {
-            return [0.0, 0.0];
-        };
-        let mut c = [0.0; 2];
-        for (ci, col) in c.iter_mut().zip(&f.b) {
-            *ci = (dot(col, &self.rigid) + dot(col, q)) / f.total;
-        }
-        let (s, co) = theta.sin_cos();
-        [
-            f.centre[0] - (co * c[0] - s * c[1]),
-            f.centre[1] - (s * c[0] + co * c[1]),
-        ]
-    }
-
-    /// The hub centre's velocity in hub components, `-B^T V / m` (free hub).
-    pub fn hub_velocity(&self, v: &[f64]) -> [f64; 2] {
-        match &self.free_hub {
-            Some(f) => [-dot(&f.b[0], v) / f.total, -dot(&f.b[1], v) / f.total],
-            None => [0.0, 0.0],
+            tips,
         }
     }
 
@@ -555,6 +485,9 @@ impl ExactPlant {
             y[r.end - 4] += m * x[r.end - 4];
             y[r.end - 2] += m * x[r.end - 2];
         }
+        for t in &self.tips {
+            t.mass_mul_add(x, y);
+        }
         self.free_term(x, y);
     }
 
@@ -563,8 +496,15 @@ impl ExactPlant {
         let b = self.parts().nth(k).expect("a beam of the plant");
         let r = b.range();
         let m = b.params.tip_mass;
+        let body: f64 = self
+            .tips
+            .iter()
+            .filter(|t| t.beam == k)
+            .map(|t| t.kinetic(v))
+            .sum();
         0.5 * (b.beam.mass_quad(b.elem_mass, &v[r.clone()])
             + m * (v[r.end - 4] * v[r.end - 4] + v[r.end - 2] * v[r.end - 2]))
+            + body
     }
 
     /// `J (X + q)`.
@@ -740,8 +680,14 @@ impl Mechanics for ExactPlant {
             // Its absolute velocity is V + E v_h: 1/2 V^T M_k V + v_h . B_k^T V + 1/2 m_k |v_h|^2.
             Some(f) => {
                 let vh = self.hub_velocity(qd);
+                // A tip body's director carries B too (its coupling m e to the tip).
+                let body = |i: usize| -> f64 {
+                    let (b, tips) = (&f.b[i], self.tips.iter().filter(|t| t.beam == k));
+                    tips.map(|t| b[t.at + 1] * qd[t.at + 1] + b[t.at + 3] * qd[t.at + 3])
+                        .sum()
+                };
                 let cross: f64 = (0..2)
-                    .map(|i| vh[i] * dot(&f.b[i][r.clone()], &qd[r.clone()]))
+                    .map(|i| vh[i] * (dot(&f.b[i][r.clone()], &qd[r.clone()]) + body(i)))
                     .sum();
                 self.kinetic_of(k, qd)
                     + cross

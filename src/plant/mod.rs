@@ -24,7 +24,7 @@ mod mechanics;
 mod params;
 mod parts;
 
-pub use exact::{quarter_turn, turned_from, ExactPlant, CLAMPED};
+pub use exact::{quarter_turn, turned_from, ExactPlant, TipBody, CLAMPED};
 pub use linear::Plant;
 pub use mechanics::Mechanics;
 pub use params::{dot, EndOfStep, PlantParams, PointForce, FIRST_FREE};

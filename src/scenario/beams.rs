@@ -297,7 +297,9 @@ pub(super) fn check_several(
                 }
             }
         }
-        if let Some(m) = model {
+        // The geometrically exact model carries a tip body (a director with its constraints);
+        // the softening model, the classic linearization, a point mass only.
+        if let Some(m @ "linear_softening") = model {
             if b.params.tip_inertia != 0.0 {
                 v.push(&k("tip_inertia"), b.params.tip_inertia, &format!("must be 0 with plant.model = \"{m}\": the model carries a point tip mass only"));
             }

@@ -33,7 +33,7 @@
 //! [law]
 //! kind = "constant_gain"      # Eq. 71; or "open_loop" with torque = tau or table = [[t, tau], ...]
 //! a = 1.0
-//! b = 21.0
+//! b = 21.0                    # with several beams, constant_gain: or one per beam, [21.0, 5.0]
 //! c = 0.3
 //! k = 0.55
 //! # or kind = "prescribed" with profile = "spinup", Omega_s (rad/s), T_s (s): the hub
@@ -248,16 +248,6 @@ impl Scenario {
                 }
                 let eta_axial = p.eta_axial.unwrap_or(0.0);
                 v.non_negative("plant.eta_axial", eta_axial);
-                if p.tip_inertia != 0.0 {
-                    v.push(
-                        "plant.tip_inertia",
-                        p.tip_inertia,
-                        "must be 0 with plant.model = \"nonlinear\": the geometrically exact model has no rotary inertia of sections to carry it",
-                    );
-                }
-                if p.tip_offset != 0.0 {
-                    v.push("plant.tip_offset", p.tip_offset, "must be 0 with plant.model = \"nonlinear\": the geometrically exact model carries a point tip mass only");
-                }
                 Some(PlantModel::Nonlinear { ea, eta_axial })
             }
             "linear_softening" => {

@@ -70,21 +70,15 @@ fn the_nonlinear_model_refuses_what_it_cannot_carry() {
     let p = problems(
         &NONLINEAR
             .replace("EA = 1.0e4 ", "")
-            .replace("eta_axial = 0.0", "eta_axial = -1.0\ntip_inertia = 0.1")
+            .replace("eta_axial = 0.0", "eta_axial = -1.0")
             .replace("integrator = \"newmark\"", "integrator = \"radau\""),
     );
     let keys: Vec<_> = p.iter().map(|p| p.key.as_str()).collect();
     assert_eq!(
         keys,
-        [
-            "plant.EA",
-            "plant.eta_axial",
-            "plant.tip_inertia",
-            "time.integrator"
-        ],
+        ["plant.EA", "plant.eta_axial", "time.integrator"],
         "{p:?}"
     );
-    assert!(p[2].rule.contains("rotary inertia"), "{}", p[2]);
     // EA means nothing to the linear model, whose prescribed hub needs the Newmark family.
     let p = problems(&DEFAULT_FIG4.replace("eta = 0.005", "eta = 0.005\nEA = 1.0"));
     assert_eq!(p[0].key, "plant.EA");

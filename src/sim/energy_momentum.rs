@@ -47,7 +47,8 @@ use slewlab_solvers::bordered::{BorderedBand, BorderedBuilder};
 use slewlab_solvers::planar::Invariants;
 
 mod outputs;
-use outputs::{free_hub_rows, free_rows, root_forces, HUB_SIGNALS};
+mod tips;
+use outputs::{border, free_hub_rows, free_rows, root_forces, tip_rows, HUB_SIGNALS};
 pub use outputs::{signals_for, SIGNALS};
 
 /// Newton's tolerance on the correction, relative to the step's motion `|q| + dt |V|`
@@ -106,6 +107,13 @@ pub struct EnergyMomentum {
     /// displacement and axial root force.
     more_signals: Vec<f64>,
     free_hub: bool,
+    /// The tip bodies' multipliers `(lambda_1, lambda_2)` each ([`crate::plant::TipBody`]):
+    /// the last step's, the next one's guess.
+    lambda: Vec<f64>,
+    /// Where the tip bodies' constraint rows start in the unknowns: after the frozen
+    /// matrix's, which they are kept out of ([`tips::TipSchur`]).
+    tip_rows: usize,
+    tip_schur: tips::TipSchur,
     factorizations: usize,
     /// A step that did not converge, reported by the loop as a divergence.
     pub failure: Option<String>,
@@ -123,6 +131,7 @@ impl EnergyMomentum {
         }
         let constrained = p.constrained.clone();
         let nc = constrained.len();
+        let tip_schur = tips::TipSchur::new(p, &band_of, p.free.len() + border(p, ns));
         let pts = p.points();
         Ok(Self {
             dt,
@@ -141,9 +150,9 @@ impl EnergyMomentum {
             g: vec![0.0; n],
             jr: vec![0.0; n],
             tmp: vec![0.0; n],
-            z: vec![0.0; p.free.len() + 2 + ns + free_rows(p)],
+            z: vec![0.0; p.free.len() + border(p, ns) + 2 * p.tips.len()],
             lu: None,
-            freeze: vec![0.0; 2 * n + nc + 2],
+            freeze: vec![0.0; 2 * n + nc + 2 + 2 * p.tips.len()],
             xi1: vec![0.0; ns],
             xim: vec![0.0; ns],
             e: vec![0.0; ns],
@@ -151,6 +160,9 @@ impl EnergyMomentum {
             signals: [0.0; 4],
             more_signals: vec![0.0; 2 * p.more.len() + 5 * free_rows(p) / 2],
             free_hub: p.free_hub.is_some(),
+            lambda: vec![0.0; 2 * p.tips.len()],
+            tip_rows: p.free.len() + border(p, ns),
+            tip_schur,
             factorizations: 0,
             failure: None,
         })
@@ -194,6 +206,15 @@ impl EnergyMomentum {
             self.g[i] -= f;
         }
         let diss = p.step_force(&st.q, &self.dq, &self.inv0, &mut self.inv1, dt, &mut self.g);
+        // The tip bodies' constraint forces G(q_m)^T lambda: no work over the step.
+        for (j, t) in p.tips.iter().enumerate() {
+            let gr = t.gradients(&self.qm);
+            for (c, row) in gr.iter().enumerate() {
+                for (&i, gi) in t.dofs().iter().zip(row) {
+                    self.g[i] += self.lambda[2 * j + c] * gi;
+                }
+            }
+        }
         // T = (J r_m)^T g over the constrained rows: the free rows vanish at the solution.
         let t_root: f64 = self
             .constrained
@@ -209,6 +230,11 @@ impl EnergyMomentum {
         // The free hub's rows are linear in the correction, with no residual of their own.
         let aux = nb + 2 + self.ns;
         self.z[aux..].iter_mut().for_each(|v| *v = 0.0);
+        for (j, t) in p.tips.iter().enumerate() {
+            let g1 = t.constraints(&self.q1);
+            self.z[self.tip_rows + 2 * j] = -g1[0];
+            self.z[self.tip_rows + 2 * j + 1] = -g1[1];
+        }
         let t_law = tau - pp.ir * w_dot;
         let t_mid = st.step as f64 * dt + 0.5 * dt;
         let law = &m.law;
@@ -256,6 +282,8 @@ impl EnergyMomentum {
         for (k, &c) in self.constrained.iter().enumerate() {
             self.freeze[2 * n + 1 + k] = self.g[c];
         }
+        let at = 2 * n + 1 + self.constrained.len();
+        self.freeze[at..at + self.lambda.len()].copy_from_slice(&self.lambda);
         *self.freeze.last_mut().expect("sized") = 1.0;
         self.factor_frozen(m)
     }
@@ -271,14 +299,16 @@ impl EnergyMomentum {
         let n = self.qm.len();
         let (qm, vm) = (&self.freeze[..n], &self.freeze[n..2 * n]);
         let wm = self.freeze[2 * n];
-        let gc = &self.freeze[2 * n + 1..2 * n + 1 + self.constrained.len()];
+        let nc = self.constrained.len();
+        let gc = &self.freeze[2 * n + 1..2 * n + 1 + nc];
+        let lambda = &self.freeze[2 * n + 1 + nc..2 * n + 1 + nc + self.lambda.len()];
         let mut jr = vec![0.0; n];
         p.turned_line(qm, &mut jr);
         let alpha = pp.rayleigh_alpha;
         let c1 = 2.0 / (dt * dt) + alpha / dt - 0.5 * wm * wm;
         let c2 = 2.0 * wm / dt + 0.5 * alpha * wm;
         let band_of = &self.band_of;
-        let mut b = BorderedBuilder::new(nb, 2 + ns + free_rows(p), 7);
+        let mut b = BorderedBuilder::new(nb, border(p, ns), 7);
         {
             // A constrained row enters the hub row with its lever (J r_m)_c.
             let mut full = |i: usize, j: usize, v: f64| {
@@ -294,6 +324,11 @@ impl EnergyMomentum {
                 full(r, j, c2 * s * v);
             });
             p.tangent(qm, dt, &mut full);
+            // The constraint forces' own dependence on the step: lambda . H / 2 at q_m.
+            for (j, t) in p.tips.iter().enumerate() {
+                let l = [lambda[2 * j], lambda[2 * j + 1]];
+                t.hessian_entries(l, &mut |i, k, v| full(i, k, 0.5 * v));
+            }
         }
         // The levers' own dependence on the step: d (J r_m)_c / d dq_j = J_cj / 2.
         for (k, &c) in self.constrained.iter().enumerate() {
@@ -420,10 +455,19 @@ impl EnergyMomentum {
                 self.freeze_here(m, w1, st.theta_dot)?;
                 refactor = false;
             }
-            self.lu
-                .as_mut()
-                .expect("factored")
-                .solve_in_place(&mut self.z);
+            let lu = self.lu.as_mut().expect("factored");
+            let m = self.tip_rows;
+            lu.solve_in_place(&mut self.z[..m]);
+            if !p.tips.is_empty() {
+                // The constraints by their Schur complement, built at the step's first
+                // iterate (and again after a refactorization).
+                let at = (st.step, self.factorizations);
+                if self.tip_schur.built_for != Some(at) {
+                    self.tip_schur.build(p, lu, &self.qm, &self.q1);
+                    self.tip_schur.built_for = Some(at);
+                }
+                self.tip_schur.correct(&mut self.z);
+            }
             let size = self.z[..nb].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             iterations += 1;
             // Converged: the iterate whose residual this is lies within the tolerance of the
@@ -441,6 +485,9 @@ impl EnergyMomentum {
             tau += self.z[nb + 1];
             for k in 0..self.ns {
                 self.xi1[k] += self.z[nb + 2 + k];
+            }
+            for (l, dl) in self.lambda.iter_mut().zip(&self.z[self.tip_rows..]) {
+                *l += dl;
             }
             // The matrix stays frozen over steps while Newton contracts fast; a slow
             // contraction well above the round-off floor means the tangent has moved: take
@@ -547,7 +594,8 @@ impl EnergyMomentum {
         p.mass.mul_add(1.0, &cw, &mut mcw);
         let band_of = &self.band_of;
         let jr = &self.jr;
-        let mut b = BorderedBuilder::new(nb, 2 + ns + free_rows(p), 7);
+        let mut b = BorderedBuilder::new(nb, border(p, ns) + 2 * p.tips.len(), 7);
+        tip_rows(p, &mut b, &self.band_of, &st.q, self.tip_rows);
         free_hub_rows(
             p,
             &mut b,
@@ -566,7 +614,16 @@ impl EnergyMomentum {
                 None => b.add(hub, bc, jr[r] * v),
             }
         });
-        let mut rhs = vec![0.0; nb + 2 + ns + free_rows(p)];
+        let mut rhs = vec![0.0; nb + border(p, ns) + 2 * p.tips.len()];
+        // The tip bodies' constraints twice differentiated: G V_t = w G J q_t - q_t^T H q_t
+        // (G J r = 0: they are invariant under rotation).
+        for (j, t) in p.tips.iter().enumerate() {
+            let gr = t.gradients(&st.q);
+            for (c, row) in gr.iter().enumerate() {
+                let turned: f64 = t.dofs().iter().zip(row).map(|(&i, gi)| gi * jqt[i]).sum();
+                rhs[self.tip_rows + 2 * j + c] = w * turned - t.curvature(c, &qt);
+            }
+        }
         for (k, &i) in self.free.iter().enumerate() {
             b.add(k, hub, mcw[i]);
             rhs[k] = -g0[i];
@@ -604,6 +661,8 @@ impl EnergyMomentum {
         st.theta_ddot = rhs[hub];
         st.tau = rhs[itau];
         st.xid.copy_from_slice(&rhs[itau + 1..itau + 1 + ns]);
+        let nl = self.lambda.len();
+        self.lambda.copy_from_slice(&rhs[self.tip_rows..self.tip_rows + nl]);
         let mut acc = vec![0.0; n];
         for (k, &i) in self.free.iter().enumerate() {
             acc[i] = rhs[k];
@@ -666,11 +725,15 @@ impl Stepper for EnergyMomentum {
         // The guess and the invariants come from the state; the frozen matrix from its point.
         let mut h = History::new(self.dq.len());
         h.extra = self.freeze.clone();
+        // The tip bodies' multipliers: the next step's guess.
+        h.extra.extend_from_slice(&self.lambda);
         h
     }
 
     fn set_history(&mut self, h: History) {
-        self.freeze.copy_from_slice(&h.extra);
+        let (freeze, lambda) = h.extra.split_at(self.freeze.len());
+        self.freeze.copy_from_slice(freeze);
+        self.lambda.copy_from_slice(lambda);
         self.lu = None;
     }
 

@@ -141,6 +141,34 @@ pub(super) fn root_forces(
 }
 
 /// The bordered rows of a free hub: 0 or 2.
+/// The border's unknowns of the frozen Newton matrix: the hub rate, the torque, the law's
+/// `ns` states and a free hub's two rows. The tip bodies' multipliers follow them in the
+/// instantaneous system; the step eliminates them apart (`tips`).
+pub(super) fn border(p: &ExactPlant, ns: usize) -> usize {
+    2 + ns + free_rows(p)
+}
+
+/// Each tip body's constraint rows and multiplier columns from `first` on, with the
+/// gradients at `q`: `G^T lambda` in the force rows, `G dq` (or `G V_t`) in its own.
+pub(super) fn tip_rows(
+    p: &ExactPlant,
+    b: &mut BorderedBuilder,
+    band_of: &[Option<usize>],
+    q: &[f64],
+    first: usize,
+) {
+    for (j, t) in p.tips.iter().enumerate() {
+        for (c, row) in t.gradients(q).iter().enumerate() {
+            let r = first + 2 * j + c;
+            for (&i, &gi) in t.dofs().iter().zip(row) {
+                let bi = band_of[i].expect("a tip body's DOFs are free");
+                b.add(bi, r, gi);
+                b.add(r, bi, gi);
+            }
+        }
+    }
+}
+
 pub(super) fn free_rows(p: &ExactPlant) -> usize {
     if p.free_hub.is_some() {
         2
