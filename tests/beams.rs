@@ -385,7 +385,7 @@ fn bad_beams_are_refused_with_their_keys() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("`uncertainty.beam.2.elements`"), "{e}");
-    // The nonlinear model needs every beam's EA, and carries point tip masses only.
+    // The nonlinear model needs every beam's EA.
     let text = scenario(
         0.25,
         &[B::benchmark(0.0, 4), B::benchmark(3.0, 4)],
@@ -402,13 +402,17 @@ fn bad_beams_are_refused_with_their_keys() {
     let e = Scenario::parse(&text, "t", "t", &Overrides::default())
         .unwrap_err()
         .to_string();
-    for key in [
-        "`beam.1.EA` = (missing)",
-        "`beam.2.EA` = (missing)",
-        "`beam.2.tip_inertia` = 0.01: must be 0 with plant.model = \"nonlinear\"",
-    ] {
+    for key in ["`beam.1.EA` = (missing)", "`beam.2.EA` = (missing)"] {
         assert!(e.contains(key), "{key} missing from:\n{e}");
     }
+    // It carries a tip body; the softening model a point tip mass only.
+    assert!(!e.contains("tip_inertia"), "{e}");
+    let softening = text.replace("model = \"nonlinear\"", "model = \"linear_softening\"");
+    let e = Scenario::parse(&softening, "t", "t", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    let key = "`beam.2.tip_inertia` = 0.01: must be 0 with plant.model = \"linear_softening\"";
+    assert!(e.contains(key), "{key} missing from:\n{e}");
 }
 
 // A point force names its beam, and acts there: a force on beam 2 at its tip moves beam 2's

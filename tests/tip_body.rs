@@ -165,3 +165,45 @@ fn a_resumed_run_with_a_dish_continues_to_the_bit() {
         assert!(x[x.len() - y.len() + 1..] == y[1..], "{path} differs after the resume");
     }
 }
+
+// A dish on beam 2 of spacecraft_free (free hub, two geometrically exact beams): its
+// director's coupling to the tip enters the translation's mass B = M E, so the beams' own
+// energies and the translation's still add up to H_beam, and the identity holds in strict
+// mode.
+#[test]
+fn a_dish_on_a_free_hubs_second_beam_keeps_the_identity_and_the_energy_split() {
+    use slewlab::scenario::{Overrides, Scenario};
+    let text = std::fs::read_to_string(common::scenario("spacecraft_free.toml")).unwrap();
+    let at = text.match_indices("[[beam]]").nth(1).unwrap().0;
+    let (head, tail) = text.split_at(at);
+    let tail = tail.replacen(
+        "grading = 0.25",
+        "grading = 0.25\ntip_mass = 0.05\ntip_inertia = 1e-3\ntip_offset = 0.05",
+        1,
+    );
+    let ov = Overrides {
+        elements: Some(16),
+        t_end: Some(3.0),
+        ..Default::default()
+    };
+    let mut sc = Scenario::parse(&format!("{head}{tail}"), "t", "t", &ov).unwrap();
+    sc.config.strict_lyapunov = true;
+    let mut sim = sc.simulation().unwrap();
+    assert_eq!(sim.exact().unwrap().tips.len(), 1);
+    let mut rec = Recorder::every(1);
+    let s = sim.run(&mut [&mut rec]).unwrap();
+    assert_eq!(s.status, Status::Complete);
+    assert_eq!(s.violations, 0);
+    assert!(s.max_identity_residual <= s.tolerance, "{:e}", s.max_identity_residual);
+    let hb = rec.signal("lyapunov/H_beam");
+    let parts: Vec<f64> = (0..rec.len())
+        .map(|k| {
+            rec.signal("beam/1/H_beam")[k]
+                + rec.signal("beam/2/H_beam")[k]
+                + rec.signal("lyapunov/H_translation")[k]
+        })
+        .collect();
+    let d = max_diff(hb, &parts);
+    assert!(d < 1e-13 * max_abs(hb), "energy split off by {d:e}");
+    assert!(max_abs(rec.signal("hub/x")) > 1e-3, "the hub stayed put");
+}
