@@ -21,15 +21,16 @@ mkdir -p "$work/old" "$work/new"
 # Every scenario, the nonlinear, prescribed, sampled and uncertainty ones included (a
 # scheme a scenario refuses is compared by its error message), but those that use keys the
 # old binary does not know (`[[beam]]`, `tip_offset`: issue 28), which it refuses as such
-# ("is not a key here", or `[plant]` "missing field" without its beam), or a model it does not
-# carry several beams with; they are listed as new.
+# ("is not a key here", or `[plant]` "missing field" without its beam), a model it does not
+# carry several beams with, or a tip body it does not carry under the geometrically exact
+# model ("must be 0 with plant.model"); they are listed as new.
 scenarios=()
 for f in "$here"/data/scenarios/*.toml; do
   if "$old" run "$f" --t-end 0.001 --out "$work/probe.h5" --force >/dev/null 2>"$work/probe.err" ||
-    ! grep -q 'is not a key here\|unknown field\|missing field\|several beams run with the linear model only' "$work/probe.err"; then
+    ! grep -q 'is not a key here\|unknown field\|missing field\|several beams run with the linear model only\|must be 0 with plant.model = "nonlinear"' "$work/probe.err"; then
     scenarios+=("$f")
   else
-    echo "new: $(basename "$f" .toml) (the old binary does not know its keys)"
+    echo "new: $(basename "$f" .toml) (the old binary does not know its keys or refuses them)"
   fi
 done
 rm -f "$work/probe.h5" "$work/probe.err"

@@ -617,3 +617,33 @@ fn the_cli_refuses_bad_input_with_status_2_and_writes_nothing() {
     );
     parse(&text, None);
 }
+
+// `--vary beam.2.EI` (issue 28): a point sets a beam's key, so each point is measured on its
+// own plant: the designed stiffness moves the decay rate, the initial point reads the file's
+// value, and the polish, which solves for law keys on one plant, says it was skipped.
+#[test]
+fn a_design_varies_a_beams_key_on_its_own_plant() {
+    let text = scenario_text("spacecraft_two_arrays");
+    let p = problem(
+        &text,
+        Some(16),
+        &[("k", 0.1, 3.0), ("beam.2.EI", 0.01, 0.05)],
+        "decay_rate",
+        &[],
+    );
+    assert_eq!(p.initial(), vec![0.55, 0.02]);
+    let sc = p.scenario_at(&[0.55, 0.04]).unwrap();
+    assert_eq!(sc.more[0].params.ei, 0.04);
+    let rate = |ei: f64| {
+        let e = p.evaluate_raw(&[0.55, ei]);
+        assert!(e.feasible(), "{}", e.why);
+        e.metrics.get(Metric::DecayRate)
+    };
+    let (soft, stiff) = (rate(0.02), rate(0.04));
+    assert!((soft - stiff).abs() > 1e-4 * soft, "EI_2 left the decay rate at {soft} and {stiff}");
+    let out = run(&p, 30, 1, 1, true);
+    let best = out.best.expect("a feasible point");
+    assert!(best.metrics.get(Metric::DecayRate) > out.initial.metrics.get(Metric::DecayRate));
+    let note = out.polish.expect("polished").note;
+    assert!(note.contains("skipped: beam.2.EI is a plant key"), "{note}");
+}

@@ -62,6 +62,20 @@ pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, 
     toml::to_string(&doc).map_err(|e| e.to_string())
 }
 
+/// The number at a swept `key` ([`split_key`]) of a parsed scenario, entries of arrays
+/// (`beam.2.EI`, `law.b.2`) 1-based; `None` where there is no number.
+pub fn value_in(doc: &toml::Value, key: &str) -> Option<f64> {
+    let (table, rest) = split_key(key);
+    let mut node = doc.get(table)?;
+    for part in rest.split('.') {
+        node = match node.as_array() {
+            Some(list) => list.get(part.parse::<usize>().ok()?.checked_sub(1)?)?,
+            None => node.get(part)?,
+        };
+    }
+    node.as_float().or_else(|| node.as_integer().map(|i| i as f64))
+}
+
 /// The table a swept key belongs to and the key in it: `plant.EI`, `beam.2.EI` (a `[[beam]]`
 /// entry, 1-based) and `hub.mass` name a key of the plant; any other key is the law's.
 pub fn split_key(key: &str) -> (&str, &str) {

@@ -261,8 +261,10 @@ pub struct DesignArgs {
     /// Scenario file (TOML) whose law is designed.
     pub scenario: PathBuf,
     /// A `[law]` key and its box, KEY=LOW..HIGH (dotted for a law table, e.g.
-    /// `filter.D=0.1..2`), or a whole positive-real filter on the rate, filter:ORDER=SCALE
-    /// (order 1-4, port-Hamiltonian, SCALE sets its box); repeat for each.
+    /// `filter.D=0.1..2`), a plant's key (`plant.EI`, `beam.2.EI` for a `[[beam]]` entry,
+    /// `hub.mass`: the structure designed with its law), or a whole positive-real filter on
+    /// the rate, filter:ORDER=SCALE (order 1-4, port-Hamiltonian, SCALE sets its box); repeat
+    /// for each.
     #[arg(long, required = true, allow_hyphen_values = true)]
     pub vary: Vec<String>,
     /// What to minimize: a sum of [WEIGHT*]METRIC terms, METRIC one of decay_rate,

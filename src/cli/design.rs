@@ -364,8 +364,9 @@ fn designed_text(
         .zip(&best.params)
         .filter(|(v, _)| !v.key.starts_with(FILTER))
     {
-        body = replace_key(&body, &v.key, x).map_or_else(
-            || crate::analysis::gains::with_value(&body, "law", &v.key, x).map_err(CliError::Run),
+        let (table, key) = crate::analysis::gains::split_key(&v.key);
+        body = replace_key(&body, table, key, x).map_or_else(
+            || crate::analysis::gains::with_value(&body, table, key, x).map_err(CliError::Run),
             Ok,
         )?;
     }
@@ -378,14 +379,11 @@ fn designed_text(
         .zip(&best.params)
         .filter(|(v, _)| !v.key.starts_with(FILTER))
     {
-        let mut node = doc.get("law");
-        for part in v.key.split('.') {
-            node = node.and_then(|n| n.get(part));
-        }
-        if node.and_then(|n| n.as_float()).map(f64::to_bits) != Some(x.to_bits()) {
+        let back = crate::analysis::gains::value_in(&doc, &v.key);
+        if back.map(f64::to_bits) != Some(x.to_bits()) {
             return Err(CliError::Run(format!(
-                "designed scenario: law.{} does not read back as {x:?}",
-                v.key
+                "designed scenario: {} does not read back as {x:?}",
+                crate::analysis::gains::qualified(&v.key)
             )));
         }
     }
@@ -424,7 +422,10 @@ fn designed_text(
             .vars
             .iter()
             .zip(&best.params)
-            .map(|(v, x)| format!("law.{} = {x:?} in [{}, {}]", v.key, v.lo, v.hi))
+            .map(|(v, x)| {
+                let key = crate::analysis::gains::qualified(&v.key);
+                format!("{key} = {x:?} in [{}, {}]", v.lo, v.hi)
+            })
             .collect::<Vec<_>>()
             .join(", ")
     ));
@@ -470,25 +471,35 @@ fn designed_text(
     Ok(head + &body)
 }
 
-/// `text` with `[law]`'s `key` (dotted: `[law.TABLE]`'s) set to `x` in place, keeping the
-/// line's comment; `None` where the key is not written as a plain `key = value` line.
-fn replace_key(text: &str, key: &str, x: f64) -> Option<String> {
+/// `text` with `[TABLE]`'s `key` (dotted: `[TABLE.SUB]`'s, or `K.KEY` for the K-th
+/// `[[TABLE]]` entry) set to `x` in place, keeping the line's comment; `None` where the key is
+/// not written as a plain `key = value` line (a list's entry, `law.b.2`), which the caller
+/// sets by re-writing the file.
+fn replace_key(text: &str, table: &str, key: &str, x: f64) -> Option<String> {
     let (table, name) = match key.rsplit_once('.') {
-        Some((t, n)) => (format!("law.{t}"), n),
-        None => ("law".to_string(), key),
+        Some((t, n)) => (format!("{table}.{t}"), n),
+        None => (table.to_string(), key),
     };
     let mut current = String::new();
+    let mut entries = std::collections::HashMap::<String, usize>::new();
     let mut done = false;
     let mut out = String::with_capacity(text.len() + 32);
     for l in text.split_inclusive('\n') {
         let t = l.trim();
         if t.starts_with('[') {
+            let array = t.starts_with("[[");
             current = t
                 .trim_start_matches('[')
                 .split(']')
                 .next()
                 .unwrap_or("")
                 .replace(' ', "");
+            // `[[beam]]`: its entries are `beam.1`, `beam.2`, ... in file order.
+            if array {
+                let k = entries.entry(current.clone()).or_insert(0);
+                *k += 1;
+                current = format!("{current}.{k}");
+            }
         }
         if !done && current == table {
             if let Some((lhs, rhs)) = l.split_once('=') {
@@ -557,7 +568,7 @@ fn write_history(
             &path,
             &col,
             "law units",
-            &format!("law.{} at each evaluation", v.key),
+            &format!("{} at each evaluation", crate::analysis::gains::qualified(&v.key)),
         )?;
         t.num(&path, "low", v.lo)?;
         t.num(&path, "high", v.hi)?;

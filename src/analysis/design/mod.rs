@@ -3,8 +3,10 @@
 //! control laws with better performance"; this searches inside each law family's certified
 //! set and measures performance on the FE model, not on a reduced one.
 //!
-//! - **Points.** A point sets `[law]` keys (dotted for law tables) within a box. Each is the
-//!   scenario text with those keys replaced, parsed and validated like any scenario.
+//! - **Points.** A point sets `[law]` keys (dotted for law tables) within a box, or a plant's
+//!   (`plant.KEY`, `beam.K.KEY`, `hub.mass`: the structure designed with its law). Each is the
+//!   scenario text with those keys replaced, parsed and validated like any scenario, so every
+//!   measure runs on the point's own plant.
 //! - **Only certified points count.** A point is infeasible when its scenario is invalid,
 //!   when the law's stability condition fails (Theorem 1 and the law's conditions, as `run`
 //!   checks them), when a constraint is violated, or when its decay rate cannot be certified
@@ -18,7 +20,8 @@
 //!   the box. Multistarts run in parallel, and a swarm's particles too.
 //! - **Polish** ([`coalesce`]): for a decay-rate objective, the local solve on the active
 //!   set (poles coalesced at one real part), which reaches the nonsmooth optimum that a
-//!   direct search stalls below.
+//!   direct search stalls below. It solves for law keys on one plant's return function, so a
+//!   design that varies a plant key skips it (and says so).
 
 pub mod certify;
 pub mod coalesce;
@@ -29,7 +32,7 @@ pub use search::*;
 pub use spec::*;
 
 use self::certify::{certify, decay_rate_found, DecayRate};
-use super::gains::with_value;
+use super::gains::{qualified, split_key, value_in, with_value};
 use super::montecarlo::{last_exit, Exit};
 use super::AnalysisError;
 use crate::control::{LinearLaw, Verdict};
@@ -105,7 +108,7 @@ impl Problem {
             ));
         }
         for k in keys {
-            if k.table == "law" && self.vars.iter().any(|v| v.key == k.key) {
+            if self.vars.iter().any(|v| qualified(&v.key) == k.path()) {
                 return Err(AnalysisError::Input(format!(
                     "`--vary` {} and `[uncertainty]` {}: a key cannot be both designed and uncertain",
                     k.key,
@@ -158,14 +161,15 @@ impl Problem {
         for (i, v) in vars.iter().enumerate() {
             if vars[..i].iter().any(|w| w.key == v.key) {
                 return Err(AnalysisError::Input(format!(
-                    "`--vary` names law.{} twice; each key once",
-                    v.key
+                    "`--vary` names {} twice; each key once",
+                    qualified(&v.key)
                 )));
             }
             if v.key.starts_with(FILTER) {
                 continue;
             }
-            with_value(&base.text, "law", &v.key, v.lo)
+            let (table, key) = split_key(&v.key);
+            with_value(&base.text, table, key, v.lo)
                 .map_err(|e| AnalysisError::Input(format!("`--vary` = {}: {e} to vary", v.key)))?;
         }
         if vars
@@ -249,7 +253,8 @@ impl Problem {
         let mut text = self.base.text.clone();
         for (v, &x) in self.vars.iter().zip(p) {
             if !v.key.starts_with(FILTER) {
-                text = with_value(&text, "law", &v.key, x)?;
+                let (table, key) = split_key(&v.key);
+                text = with_value(&text, table, key, x)?;
             }
         }
         if let Some((n, scale)) = self.filter() {
@@ -297,7 +302,7 @@ impl Problem {
             .vars
             .iter()
             .zip(p)
-            .map(|(v, x)| format!("law.{} = {x}", v.key))
+            .map(|(v, x)| format!("{} = {x}", qualified(&v.key)))
             .collect::<Vec<_>>()
             .join(", ");
         Scenario::parse(
@@ -321,12 +326,9 @@ impl Problem {
         self.vars
             .iter()
             .map(|v| {
-                let mut node = doc.as_ref().and_then(|d| d.get("law"));
-                for part in v.key.split('.') {
-                    node = node.and_then(|n| n.get(part));
-                }
-                let x = node
-                    .and_then(|n| n.as_float().or_else(|| n.as_integer().map(|i| i as f64)))
+                let x = doc
+                    .as_ref()
+                    .and_then(|d| value_in(d, &v.key))
                     .unwrap_or(0.5 * (v.lo + v.hi));
                 x.clamp(v.lo, v.hi)
             })

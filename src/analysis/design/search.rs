@@ -339,6 +339,19 @@ pub fn polish(problem: &Problem, b: &Evaluation) -> (Polish, Vec<Evaluation>) {
         solved: 0,
         note: String::new(),
     };
+    // The coalescence solves for law keys on the best point's plant: a plant key varied
+    // would move that plant under it.
+    if let Some(v) = problem
+        .vars
+        .iter()
+        .find(|v| crate::analysis::gains::split_key(&v.key).0 != "law")
+    {
+        out.note = format!(
+            "skipped: {} is a plant key, and the polish solves for law keys on one plant",
+            v.key
+        );
+        return (out, Vec::new());
+    }
     let Ok(sc) = problem.scenario_at(&b.params) else {
         out.note = "the best point's scenario did not parse".into();
         return (out, Vec::new());
