@@ -206,3 +206,46 @@ fn animate_refuses_bad_input() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("`--save-shapes` = 0.0001"));
 }
+
+// The stored shapes follow each beam's own DOFs: with a dish on beam 1 of the geometrically
+// exact two-array hub (its director's DOFs after beam 1's last node), each beam's last node
+// in shapes/w is the tip deflection the run records for it.
+#[test]
+fn shapes_skip_a_tip_bodys_director() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario("spacecraft_two_arrays_nonlinear.toml")).unwrap();
+    let text = text.replacen(
+        "grading = 0.25",
+        "grading = 0.25\ntip_mass = 0.1\ntip_inertia = 2e-3\ntip_offset = 0.1",
+        1,
+    );
+    let toml = dir.path().join("dish.toml");
+    std::fs::write(&toml, text).unwrap();
+    let h5 = dir.path().join("dish.h5");
+    let args = [
+        "run",
+        toml.to_str().unwrap(),
+        "--elements",
+        "8",
+        "--t-end",
+        "1",
+        "--save-shapes",
+        "0.1",
+        "--out",
+        h5.to_str().unwrap(),
+        "-q",
+    ];
+    succeeded(&slewlab(dir.path(), &args));
+    let s = Shapes::read(&h5).unwrap();
+    let f = slewlab::io::H5File::open(&h5).unwrap();
+    let t = f.series("time").unwrap();
+    let last = s.w.last().unwrap();
+    let row = t.iter().position(|&x| x == *s.time.last().unwrap()).unwrap();
+    let mut end = 0;
+    for (k, &n) in s.beam_nodes.iter().enumerate() {
+        end += n;
+        let tip = f.series(&format!("beam/{}/tip_deflection", k + 1)).unwrap()[row];
+        assert!(tip.abs() > 1e-4, "beam {} did not move", k + 1);
+        assert_eq!(last[end - 1], tip, "beam {}'s tip in shapes/w", k + 1);
+    }
+}

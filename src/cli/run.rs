@@ -417,6 +417,12 @@ fn execute(
             writer.path().display()
         ))),
         Status::LyapunovViolation(v) => Err(CliError::Run(format!("--strict-lyapunov: {v}"))),
+        Status::Interrupted { step, time } if writer.stores_shapes() => {
+            Err(CliError::Interrupted(format!(
+                "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step and shape, with status interrupted; a run that stores shapes is not resumed yet: run it again with --save-shapes",
+                writer.path().display()
+            )))
+        }
         Status::Interrupted { step, time } => Err(CliError::Interrupted(format!(
             "interrupted after step {step}, t = {time:.6} s; {} keeps every saved step, with status interrupted; continue it with `slewlab resume {}`",
             writer.path().display(),

@@ -122,6 +122,12 @@ impl Hdf5Writer {
         self.shapes_every = Some(every.max(1));
     }
 
+    /// Whether it stores shapes ([`Hdf5Writer::set_shapes`]), which a resume does not
+    /// continue.
+    pub fn stores_shapes(&self) -> bool {
+        self.shapes_every.is_some()
+    }
+
     /// Records the run's command-line options (JSON) as the root attribute `run_options`.
     pub fn set_run_options(&mut self, json: String) {
         self.run_options = json;

@@ -10,7 +10,8 @@ const CHUNK: usize = 64;
 /// The shape datasets of a run file, and their buffers.
 pub(super) struct ShapeSets {
     every: u64,
-    stride: usize,
+    /// Each node's `w` in the state vector ([`RunInfo::shape_dofs`]).
+    dofs: Vec<usize>,
     nodes: usize,
     time: hdf5::Dataset,
     theta: hdf5::Dataset,
@@ -89,7 +90,7 @@ impl ShapeSets {
         };
         let sets = Self {
             every,
-            stride: info.dofs / nodes.max(1),
+            dofs: info.shape_dofs.clone(),
             nodes,
             time,
             theta,
@@ -110,11 +111,7 @@ impl ShapeSets {
         }
         self.buf_t.push(s.time);
         self.buf_theta.push(s.theta);
-        // w is each node's last-but-one DOF: (w, w') a node in the linear model, (u, u', w,
-        // w') in the geometrically exact one.
-        let k = self.stride - 2;
-        self.buf_w
-            .extend((0..self.nodes).map(|i| s.q[self.stride * i + k]));
+        self.buf_w.extend(self.dofs.iter().map(|&i| s.q[i]));
         if let Some((at, _, bufs)) = &mut self.hub {
             for (b, &i) in bufs.iter_mut().zip(at.iter()) {
                 b.push(s.model_signals[i]);

@@ -635,6 +635,13 @@ impl Mechanics for ExactPlant {
             .collect()
     }
 
+    fn deflection_dofs(&self) -> Vec<usize> {
+        // (u, u', w, w') a node; a tip body's director follows its beam's last node.
+        self.parts()
+            .flat_map(|b| (0..b.beam.mesh.nodes()).map(move |i| b.offset + NODE_DOFS * i + 2))
+            .collect()
+    }
+
     fn h_hub(&self, theta_dot: f64) -> f64 {
         0.5 * self.params.ir * theta_dot * theta_dot
     }

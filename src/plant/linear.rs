@@ -689,6 +689,13 @@ impl Mechanics for Plant {
         self.parts().flat_map(|b| b.mesh.node_positions()).collect()
     }
 
+    fn deflection_dofs(&self) -> Vec<usize> {
+        // (w, w') a node, the beams one after another.
+        self.parts()
+            .flat_map(|b| (0..b.mesh.nodes()).map(move |i| b.offset + 2 * i))
+            .collect()
+    }
+
     fn h_hub(&self, theta_dot: f64) -> f64 {
         Plant::h_hub(self, theta_dot)
     }

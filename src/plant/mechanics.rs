@@ -19,6 +19,9 @@ pub trait Mechanics {
     }
     /// The mesh's node positions `x` (m).
     fn node_positions(&self) -> Vec<f64>;
+    /// The DOF of each node's deflection `w`, in the order of
+    /// [`Mechanics::node_positions`] (a tip body's DOFs in between are skipped).
+    fn deflection_dofs(&self) -> Vec<usize>;
     /// `H_hub = 1/2 I_r thetadot^2`.
     fn h_hub(&self, theta_dot: f64) -> f64;
     /// The beam's kinetic and strain energies (and what the angular momentum needs), in one

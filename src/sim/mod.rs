@@ -236,6 +236,7 @@ impl Simulation {
             dt: self.cfg.dt,
             steps: self.cfg.steps(),
             node_x: p.node_positions(),
+            shape_dofs: p.deflection_dofs(),
             beam_nodes: self.model.plant.parts().map(|b| b.mesh.nodes()).collect(),
             root_angles: std::iter::once(self.model.plant.root_angle)
                 .chain(self.model.plant.more.iter().map(|b| b.root_angle))

@@ -215,6 +215,8 @@ pub struct RunInfo {
     pub node_x: Vec<f64>,
     /// Each beam's nodes in `node_x`, beam 1's first, and each beam's root angle (rad).
     pub beam_nodes: Vec<usize>,
+    /// The DOF of each node's deflection in the state vector, in `node_x`'s order.
+    pub shape_dofs: Vec<usize>,
     pub root_angles: Vec<f64>,
     pub law: String,
     pub equation: &'static str,
