@@ -23,6 +23,7 @@
 //!   centrifugal effects).
 
 pub mod bench;
+pub mod budget;
 pub mod compare;
 pub mod decay;
 pub mod design;

@@ -453,6 +453,15 @@ pub struct RunOptions {
     /// `slewlab animate`; DT is rounded to whole steps.
     #[arg(long = "save-shapes", value_name = "DT")]
     pub save_shapes: Option<f64>,
+    /// Also state the run's own error: companions with dt/2 (Richardson at the scheme's
+    /// order) and with twice the elements on every beam (at order 4), the other model of the
+    /// beam (linear against geometrically exact; a linear scenario's EA defaults to
+    /// EI x 2.22e5 m^-2, fig4_nonlinear's 1e4 N for the benchmark beam) and, for a sampled
+    /// law, the continuous one. Each part is the largest difference in theta, tau, S0 and
+    /// M0 over the run, at every step; the companions run in parallel, and the table and
+    /// `/error_budget/` in the HDF5 file give them with their cost.
+    #[arg(long = "error-budget")]
+    pub error_budget: bool,
     /// Print only errors.
     #[arg(long, short)]
     pub quiet: bool,

@@ -12,4 +12,4 @@ mod tables;
 
 pub use hdf5_writer::{Hdf5Writer, OutputError};
 pub use reader::{FileKind, H5File, ReadError};
-pub use tables::TableFile;
+pub use tables::{write_budget, BudgetGroup, TableFile};

@@ -132,3 +132,54 @@ impl Drop for TableFile {
         }
     }
 }
+
+/// One part of a run's error budget as `/error_budget/<part>` stores it: its companion in
+/// words, that companion's wall time, and its `(signal, value, units)` scalars.
+pub struct BudgetGroup<'a> {
+    pub part: &'a str,
+    pub companion: &'a str,
+    pub seconds: f64,
+    pub values: Vec<(&'a str, f64, &'a str)>,
+}
+
+/// Adds `/error_budget/<part>/<signal>` (scalar datasets with `units` and `description`) to
+/// the complete run file `path`, and the parts without a companion as attributes of
+/// `/error_budget` naming why.
+pub fn write_budget(
+    path: &Path,
+    parts: &[BudgetGroup],
+    skipped: &[(&str, String)],
+) -> Result<(), OutputError> {
+    let write = || -> hdf5::Result<()> {
+        let f = hdf5::File::open_rw(path)?;
+        let g = f.create_group("error_budget")?;
+        str_attr(
+            &g,
+            "description",
+            "the run's estimated errors: each part's largest difference over the run, compared at every step",
+        )?;
+        for p in parts {
+            let pg = g.create_group(p.part)?;
+            str_attr(&pg, "companion", p.companion)?;
+            num_attr(&pg, "wall_seconds", p.seconds)?;
+            for &(name, v, units) in &p.values {
+                let ds = pg.new_dataset::<f64>().shape(()).create(name)?;
+                ds.write_scalar(&v)?;
+                str_attr(&ds, "units", units)?;
+                str_attr(
+                    &ds,
+                    "description",
+                    &format!("the largest estimated error of {name} over the run ({})", p.part),
+                )?;
+            }
+        }
+        for (part, why) in skipped {
+            str_attr(&g, &format!("{part}_none"), why)?;
+        }
+        f.flush()
+    };
+    write().map_err(|e| OutputError::Write {
+        path: path.to_path_buf(),
+        reason: hdf5_reason(&e),
+    })
+}

@@ -1,0 +1,162 @@
+//! The error budget of a run (issue 29, `run --error-budget`): its numerical estimate against
+//! the true error of a coarse run, its model part's cubic scaling, its implementation part's
+//! first order in the sample period, and the HDF5 file's `/error_budget`.
+
+mod common;
+
+use common::*;
+use slewlab::analysis::budget::{companions, entry, run_all, Budget, Part};
+use slewlab::scenario::{Overrides, Scenario};
+use slewlab::sim::record::Recorder;
+
+fn load(file: &str, ov: &Overrides) -> Scenario {
+    let text = std::fs::read_to_string(scenario(file)).unwrap();
+    Scenario::parse(&text, file, file, ov).unwrap()
+}
+
+fn main_run(sc: &Scenario) -> Recorder {
+    let mut rec = Recorder::every(1);
+    sc.simulation().unwrap().run(&mut [&mut rec]).unwrap();
+    rec
+}
+
+/// The budget of `sc` (parsed with `ov`) and its main run's record.
+fn budget(sc: &Scenario, ov: &Overrides) -> (Budget, Recorder) {
+    let main = main_run(sc);
+    let (cs, skipped) = companions(sc, ov, "test").unwrap();
+    let entries = cs
+        .iter()
+        .zip(run_all(&cs))
+        .map(|(c, r)| {
+            let (rec, s) = r.unwrap();
+            entry(c, &main, &rec, s)
+        })
+        .collect();
+    (Budget { entries, skipped }, main)
+}
+
+// A coarse fig4 (N = 16, dt = 4 ms, 10 s): the numerical estimate (time + space) of the
+// largest theta error is within a factor 2 of the true one, and tau's within 3, the true error
+// being the largest difference from a converged run (N = 128, dt = 0.25 ms) at every step of
+// the coarse run. tau's largest error is the FE's O(h) feedthrough at the first steps, which
+// Richardson at order 4 underestimates by about 2.
+#[test]
+fn the_numerical_estimate_brackets_the_true_error_of_a_coarse_run() {
+    let ov = Overrides {
+        elements: Some(16),
+        dt: Some(0.004),
+        t_end: Some(10.0),
+        ..Default::default()
+    };
+    let sc = load("fig4_pd.toml", &ov);
+    let (b, main) = budget(&sc, &ov);
+    let converged = load(
+        "fig4_pd.toml",
+        &Overrides {
+            elements: Some(128),
+            dt: Some(0.00025),
+            ..ov.clone()
+        },
+    );
+    let truth = main_run(&converged);
+    let est = b.numerical();
+    for (k, (path, lo, hi)) in [("hub/theta", 0.5, 2.0), ("hub/torque", 1.0 / 3.0, 3.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let (a, t) = (main.signal(path), truth.signal(path));
+        let true_err = a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| (x - t[16 * i]).abs())
+            .fold(0.0, f64::max);
+        let e = est[k];
+        eprintln!("{path}: estimate {e:e}, true {true_err:e}, ratio {}", e / true_err);
+        assert!(
+            (lo..=hi).contains(&(e / true_err)),
+            "{path}: estimate {e:e} against the true {true_err:e}"
+        );
+    }
+    // A continuous law has no implementation part.
+    assert_eq!(b.skipped.iter().map(|s| s.0).collect::<Vec<_>>(), [Part::Implementation]);
+}
+
+// The model part is the linear model's distance from the geometrically exact one: cubic in
+// the amplitude, so halving theta(0) divides it by 8.
+#[test]
+fn the_model_part_falls_by_eight_when_the_amplitude_halves() {
+    let ov = Overrides {
+        elements: Some(16),
+        t_end: Some(4.0),
+        ..Default::default()
+    };
+    let model = |scale: f64| {
+        let mut sc = load("fig4_nonlinear.toml", &ov);
+        sc.initial.theta *= scale;
+        let main = main_run(&sc);
+        let (cs, _) = companions(&sc, &ov, "test").unwrap();
+        let c = cs.iter().find(|c| c.part == Part::Model).unwrap();
+        let (rec, s) = run_all(std::slice::from_ref(c)).pop().unwrap().unwrap();
+        entry(c, &main, &rec, s).max_abs[0]
+    };
+    let ratio = model(1.0) / model(0.5);
+    eprintln!("model part of theta: ratio {ratio}");
+    assert!((7.5..8.5).contains(&ratio), "theta's model part fell by {ratio}");
+}
+
+// The implementation part of a sampled run (ZOH, T at t_k-) is first order in the sample
+// period: halving Ts halves it, within 10%.
+#[test]
+fn the_implementation_part_halves_with_the_sample_period() {
+    let ov = Overrides {
+        elements: Some(16),
+        t_end: Some(5.0),
+        ..Default::default()
+    };
+    let part_at = |ts: &str| {
+        let text = std::fs::read_to_string(scenario("fig4_sampled.toml"))
+            .unwrap()
+            .replace("sample_period = 0.02", &format!("sample_period = {ts}"));
+        let sc = Scenario::parse(&text, "t", "t", &ov).unwrap();
+        let main = main_run(&sc);
+        let (cs, _) = companions(&sc, &ov, "test").unwrap();
+        let c = cs.iter().find(|c| c.part == Part::Implementation).unwrap();
+        let (rec, s) = run_all(std::slice::from_ref(c)).pop().unwrap().unwrap();
+        entry(c, &main, &rec, s).max_abs[0]
+    };
+    let ratio = part_at("0.02") / part_at("0.01");
+    eprintln!("implementation part of theta: ratio {ratio}");
+    assert!((1.8..2.2).contains(&ratio), "the implementation part fell by {ratio}");
+}
+
+// `run --error-budget` prints the table and stores each part's signals as scalars with units.
+#[test]
+fn the_cli_writes_the_budget_with_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let h5 = dir.path().join("b.h5");
+    let sc = scenario("fig4_sampled.toml");
+    let out = succeeded(&slewlab(
+        dir.path(),
+        &[
+            "run",
+            &sc,
+            "--elements",
+            "8",
+            "--t-end",
+            "1",
+            "--error-budget",
+            "--out",
+            h5.to_str().unwrap(),
+        ],
+    ));
+    assert!(out.contains("error budget") && out.contains("implementation"), "{out}");
+    let f = slewlab::io::H5File::open(&h5).unwrap();
+    for part in ["numerical_time", "numerical_space", "model", "implementation", "numerical"] {
+        for (name, units) in [("theta", "rad"), ("tau", "N m"), ("S0", "N"), ("M0", "N m")] {
+            let path = format!("error_budget/{part}/{name}");
+            let v = f.series(&path).unwrap();
+            assert!(v.len() == 1 && v[0].is_finite() && v[0] >= 0.0, "{path}: {v:?}");
+            assert_eq!(f.str_attr(&path, "units").as_deref(), Some(units), "{path}");
+        }
+    }
+}
