@@ -35,50 +35,64 @@ fn budget(sc: &Scenario, ov: &Overrides) -> (Budget, Recorder) {
     (Budget { entries, skipped }, main)
 }
 
-// A coarse fig4 (N = 16, dt = 4 ms, 10 s): the numerical estimate (time + space) of the
-// largest theta error is within a factor 2 of the true one, and tau's within 3, the true error
-// being the largest difference from a converged run (N = 128, dt = 0.25 ms) at every step of
-// the coarse run. tau's largest error is the FE's O(h) feedthrough at the first steps, which
-// Richardson at order 4 underestimates by about 2.
+// Coarse runs of the paper's figures (N = 16, dt = 4 ms, 10 s): the numerical estimate
+// (time + space) of the largest theta error is within a factor 2 of the true one, and tau's
+// within 3, the true error being the largest difference from a converged run (N = 128,
+// dt = 0.25 ms) at every step of the coarse run. tau's largest error is the FE's O(h)
+// feedthrough at the first steps, which Richardson at order 4 underestimates by about 2.
+// (fig4_saturated's and fig6_digital's sample instants are not multiples of 4 ms.)
 #[test]
-fn the_numerical_estimate_brackets_the_true_error_of_a_coarse_run() {
+fn the_numerical_estimate_brackets_the_true_error_of_coarse_runs() {
     let ov = Overrides {
         elements: Some(16),
         dt: Some(0.004),
         t_end: Some(10.0),
         ..Default::default()
     };
-    let sc = load("fig4_pd.toml", &ov);
-    let (b, main) = budget(&sc, &ov);
-    let converged = load(
+    for file in [
         "fig4_pd.toml",
-        &Overrides {
-            elements: Some(128),
-            dt: Some(0.00025),
-            ..ov.clone()
-        },
-    );
-    let truth = main_run(&converged);
-    let est = b.numerical();
-    for (k, (path, lo, hi)) in [("hub/theta", 0.5, 2.0), ("hub/torque", 1.0 / 3.0, 3.0)]
-        .into_iter()
-        .enumerate()
-    {
-        let (a, t) = (main.signal(path), truth.signal(path));
-        let true_err = a
-            .iter()
-            .enumerate()
-            .map(|(i, x)| (x - t[16 * i]).abs())
-            .fold(0.0, f64::max);
-        let e = est[k];
-        eprintln!("{path}: estimate {e:e}, true {true_err:e}, ratio {}", e / true_err);
-        assert!(
-            (lo..=hi).contains(&(e / true_err)),
-            "{path}: estimate {e:e} against the true {true_err:e}"
+        "fig5_filter.toml",
+        "fig6_observer.toml",
+        "fig7_prefilter.toml",
+        "fig8_pd_force.toml",
+        "fig9_integral_force.toml",
+        "fig4_sampled.toml",
+    ] {
+        let sc = load(file, &ov);
+        let (b, main) = budget(&sc, &ov);
+        let converged = load(
+            file,
+            &Overrides {
+                elements: Some(128),
+                dt: Some(0.00025),
+                ..ov.clone()
+            },
         );
+        let truth = main_run(&converged);
+        let est = b.numerical();
+        for (k, (path, lo, hi)) in [("hub/theta", 0.5, 2.0), ("hub/torque", 1.0 / 3.0, 3.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let (a, t) = (main.signal(path), truth.signal(path));
+            let true_err = a
+                .iter()
+                .enumerate()
+                .map(|(i, x)| (x - t[16 * i]).abs())
+                .fold(0.0, f64::max);
+            let ratio = est[k] / true_err;
+            eprintln!("{file} {path}: estimate {:e}, true {true_err:e}, ratio {ratio}", est[k]);
+            assert!(
+                (lo..=hi).contains(&ratio),
+                "{file} {path}: estimate {:e} against the true {true_err:e}",
+                est[k]
+            );
+        }
+        // A continuous law has no implementation part.
+        let sampled = sc.implementation.is_some();
+        let none: Vec<Part> = b.skipped.iter().map(|s| s.0).collect();
+        assert_eq!(none.is_empty(), sampled, "{file}: {none:?}");
     }
-    // A continuous law has no implementation part.
-    assert_eq!(b.skipped.iter().map(|s| s.0).collect::<Vec<_>>(), [Part::Implementation]);
 }
 
 // The model part is the linear model's distance from the geometrically exact one: cubic in
