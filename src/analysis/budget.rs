@@ -86,6 +86,9 @@ pub struct Companion {
     /// The companion's mid-step values at halved steps: each main row takes the mean of the
     /// companion's two.
     mid_pairs: bool,
+    /// A sampled law: its torque is the one applied over each step in every model, so it
+    /// is neither averaged nor paired.
+    held_torque: bool,
 }
 
 /// One part's result.
@@ -173,6 +176,7 @@ pub fn companions(
         factor: f64::powi(2.0, p as i32) / (f64::powi(2.0, p as i32) - 1.0),
         average: None,
         mid_pairs: nonlinear,
+        held_torque: sc.implementation.is_some(),
     });
     let fine = Overrides {
         elements: Some(2 * sc.elements as i64),
@@ -190,6 +194,7 @@ pub fn companions(
             factor: 16.0 / 15.0,
             average: None,
             mid_pairs: false,
+            held_torque: false,
         }),
         Err(e) => skipped.push((Part::Space, format!("twice the elements: {e}"))),
     }
@@ -239,6 +244,7 @@ pub fn companions(
                 factor: 1.0,
                 average: Some(nonlinear),
                 mid_pairs: false,
+                held_torque: sc.implementation.is_some(),
             });
         }
     }
@@ -254,6 +260,7 @@ pub fn companions(
             factor: 1.0,
             average: None,
             mid_pairs: false,
+            held_torque: false,
         });
     } else {
         skipped.push((Part::Implementation, "the law runs continuously".into()));
@@ -295,8 +302,10 @@ pub fn entry(c: &Companion, main: &Recorder, comp: &Recorder, seconds: f64) -> E
     for (k, (_, path, _)) in SIGNALS.iter().enumerate() {
         let mut a = main.signal(path).to_vec();
         let mut b = comp.signal(path).to_vec();
-        // theta is a state at the step ends in every model; the forces may be mid-step.
-        if k > 0 {
+        // theta is a state at the step ends in every model; the forces may be mid-step, but a
+        // sampled torque is the one held over the step.
+        let held = k == 1 && c.held_torque;
+        if k > 0 && !held {
             match c.average {
                 Some(true) => step_means(&mut b),
                 Some(false) => step_means(&mut a),
@@ -305,7 +314,7 @@ pub fn entry(c: &Companion, main: &Recorder, comp: &Recorder, seconds: f64) -> E
         }
         let at = |i: usize| -> Option<f64> {
             let j = c.per * i;
-            if c.mid_pairs && k > 0 && i > 0 {
+            if c.mid_pairs && k > 0 && !held && i > 0 {
                 Some(0.5 * (*b.get(j - 1)? + *b.get(j)?))
             } else {
                 b.get(j).copied()

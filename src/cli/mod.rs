@@ -18,6 +18,7 @@
 mod animate;
 mod args;
 mod bench;
+mod budget;
 mod compare;
 mod design;
 mod export;

@@ -83,85 +83,13 @@ pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), Cl
     if !o.error_budget {
         return execute(&sc, sim, writer, None, o.quiet, None);
     }
-    // The companions run on rayon's pool beside the main run, which records every step.
+    // The companions run on rayon's pool beside the main run; the budget is written into
+    // the file before it takes its final name.
     let source = path.map_or("the default scenario".into(), |p| p.display().to_string());
-    let (cs, skipped) = crate::analysis::budget::companions(&sc, &record.overrides(), &source)?;
-    let companions = std::thread::spawn(move || {
-        let runs = crate::analysis::budget::run_all(&cs);
-        (cs, runs)
-    });
-    let mut main = crate::sim::record::Recorder::every(1);
-    let t0 = std::time::Instant::now();
-    execute(&sc, sim, writer, None, o.quiet, Some(&mut main))?;
-    let main_seconds = t0.elapsed().as_secs_f64();
-    let (cs, runs) = companions
-        .join()
-        .map_err(|_| CliError::Run("a companion of the error budget panicked".into()))?;
-    let mut entries = Vec::new();
-    for (c, r) in cs.iter().zip(runs) {
-        let (rec, secs) = r?;
-        entries.push(crate::analysis::budget::entry(c, &main, &rec, secs));
-    }
-    let budget = crate::analysis::budget::Budget { entries, skipped };
-    if !o.quiet {
-        print_budget(&budget, main_seconds);
-    }
-    let groups: Vec<crate::io::BudgetGroup> = budget
-        .entries
-        .iter()
-        .map(|e| crate::io::BudgetGroup {
-            part: e.part.name(),
-            companion: &e.what,
-            seconds: e.seconds,
-            values: crate::analysis::budget::SIGNALS
-                .iter()
-                .zip(e.max_abs)
-                .map(|((n, _, u), v)| (*n, v, *u))
-                .collect(),
-        })
-        .collect();
-    let numerical = budget.numerical();
-    let mut groups = groups;
-    groups.push(crate::io::BudgetGroup {
-        part: "numerical",
-        companion: "numerical_time + numerical_space",
-        seconds: 0.0,
-        values: crate::analysis::budget::SIGNALS
-            .iter()
-            .zip(numerical)
-            .map(|((n, _, u), v)| (*n, v, *u))
-            .collect(),
-    });
-    let skipped: Vec<(&str, String)> =
-        budget.skipped.iter().map(|(p, why)| (p.name(), why.clone())).collect();
-    crate::io::write_budget(&out, &groups, &skipped).map_err(CliError::Output)
-}
-
-// The budget's table, with each companion's cost against the main run's.
-fn print_budget(b: &crate::analysis::budget::Budget, main_seconds: f64) {
-    use crate::analysis::budget::SIGNALS;
-    println!("  error budget       the largest estimated error over the run, compared at every step:");
-    print!("    {:<18}", "part");
-    for (n, _, u) in SIGNALS {
-        print!(" {:>12}", format!("{n} ({u})"));
-    }
-    println!("  companion (wall s; main run {main_seconds:.2} s)");
-    let row = |label: &str, values: [f64; 4], what: String| {
-        print!("    {label:<18}");
-        for v in values {
-            print!(" {v:>12.3e}");
-        }
-        println!("  {what}");
-    };
-    for e in &b.entries {
-        row(e.part.label(), e.max_abs, format!("{} ({:.2} s)", e.what, e.seconds));
-        if e.part == crate::analysis::budget::Part::Space {
-            row("numerical (sum)", b.numerical(), "time + space".into());
-        }
-    }
-    for (p, why) in &b.skipped {
-        println!("    {:<18} (none: {why})", p.label());
-    }
+    let mut budget = super::budget::BudgetObserver::start(&sc, &record.overrides(), &source)?;
+    writer.set_finisher(crate::io::budget_finisher(budget.slot()));
+    execute(&sc, sim, writer, None, o.quiet, Some(&mut budget))?;
+    budget.report(o.quiet)
 }
 
 /// `slewlab resume FILE.h5`: continues an interrupted (or crashed, `FILE.h5.partial`) run
@@ -354,7 +282,7 @@ fn execute(
     mut writer: Hdf5Writer,
     checkpoint: Option<&Checkpoint>,
     quiet: bool,
-    record: Option<&mut crate::sim::record::Recorder>,
+    extra: Option<&mut dyn crate::sim::Observer>,
 ) -> Result<(), CliError> {
     // SIGINT and SIGTERM set a flag; the loop finishes its step, and the writer closes the
     // file with every saved step, a checkpoint and status `interrupted`.
@@ -411,9 +339,10 @@ fn execute(
     let done = checkpoint.map_or(0, |c| c.step);
     let progress = Progress::new(info.steps.saturating_sub(done), &sc.name, quiet);
     let mut ticker = progress.ticker();
-    let s = match (checkpoint, record) {
+    // An extra observer goes first: the budget's fills what the writer writes at the end.
+    let s = match (checkpoint, extra) {
         (Some(c), _) => sim.resume(&mut [&mut writer, &mut ticker], c),
-        (None, Some(r)) => sim.run(&mut [&mut writer, &mut ticker, r]),
+        (None, Some(r)) => sim.run(&mut [r, &mut writer, &mut ticker]),
         (None, None) => sim.run(&mut [&mut writer, &mut ticker]),
     };
     progress.finish();

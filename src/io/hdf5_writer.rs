@@ -36,11 +36,11 @@
 //! run ends, so a reader never sees a half-written file under the final name, and `status`
 //! reads `running` until the end.
 
+use super::attrs::{fresh, int_attr, num_attr, set_str_attr, str_attr};
 use super::salvage::RowHash;
 use crate::sim::{Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Snapshot, SIGNALS};
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 const CHUNK: usize = 4096;
 
@@ -61,6 +61,9 @@ pub enum OutputError {
     #[error("{path}: {reason}")]
     Lost { path: PathBuf, reason: String },
 }
+
+/// What a complete run's end adds to its open file ([`Hdf5Writer::set_finisher`]).
+pub type Finisher = Box<dyn FnOnce(&hdf5::File) -> hdf5::Result<()> + Send>;
 
 /// Streams a run into an HDF5 file.
 pub struct Hdf5Writer {
@@ -87,6 +90,9 @@ pub struct Hdf5Writer {
     /// `--save-shapes`: a shape every this many steps, and its datasets once created.
     shapes_every: Option<u64>,
     shapes: Option<super::shapes::ShapeSets>,
+    /// What the run's end adds to the file before it takes its final name
+    /// ([`Hdf5Writer::set_finisher`]).
+    finisher: Option<Finisher>,
     /// The hash of each time series' rows so far (`datasets`, then `law_sets`, then
     /// `states`), which each checkpoint records; a resumed file's start from `resumed_hashes`.
     hashes: Vec<RowHash>,
@@ -120,6 +126,13 @@ impl Hdf5Writer {
     /// Stores the beams' shapes every `every` steps (`shapes/`, for `slewlab animate`).
     pub fn set_shapes(&mut self, every: u64) {
         self.shapes_every = Some(every.max(1));
+    }
+
+    /// Calls `f` at a complete run's end, before the file is closed and renamed (the error
+    /// budget's `/error_budget/`): a complete file has what it writes, and a crash meanwhile
+    /// leaves the partial file, as any crash does.
+    pub fn set_finisher(&mut self, f: Finisher) {
+        self.finisher = Some(f);
     }
 
     /// Whether it stores shapes ([`Hdf5Writer::set_shapes`]), which a resume does not
@@ -292,6 +305,7 @@ impl Hdf5Writer {
             rows_lost: 0,
             shapes_every: None,
             shapes: None,
+            finisher: None,
             hashes: Vec::new(),
             resumed_hashes: Vec::new(),
         }
@@ -618,6 +632,11 @@ impl Hdf5Writer {
             w => w,
         };
         set_str_attr(&f, "status", word)?;
+        if let Some(finish) = self.finisher.take() {
+            if s.status == crate::sim::Status::Complete {
+                finish(&f)?;
+            }
+        }
         f.flush()?;
         Ok(())
     }
@@ -670,26 +689,6 @@ pub(crate) fn hdf5_reason(e: &hdf5::Error) -> String {
     }
 }
 
-// A resumed file already has the attributes its first run wrote: replace, not add. Asked
-// through the names: a failed open costs HDF5 an error stack, and made 1.2 M of the 9.2 M
-// instructions a fresh file's set-up took (callgrind); the names cost 0.4 M.
-fn fresh(loc: &hdf5::Location, name: &str) -> hdf5::Result<()> {
-    if loc.attr_names()?.iter().any(|n| n == name) {
-        loc.delete_attr(name)?;
-    }
-    Ok(())
-}
-
-pub(crate) fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v =
-        VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
-    fresh(loc, name)?;
-    loc.new_attr::<VarLenUnicode>()
-        .shape(())
-        .create(name)?
-        .write_scalar(&v)
-}
-
 // The `checkpoint` group of a run file.
 fn checkpoint_of(file: &hdf5::File) -> hdf5::Result<Checkpoint> {
     let g = file.group("checkpoint")?;
@@ -699,28 +698,6 @@ fn checkpoint_of(file: &hdf5::File) -> hdf5::Result<Checkpoint> {
         values.push((name.clone(), g.dataset(&name)?.read_raw::<f64>()?));
     }
     Ok(Checkpoint { step, values })
-}
-
-fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v =
-        VarLenUnicode::from_str(value).map_err(|e| hdf5::Error::from(e.to_string().as_str()))?;
-    loc.attr(name)?.write_scalar(&v)
-}
-
-fn int_attr(loc: &hdf5::Location, name: &str, value: u64) -> hdf5::Result<()> {
-    fresh(loc, name)?;
-    loc.new_attr::<u64>()
-        .shape(())
-        .create(name)?
-        .write_scalar(&value)
-}
-
-pub(crate) fn num_attr(loc: &hdf5::Location, name: &str, value: f64) -> hdf5::Result<()> {
-    fresh(loc, name)?;
-    loc.new_attr::<f64>()
-        .shape(())
-        .create(name)?
-        .write_scalar(&value)
 }
 
 impl Hdf5Writer {

@@ -2,6 +2,7 @@
 //! comparisons and benches; a reader of both for `slewlab plot`; and the crash-safe
 //! checkpoint beside a run's file ([`sidecar`]).
 
+mod attrs;
 mod hdf5_writer;
 mod reader;
 mod salvage;
@@ -12,4 +13,4 @@ mod tables;
 
 pub use hdf5_writer::{Hdf5Writer, OutputError};
 pub use reader::{FileKind, H5File, ReadError};
-pub use tables::{write_budget, BudgetGroup, TableFile};
+pub use tables::{budget_finisher, BudgetGroup, BudgetTable, TableFile};

@@ -7,7 +7,8 @@
 //! shards, from a journal or from memory is the same file. Every number is kept to the bit:
 //! HDF5 stores f64 as it is, and the journal writes each as the hex of its bits.
 
-use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr, OutputError};
+use super::attrs::{num_attr, str_attr};
+use super::hdf5_writer::{create_partial, hdf5_reason, OutputError};
 use super::reader::{open_read, ReadError};
 use hdf5::types::VarLenUnicode;
 use std::collections::BTreeMap;

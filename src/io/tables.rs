@@ -2,7 +2,8 @@
 //! `NAME.partial` and renamed when complete, like a run's file.
 
 use super::hdf5_writer::OutputError;
-use super::hdf5_writer::{create_partial, hdf5_reason, num_attr, str_attr};
+use super::attrs::{num_attr, str_attr};
+use super::hdf5_writer::{create_partial, hdf5_reason};
 use std::path::{Path, PathBuf};
 
 /// An HDF5 file of named 1-D datasets and string attributes.
@@ -135,51 +136,63 @@ impl Drop for TableFile {
 
 /// One part of a run's error budget as `/error_budget/<part>` stores it: its companion in
 /// words, that companion's wall time, and its `(signal, value, units)` scalars.
-pub struct BudgetGroup<'a> {
-    pub part: &'a str,
-    pub companion: &'a str,
+#[derive(Debug, Clone)]
+pub struct BudgetGroup {
+    pub part: &'static str,
+    pub companion: String,
     pub seconds: f64,
-    pub values: Vec<(&'a str, f64, &'a str)>,
+    pub values: Vec<(&'static str, f64, &'static str)>,
 }
 
-/// Adds `/error_budget/<part>/<signal>` (scalar datasets with `units` and `description`) to
-/// the complete run file `path`, and the parts without a companion as attributes of
-/// `/error_budget` naming why.
-pub fn write_budget(
-    path: &Path,
-    parts: &[BudgetGroup],
-    skipped: &[(&str, String)],
-) -> Result<(), OutputError> {
-    let write = || -> hdf5::Result<()> {
-        let f = hdf5::File::open_rw(path)?;
-        let g = f.create_group("error_budget")?;
-        str_attr(
-            &g,
-            "description",
-            "the run's estimated errors: each part's largest difference over the run, compared at every step",
-        )?;
-        for p in parts {
-            let pg = g.create_group(p.part)?;
-            str_attr(&pg, "companion", p.companion)?;
-            num_attr(&pg, "wall_seconds", p.seconds)?;
-            for &(name, v, units) in &p.values {
-                let ds = pg.new_dataset::<f64>().shape(()).create(name)?;
-                ds.write_scalar(&v)?;
-                str_attr(&ds, "units", units)?;
-                str_attr(
-                    &ds,
-                    "description",
-                    &format!("the largest estimated error of {name} over the run ({})", p.part),
-                )?;
-            }
+/// A run's error budget as its file stores it: the parts, and those without a companion
+/// with why.
+#[derive(Debug, Clone, Default)]
+pub struct BudgetTable {
+    pub groups: Vec<BudgetGroup>,
+    pub skipped: Vec<(&'static str, String)>,
+}
+
+/// The run's end that writes the budget `slot` then holds into the file
+/// ([`super::Hdf5Writer::set_finisher`]).
+pub fn budget_finisher(
+    slot: std::sync::Arc<std::sync::Mutex<Option<BudgetTable>>>,
+) -> super::hdf5_writer::Finisher {
+    Box::new(move |f| {
+        let table = slot.lock().map(|mut t| t.take()).unwrap_or(None);
+        match table {
+            Some(t) => write_budget(f, &t),
+            None => Ok(()),
         }
-        for (part, why) in skipped {
-            str_attr(&g, &format!("{part}_none"), why)?;
-        }
-        f.flush()
-    };
-    write().map_err(|e| OutputError::Write {
-        path: path.to_path_buf(),
-        reason: hdf5_reason(&e),
     })
+}
+
+/// Writes `/error_budget/<part>/<signal>` (scalar datasets with `units` and `description`)
+/// into the open run file `f`, and the parts without a companion as attributes of
+/// `/error_budget` naming why.
+fn write_budget(f: &hdf5::File, b: &BudgetTable) -> hdf5::Result<()> {
+    let g = f.create_group("error_budget")?;
+    str_attr(
+        &g,
+        "description",
+        "the run's estimated errors: each part's largest difference over the run, compared at every step",
+    )?;
+    for p in &b.groups {
+        let pg = g.create_group(p.part)?;
+        str_attr(&pg, "companion", &p.companion)?;
+        num_attr(&pg, "wall_seconds", p.seconds)?;
+        for &(name, v, units) in &p.values {
+            let ds = pg.new_dataset::<f64>().shape(()).create(name)?;
+            ds.write_scalar(&v)?;
+            str_attr(&ds, "units", units)?;
+            str_attr(
+                &ds,
+                "description",
+                &format!("the largest estimated error of {name} over the run ({})", p.part),
+            )?;
+        }
+    }
+    for (part, why) in &b.skipped {
+        str_attr(&g, &format!("{part}_none"), why)?;
+    }
+    Ok(())
 }
