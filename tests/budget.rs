@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use slewlab::analysis::budget::{companions, entry, run_all, Budget, Part};
+use slewlab::analysis::budget::{companions, entry, make, run_all, Budget, Part};
 use slewlab::scenario::{Overrides, Scenario};
 use slewlab::sim::record::Recorder;
 
@@ -24,15 +24,8 @@ fn main_run(sc: &Scenario) -> Recorder {
 fn budget(sc: &Scenario, ov: &Overrides) -> (Budget, Recorder) {
     let main = main_run(sc);
     let (cs, skipped) = companions(sc, ov, "test").unwrap();
-    let entries = cs
-        .iter()
-        .zip(run_all(&cs))
-        .map(|(c, r)| {
-            let (rec, s) = r.unwrap();
-            entry(c, &main, &rec, s)
-        })
-        .collect();
-    (Budget { entries, skipped }, main)
+    let runs = run_all(&cs);
+    (make(&cs, runs, &main, skipped), main)
 }
 
 // Coarse runs of the paper's figures (N = 16, dt = 4 ms, 10 s): the numerical estimate
@@ -87,6 +80,10 @@ fn the_numerical_estimate_brackets_the_true_error_of_coarse_runs() {
                 "{file} {path}: estimate {:e} against the true {true_err:e}",
                 est[k]
             );
+        }
+        // Asymptotic at N = 16, dt = 4 ms: no warning from the third levels.
+        for e in &b.entries {
+            assert!(e.warning.is_none(), "{file}: {:?}", e.warning);
         }
         // A continuous law has no implementation part.
         let sampled = sc.implementation.is_some();
@@ -173,4 +170,27 @@ fn the_cli_writes_the_budget_with_units() {
             assert_eq!(f.str_attr(&path, "units").as_deref(), Some(units), "{path}");
         }
     }
+}
+
+// The third level warns when the observed order is far from nominal: the lagged algebraic
+// loop (the ablation, on a heavy hub that it leaves stable) costs Newmark its second order.
+#[test]
+fn a_lagged_loop_warns_that_the_time_estimate_is_first_order() {
+    let ov = Overrides {
+        elements: Some(16),
+        t_end: Some(5.0),
+        ..Default::default()
+    };
+    let text = std::fs::read_to_string(scenario("ablation_lagged_loop.toml")).unwrap();
+    let text = text
+        .lines()
+        .map(|l| if l.starts_with("Ir =") { "Ir = 5.0" } else { l })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let sc = Scenario::parse(&text, "t", "t", &ov).unwrap();
+    let (b, _) = budget(&sc, &ov);
+    let time = b.entries.iter().find(|e| e.part == Part::Time).unwrap();
+    let p = time.observed_order.unwrap();
+    assert!((p - 1.0).abs() < 0.1, "observed order {p}");
+    assert!(time.warning.as_deref().unwrap_or("").contains("far from the nominal 2"), "{:?}", time.warning);
 }

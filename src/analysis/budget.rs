@@ -89,6 +89,10 @@ pub struct Companion {
     /// A sampled law: its torque is the one applied over each step in every model, so it
     /// is neither averaged nor paired.
     held_torque: bool,
+    /// A third level (dt/4, 4N): it only checks the observed order of its part.
+    pub third: bool,
+    /// The part's nominal order (time and space).
+    order: u32,
 }
 
 /// One part's result.
@@ -100,6 +104,10 @@ pub struct Entry {
     pub max_abs: [f64; 4],
     /// The companion's wall time (s).
     pub seconds: f64,
+    /// The order observed over three levels (time, space), when above round-off, and a
+    /// warning when it is far from the nominal one.
+    pub observed_order: Option<f64>,
+    pub warning: Option<String>,
 }
 
 /// The budget: its parts, and those left out with the reason.
@@ -140,6 +148,10 @@ fn order(sc: &Scenario) -> u32 {
     }
 }
 
+/// How far the observed order may sit from the nominal one before the budget warns: at
+/// N = 4 to 8 the spatial order is 3.1 against 4, where the estimate is not asymptotic.
+pub const ORDER_SLACK: f64 = 0.5;
+
 /// The parts without a companion, each with why.
 pub type Skipped = Vec<(Part, String)>;
 
@@ -177,26 +189,66 @@ pub fn companions(
         average: None,
         mid_pairs: nonlinear,
         held_torque: sc.implementation.is_some(),
+        third: false,
+        order: p,
+    });
+    let quarter = Overrides {
+        dt: Some(0.25 * sc.config.dt),
+        ..ov.clone()
+    };
+    out.push(Companion {
+        part: Part::Time,
+        what: format!("dt/4 = {} s (the order's check)", crate::short(0.25 * sc.config.dt)),
+        scenario: reparse(&quarter, "dt/4")?,
+        per: 4,
+        factor: 1.0,
+        average: None,
+        mid_pairs: false,
+        held_torque: false,
+        third: true,
+        order: p,
     });
     let fine = Overrides {
         elements: Some(2 * sc.elements as i64),
         ..ov.clone()
     };
-    match reparse(&fine, "2N") {
-        Ok(s) => out.push(Companion {
-            part: Part::Space,
-            what: format!(
-                "2N = {} elements, Richardson at order 4",
-                s.elements_label()
-            ),
-            scenario: s,
-            per: 1,
-            factor: 16.0 / 15.0,
-            average: None,
-            mid_pairs: false,
-            held_torque: false,
-        }),
-        Err(e) => skipped.push((Part::Space, format!("twice the elements: {e}"))),
+    let finer = Overrides {
+        elements: Some(4 * sc.elements as i64),
+        ..ov.clone()
+    };
+    match (reparse(&fine, "2N"), reparse(&finer, "4N")) {
+        (Ok(s), Ok(s4)) => {
+            out.push(Companion {
+                part: Part::Space,
+                what: format!(
+                    "2N = {} elements, Richardson at order 4",
+                    s.elements_label()
+                ),
+                scenario: s,
+                per: 1,
+                factor: 16.0 / 15.0,
+                average: None,
+                mid_pairs: false,
+                held_torque: false,
+                third: false,
+                order: 4,
+            });
+            out.push(Companion {
+                part: Part::Space,
+                what: format!("4N = {} elements (the order's check)", s4.elements_label()),
+                scenario: s4,
+                per: 1,
+                factor: 1.0,
+                average: None,
+                mid_pairs: false,
+                held_torque: false,
+                third: true,
+                order: 4,
+            });
+        }
+        (Err(e), _) | (_, Err(e)) => {
+            skipped.push((Part::Space, format!("twice and four times the elements: {e}")))
+        }
     }
     if sc.free_hub.is_some() {
         skipped.push((
@@ -245,6 +297,8 @@ pub fn companions(
                 average: Some(nonlinear),
                 mid_pairs: false,
                 held_torque: sc.implementation.is_some(),
+                third: false,
+                order: 0,
             });
         }
     }
@@ -261,6 +315,8 @@ pub fn companions(
             average: None,
             mid_pairs: false,
             held_torque: false,
+            third: false,
+            order: 0,
         });
     } else {
         skipped.push((Part::Implementation, "the law runs continuously".into()));
@@ -332,5 +388,61 @@ pub fn entry(c: &Companion, main: &Recorder, comp: &Recorder, seconds: f64) -> E
         what: c.what.clone(),
         max_abs,
         seconds,
+        observed_order: None,
+        warning: None,
     }
+}
+
+/// The budget from the companions `cs`, their runs, and the main run: each part's entry,
+/// with the order its third level observes in theta (`log2` of the successive differences'
+/// ratio, over the main run's rows) and a warning when that is more than [`ORDER_SLACK`]
+/// from nominal.
+/// A companion that failed (diverged) is a finding, stated as its part's reason.
+pub fn make(cs: &[Companion], runs: Vec<Result<(Recorder, f64), AnalysisError>>, main: &Recorder, mut skipped: Skipped) -> Budget {
+    let runs: Vec<Option<(Recorder, f64)>> = runs
+        .into_iter()
+        .zip(cs)
+        .map(|(r, c)| match r {
+            Ok(x) => Some(x),
+            Err(e) => {
+                if !c.third {
+                    skipped.push((c.part, format!("its companion failed: {e}")));
+                }
+                None
+            }
+        })
+        .collect();
+    let mut entries = Vec::new();
+    for (i, c) in cs.iter().enumerate().filter(|(_, c)| !c.third) {
+        let Some((rec, secs)) = &runs[i] else { continue };
+        let mut e = entry(c, main, rec, *secs);
+        let third = cs.iter().zip(&runs).find(|(t, _)| t.third && t.part == c.part);
+        if let Some((t, Some((rec4, secs4)))) = third {
+            e.seconds += secs4;
+            let path = SIGNALS[0].1;
+            let (a, b, d) = (main.signal(path), rec.signal(path), rec4.signal(path));
+            let diff = |x: &dyn Fn(usize) -> Option<f64>, y: &dyn Fn(usize) -> Option<f64>| {
+                (0..a.len())
+                    .filter_map(|i| Some((x(i)? - y(i)?).abs()))
+                    .fold(0.0, f64::max)
+            };
+            let (d1, d2) = (
+                diff(&|i| a.get(i).copied(), &|i| b.get(c.per * i).copied()),
+                diff(&|i| b.get(c.per * i).copied(), &|i| d.get(t.per * i).copied()),
+            );
+            let floor = 1e-13 * a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if d2 > floor && d1 > floor {
+                let p = (d1 / d2).log2();
+                e.observed_order = Some(p);
+                if (p - c.order as f64).abs() > ORDER_SLACK {
+                    e.warning = Some(format!(
+                        "theta's observed order is {p:.2} over dt, dt/2 and dt/4 (or N, 2N, 4N), far from the nominal {}: the estimate is not asymptotic",
+                        c.order
+                    ));
+                }
+            }
+        }
+        entries.push(e);
+    }
+    Budget { entries, skipped }
 }

@@ -458,8 +458,9 @@ pub struct RunOptions {
     /// beam (linear against geometrically exact; a linear scenario's EA defaults to
     /// EI x 2.22e5 m^-2, fig4_nonlinear's 1e4 N for the benchmark beam) and, for a sampled
     /// law, the continuous one. Each part is the largest difference in theta, tau, S0 and
-    /// M0 over the run, at every step; the companions run in parallel, and the table and
-    /// `/error_budget/` in the HDF5 file give them with their cost.
+    /// M0 over the run, at every step; a third level (dt/4, 4N) checks the observed order
+    /// and warns when it is far from nominal. The companions run in parallel, and the table
+    /// and `/error_budget/` in the HDF5 file give them with their cost.
     #[arg(long = "error-budget")]
     pub error_budget: bool,
     /// Print only errors.

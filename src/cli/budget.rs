@@ -77,22 +77,15 @@ impl BudgetObserver {
             .ok_or("the companions were already collected")?
             .join()
             .map_err(|_| "a companion of the error budget panicked".to_string())?;
-        let mut entries = Vec::new();
-        let mut skipped = self.skipped.clone();
-        for (c, r) in cs.iter().zip(runs) {
-            match r {
-                Ok((rec, secs)) => entries.push(budget::entry(c, &self.main, &rec, secs)),
-                // A companion that fails (diverges) is a finding, stated in the part.
-                Err(e) => skipped.push((c.part, format!("its companion failed: {e}"))),
-            }
-        }
-        let b = Budget { entries, skipped };
+        let b = budget::make(&cs, runs, &self.main, self.skipped.clone());
         let mut groups: Vec<BudgetGroup> = b.entries.iter().map(group).collect();
         groups.push(BudgetGroup {
             part: "numerical",
             companion: "numerical_time + numerical_space".into(),
             seconds: 0.0,
             values: values(b.numerical()),
+            observed_order: None,
+            warning: None,
         });
         let skipped = b.skipped.iter().map(|(p, why)| (p.name(), why.clone()));
         *self.slot.lock().map_err(|_| "the budget's slot is poisoned")? = Some(BudgetTable {
@@ -114,6 +107,8 @@ fn group(e: &Entry) -> BudgetGroup {
         companion: e.what.clone(),
         seconds: e.seconds,
         values: values(e.max_abs),
+        observed_order: e.observed_order,
+        warning: e.warning.clone(),
     }
 }
 
@@ -160,7 +155,13 @@ fn print_budget(b: &Budget, main_seconds: f64) {
         println!("  {what}");
     };
     for e in &b.entries {
-        row(e.part.label(), e.max_abs, format!("{} ({:.2} s)", e.what, e.seconds));
+        let order = e
+            .observed_order
+            .map_or(String::new(), |p| format!(", observed order {p:.2}"));
+        row(e.part.label(), e.max_abs, format!("{}{order} ({:.2} s)", e.what, e.seconds));
+        if let Some(w) = &e.warning {
+            println!("    WARNING            {w}");
+        }
         if e.part == Part::Space {
             row("numerical (sum)", b.numerical(), "time + space".into());
         }

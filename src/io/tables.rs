@@ -142,6 +142,9 @@ pub struct BudgetGroup {
     pub companion: String,
     pub seconds: f64,
     pub values: Vec<(&'static str, f64, &'static str)>,
+    /// The order its third level observed, and a warning when far from nominal.
+    pub observed_order: Option<f64>,
+    pub warning: Option<String>,
 }
 
 /// A run's error budget as its file stores it: the parts, and those without a companion
@@ -180,6 +183,12 @@ fn write_budget(f: &hdf5::File, b: &BudgetTable) -> hdf5::Result<()> {
         let pg = g.create_group(p.part)?;
         str_attr(&pg, "companion", &p.companion)?;
         num_attr(&pg, "wall_seconds", p.seconds)?;
+        if let Some(o) = p.observed_order {
+            num_attr(&pg, "observed_order", o)?;
+        }
+        if let Some(w) = &p.warning {
+            str_attr(&pg, "warning", w)?;
+        }
         for &(name, v, units) in &p.values {
             let ds = pg.new_dataset::<f64>().shape(()).create(name)?;
             ds.write_scalar(&v)?;
