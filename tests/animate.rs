@@ -240,7 +240,10 @@ fn shapes_skip_a_tip_bodys_director() {
     let f = slewlab::io::H5File::open(&h5).unwrap();
     let t = f.series("time").unwrap();
     let last = s.w.last().unwrap();
-    let row = t.iter().position(|&x| x == *s.time.last().unwrap()).unwrap();
+    let row = t
+        .iter()
+        .position(|&x| x == *s.time.last().unwrap())
+        .unwrap();
     let mut end = 0;
     for (k, &n) in s.beam_nodes.iter().enumerate() {
         end += n;

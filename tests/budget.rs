@@ -74,7 +74,10 @@ fn the_numerical_estimate_brackets_the_true_error_of_coarse_runs() {
                 .map(|(i, x)| (x - t[16 * i]).abs())
                 .fold(0.0, f64::max);
             let ratio = est[k] / true_err;
-            eprintln!("{file} {path}: estimate {:e}, true {true_err:e}, ratio {ratio}", est[k]);
+            eprintln!(
+                "{file} {path}: estimate {:e}, true {true_err:e}, ratio {ratio}",
+                est[k]
+            );
             assert!(
                 (lo..=hi).contains(&ratio),
                 "{file} {path}: estimate {:e} against the true {true_err:e}",
@@ -112,7 +115,10 @@ fn the_model_part_falls_by_eight_when_the_amplitude_halves() {
     };
     let ratio = model(1.0) / model(0.5);
     eprintln!("model part of theta: ratio {ratio}");
-    assert!((7.5..8.5).contains(&ratio), "theta's model part fell by {ratio}");
+    assert!(
+        (7.5..8.5).contains(&ratio),
+        "theta's model part fell by {ratio}"
+    );
 }
 
 // The implementation part of a sampled run (ZOH, T at t_k-) is first order in the sample
@@ -137,7 +143,10 @@ fn the_implementation_part_halves_with_the_sample_period() {
     };
     let ratio = part_at("0.02") / part_at("0.01");
     eprintln!("implementation part of theta: ratio {ratio}");
-    assert!((1.8..2.2).contains(&ratio), "the implementation part fell by {ratio}");
+    assert!(
+        (1.8..2.2).contains(&ratio),
+        "the implementation part fell by {ratio}"
+    );
 }
 
 // `run --error-budget` prints the table and stores each part's signals as scalars with units.
@@ -160,13 +169,25 @@ fn the_cli_writes_the_budget_with_units() {
             h5.to_str().unwrap(),
         ],
     ));
-    assert!(out.contains("error budget") && out.contains("implementation"), "{out}");
+    assert!(
+        out.contains("error budget") && out.contains("implementation"),
+        "{out}"
+    );
     let f = slewlab::io::H5File::open(&h5).unwrap();
-    for part in ["numerical_time", "numerical_space", "model", "implementation", "numerical"] {
+    for part in [
+        "numerical_time",
+        "numerical_space",
+        "model",
+        "implementation",
+        "numerical",
+    ] {
         for (name, units) in [("theta", "rad"), ("tau", "N m"), ("S0", "N"), ("M0", "N m")] {
             let path = format!("error_budget/{part}/{name}");
             let v = f.series(&path).unwrap();
-            assert!(v.len() == 1 && v[0].is_finite() && v[0] >= 0.0, "{path}: {v:?}");
+            assert!(
+                v.len() == 1 && v[0].is_finite() && v[0] >= 0.0,
+                "{path}: {v:?}"
+            );
             assert_eq!(f.str_attr(&path, "units").as_deref(), Some(units), "{path}");
         }
     }
@@ -192,5 +213,12 @@ fn a_lagged_loop_warns_that_the_time_estimate_is_first_order() {
     let time = b.entries.iter().find(|e| e.part == Part::Time).unwrap();
     let p = time.observed_order.unwrap();
     assert!((p - 1.0).abs() < 0.1, "observed order {p}");
-    assert!(time.warning.as_deref().unwrap_or("").contains("far from the nominal 2"), "{:?}", time.warning);
+    assert!(
+        time.warning
+            .as_deref()
+            .unwrap_or("")
+            .contains("far from the nominal 2"),
+        "{:?}",
+        time.warning
+    );
 }

@@ -640,7 +640,10 @@ fn a_design_varies_a_beams_key_on_its_own_plant() {
         e.metrics.get(Metric::DecayRate)
     };
     let (soft, stiff) = (rate(0.02), rate(0.04));
-    assert!((soft - stiff).abs() > 1e-4 * soft, "EI_2 left the decay rate at {soft} and {stiff}");
+    assert!(
+        (soft - stiff).abs() > 1e-4 * soft,
+        "EI_2 left the decay rate at {soft} and {stiff}"
+    );
     let out = run(&p, 30, 1, 1, true);
     let best = out.best.expect("a feasible point");
     assert!(best.metrics.get(Metric::DecayRate) > out.initial.metrics.get(Metric::DecayRate));

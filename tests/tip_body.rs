@@ -80,7 +80,10 @@ fn a_spinning_beam_with_a_dish_conserves_energy_and_angular_momentum() {
     let l = rec.signal("diagnostics/angular_momentum");
     let (h0, l0) = (h[0], l[0]);
     let step = h.windows(2).fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs()));
-    assert!(step < 1e-13 * h0, "largest step change {step:e} of H = {h0:e}");
+    assert!(
+        step < 1e-13 * h0,
+        "largest step change {step:e} of H = {h0:e}"
+    );
     let drift = max_abs(&h.iter().map(|v| v - h0).collect::<Vec<_>>()) / h0;
     let ldrift = max_abs(&l.iter().map(|v| v - l0).collect::<Vec<_>>()) / l0.abs();
     eprintln!("energy drift {drift:e}, angular momentum drift {ldrift:e}");
@@ -96,7 +99,11 @@ fn a_spinning_beam_with_a_dish_conserves_energy_and_angular_momentum() {
     for c in &keep.0 {
         let q = c.get("q").unwrap();
         let g = t.constraints(q);
-        assert!(g[0].abs() < 1e-12 && g[1].abs() < 1e-12, "constraints {g:?} at step {}", c.step);
+        assert!(
+            g[0].abs() < 1e-12 && g[1].abs() < 1e-12,
+            "constraints {g:?} at step {}",
+            c.step
+        );
         turned = turned.max(q[t.at + 3].abs());
     }
     assert!(turned > 1e-4, "the dish turned by {turned:e} only");
@@ -136,9 +143,15 @@ fn at_small_amplitude_the_dish_is_the_linear_models() {
     };
     let (r1, r2) = (rel(0.02), rel(0.01));
     eprintln!("relative differences {r1:e}, {r2:e}");
-    assert!(r1 < 1e-6, "relative difference {r1:e} at theta0 = 0.02 theta_fig4");
+    assert!(
+        r1 < 1e-6,
+        "relative difference {r1:e} at theta0 = 0.02 theta_fig4"
+    );
     let ratio = r1 / r2;
-    assert!((3.6..4.4).contains(&ratio), "ratio {ratio} ({r1:e} / {r2:e})");
+    assert!(
+        (3.6..4.4).contains(&ratio),
+        "ratio {ratio} ({r1:e} / {r2:e})"
+    );
 }
 
 // The multipliers' guess is the last step's, and the checkpoint carries it: a resumed run
@@ -162,7 +175,10 @@ fn a_resumed_run_with_a_dish_continues_to_the_bit() {
     b.resume(&mut [&mut rb], &keep.0[1]).unwrap();
     for path in ["hub/theta", "hub/torque", "lyapunov/M", "newton/iterations"] {
         let (x, y) = (ra.signal(path), rb.signal(path));
-        assert!(x[x.len() - y.len() + 1..] == y[1..], "{path} differs after the resume");
+        assert!(
+            x[x.len() - y.len() + 1..] == y[1..],
+            "{path} differs after the resume"
+        );
     }
 }
 
@@ -194,7 +210,11 @@ fn a_dish_on_a_free_hubs_second_beam_keeps_the_identity_and_the_energy_split() {
     let s = sim.run(&mut [&mut rec]).unwrap();
     assert_eq!(s.status, Status::Complete);
     assert_eq!(s.violations, 0);
-    assert!(s.max_identity_residual <= s.tolerance, "{:e}", s.max_identity_residual);
+    assert!(
+        s.max_identity_residual <= s.tolerance,
+        "{:e}",
+        s.max_identity_residual
+    );
     let hb = rec.signal("lyapunov/H_beam");
     let parts: Vec<f64> = (0..rec.len())
         .map(|k| {

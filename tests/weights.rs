@@ -52,8 +52,18 @@ fn equal_weights_are_one_weight_to_the_bit() {
     for integrator in ["newmark", "radau"] {
         let (_, one) = run_text(&two_beams("21.0", UNEQUAL, integrator, 0.5));
         let (_, list) = run_text(&two_beams("[21.0, 21.0]", UNEQUAL, integrator, 0.5));
-        for path in ["hub/theta", "hub/torque", "lyapunov/M", "beam/2/root_moment"] {
-            let bits = |r: &Recorder| r.signal(path).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for path in [
+            "hub/theta",
+            "hub/torque",
+            "lyapunov/M",
+            "beam/2/root_moment",
+        ] {
+            let bits = |r: &Recorder| {
+                r.signal(path)
+                    .iter()
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
+            };
             assert_eq!(bits(&one), bits(&list), "{integrator}: {path}");
         }
     }
@@ -73,7 +83,10 @@ fn twin_beams_with_two_weights_are_one_beam_with_their_mean() {
             let (a, b) = (mean.signal(path), w.signal(path));
             let d = max_diff(a, b);
             // A few hundred ulps of the peaks: the two runs sum their rows differently.
-            assert!(d < 1e-11 * max_abs(a), "{integrator}: {path} differs by {d:e}");
+            assert!(
+                d < 1e-11 * max_abs(a),
+                "{integrator}: {path} differs by {d:e}"
+            );
         }
     }
 }
@@ -94,10 +107,15 @@ fn unequal_beams_feed_back_each_torque_with_its_weight() {
         );
         let (t1, t2) = (torque_of(&r, 1), torque_of(&r, 2));
         let law = |k: usize| -(0.3 * th[k] + 0.55 * w[k] + (b1 - 1.0) * t1[k] + (b2 - 1.0) * t2[k]);
-        let worst = (0..r.len()).map(|k| (tau[k] - law(k)).abs()).fold(0.0, f64::max);
+        let worst = (0..r.len())
+            .map(|k| (tau[k] - law(k)).abs())
+            .fold(0.0, f64::max);
         // T_i's round-off is that of the root moment, about 1e-13 of the peak torque times
         // the gain b - a = 20.
-        assert!(worst < 1e-12 * max_abs(tau), "{integrator}: law off by {worst:e}");
+        assert!(
+            worst < 1e-12 * max_abs(tau),
+            "{integrator}: law off by {worst:e}"
+        );
         let (m, hh) = (r.signal("lyapunov/M"), r.signal("lyapunov/H_hub"));
         let (h1, h2) = (r.signal("beam/1/H_beam"), r.signal("beam/2/H_beam"));
         let d = (0..r.len())
@@ -107,7 +125,10 @@ fn unequal_beams_feed_back_each_torque_with_its_weight() {
         assert_eq!(s.violations, 0, "{integrator}");
         let (_, one) = run_text(&two_beams("21.0", UNEQUAL, integrator, 3.0));
         let moved = max_diff(one.signal("hub/theta"), th);
-        assert!(moved > 1e-3, "{integrator}: the weights changed theta by {moved:e} only");
+        assert!(
+            moved > 1e-3,
+            "{integrator}: the weights changed theta by {moved:e} only"
+        );
     }
 }
 
@@ -142,9 +163,15 @@ fn problems(text: &str) -> String {
 #[test]
 fn bad_weights_are_refused_with_their_keys() {
     let e = problems(&two_beams("[21.0, 5.0, 3.0]", UNEQUAL, "radau", 1.0));
-    assert!(e.contains("`law.b` = [21, 5, 3]: must have one weight per beam: 2 entries"), "{e}");
+    assert!(
+        e.contains("`law.b` = [21, 5, 3]: must have one weight per beam: 2 entries"),
+        "{e}"
+    );
     let e = problems(&two_beams("[21.0, -5.0]", UNEQUAL, "radau", 1.0));
-    assert!(e.contains("entry 2 = -5: every weight must be a finite number > 0"), "{e}");
+    assert!(
+        e.contains("entry 2 = -5: every weight must be a finite number > 0"),
+        "{e}"
+    );
     let e = problems(&two_beams("[21.0, 5.0]", UNEQUAL, "radau", 1.0).replace(
         "kind = \"constant_gain\"",
         "kind = \"pr_filter\"\nk1 = 0.5\nT = 0.2",
@@ -154,13 +181,19 @@ fn bad_weights_are_refused_with_their_keys() {
         .replace("[plant]\n", "[plant]\nmodel = \"nonlinear\"\n")
         .replace("eta = 0.005\n", "eta = 0.005\nEA = 10000.0\n");
     let e = problems(&exact);
-    assert!(e.contains("`plant.model` = \"nonlinear\": a weight per beam"), "{e}");
+    assert!(
+        e.contains("`plant.model` = \"nonlinear\": a weight per beam"),
+        "{e}"
+    );
     let sampled = format!(
         "{}[implementation]\nsample_period = 0.01\n",
         two_beams("[21.0, 5.0]", UNEQUAL, "radau", 1.0)
     );
     let e = problems(&sampled);
-    assert!(e.contains("`[implementation]` = (set): a weight per beam"), "{e}");
+    assert!(
+        e.contains("`[implementation]` = (set): a weight per beam"),
+        "{e}"
+    );
 }
 
 // The analyses of the closed loop's algebra take one weight: they refuse a list with exit
@@ -179,6 +212,9 @@ fn analyses_refuse_a_weight_per_beam() {
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{cmd:?}: {err}");
-        assert!(err.contains("`law.b` = [21, 5]") && err.contains("one weight b for every beam"), "{cmd:?}: {err}");
+        assert!(
+            err.contains("`law.b` = [21, 5]") && err.contains("one weight b for every beam"),
+            "{cmd:?}: {err}"
+        );
     }
 }

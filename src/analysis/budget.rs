@@ -198,7 +198,10 @@ pub fn companions(
     };
     out.push(Companion {
         part: Part::Time,
-        what: format!("dt/4 = {} s (the order's check)", crate::short(0.25 * sc.config.dt)),
+        what: format!(
+            "dt/4 = {} s (the order's check)",
+            crate::short(0.25 * sc.config.dt)
+        ),
         scenario: reparse(&quarter, "dt/4")?,
         per: 4,
         factor: 1.0,
@@ -246,15 +249,13 @@ pub fn companions(
                 order: 4,
             });
         }
-        (Err(e), _) | (_, Err(e)) => {
-            skipped.push((Part::Space, format!("twice and four times the elements: {e}")))
-        }
+        (Err(e), _) | (_, Err(e)) => skipped.push((
+            Part::Space,
+            format!("twice and four times the elements: {e}"),
+        )),
     }
     if sc.free_hub.is_some() {
-        skipped.push((
-            Part::Model,
-            "a free hub: the linear model has none".into(),
-        ));
+        skipped.push((Part::Model, "a free hub: the linear model has none".into()));
     } else if matches!(sc.law, crate::scenario::LawChoice::Weighted(_)) {
         skipped.push((
             Part::Model,
@@ -268,10 +269,7 @@ pub fn companions(
             "the linear model".to_string()
         } else {
             let ea = EA_PER_EI * sc.plant.ei;
-            s.model = PlantModel::Nonlinear {
-                ea,
-                eta_axial: 0.0,
-            };
+            s.model = PlantModel::Nonlinear { ea, eta_axial: 0.0 };
             for b in &mut s.more {
                 b.ea = Some(EA_PER_EI * b.params.ei);
             }
@@ -398,7 +396,12 @@ pub fn entry(c: &Companion, main: &Recorder, comp: &Recorder, seconds: f64) -> E
 /// ratio, over the main run's rows) and a warning when that is more than [`ORDER_SLACK`]
 /// from nominal.
 /// A companion that failed (diverged) is a finding, stated as its part's reason.
-pub fn make(cs: &[Companion], runs: Vec<Result<(Recorder, f64), AnalysisError>>, main: &Recorder, mut skipped: Skipped) -> Budget {
+pub fn make(
+    cs: &[Companion],
+    runs: Vec<Result<(Recorder, f64), AnalysisError>>,
+    main: &Recorder,
+    mut skipped: Skipped,
+) -> Budget {
     let runs: Vec<Option<(Recorder, f64)>> = runs
         .into_iter()
         .zip(cs)
@@ -414,9 +417,14 @@ pub fn make(cs: &[Companion], runs: Vec<Result<(Recorder, f64), AnalysisError>>,
         .collect();
     let mut entries = Vec::new();
     for (i, c) in cs.iter().enumerate().filter(|(_, c)| !c.third) {
-        let Some((rec, secs)) = &runs[i] else { continue };
+        let Some((rec, secs)) = &runs[i] else {
+            continue;
+        };
         let mut e = entry(c, main, rec, *secs);
-        let third = cs.iter().zip(&runs).find(|(t, _)| t.third && t.part == c.part);
+        let third = cs
+            .iter()
+            .zip(&runs)
+            .find(|(t, _)| t.third && t.part == c.part);
         if let Some((t, Some((rec4, secs4)))) = third {
             e.seconds += secs4;
             let path = SIGNALS[0].1;
@@ -428,7 +436,9 @@ pub fn make(cs: &[Companion], runs: Vec<Result<(Recorder, f64), AnalysisError>>,
             };
             let (d1, d2) = (
                 diff(&|i| a.get(i).copied(), &|i| b.get(c.per * i).copied()),
-                diff(&|i| b.get(c.per * i).copied(), &|i| d.get(t.per * i).copied()),
+                diff(&|i| b.get(c.per * i).copied(), &|i| {
+                    d.get(t.per * i).copied()
+                }),
             );
             let floor = 1e-13 * a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             if d2 > floor && d1 > floor {

@@ -73,7 +73,8 @@ pub fn value_in(doc: &toml::Value, key: &str) -> Option<f64> {
             None => node.get(part)?,
         };
     }
-    node.as_float().or_else(|| node.as_integer().map(|i| i as f64))
+    node.as_float()
+        .or_else(|| node.as_integer().map(|i| i as f64))
 }
 
 /// The table a swept key belongs to and the key in it: `plant.EI`, `beam.2.EI` (a `[[beam]]`

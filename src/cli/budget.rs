@@ -8,9 +8,9 @@ use crate::analysis::budget::{self, Budget, Companion, Entry, Part, SIGNALS};
 use crate::analysis::AnalysisError;
 use crate::io::{BudgetGroup, BudgetTable};
 use crate::scenario::{Overrides, Scenario};
-use crate::sim::{Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Snapshot};
 use crate::sim::record::Recorder;
 use crate::sim::Status;
+use crate::sim::{Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Snapshot};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
@@ -58,7 +58,10 @@ impl BudgetObserver {
     /// Prints the table (unless `quiet`); an error if the budget could not be made.
     pub(super) fn report(&self, quiet: bool) -> Result<(), CliError> {
         let Some(b) = &self.result else {
-            let why = self.failure.as_deref().unwrap_or("the run did not complete");
+            let why = self
+                .failure
+                .as_deref()
+                .unwrap_or("the run did not complete");
             return Err(CliError::Run(format!(
                 "the error budget was not made: {why}; the run's file is complete without /error_budget"
             )));
@@ -88,7 +91,10 @@ impl BudgetObserver {
             warning: None,
         });
         let skipped = b.skipped.iter().map(|(p, why)| (p.name(), why.clone()));
-        *self.slot.lock().map_err(|_| "the budget's slot is poisoned")? = Some(BudgetTable {
+        *self
+            .slot
+            .lock()
+            .map_err(|_| "the budget's slot is poisoned")? = Some(BudgetTable {
             groups,
             skipped: skipped.collect(),
         });
@@ -98,7 +104,11 @@ impl BudgetObserver {
 }
 
 fn values(v: [f64; 4]) -> Vec<(&'static str, f64, &'static str)> {
-    SIGNALS.iter().zip(v).map(|((n, _, u), x)| (*n, x, *u)).collect()
+    SIGNALS
+        .iter()
+        .zip(v)
+        .map(|((n, _, u), x)| (*n, x, *u))
+        .collect()
 }
 
 fn group(e: &Entry) -> BudgetGroup {
@@ -141,7 +151,9 @@ impl Observer for BudgetObserver {
 
 // The budget's table, with each companion's cost against the main run's.
 fn print_budget(b: &Budget, main_seconds: f64) {
-    println!("  error budget       the largest estimated error over the run, compared at every step:");
+    println!(
+        "  error budget       the largest estimated error over the run, compared at every step:"
+    );
     print!("    {:<18}", "part");
     for (n, _, u) in SIGNALS {
         print!(" {:>12}", format!("{n} ({u})"));
@@ -158,7 +170,11 @@ fn print_budget(b: &Budget, main_seconds: f64) {
         let order = e
             .observed_order
             .map_or(String::new(), |p| format!(", observed order {p:.2}"));
-        row(e.part.label(), e.max_abs, format!("{}{order} ({:.2} s)", e.what, e.seconds));
+        row(
+            e.part.label(),
+            e.max_abs,
+            format!("{}{order} ({:.2} s)", e.what, e.seconds),
+        );
         if let Some(w) = &e.warning {
             println!("    WARNING            {w}");
         }

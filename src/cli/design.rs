@@ -568,7 +568,10 @@ fn write_history(
             &path,
             &col,
             "law units",
-            &format!("{} at each evaluation", crate::analysis::gains::qualified(&v.key)),
+            &format!(
+                "{} at each evaluation",
+                crate::analysis::gains::qualified(&v.key)
+            ),
         )?;
         t.num(&path, "low", v.lo)?;
         t.num(&path, "high", v.hi)?;

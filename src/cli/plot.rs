@@ -226,7 +226,11 @@ fn draw_lyapunov(f: &H5File, stem: &str, out: &Path) -> Result<(), CliError> {
                     sum.iter_mut().zip(h).for_each(|(s, x)| *s += x);
                 }
                 let shown: Vec<String> = bw.iter().map(|x| crate::short(*x)).collect();
-                series(&format!("sum b_i H_beam_i (b = [{}])", shown.join(", ")), &t, &sum)
+                series(
+                    &format!("sum b_i H_beam_i (b = [{}])", shown.join(", ")),
+                    &t,
+                    &sum,
+                )
             }
             None => series(
                 &format!("b H_beam (b = {b})"),

@@ -1,8 +1,8 @@
 //! HDF5 files of tables (studies, comparisons, exports): whole 1-D and 2-D datasets with units, written to
 //! `NAME.partial` and renamed when complete, like a run's file.
 
-use super::hdf5_writer::OutputError;
 use super::attrs::{num_attr, str_attr};
+use super::hdf5_writer::OutputError;
 use super::hdf5_writer::{create_partial, hdf5_reason};
 use std::path::{Path, PathBuf};
 
@@ -196,7 +196,10 @@ fn write_budget(f: &hdf5::File, b: &BudgetTable) -> hdf5::Result<()> {
             str_attr(
                 &ds,
                 "description",
-                &format!("the largest estimated error of {name} over the run ({})", p.part),
+                &format!(
+                    "the largest estimated error of {name} over the run ({})",
+                    p.part
+                ),
             )?;
         }
     }

@@ -246,13 +246,19 @@ pub(super) fn check_weights(
         );
     }
     if ablation {
-        v.push("[numerics]", "(set)", &format!("{why}, without the ablations"));
+        v.push(
+            "[numerics]",
+            "(set)",
+            &format!("{why}, without the ablations"),
+        );
     }
     if beam_1.rayleigh_alpha != 0.0 {
         v.push(
             "plant.rayleigh_alpha",
             beam_1.rayleigh_alpha,
-            &format!("{why}, without mass-proportional damping (its dissipation is not split by beam)"),
+            &format!(
+                "{why}, without mass-proportional damping (its dissipation is not split by beam)"
+            ),
         );
     }
 }

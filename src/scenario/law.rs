@@ -201,7 +201,10 @@ fn weights(l: &LawSpec, beams: usize, v: &mut Validator) -> Option<Vec<f64>> {
     };
     let shown = format!(
         "[{}]",
-        list.iter().map(|x| crate::short(*x)).collect::<Vec<_>>().join(", ")
+        list.iter()
+            .map(|x| crate::short(*x))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let general = l.filter.is_some() || l.observer.is_some() || l.prefilter.is_some();
     if l.kind != "constant_gain" || general {
@@ -233,7 +236,11 @@ fn weights(l: &LawSpec, beams: usize, v: &mut Validator) -> Option<Vec<f64>> {
             v.push(
                 "law.b",
                 shown.as_str(),
-                &format!("entry {} = {}: every weight must be a finite number > 0", i + 1, x),
+                &format!(
+                    "entry {} = {}: every weight must be a finite number > 0",
+                    i + 1,
+                    x
+                ),
             );
             return None;
         }

@@ -516,7 +516,14 @@ impl Scenario {
         let nonlinear = model.filter(|m| *m != PlantModel::Linear).map(|m| m.name());
         beams::check_several(&more, &plant, nonlinear, ablation.any(), &mut v);
         let sampled = implementation.is_some();
-        beams::check_weights(law.as_ref(), nonlinear, sampled, ablation.any(), &plant, &mut v);
+        beams::check_weights(
+            law.as_ref(),
+            nonlinear,
+            sampled,
+            ablation.any(),
+            &plant,
+            &mut v,
+        );
         beams::place_force(force, force_on, &mut plant, &mut more);
         if has_beams {
             beams::rename_beam_1(&mut v.problems[first_beam_problem..]);

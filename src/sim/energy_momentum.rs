@@ -662,7 +662,8 @@ impl EnergyMomentum {
         st.tau = rhs[itau];
         st.xid.copy_from_slice(&rhs[itau + 1..itau + 1 + ns]);
         let nl = self.lambda.len();
-        self.lambda.copy_from_slice(&rhs[self.tip_rows..self.tip_rows + nl]);
+        self.lambda
+            .copy_from_slice(&rhs[self.tip_rows..self.tip_rows + nl]);
         let mut acc = vec![0.0; n];
         for (k, &i) in self.free.iter().enumerate() {
             acc[i] = rhs[k];

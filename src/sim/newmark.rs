@@ -94,7 +94,11 @@ impl Newmark {
             xi_prev: vec![0.0; ns],
             e: vec![0.0; ns],
             weighted: !m.law.t_beams.is_empty(),
-            qd_mid: if m.law.t_beams.is_empty() { Vec::new() } else { vec![0.0; n] },
+            qd_mid: if m.law.t_beams.is_empty() {
+                Vec::new()
+            } else {
+                vec![0.0; n]
+            },
         })
     }
 

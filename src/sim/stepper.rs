@@ -428,7 +428,11 @@ pub fn assemble(
         let r = p.torque_row(k + 1);
         let ck = s * (cv * r.bk + cu);
         for j in 0..2 {
-            add(itau, r.dofs[j] - FIRST_FREE, -w * (coef_m * r.mass[j] + ck * r.stiff[j]));
+            add(
+                itau,
+                r.dofs[j] - FIRST_FREE,
+                -w * (coef_m * r.mass[j] + ck * r.stiff[j]),
+            );
         }
         add(itau, ith, -w * coef_m * r.hub);
     }

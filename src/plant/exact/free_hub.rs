@@ -2,9 +2,9 @@
 //! centre of mass ([`crate::plant::exact::FreeHub`]): its set-up and the hub's motion.
 
 use crate::plant::exact::FreeHub;
+use crate::plant::params::dot;
 use crate::plant::{quarter_turn, ExactPlant};
 use slewlab_solvers::planar::NODE_DOFS;
-use crate::plant::params::dot;
 
 impl ExactPlant {
     /// Lets the hub of mass `hub_mass` float free, starting at the origin with the hub angle
@@ -108,5 +108,4 @@ impl ExactPlant {
             None => [0.0, 0.0],
         }
     }
-
 }

@@ -138,9 +138,8 @@ impl Plant {
         let b = self.part(k);
         let (o, l0) = (b.offset, b.params.l0);
         let dofs = [o + 2, o + 3];
-        let comb = |m: &slewlab_solvers::band::SymBand, c: usize| {
-            l0 * m.get(o, c) + m.get(o + 1, c)
-        };
+        let comb =
+            |m: &slewlab_solvers::band::SymBand, c: usize| l0 * m.get(o, c) + m.get(o + 1, c);
         TorqueRow {
             dofs,
             mass: dofs.map(|c| comb(&self.mass, c)),
@@ -167,7 +166,14 @@ impl Plant {
 
     /// `sum_k w_k` [`Plant::torque_known`]`(k + 1)`: the law's weights `w` of beams 2, 3, ...
     /// ([`crate::control::LinearLaw::t_beams`]) on their known torques.
-    pub fn torques_known(&self, w: &[f64], theta_dot: f64, q: &[f64], qd: &[f64], shift: f64) -> f64 {
+    pub fn torques_known(
+        &self,
+        w: &[f64],
+        theta_dot: f64,
+        q: &[f64],
+        qd: &[f64],
+        shift: f64,
+    ) -> f64 {
         w.iter()
             .enumerate()
             .map(|(k, &w)| w * self.torque_known(k + 1, theta_dot, q, qd, shift))
@@ -184,7 +190,9 @@ impl Plant {
     /// What a weight per beam adds to `b D_beam`: `sum_(k>=1) (b_k - b_0) D_k(v)`, with the
     /// weights `bw` of every beam (beam 1's first).
     pub fn extra_dissipation(&self, bw: &[f64], v: &[f64]) -> f64 {
-        (1..bw.len()).map(|k| (bw[k] - bw[0]) * self.dissipation_of(k, v)).sum()
+        (1..bw.len())
+            .map(|k| (bw[k] - bw[0]) * self.dissipation_of(k, v))
+            .sum()
     }
 
     /// [`Plant::extra_dissipation`] at two collocation stages, with stage velocities

@@ -43,7 +43,9 @@ impl TipSchur {
             .tips
             .iter()
             .flat_map(|t| {
-                let i = t.dofs().map(|d| band_of[d].expect("a tip body's DOFs are free"));
+                let i = t
+                    .dofs()
+                    .map(|d| band_of[d].expect("a tip body's DOFs are free"));
                 [i, i]
             })
             .collect();
