@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use slewlab::analysis::budget::{companions, entry, make, run_all, Budget, Part};
+use slewlab::analysis::budget::{companions, entry, make, run_all, Budget, Part, Trace};
 use slewlab::scenario::{Overrides, Scenario};
 use slewlab::sim::record::Recorder;
 
@@ -20,9 +20,16 @@ fn main_run(sc: &Scenario) -> Recorder {
     rec
 }
 
-/// The budget of `sc` (parsed with `ov`) and its main run's record.
-fn budget(sc: &Scenario, ov: &Overrides) -> (Budget, Recorder) {
-    let main = main_run(sc);
+/// The main run's trace of the compared signals.
+fn main_trace(sc: &Scenario) -> Trace {
+    let mut t = Trace::new();
+    sc.simulation().unwrap().run(&mut [&mut t]).unwrap();
+    t
+}
+
+/// The budget of `sc` (parsed with `ov`) and its main run's trace.
+fn budget(sc: &Scenario, ov: &Overrides) -> (Budget, Trace) {
+    let main = main_trace(sc);
     let (cs, skipped) = companions(sc, ov, "test").unwrap();
     let runs = run_all(&cs);
     (make(&cs, runs, &main, skipped), main)
@@ -107,7 +114,7 @@ fn the_model_part_falls_by_eight_when_the_amplitude_halves() {
     let model = |scale: f64| {
         let mut sc = load("fig4_nonlinear.toml", &ov);
         sc.initial.theta *= scale;
-        let main = main_run(&sc);
+        let main = main_trace(&sc);
         let (cs, _) = companions(&sc, &ov, "test").unwrap();
         let c = cs.iter().find(|c| c.part == Part::Model).unwrap();
         let (rec, s) = run_all(std::slice::from_ref(c)).pop().unwrap().unwrap();
@@ -135,7 +142,7 @@ fn the_implementation_part_halves_with_the_sample_period() {
             .unwrap()
             .replace("sample_period = 0.02", &format!("sample_period = {ts}"));
         let sc = Scenario::parse(&text, "t", "t", &ov).unwrap();
-        let main = main_run(&sc);
+        let main = main_trace(&sc);
         let (cs, _) = companions(&sc, &ov, "test").unwrap();
         let c = cs.iter().find(|c| c.part == Part::Implementation).unwrap();
         let (rec, s) = run_all(std::slice::from_ref(c)).pop().unwrap().unwrap();

@@ -23,8 +23,7 @@
 
 use super::AnalysisError;
 use crate::scenario::{Overrides, PlantModel, Scenario};
-use crate::sim::record::Recorder;
-use crate::sim::{Integrator, Status};
+use crate::sim::{Integrator, Observer, ObserverError, RunInfo, RunSummary, Snapshot, Status};
 use rayon::prelude::*;
 
 /// The compared signals: `(name, path, units)`.
@@ -34,6 +33,65 @@ pub const SIGNALS: [(&str, &str, &str); 4] = [
     ("S0", "beam/root_shear", "N"),
     ("M0", "beam/root_moment", "N m"),
 ];
+
+/// The compared signals of a run at every step, and nothing else: a companion at dt/4 takes
+/// four times the main run's steps, which a full record (every signal, the law's states)
+/// would hold at many times the size.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    cols: [Vec<f64>; 4],
+    get: Vec<fn(&Snapshot) -> f64>,
+}
+
+impl Trace {
+    pub fn new() -> Self {
+        let get = SIGNALS
+            .iter()
+            .map(|(_, path, _)| {
+                crate::sim::SIGNALS
+                    .iter()
+                    .find(|s| s.path == *path)
+                    .expect("a common signal")
+                    .get
+            })
+            .collect();
+        Self {
+            cols: Default::default(),
+            get,
+        }
+    }
+
+    /// The values of the compared signal at `path` ([`SIGNALS`]), a row a step.
+    pub fn signal(&self, path: &str) -> &[f64] {
+        let k = SIGNALS
+            .iter()
+            .position(|(_, p, _)| *p == path)
+            .expect("a compared signal");
+        &self.cols[k]
+    }
+
+    fn push(&mut self, s: &Snapshot) {
+        for (c, g) in self.cols.iter_mut().zip(&self.get) {
+            c.push(g(s));
+        }
+    }
+}
+
+impl Observer for Trace {
+    fn observe_init(&mut self, _: &RunInfo, snap: &Snapshot) -> Result<(), ObserverError> {
+        self.push(snap);
+        Ok(())
+    }
+
+    fn observe_step(&mut self, snap: &Snapshot) -> Result<(), ObserverError> {
+        self.push(snap);
+        Ok(())
+    }
+
+    fn observe_final(&mut self, _: &RunSummary) -> Result<(), ObserverError> {
+        Ok(())
+    }
+}
 
 /// The default axial stiffness of a linear scenario's geometrically exact companion, per
 /// unit bending stiffness: fig4_nonlinear's EA = 1e4 N on the benchmark's EI = 0.045 N m^2.
@@ -322,13 +380,16 @@ pub fn companions(
     Ok((out, skipped))
 }
 
-/// Runs every companion, in parallel: each its recorder and wall time.
-pub fn run_all(cs: &[Companion]) -> Vec<Result<(Recorder, f64), AnalysisError>> {
+/// What [`run_all`] gives: each companion's trace and wall time, or why it failed.
+pub type Runs = Vec<Result<(Trace, f64), AnalysisError>>;
+
+/// Runs every companion, in parallel: each its trace and wall time.
+pub fn run_all(cs: &[Companion]) -> Runs {
     cs.par_iter()
         .map(|c| {
             let t0 = std::time::Instant::now();
             let mut sim = c.scenario.simulation()?;
-            let mut rec = Recorder::every(1);
+            let mut rec = Trace::new();
             let s = sim.run(&mut [&mut rec])?;
             match s.status {
                 Status::Complete => Ok((rec, t0.elapsed().as_secs_f64())),
@@ -351,7 +412,7 @@ fn step_means(x: &mut [f64]) {
 
 /// The part of companion `c` (recorded in `comp`) against the main run `main`, both with
 /// every step: the largest estimated error of each signal over the main run's rows.
-pub fn entry(c: &Companion, main: &Recorder, comp: &Recorder, seconds: f64) -> Entry {
+pub fn entry(c: &Companion, main: &Trace, comp: &Trace, seconds: f64) -> Entry {
     let mut max_abs = [0.0; 4];
     for (k, (_, path, _)) in SIGNALS.iter().enumerate() {
         let mut a = main.signal(path).to_vec();
@@ -396,13 +457,8 @@ pub fn entry(c: &Companion, main: &Recorder, comp: &Recorder, seconds: f64) -> E
 /// ratio, over the main run's rows) and a warning when that is more than [`ORDER_SLACK`]
 /// from nominal.
 /// A companion that failed (diverged) is a finding, stated as its part's reason.
-pub fn make(
-    cs: &[Companion],
-    runs: Vec<Result<(Recorder, f64), AnalysisError>>,
-    main: &Recorder,
-    mut skipped: Skipped,
-) -> Budget {
-    let runs: Vec<Option<(Recorder, f64)>> = runs
+pub fn make(cs: &[Companion], runs: Runs, main: &Trace, mut skipped: Skipped) -> Budget {
+    let runs: Vec<Option<(Trace, f64)>> = runs
         .into_iter()
         .zip(cs)
         .map(|(r, c)| match r {

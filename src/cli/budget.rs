@@ -4,22 +4,18 @@
 //! file before the file takes its final name.
 
 use super::input::CliError;
-use crate::analysis::budget::{self, Budget, Companion, Entry, Part, SIGNALS};
-use crate::analysis::AnalysisError;
+use crate::analysis::budget::{self, Budget, Companion, Entry, Part, Runs, Trace, SIGNALS};
 use crate::io::{BudgetGroup, BudgetTable};
 use crate::scenario::{Overrides, Scenario};
-use crate::sim::record::Recorder;
 use crate::sim::Status;
 use crate::sim::{Checkpoint, Observer, ObserverError, RunInfo, RunSummary, Snapshot};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-type Runs = Vec<Result<(Recorder, f64), AnalysisError>>;
-
 /// Records the main run and, at its end, compares it with the companions.
 pub(super) struct BudgetObserver {
-    main: Recorder,
+    main: Trace,
     companions: Option<JoinHandle<(Vec<Companion>, Runs)>>,
     skipped: budget::Skipped,
     slot: Arc<Mutex<Option<BudgetTable>>>,
@@ -39,7 +35,7 @@ impl BudgetObserver {
             (cs, runs)
         });
         Ok(Self {
-            main: Recorder::every(1),
+            main: Trace::new(),
             companions: Some(companions),
             skipped,
             slot: Arc::new(Mutex::new(None)),
