@@ -69,7 +69,7 @@ fn the_numerical_estimate_brackets_the_true_error_of_coarse_runs() {
             },
         );
         let truth = main_run(&converged);
-        let est = b.numerical();
+        let est = b.numerical().expect("both numerical parts");
         for (k, (path, lo, hi)) in [("hub/theta", 0.5, 2.0), ("hub/torque", 1.0 / 3.0, 3.0)]
             .into_iter()
             .enumerate()

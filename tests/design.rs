@@ -650,3 +650,24 @@ fn a_design_varies_a_beams_key_on_its_own_plant() {
     let note = out.polish.expect("polished").note;
     assert!(note.contains("skipped: beam.2.EI is a plant key"), "{note}");
 }
+
+// A point that gives one beam a damping of its own is not certified: the certificate counts
+// every beam's clamped poles with one Kelvin-Voigt time.
+#[test]
+fn a_design_refuses_points_with_unequal_beam_damping() {
+    let text = scenario_text("spacecraft_two_arrays");
+    let p = problem(
+        &text,
+        Some(16),
+        &[("beam.2.eta", 0.001, 0.01)],
+        "decay_rate",
+        &[],
+    );
+    assert!(p.scenario_at(&[0.005]).is_ok());
+    let e = p.scenario_at(&[0.002]).unwrap_err();
+    assert!(
+        e.contains("beam.2's eta + rayleigh_beta differs from beam 1's"),
+        "{e}"
+    );
+    assert!(!p.evaluate_raw(&[0.002]).feasible());
+}

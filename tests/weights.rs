@@ -177,6 +177,13 @@ fn bad_weights_are_refused_with_their_keys() {
         "kind = \"pr_filter\"\nk1 = 0.5\nT = 0.2",
     ));
     assert!(e.contains("is taken by kind \"constant_gain\" only"), "{e}");
+    // A law with state blocks (here a filter on the rate) refuses it too, not only a preset.
+    let e = problems(
+        &two_beams("[21.0, 5.0]", UNEQUAL, "radau", 1.0)
+            .replace("kind = \"constant_gain\"", "kind = \"combined\"")
+            .replace("k = 0.55\n", "[law.filter]\nk1 = 0.5\nT = 0.2\n"),
+    );
+    assert!(e.contains("`law.b` = [21, 5]: a list (one weight per beam) is taken by kind \"constant_gain\" only"), "{e}");
     let exact = two_beams("[21.0, 5.0]", UNEQUAL, "newmark", 1.0)
         .replace("[plant]\n", "[plant]\nmodel = \"nonlinear\"\n")
         .replace("eta = 0.005\n", "eta = 0.005\nEA = 10000.0\n");
@@ -217,4 +224,25 @@ fn analyses_refuse_a_weight_per_beam() {
             "{cmd:?}: {err}"
         );
     }
+}
+
+// A sweep takes a list's entry (`b.2`), not the list as one number; and no entry of a number.
+#[test]
+fn a_sweep_names_a_lists_entry() {
+    use slewlab::analysis::gains::with_gain;
+    let text = two_beams("[21.0, 5.0]", UNEQUAL, "radau", 1.0);
+    let one = with_gain(&text, "b.2", 7.0).unwrap();
+    let sc = Scenario::parse(&one, "t", "t", &Overrides::default()).unwrap();
+    assert_eq!(
+        slewlab::control::Controller::beam_weights(sc.law.controller().as_ref()),
+        Some(&[21.0, 7.0][..])
+    );
+    let e = with_gain(&text, "b", 7.0).unwrap_err().to_string();
+    assert!(
+        e.contains("`b` is a list here (one entry per beam): sweep an entry, `b.K`"),
+        "{e}"
+    );
+    let scalar = two_beams("21.0", UNEQUAL, "radau", 1.0);
+    let e = with_gain(&scalar, "b.2", 7.0).unwrap_err().to_string();
+    assert!(e.contains("`b` is one number, not a list"), "{e}");
 }

@@ -178,19 +178,11 @@ pub struct Budget {
 impl Budget {
     /// The numerical estimate of each signal's largest error: the time part's plus the
     /// space part's (an upper bound of the largest combined error to first order: the two
-    /// need not peak together).
-    pub fn numerical(&self) -> [f64; 4] {
-        let mut out = [0.0; 4];
-        for e in self
-            .entries
-            .iter()
-            .filter(|e| matches!(e.part, Part::Time | Part::Space))
-        {
-            for (o, v) in out.iter_mut().zip(e.max_abs) {
-                *o += v;
-            }
-        }
-        out
+    /// need not peak together). `None` unless both parts are there.
+    pub fn numerical(&self) -> Option<[f64; 4]> {
+        let of = |p: Part| self.entries.iter().find(|e| e.part == p).map(|e| e.max_abs);
+        let (t, x) = (of(Part::Time)?, of(Part::Space)?);
+        Some(std::array::from_fn(|k| t[k] + x[k]))
     }
 }
 

@@ -40,6 +40,13 @@ pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, 
             .ok_or_else(|| format!("the scenario has no [{table}.{p}] table"))?;
     }
     let last = parts[parts.len() - 1];
+    if node.is_float() || node.is_integer() {
+        return Err(format!(
+            "`{}` is one number, not a list: sweep it as `{}`",
+            parts[..parts.len() - 1].join("."),
+            parts[..parts.len() - 1].join(".")
+        ));
+    }
     // `b.2`: an entry of a list of numbers (a weight per beam), 1-based.
     if let Some(list) = node.as_array_mut() {
         let n = list.len();
@@ -57,6 +64,12 @@ pub fn with_value(text: &str, table: &str, key: &str, v: f64) -> Result<String, 
         .ok_or_else(|| "not a key of a table".to_string())?;
     if !t.contains_key(last) {
         return Err(format!("the scenario's {table} has no key `{last}`"));
+    }
+    // A list (a weight per beam) is swept an entry at a time.
+    if t.get(last).is_some_and(|x| x.is_array()) {
+        return Err(format!(
+            "`{last}` is a list here (one entry per beam): sweep an entry, `{last}.K`"
+        ));
     }
     t.insert(last.to_string(), toml::Value::Float(v));
     toml::to_string(&doc).map_err(|e| e.to_string())
@@ -138,10 +151,21 @@ pub struct GainRun {
 /// Runs one variant of a sweep (`study gains` runs them in parallel, or in shards). A
 /// variant whose stability condition fails still runs: the sweep reports its certificate.
 pub fn run_variant(sc: &Scenario) -> Result<GainRun, AnalysisError> {
+    run_variant_with(sc, None)
+}
+
+/// [`run_variant`] with a further observer (the error budget's trace).
+pub fn run_variant_with(
+    sc: &Scenario,
+    extra: Option<&mut dyn crate::sim::Observer>,
+) -> Result<GainRun, AnalysisError> {
     let cert = sc.law.controller().certificate();
     let mut sim = sc.simulation()?;
     let mut rec = Recorder::every(10);
-    let s = sim.run(&mut [&mut rec])?;
+    let s = match extra {
+        Some(o) => sim.run(&mut [&mut rec, o])?,
+        None => sim.run(&mut [&mut rec])?,
+    };
     let verdict = match cert.verdict {
         Verdict::Holds => "holds",
         Verdict::Fails => "FAILS",

@@ -224,6 +224,11 @@ pub struct GainArgs {
     /// Output HDF5 file [default: slewlab-study-gains-NAME.h5].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also give each variant its error budget (as `run --error-budget`): the numerical,
+    /// model and implementation estimates of the largest theta and tau errors, as columns and
+    /// as `error_budget/<part>/<signal>` in the HDF5 file. About 13 runs a variant.
+    #[arg(long = "error-budget")]
+    pub error_budget: bool,
     #[command(flatten)]
     pub run: StudyRun,
 }

@@ -78,14 +78,16 @@ impl BudgetObserver {
             .map_err(|_| "a companion of the error budget panicked".to_string())?;
         let b = budget::make(&cs, runs, &self.main, self.skipped.clone());
         let mut groups: Vec<BudgetGroup> = b.entries.iter().map(group).collect();
-        groups.push(BudgetGroup {
-            part: "numerical",
-            companion: "numerical_time + numerical_space".into(),
-            seconds: 0.0,
-            values: values(b.numerical()),
-            observed_order: None,
-            warning: None,
-        });
+        if let Some(n) = b.numerical() {
+            groups.push(BudgetGroup {
+                part: "numerical",
+                companion: "numerical_time + numerical_space".into(),
+                seconds: 0.0,
+                values: values(n),
+                observed_order: None,
+                warning: None,
+            });
+        }
         let skipped = b.skipped.iter().map(|(p, why)| (p.name(), why.clone()));
         *self
             .slot
@@ -174,8 +176,8 @@ fn print_budget(b: &Budget, main_seconds: f64) {
         if let Some(w) = &e.warning {
             println!("    WARNING            {w}");
         }
-        if e.part == Part::Space {
-            row("numerical (sum)", b.numerical(), "time + space".into());
+        if let (Part::Space, Some(n)) = (e.part, b.numerical()) {
+            row("numerical (sum)", n, "time + space".into());
         }
     }
     for (p, why) in &b.skipped {

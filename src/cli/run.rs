@@ -69,6 +69,11 @@ pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), Cl
             )))
         }
     };
+    if o.error_budget && o.checkpoint_every > 0 {
+        return Err(CliError::Input(
+            "`--error-budget` with `--checkpoint-every`: the budget is made for a run that completes in one go (a resumed run has no companions); store checkpoints in a run of its own".into(),
+        ));
+    }
     if shapes_every.is_some() && o.checkpoint_every > 0 {
         return Err(CliError::Input(
             "`--save-shapes` with `--checkpoint-every`: a resumed run does not continue the shapes yet; store them in a run of its own".into(),
@@ -88,7 +93,12 @@ pub(super) fn run_scenario(path: Option<&Path>, o: &RunOptions) -> Result<(), Cl
     let source = path.map_or("the default scenario".into(), |p| p.display().to_string());
     let mut budget = super::budget::BudgetObserver::start(&sc, &record.overrides(), &source)?;
     writer.set_finisher(crate::io::budget_finisher(budget.slot()));
-    execute(&sc, sim, writer, None, o.quiet, Some(&mut budget))?;
+    execute(&sc, sim, writer, None, o.quiet, Some(&mut budget)).map_err(|e| match e {
+        CliError::Interrupted(m) => CliError::Interrupted(format!(
+            "{m} (without the error budget, which is made for a run that completes in one go: run it again with --error-budget)"
+        )),
+        e => e,
+    })?;
     budget.report(o.quiet)
 }
 

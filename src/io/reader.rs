@@ -129,12 +129,12 @@ impl H5File {
             .map(|s| s.as_str().to_string())
     }
 
-    /// A numeric attribute (stored as f64 or u64) of the object at `at`, if present.
     /// A 1-D numeric attribute (`lyapunov/b_beams`).
     pub fn vec_attr(&self, at: &str, name: &str) -> Option<Vec<f64>> {
         self.location(at)?.attr(name).ok()?.read_raw::<f64>().ok()
     }
 
+    /// A numeric attribute (stored as f64 or u64) of the object at `at`, if present.
     pub fn num_attr(&self, at: &str, name: &str) -> Option<f64> {
         let a = self.location(at)?.attr(name).ok()?;
         a.read_scalar::<f64>()

@@ -212,9 +212,6 @@ pub(super) fn parse_more(
         .collect()
 }
 
-/// What several beams cannot run with yet, each a problem naming its key: `more` holds
-/// beams 2, ...; `beam_1` is beam 1's parameters. `nonlinear` is the plant's model name
-/// when it is not the linear one.
 /// What a weight per beam ([`LawChoice::Weighted`]) runs with: the linear model's steps,
 /// which give each beam's `T_i` from its root rows inside the implicit solve. The
 /// geometrically exact step, a sampled law (its sensor reads the total `T`), the ablations
@@ -263,6 +260,9 @@ pub(super) fn check_weights(
     }
 }
 
+/// What several beams cannot run with yet, each a problem naming its key: `more` holds
+/// beams 2, ...; `beam_1` is beam 1's parameters. `nonlinear` is the plant's model name
+/// when it is not the linear one.
 pub(super) fn check_several(
     more: &[MoreBeam],
     beam_1: &PlantParams,

@@ -110,10 +110,11 @@ pub(super) fn parse_law(
     }
     let g = |name: &str| got.get(name).copied().unwrap_or(f64::NAN);
     let (a, b, c, k) = (g("a"), g("b"), g("c"), g("k"));
+    // Before the general laws' return: they refuse a list here.
+    let weights = weights(l, beams, v);
     if general || l.kind == "combined" {
         return parse_state_space(l, (a, b, c, got.get("k").copied()), ir, theta0, v);
     }
-    let weights = weights(l, beams, v);
     Some(match l.kind.as_str() {
         "constant_gain" => match weights {
             Some(b) if b.iter().any(|&x| x != b[0]) => {

@@ -305,13 +305,27 @@ impl Problem {
             .map(|(v, x)| format!("{} = {x}", qualified(&v.key)))
             .collect::<Vec<_>>()
             .join(", ");
-        Scenario::parse(
+        let sc = Scenario::parse(
             &text,
             &format!("{} with {label}", self.source),
             &self.base.name,
             &self.ov,
         )
-        .map_err(|e| e.to_string())
+        .map_err(|e| e.to_string())?;
+        // The certificate counts every beam's clamped poles with one Kelvin-Voigt time: a
+        // point that varies one beam's damping away from the others' is not certified.
+        let c1 = sc.plant.eta + sc.plant.rayleigh_beta;
+        let other = sc
+            .more
+            .iter()
+            .position(|b| b.params.eta + b.params.rayleigh_beta != c1);
+        if let Some(k) = other {
+            return Err(format!(
+                "{label}: beam.{}'s eta + rayleigh_beta differs from beam 1's; the design's certificate needs every beam's equal",
+                k + 2
+            ));
+        }
+        Ok(sc)
     }
 
     /// The linear law at `p`, if the scenario is valid there.

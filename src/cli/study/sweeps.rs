@@ -2,8 +2,9 @@
 //! per scenario file).
 
 use super::driver::{execute, list, meta, Common, Def, Named};
+use crate::analysis::budget::{self, Part};
 use crate::analysis::decay::decay;
-use crate::analysis::gains::{run_variant, variants};
+use crate::analysis::gains::{run_variant, run_variant_with, variants};
 use crate::cli::args::{DecayArgs, GainArgs};
 use crate::cli::input::{linear_model_only, load, CliError};
 use crate::cli::progress::Progress;
@@ -18,6 +19,9 @@ pub(super) struct GainPlan {
     key: String,
     values: Vec<f64>,
     ov: Overrides,
+    /// Each variant's error budget (`--error-budget`); absent in older plans.
+    #[serde(default)]
+    budget: bool,
 }
 
 pub(super) struct Gains {
@@ -56,10 +60,18 @@ pub(super) fn run_gains(a: &GainArgs) -> Result<(), CliError> {
         key: a.key.clone(),
         values,
         ov,
+        budget: a.error_budget,
     };
     let def = Gains::from_plan(plan, &[a.scenario.display().to_string()])?;
     execute(&def, common)
 }
+
+/// The budget's parts a sweep keeps per variant: `None` is the numerical sum.
+const BUDGET_PARTS: [(Option<Part>, &str); 3] = [
+    (None, "numerical"),
+    (Some(Part::Model), "model"),
+    (Some(Part::Implementation), "implementation"),
+];
 
 const GAIN_COLUMNS: [(&str, &str, &str); 4] = [
     ("final_theta", "rad", "theta at t_end"),
@@ -82,8 +94,31 @@ impl Def for Gains {
     }
 
     fn run(&self, v: u64, _: &Progress) -> Result<Record, CliError> {
-        let r = run_variant(&self.variants[v as usize])?;
+        let sc = &self.variants[v as usize];
         let mut rec = Record::new(v);
+        let r = if self.plan.budget {
+            // The companions on rayon's pool, the variant's own run beside them.
+            let source = self.meta.sources.clone();
+            let (cs, skipped) = budget::companions(sc, &self.plan.ov, &source)?;
+            let mut main = budget::Trace::new();
+            let (r, runs) = rayon::join(
+                || run_variant_with(sc, Some(&mut main)),
+                || budget::run_all(&cs),
+            );
+            let b = budget::make(&cs, runs, &main, skipped);
+            for (part, name) in BUDGET_PARTS {
+                let v = match part {
+                    None => b.numerical(),
+                    Some(p) => b.entries.iter().find(|e| e.part == p).map(|e| e.max_abs),
+                };
+                let v = v.unwrap_or([f64::NAN; 4]);
+                rec.put1(&format!("{name}_theta"), v[0])
+                    .put1(&format!("{name}_tau"), v[1]);
+            }
+            r?
+        } else {
+            run_variant(sc)?
+        };
         rec.text("certificate", &r.certificate)
             .put1("final_theta", r.final_theta)
             .put1("peak_tau", r.peak_tau)
@@ -104,7 +139,7 @@ impl Def for Gains {
             key, "certificate", "final theta", "peak tau", "M(end)/M(0)", "decay rate"
         );
         for (v, r) in self.plan.values.iter().zip(records) {
-            println!(
+            print!(
                 "{v:>12} {:>30} {:>16.6e} {:>12.5e} {:>12.4e} {:>12.5e}",
                 r.get_text("certificate").unwrap_or("?"),
                 r.get1("final_theta"),
@@ -112,6 +147,15 @@ impl Def for Gains {
                 r.get1("lyapunov_ratio"),
                 r.get1("decay_rate")
             );
+            if self.plan.budget {
+                print!(
+                    "  error of theta: numerical {:.3e}, model {:.3e}, implementation {:.3e}",
+                    r.get1("numerical_theta"),
+                    r.get1("model_theta"),
+                    r.get1("implementation_theta")
+                );
+            }
+            println!();
         }
         let table = TableFile::create(out, true)?;
         table.attr("/", "software", "slewlab")?;
@@ -126,6 +170,22 @@ impl Def for Gains {
         for (name, units, what) in GAIN_COLUMNS {
             let col: Vec<f64> = records.iter().map(|r| r.get1(name)).collect();
             table.dataset(name, &col, units, what)?;
+        }
+        if self.plan.budget {
+            for (_, part) in BUDGET_PARTS {
+                for (signal, units) in [("theta", "rad"), ("tau", "N m")] {
+                    let col: Vec<f64> = records
+                        .iter()
+                        .map(|r| r.get1(&format!("{part}_{signal}")))
+                        .collect();
+                    table.dataset(
+                        &format!("error_budget/{part}/{signal}"),
+                        &col,
+                        units,
+                        "each variant's estimate of its largest error (NaN: no such part)",
+                    )?;
+                }
+            }
         }
         let p = table.finish()?;
         println!("wrote {}", p.display());

@@ -140,7 +140,6 @@ pub(super) fn root_forces(
     }
 }
 
-/// The bordered rows of a free hub: 0 or 2.
 /// The border's unknowns of the frozen Newton matrix: the hub rate, the torque, the law's
 /// `ns` states and a free hub's two rows. The tip bodies' multipliers follow them in the
 /// instantaneous system; the step eliminates them apart (`tips`).
@@ -169,6 +168,7 @@ pub(super) fn tip_rows(
     }
 }
 
+/// The bordered rows of a free hub: 0 or 2.
 pub(super) fn free_rows(p: &ExactPlant) -> usize {
     if p.free_hub.is_some() {
         2
