@@ -229,3 +229,68 @@ fn a_lagged_loop_warns_that_the_time_estimate_is_first_order() {
         time.warning
     );
 }
+
+// The studies' variants state theirs: `study gains` and `study montecarlo` with
+// `--error-budget` store each variant's estimates, one entry per variant (NaN where a part
+// has no companion: these laws run continuously).
+#[test]
+fn the_studies_give_each_variant_its_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario("fig4_pd.toml");
+    let gains = dir.path().join("g.h5");
+    succeeded(&slewlab(
+        dir.path(),
+        &[
+            "study",
+            "gains",
+            &sc,
+            "--key",
+            "k",
+            "--values",
+            "0.3,0.55",
+            "--elements",
+            "8",
+            "--t-end",
+            "1",
+            "--error-budget",
+            "--out",
+            gains.to_str().unwrap(),
+        ],
+    ));
+    let mc = dir.path().join("m.h5");
+    let mcs = scenario("fig4_montecarlo.toml");
+    succeeded(&slewlab(
+        dir.path(),
+        &[
+            "study",
+            "montecarlo",
+            &mcs,
+            "--samples",
+            "3",
+            "--seed",
+            "1",
+            "--elements",
+            "8",
+            "--t-end",
+            "1",
+            "--error-budget",
+            "--out",
+            mc.to_str().unwrap(),
+        ],
+    ));
+    for (file, n) in [(&gains, 2), (&mc, 3)] {
+        let f = slewlab::io::H5File::open(file).unwrap();
+        for part in ["numerical", "model"] {
+            for signal in ["theta", "tau"] {
+                let v = f.series(&format!("error_budget/{part}/{signal}")).unwrap();
+                assert_eq!(v.len(), n, "{}", file.display());
+                assert!(
+                    v.iter().all(|x| x.is_finite() && *x > 0.0),
+                    "{part}/{signal}: {v:?}"
+                );
+            }
+        }
+        let v = f.series("error_budget/implementation/theta").unwrap();
+        assert!(v.iter().all(|x| x.is_nan()), "{v:?}");
+    }
+}

@@ -504,3 +504,43 @@ pub fn make(cs: &[Companion], runs: Runs, main: &Trace, mut skipped: Skipped) ->
     }
     Budget { entries, skipped }
 }
+
+/// The budget of `sc` (parsed with `ov` from `source`) from scratch: its own run's trace
+/// beside the companions, in parallel (a study's variant, which runs apart for its metrics).
+pub fn of_scenario(sc: &Scenario, ov: &Overrides, source: &str) -> Result<Budget, AnalysisError> {
+    let (cs, skipped) = companions(sc, ov, source)?;
+    let (main, runs) = rayon::join(
+        || -> Result<Trace, AnalysisError> {
+            let mut t = Trace::new();
+            sc.simulation()?.run(&mut [&mut t])?;
+            Ok(t)
+        },
+        || run_all(&cs),
+    );
+    Ok(make(&cs, runs, &main?, skipped))
+}
+
+/// The parts a study keeps per variant, by column prefix: `None` is the numerical sum.
+pub const STUDY_PARTS: [(Option<Part>, &str); 3] = [
+    (None, "numerical"),
+    (Some(Part::Model), "model"),
+    (Some(Part::Implementation), "implementation"),
+];
+
+impl Budget {
+    /// `(column, value)` of a study's variant: each of [`STUDY_PARTS`]' estimates of theta's
+    /// and tau's largest errors, `PART_theta` and `PART_tau`, NaN where the part is absent.
+    pub fn columns(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::new();
+        for (part, name) in STUDY_PARTS {
+            let v = match part {
+                None => self.numerical(),
+                Some(p) => self.entries.iter().find(|e| e.part == p).map(|e| e.max_abs),
+            }
+            .unwrap_or([f64::NAN; 4]);
+            out.push((format!("{name}_theta"), v[0]));
+            out.push((format!("{name}_tau"), v[1]));
+        }
+        out
+    }
+}

@@ -151,21 +151,10 @@ pub struct GainRun {
 /// Runs one variant of a sweep (`study gains` runs them in parallel, or in shards). A
 /// variant whose stability condition fails still runs: the sweep reports its certificate.
 pub fn run_variant(sc: &Scenario) -> Result<GainRun, AnalysisError> {
-    run_variant_with(sc, None)
-}
-
-/// [`run_variant`] with a further observer (the error budget's trace).
-pub fn run_variant_with(
-    sc: &Scenario,
-    extra: Option<&mut dyn crate::sim::Observer>,
-) -> Result<GainRun, AnalysisError> {
     let cert = sc.law.controller().certificate();
     let mut sim = sc.simulation()?;
     let mut rec = Recorder::every(10);
-    let s = match extra {
-        Some(o) => sim.run(&mut [&mut rec, o])?,
-        None => sim.run(&mut [&mut rec])?,
-    };
+    let s = sim.run(&mut [&mut rec])?;
     let verdict = match cert.verdict {
         Verdict::Holds => "holds",
         Verdict::Fails => "FAILS",

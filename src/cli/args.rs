@@ -174,6 +174,12 @@ pub struct MonteCarloArgs {
     /// Output HDF5 file [default: slewlab-study-montecarlo-NAME.h5]; the PNG goes next to it.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also give each sample its error budget (as `run --error-budget`): the numerical,
+    /// model and implementation estimates of the largest theta and tau errors, as
+    /// `error_budget/<part>/<signal>` in the HDF5 file and their quantiles in the summary.
+    /// About 13 runs a sample.
+    #[arg(long = "error-budget")]
+    pub error_budget: bool,
     #[command(flatten)]
     pub run: StudyRun,
 }

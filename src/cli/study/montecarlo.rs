@@ -2,7 +2,10 @@
 //! so which shard or thread runs it does not change it.
 
 use super::driver::{execute, meta, Common, Def, Named};
-use crate::analysis::montecarlo::{metric, sample, summarize, Sample, SampleRun, METRICS};
+use crate::analysis::budget;
+use crate::analysis::montecarlo::{
+    metric, sample, sample_scenario, summarize, Sample, SampleRun, METRICS,
+};
 use crate::cli::args::MonteCarloArgs;
 use crate::cli::input::{load, CliError};
 use crate::cli::progress::Progress;
@@ -17,6 +20,9 @@ pub(super) struct Plan {
     samples: u64,
     seed: u64,
     ov: Overrides,
+    /// Each sample's error budget (`--error-budget`); absent in older plans.
+    #[serde(default)]
+    budget: bool,
 }
 
 pub(super) struct MonteCarlo {
@@ -56,6 +62,7 @@ pub(super) fn run(a: &MonteCarloArgs) -> Result<(), CliError> {
         samples: a.samples,
         seed: a.seed,
         ov,
+        budget: a.error_budget,
     };
     let def = MonteCarlo::from_plan(plan, &[a.scenario.display().to_string()])?;
     execute(&def, common)
@@ -112,7 +119,18 @@ impl Def for MonteCarlo {
 
     fn run(&self, v: u64, _: &Progress) -> Result<Record, CliError> {
         let s = sample(&self.base, self.plan.seed, v, &self.plan.ov)?;
-        Ok(to_record(&s))
+        let mut rec = to_record(&s);
+        if self.plan.budget && s.outcome.is_ok() {
+            // The sample's scenario again (the same draw), with its budget.
+            if let Ok(sc) = sample_scenario(&self.base, &s.values, v, &self.plan.ov)? {
+                let source = format!("{} sample {v}", self.meta.sources);
+                let b = budget::of_scenario(&sc, &self.plan.ov, &source)?;
+                for (name, x) in b.columns() {
+                    rec.put1(&name, x);
+                }
+            }
+        }
+        Ok(rec)
     }
 
     fn assemble(&self, records: &[Record], out: &Path, png: Option<&Path>) -> Result<(), CliError> {
@@ -213,6 +231,33 @@ impl Def for MonteCarlo {
         )?;
         for (name, unit) in METRICS {
             table.dataset(name, &col(&|r| metric(r, name)), unit, name)?;
+        }
+        if self.plan.budget {
+            for (_, part) in budget::STUDY_PARTS {
+                for (signal, units) in [("theta", "rad"), ("tau", "N m")] {
+                    let name = format!("{part}_{signal}");
+                    let v: Vec<f64> = records.iter().map(|r| r.get1(&name)).collect();
+                    let mut ok: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+                    ok.sort_by(f64::total_cmp);
+                    if !ok.is_empty() {
+                        let q = |f: f64| {
+                            ok[((f * ok.len() as f64).ceil() as usize).clamp(1, ok.len()) - 1]
+                        };
+                        println!(
+                            "error budget {name:>20}: 5% {:.3e}, 50% {:.3e}, 95% {:.3e} {units}",
+                            q(0.05),
+                            q(0.5),
+                            q(0.95)
+                        );
+                    }
+                    table.dataset(
+                        &format!("error_budget/{part}/{signal}"),
+                        &v,
+                        units,
+                        "each sample's estimate of its largest error (NaN: rejected, or no such part)",
+                    )?;
+                }
+            }
         }
         let p = table.finish()?;
         println!("wrote {}", p.display());

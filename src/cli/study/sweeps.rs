@@ -2,9 +2,9 @@
 //! per scenario file).
 
 use super::driver::{execute, list, meta, Common, Def, Named};
-use crate::analysis::budget::{self, Part};
+use crate::analysis::budget;
 use crate::analysis::decay::decay;
-use crate::analysis::gains::{run_variant, run_variant_with, variants};
+use crate::analysis::gains::{run_variant, variants};
 use crate::cli::args::{DecayArgs, GainArgs};
 use crate::cli::input::{linear_model_only, load, CliError};
 use crate::cli::progress::Progress;
@@ -66,13 +66,6 @@ pub(super) fn run_gains(a: &GainArgs) -> Result<(), CliError> {
     execute(&def, common)
 }
 
-/// The budget's parts a sweep keeps per variant: `None` is the numerical sum.
-const BUDGET_PARTS: [(Option<Part>, &str); 3] = [
-    (None, "numerical"),
-    (Some(Part::Model), "model"),
-    (Some(Part::Implementation), "implementation"),
-];
-
 const GAIN_COLUMNS: [(&str, &str, &str); 4] = [
     ("final_theta", "rad", "theta at t_end"),
     ("peak_tau", "N m", "max |tau|"),
@@ -96,29 +89,13 @@ impl Def for Gains {
     fn run(&self, v: u64, _: &Progress) -> Result<Record, CliError> {
         let sc = &self.variants[v as usize];
         let mut rec = Record::new(v);
-        let r = if self.plan.budget {
-            // The companions on rayon's pool, the variant's own run beside them.
-            let source = self.meta.sources.clone();
-            let (cs, skipped) = budget::companions(sc, &self.plan.ov, &source)?;
-            let mut main = budget::Trace::new();
-            let (r, runs) = rayon::join(
-                || run_variant_with(sc, Some(&mut main)),
-                || budget::run_all(&cs),
-            );
-            let b = budget::make(&cs, runs, &main, skipped);
-            for (part, name) in BUDGET_PARTS {
-                let v = match part {
-                    None => b.numerical(),
-                    Some(p) => b.entries.iter().find(|e| e.part == p).map(|e| e.max_abs),
-                };
-                let v = v.unwrap_or([f64::NAN; 4]);
-                rec.put1(&format!("{name}_theta"), v[0])
-                    .put1(&format!("{name}_tau"), v[1]);
+        if self.plan.budget {
+            let b = budget::of_scenario(sc, &self.plan.ov, &self.meta.sources)?;
+            for (name, v) in b.columns() {
+                rec.put1(&name, v);
             }
-            r?
-        } else {
-            run_variant(sc)?
-        };
+        }
+        let r = run_variant(sc)?;
         rec.text("certificate", &r.certificate)
             .put1("final_theta", r.final_theta)
             .put1("peak_tau", r.peak_tau)
@@ -172,7 +149,7 @@ impl Def for Gains {
             table.dataset(name, &col, units, what)?;
         }
         if self.plan.budget {
-            for (_, part) in BUDGET_PARTS {
+            for (_, part) in budget::STUDY_PARTS {
                 for (signal, units) in [("theta", "rad"), ("tau", "N m")] {
                     let col: Vec<f64> = records
                         .iter()
