@@ -96,6 +96,18 @@ pub struct WeightedGain {
     pub k: f64,
 }
 
+impl WeightedGain {
+    // Eq. 71 with beam 1's weight: the parts of the law that no weight enters.
+    fn one(&self) -> ConstantGain {
+        ConstantGain {
+            a: self.a,
+            b: self.b[0],
+            c: self.c,
+            k: self.k,
+        }
+    }
+}
+
 impl Controller for WeightedGain {
     fn kind(&self) -> &'static str {
         "constant_gain"
@@ -110,7 +122,7 @@ impl Controller for WeightedGain {
         LinearLaw {
             // d_t T + sum_(i>=2) (d_t,i - d_t) T_i with d_t,i = -(b_i - a)/a.
             t_beams: self.b[1..].iter().map(|&bi| -(bi - b1) / self.a).collect(),
-            ..LinearLaw::eq71(self.a, b1, self.c, self.k)
+            ..self.one().law()
         }
     }
 
@@ -122,30 +134,25 @@ impl Controller for WeightedGain {
         Some(&self.b)
     }
 
-    fn potential(&self, _t: f64, theta: f64, _theta_dot: f64, _xi: &[f64]) -> f64 {
-        0.5 * self.c * theta * theta
+    fn potential(&self, t: f64, theta: f64, theta_dot: f64, xi: &[f64]) -> f64 {
+        self.one().potential(t, theta, theta_dot, xi)
     }
 
     fn rate(&self, mid: &Midpoint) -> f64 {
-        -self.k * mid.theta_dot * mid.theta_dot
+        self.one().rate(mid)
     }
 
     fn certifies_decrease(&self) -> bool {
-        self.k >= 0.0
+        self.one().certifies_decrease()
     }
 
     fn certificate(&self) -> Certificate {
         Certificate {
-            condition: "Eq. 7",
-            verdict: if self.k >= 0.0 {
-                Verdict::Holds
-            } else {
-                Verdict::Fails
-            },
             detail: format!(
                 "K = k = {} >= 0 and every b_i > 0, so dM/dt = -k thetadot^2 - sum_i b_i D_i <= 0",
                 self.k
             ),
+            ..self.one().certificate()
         }
     }
 

@@ -68,6 +68,11 @@ pub(super) fn parse_law(
     let keys: &[(&str, Rule)] = if general { GENERAL_KEYS } else { keys };
     let mut got = std::collections::HashMap::new();
     for (name, value) in l.numbers() {
+        // A list of weights: `weights` checks every entry and the length.
+        if let (true, Some(OneOrMany::Many(_)), Some(x)) = (name == "b", &l.b, value) {
+            got.insert(name, x);
+            continue;
+        }
         let rule = keys.iter().find(|(k, _)| *k == name).map(|(_, r)| *r);
         let key = format!("law.{name}");
         match (rule, value) {
@@ -231,8 +236,7 @@ fn weights(l: &LawSpec, beams: usize, v: &mut Validator) -> Option<Vec<f64>> {
         );
         return None;
     }
-    // The first entry went through `b`'s rule with the other numbers.
-    for (i, &x) in list.iter().enumerate().skip(1) {
+    for (i, &x) in list.iter().enumerate() {
         if !(x > 0.0 && x.is_finite()) {
             v.push(
                 "law.b",
